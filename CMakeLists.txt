@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(bh4_teleop LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TELEOP_WERROR "Treat warnings as errors" OFF)
+option(TELEOP_BUILD_TESTS "Build the tests" ON)
+set(TELEOP_SANITIZE "" CACHE STRING "Sanitizers: empty, address,undefined or thread")
+
+# Project-wide warning and sanitizer flags, applied to our targets only.
+add_library(teleop_options INTERFACE)
+target_compile_options(teleop_options INTERFACE -Wall -Wextra)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false -Wrestrict positives inside std::string at -O3 (GCC bug 105329).
+  target_compile_options(teleop_options INTERFACE -Wno-restrict)
+endif()
+if(TELEOP_WERROR)
+  target_compile_options(teleop_options INTERFACE -Werror)
+endif()
+if(TELEOP_SANITIZE)
+  target_compile_options(teleop_options INTERFACE -fsanitize=${TELEOP_SANITIZE} -fno-omit-frame-pointer)
+  target_link_options(teleop_options INTERFACE -fsanitize=${TELEOP_SANITIZE})
+endif()
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio objdetect)
+find_package(Boost 1.81 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(urdf)
+add_subdirectory(vision)
+add_subdirectory(mapping)
+add_subdirectory(server)
+
+if(TELEOP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,59 @@
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "server/args.h"
+#include "server/bench.h"
+#include "server/commands.h"
+
+namespace teleop::server {
+
+namespace {
+
+std::string CpuModel() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(colon + 2);
+    }
+  }
+  return "unknown";
+}
+
+void PrintTable(const nlohmann::json& figures) {
+  for (const auto& [key, value] : figures.items()) {
+    std::cout << "  " << key;
+    for (size_t i = key.size(); i < 34; ++i) std::cout << ' ';
+    std::cout << (value.is_null() ? std::string("null (not measured yet)") : value.dump()) << "\n";
+  }
+}
+
+}  // namespace
+
+int RunBench(const std::vector<std::string>& words) {
+  const Args args(words, {}, {"json", "accuracy"});
+  nlohmann::json figures;
+  figures["machine"] = {{"cpu", CpuModel()}, {"cores", std::thread::hardware_concurrency()}};
+  if (args.Has("accuracy")) {
+    figures.update(BenchAccuracy());
+  } else {
+    figures.update(BenchIk());
+    figures.update(BenchVision());
+    figures.update(BenchNetwork());
+  }
+  if (args.Has("json")) {
+    std::cout << figures.dump() << "\n";
+  } else {
+    std::cout << "bh4-teleop bench on " << figures["machine"]["cpu"].get<std::string>() << " ("
+              << figures["machine"]["cores"] << " cores)\n";
+    nlohmann::json rest = figures;
+    rest.erase("machine");
+    PrintTable(rest);
+  }
+  return 0;
+}
+
+}  // namespace teleop::server

@@ -1,0 +1,106 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace teleop::urdf {
+
+/// Kind of a URDF joint; planar and floating joints are refused by the loader.
+enum class JointType { kRevolute, kContinuous, kPrismatic, kFixed };
+
+/// A mimic rule: position = multiplier * position(source) + offset.
+struct Mimic {
+  int source = -1;  ///< index of the source joint in HandModel::joints()
+  double multiplier = 1.0;
+  double offset = 0.0;
+};
+
+/// One joint of the hand; angles in radians, prismatic travel in metres.
+struct Joint {
+  std::string name;
+  JointType type = JointType::kFixed;
+  int parent_link = -1;  ///< index in HandModel::links()
+  int child_link = -1;   ///< index in HandModel::links()
+  Eigen::Isometry3d parent_from_joint = Eigen::Isometry3d::Identity();  ///< URDF <origin>
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  ///< unit axis in the joint frame
+  double lower = 0.0;         ///< position limit (continuous: -inf)
+  double upper = 0.0;         ///< position limit (continuous: +inf)
+  double velocity_limit = 0;  ///< rad/s or m/s; 0 when the URDF gives none
+  double effort_limit = 0;
+  std::optional<Mimic> mimic;  ///< set when this joint follows another
+  int independent_index = -1;  ///< index in the independent vector, -1 if fixed or mimic
+};
+
+/// One link: its name and the joint that carries it (-1 for the root).
+struct Link {
+  std::string name;
+  int parent_joint = -1;
+};
+
+/// Configuration of one finger: which link is its fingertip.
+struct FingerSpec {
+  std::string name;      ///< e.g. "index"
+  std::string tip_link;  ///< e.g. "index_tip"
+};
+
+/// A finger resolved against the model.
+struct Finger {
+  std::string name;
+  int tip_link = -1;
+  std::vector<int> chain;  ///< joint indices from the root to the tip link, in order (fixed included)
+  std::vector<int> variables;  ///< independent-vector indices that move this tip, ascending
+};
+
+/// A kinematic hand model loaded from URDF. Immutable after loading; cheap to copy.
+/// Positions come in two forms: the independent vector (one entry per non-fixed,
+/// non-mimic joint, in the order of independent_joints()) and the full vector (one
+/// entry per joint in joints(), fixed joints 0, mimic joints following their rule).
+class HandModel {
+ public:
+  /// Loads a URDF file. Throws std::runtime_error naming the file and the problem.
+  static HandModel FromFile(const std::string& path, const std::vector<FingerSpec>& fingers);
+  /// Loads URDF text. Throws std::runtime_error naming the problem.
+  static HandModel FromString(const std::string& xml, const std::vector<FingerSpec>& fingers);
+  /// The BH4 finger table: thumb, index, middle, ring -> <finger>_tip.
+  static std::vector<FingerSpec> DefaultFingers();
+
+  const std::string& name() const { return name_; }
+  const std::vector<Link>& links() const { return links_; }
+  const std::vector<Joint>& joints() const { return joints_; }
+  const std::vector<Finger>& fingers() const { return fingers_; }
+  /// Indices into joints() of the independent (commanded) joints.
+  const std::vector<int>& independent_joints() const { return independent_; }
+  /// The root link (robot palm frame R).
+  int root_link() const { return root_link_; }
+
+  int LinkIndex(const std::string& name) const;    ///< -1 if absent
+  int JointIndex(const std::string& name) const;   ///< -1 if absent
+  int FingerIndex(const std::string& name) const;  ///< -1 if absent
+
+  /// Independent positions of the home pose: 0 clamped into each joint's limits.
+  Eigen::VectorXd HomePositions() const;
+  /// Clamps independent positions into their limits.
+  Eigen::VectorXd Clamp(const Eigen::VectorXd& independent) const;
+  /// Expands independent positions to the full vector (mimic rules applied).
+  Eigen::VectorXd FullPositions(const Eigen::VectorXd& independent) const;
+
+  /// Pose of every link in the root frame, indexed like links(); full positions.
+  std::vector<Eigen::Isometry3d> LinkPosesInRoot(const Eigen::VectorXd& full) const;
+  /// Fingertip position of finger `finger` in the root (palm) frame, metres; full positions.
+  Eigen::Vector3d TipInPalm(int finger, const Eigen::VectorXd& full) const;
+  /// Chain length of a finger at home: sum of joint-to-joint distances from the first
+  /// moving joint to the tip, metres (the robot finger length used for k_i).
+  double FingerLength(int finger) const;
+
+ private:
+  std::string name_;
+  std::vector<Link> links_;
+  std::vector<Joint> joints_;
+  std::vector<Finger> fingers_;
+  std::vector<int> independent_;
+  int root_link_ = -1;
+};
+
+}  // namespace teleop::urdf

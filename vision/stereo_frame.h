@@ -1,0 +1,52 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "vision/stereo_calibration.h"
+
+namespace teleop::vision {
+
+/// One stereo frame: two images taken together and their capture stamp.
+struct StereoFrame {
+  int64_t index = 0;     ///< frame number from the start of the source
+  int64_t stamp_ns = 0;  ///< capture time, integer nanoseconds
+  cv::Mat left, right;   ///< 8-bit images (grey or BGR), same size
+  /// True fingertip positions in the camera frame (m), when the source knows them
+  /// (synthetic). Keyed by finger name.
+  std::optional<std::map<std::string, std::array<double, 3>>> truth;
+};
+
+/// Result of asking a source for its next frame.
+enum class FrameStatus { kFrame, kEnd, kNotReady, kFailed };
+
+/// A producer of stereo frames. Construction fails with std::runtime_error if the
+/// source cannot be opened (missing file, missing device).
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  /// Next frame into `frame`. kEnd: the source is exhausted; kNotReady: nothing yet
+  /// (live); kFailed: the device failed (message in last_error()), may recover.
+  virtual FrameStatus Next(StereoFrame& frame) = 0;
+  /// Human-readable description, e.g. "synthetic:pinch".
+  virtual std::string Describe() const = 0;
+  /// The last failure, empty if none.
+  virtual std::string last_error() const { return {}; }
+  /// Nominal frame rate, Hz (0 if unknown).
+  virtual double fps() const { return 0.0; }
+  /// The exact calibration of the rig, if the source knows it (synthetic).
+  virtual std::optional<StereoCalibration> known_calibration() const { return std::nullopt; }
+};
+
+/// Opens a source from its DESIGN.md §5 spec: synthetic[:SCENARIO], images:DIR,
+/// video:LEFT,RIGHT, cameras:L,R, sbs:DEV. `loop` makes finite sources repeat (serve).
+/// Throws std::invalid_argument / std::runtime_error with a clear message.
+std::unique_ptr<FrameSource> OpenSource(const std::string& spec, bool loop);
+
+}  // namespace teleop::vision
