@@ -57,6 +57,7 @@ struct Finger {
 /// Positions come in two forms: the independent vector (one entry per non-fixed,
 /// non-mimic joint, in the order of independent_joints()) and the full vector (one
 /// entry per joint in joints(), fixed joints 0, mimic joints following their rule).
+/// links() and joints() are in URDF document order.
 class HandModel {
  public:
   /// Loads a URDF file. Throws std::runtime_error naming the file and the problem.
@@ -70,7 +71,7 @@ class HandModel {
   const std::vector<Link>& links() const { return links_; }
   const std::vector<Joint>& joints() const { return joints_; }
   const std::vector<Finger>& fingers() const { return fingers_; }
-  /// Indices into joints() of the independent (commanded) joints.
+  /// Indices into joints() of the independent (commanded) joints, in URDF document order.
   const std::vector<int>& independent_joints() const { return independent_; }
   /// The root link (robot palm frame R).
   int root_link() const { return root_link_; }
@@ -95,12 +96,23 @@ class HandModel {
   double FingerLength(int finger) const;
 
  private:
+  /// Resolves mimic rules, the independent vector, joint order and the finger table;
+  /// validates them. Called by the loader once links_ and joints_ are filled.
+  /// `mimic_sources[j]` names the source joint of joints_[j], empty when it mimics nothing.
+  void Finalize(const std::vector<std::string>& mimic_sources,
+                const std::vector<FingerSpec>& fingers);
+  void ResolveMimics(const std::vector<std::string>& mimic_sources);
+  void ResolveJointOrder();
+  void ResolveFingers(const std::vector<FingerSpec>& fingers);
+
   std::string name_;
   std::vector<Link> links_;
   std::vector<Joint> joints_;
   std::vector<Finger> fingers_;
   std::vector<int> independent_;
   int root_link_ = -1;
+  std::vector<int> joint_order_;  ///< joints, parents before children
+  std::vector<int> mimic_order_;  ///< mimic joints, sources before followers
 };
 
 }  // namespace teleop::urdf

@@ -1,0 +1,146 @@
+#include "urdf/hand_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace teleop::urdf {
+namespace {
+
+/// Rotates `v` about the unit axis `k` by `angle` (Rodrigues), without building a matrix.
+Eigen::Vector3d RotateAbout(const Eigen::Vector3d& k, double angle, const Eigen::Vector3d& v) {
+  const double c = std::cos(angle);
+  const double s = std::sin(angle);
+  return v * c + k.cross(v) * s + k * (k.dot(v) * (1.0 - c));
+}
+
+/// Applies the joint's own motion (in the joint frame) to a point of the child link.
+Eigen::Vector3d MovePoint(const Joint& joint, double position, const Eigen::Vector3d& p) {
+  switch (joint.type) {
+    case JointType::kRevolute:
+    case JointType::kContinuous:
+      return RotateAbout(joint.axis, position, p);
+    case JointType::kPrismatic:
+      return p + joint.axis * position;
+    case JointType::kFixed:
+      break;
+  }
+  return p;
+}
+
+/// The joint's motion as a transform (joint frame -> child link frame).
+Eigen::Isometry3d Motion(const Joint& joint, double position) {
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  switch (joint.type) {
+    case JointType::kRevolute:
+    case JointType::kContinuous:
+      motion.linear() = Eigen::AngleAxisd(position, joint.axis).toRotationMatrix();
+      break;
+    case JointType::kPrismatic:
+      motion.translation() = joint.axis * position;
+      break;
+    case JointType::kFixed:
+      break;
+  }
+  return motion;
+}
+
+void CheckSize(const Eigen::VectorXd& v, std::size_t expected, const char* what) {
+  if (static_cast<std::size_t>(v.size()) != expected) {
+    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(expected) +
+                                " positions, got " + std::to_string(v.size()));
+  }
+}
+
+template <typename T>
+int IndexByName(const std::vector<T>& items, const std::string& name) {
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (items[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::vector<FingerSpec> HandModel::DefaultFingers() {
+  return {{"thumb", "thumb_tip"}, {"index", "index_tip"}, {"middle", "middle_tip"},
+          {"ring", "ring_tip"}};
+}
+
+int HandModel::LinkIndex(const std::string& name) const { return IndexByName(links_, name); }
+int HandModel::JointIndex(const std::string& name) const { return IndexByName(joints_, name); }
+int HandModel::FingerIndex(const std::string& name) const { return IndexByName(fingers_, name); }
+
+Eigen::VectorXd HandModel::HomePositions() const {
+  return Clamp(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(independent_.size())));
+}
+
+Eigen::VectorXd HandModel::Clamp(const Eigen::VectorXd& independent) const {
+  CheckSize(independent, independent_.size(), "HandModel::Clamp");
+  Eigen::VectorXd clamped = independent;
+  for (std::size_t i = 0; i < independent_.size(); ++i) {
+    const Joint& joint = joints_[independent_[i]];
+    const auto k = static_cast<Eigen::Index>(i);
+    clamped[k] = std::clamp(clamped[k], joint.lower, joint.upper);
+  }
+  return clamped;
+}
+
+Eigen::VectorXd HandModel::FullPositions(const Eigen::VectorXd& independent) const {
+  CheckSize(independent, independent_.size(), "HandModel::FullPositions");
+  Eigen::VectorXd full = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints_.size()));
+  for (std::size_t i = 0; i < independent_.size(); ++i) {
+    full[independent_[i]] = independent[static_cast<Eigen::Index>(i)];
+  }
+  for (int j : mimic_order_) {
+    const Mimic& mimic = *joints_[j].mimic;
+    full[j] = mimic.multiplier * full[mimic.source] + mimic.offset;
+  }
+  return full;
+}
+
+std::vector<Eigen::Isometry3d> HandModel::LinkPosesInRoot(const Eigen::VectorXd& full) const {
+  CheckSize(full, joints_.size(), "HandModel::LinkPosesInRoot");
+  std::vector<Eigen::Isometry3d> poses(links_.size(), Eigen::Isometry3d::Identity());
+  for (int j : joint_order_) {
+    const Joint& joint = joints_[j];
+    poses[joint.child_link] =
+        poses[joint.parent_link] * joint.parent_from_joint * Motion(joint, full[j]);
+  }
+  return poses;
+}
+
+Eigen::Vector3d HandModel::TipInPalm(int finger, const Eigen::VectorXd& full) const {
+  CheckSize(full, joints_.size(), "HandModel::TipInPalm");
+  const Finger& f = fingers_.at(static_cast<std::size_t>(finger));
+  // Walk from the tip back to the root, moving only one point: no matrix products.
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (auto it = f.chain.rbegin(); it != f.chain.rend(); ++it) {
+    const Joint& joint = joints_[*it];
+    p = joint.parent_from_joint * MovePoint(joint, full[*it], p);
+  }
+  return p;
+}
+
+double HandModel::FingerLength(int finger) const {
+  const Finger& f = fingers_.at(static_cast<std::size_t>(finger));
+  const std::vector<Eigen::Isometry3d> poses = LinkPosesInRoot(FullPositions(HomePositions()));
+  double length = 0.0;
+  bool started = false;
+  Eigen::Vector3d previous = Eigen::Vector3d::Zero();
+  for (int j : f.chain) {
+    const Joint& joint = joints_[j];
+    if (!started && joint.type == JointType::kFixed) continue;
+    // The joint frame origin equals the child link origin (the motion keeps it for rotations).
+    const Eigen::Vector3d origin =
+        (poses[joint.parent_link] * joint.parent_from_joint).translation();
+    if (started) length += (origin - previous).norm();
+    previous = origin;
+    started = true;
+  }
+  if (started) length += (poses[f.tip_link].translation() - previous).norm();
+  return length;
+}
+
+}  // namespace teleop::urdf
