@@ -46,6 +46,14 @@ Eigen::Isometry3d Motion(const Joint& joint, double position) {
   return motion;
 }
 
+/// jacobian = rotation * jacobian, column by column (no temporary matrix on the heap).
+void RotateColumns(const Eigen::Matrix3d& rotation, Eigen::Matrix3Xd* jacobian) {
+  for (Eigen::Index c = 0; c < jacobian->cols(); ++c) {
+    const Eigen::Vector3d rotated = rotation * jacobian->col(c);
+    jacobian->col(c) = rotated;
+  }
+}
+
 void CheckSize(const Eigen::VectorXd& v, std::size_t expected, const char* what) {
   if (static_cast<std::size_t>(v.size()) != expected) {
     throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(expected) +
@@ -88,16 +96,24 @@ Eigen::VectorXd HandModel::Clamp(const Eigen::VectorXd& independent) const {
 }
 
 Eigen::VectorXd HandModel::FullPositions(const Eigen::VectorXd& independent) const {
-  CheckSize(independent, independent_.size(), "HandModel::FullPositions");
-  Eigen::VectorXd full = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints_.size()));
+  Eigen::VectorXd full;
+  FullPositionsInto(independent, &full);
+  return full;
+}
+
+void HandModel::FullPositionsInto(const Eigen::VectorXd& independent,
+                                  Eigen::VectorXd* full) const {
+  CheckSize(independent, independent_.size(), "HandModel::FullPositionsInto");
+  const auto n = static_cast<Eigen::Index>(joints_.size());
+  if (full->size() != n) full->resize(n);
+  full->setZero();
   for (std::size_t i = 0; i < independent_.size(); ++i) {
-    full[independent_[i]] = independent[static_cast<Eigen::Index>(i)];
+    (*full)[independent_[i]] = independent[static_cast<Eigen::Index>(i)];
   }
   for (int j : mimic_order_) {
     const Mimic& mimic = *joints_[j].mimic;
-    full[j] = mimic.multiplier * full[mimic.source] + mimic.offset;
+    (*full)[j] = mimic.multiplier * (*full)[mimic.source] + mimic.offset;
   }
-  return full;
 }
 
 std::vector<Eigen::Isometry3d> HandModel::LinkPosesInRoot(const Eigen::VectorXd& full) const {
@@ -119,6 +135,37 @@ Eigen::Vector3d HandModel::TipInPalm(int finger, const Eigen::VectorXd& full) co
   for (auto it = f.chain.rbegin(); it != f.chain.rend(); ++it) {
     const Joint& joint = joints_[*it];
     p = joint.parent_from_joint * MovePoint(joint, full[*it], p);
+  }
+  return p;
+}
+
+Eigen::Vector3d HandModel::TipJacobian(int finger, const Eigen::VectorXd& full,
+                                       Eigen::Matrix3Xd* jacobian) const {
+  CheckSize(full, joints_.size(), "HandModel::TipJacobian");
+  const Finger& f = fingers_.at(static_cast<std::size_t>(finger));
+  const std::vector<ChainColumn>& columns = chain_columns_[static_cast<std::size_t>(finger)];
+  const auto cols = static_cast<Eigen::Index>(f.variables.size());
+  if (jacobian->cols() != cols) jacobian->resize(3, cols);
+  jacobian->setZero();
+  // Walk from the tip to the root keeping the tip point and the Jacobian in the current frame.
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (std::size_t k = f.chain.size(); k-- > 0;) {
+    const Joint& joint = joints_[f.chain[k]];
+    const double q = full[f.chain[k]];
+    const ChainColumn& column = columns[k];
+    if (joint.type == JointType::kRevolute || joint.type == JointType::kContinuous) {
+      const Eigen::Matrix3d rotation = Eigen::AngleAxisd(q, joint.axis).toRotationMatrix();
+      p = rotation * p;
+      RotateColumns(rotation, jacobian);
+      if (column.column >= 0) {
+        jacobian->col(column.column) += column.multiplier * joint.axis.cross(p);
+      }
+    } else if (joint.type == JointType::kPrismatic) {
+      p += joint.axis * q;
+      if (column.column >= 0) jacobian->col(column.column) += column.multiplier * joint.axis;
+    }
+    p = joint.parent_from_joint * p;
+    RotateColumns(joint.parent_from_joint.linear(), jacobian);
   }
   return p;
 }

@@ -86,11 +86,21 @@ class HandModel {
   Eigen::VectorXd Clamp(const Eigen::VectorXd& independent) const;
   /// Expands independent positions to the full vector (mimic rules applied).
   Eigen::VectorXd FullPositions(const Eigen::VectorXd& independent) const;
+  /// Like FullPositions, writing into `*full` (resized only when its size differs: no
+  /// allocation when reused, for IK inner loops).
+  void FullPositionsInto(const Eigen::VectorXd& independent, Eigen::VectorXd* full) const;
 
   /// Pose of every link in the root frame, indexed like links(); full positions.
   std::vector<Eigen::Isometry3d> LinkPosesInRoot(const Eigen::VectorXd& full) const;
   /// Fingertip position of finger `finger` in the root (palm) frame, metres; full positions.
   Eigen::Vector3d TipInPalm(int finger, const Eigen::VectorXd& full) const;
+  /// Fingertip position in the palm frame (metres) and, in `*jacobian`, its derivative with
+  /// respect to the finger's variables: column c belongs to fingers()[finger].variables[c]
+  /// (m/rad or m/m; a mimic joint adds its chained multiplier times its own motion to its
+  /// source's column). `*jacobian` is resized to 3 x variables.size() only when needed.
+  /// Full positions, which must follow the mimic rules (as FullPositions makes them).
+  Eigen::Vector3d TipJacobian(int finger, const Eigen::VectorXd& full,
+                              Eigen::Matrix3Xd* jacobian) const;
   /// Chain length of a finger at home: sum of joint-to-joint distances from the first
   /// moving joint to the tip, metres (the robot finger length used for k_i).
   double FingerLength(int finger) const;
@@ -113,6 +123,13 @@ class HandModel {
   int root_link_ = -1;
   std::vector<int> joint_order_;  ///< joints, parents before children
   std::vector<int> mimic_order_;  ///< mimic joints, sources before followers
+  /// Per chain joint of each finger: which Jacobian column it drives (-1: none) and the
+  /// chained mimic multiplier d(position)/d(variable).
+  struct ChainColumn {
+    int column = -1;
+    double multiplier = 1.0;
+  };
+  std::vector<std::vector<ChainColumn>> chain_columns_;
 };
 
 }  // namespace teleop::urdf

@@ -84,6 +84,7 @@ void HandModel::ResolveJointOrder() {
 void HandModel::ResolveFingers(const std::vector<FingerSpec>& specs) {
   if (specs.empty()) Fail("the finger table is empty");
   fingers_.clear();
+  chain_columns_.clear();
   std::set<std::string> names;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const FingerSpec& spec = specs[i];
@@ -107,22 +108,36 @@ void HandModel::ResolveFingers(const std::vector<FingerSpec>& specs) {
       link = joints_[j].parent_link;
     }
     std::reverse(finger.chain.begin(), finger.chain.end());
-    for (int j : finger.chain) {
-      int source = j;
-      while (joints_[source].mimic) source = joints_[source].mimic->source;
+    std::vector<ChainColumn> columns(finger.chain.size());
+    for (std::size_t k = 0; k < finger.chain.size(); ++k) {
+      int source = finger.chain[k];
+      if (joints_[source].type == JointType::kFixed) continue;
+      double multiplier = 1.0;
+      while (joints_[source].mimic) {
+        multiplier *= joints_[source].mimic->multiplier;
+        source = joints_[source].mimic->source;
+      }
       if (joints_[source].independent_index >= 0) {
         finger.variables.push_back(joints_[source].independent_index);
+        columns[k] = ChainColumn{joints_[source].independent_index, multiplier};
       }
     }
     std::sort(finger.variables.begin(), finger.variables.end());
     finger.variables.erase(std::unique(finger.variables.begin(), finger.variables.end()),
                            finger.variables.end());
+    for (ChainColumn& column : columns) {
+      if (column.column < 0) continue;
+      column.column = static_cast<int>(
+          std::lower_bound(finger.variables.begin(), finger.variables.end(), column.column) -
+          finger.variables.begin());
+    }
     if (finger.variables.empty()) {
       Fail("tip link '" + spec.tip_link + "' of finger '" + spec.name +
            "' is not moved by any joint on its chain from the root link '" +
            links_[root_link_].name + "'");
     }
     fingers_.push_back(std::move(finger));
+    chain_columns_.push_back(std::move(columns));
   }
 }
 
