@@ -1,0 +1,83 @@
+#include "mapping/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace teleop::mapping {
+namespace {
+
+int RequireFinger(const urdf::HandModel& model, const std::string& name, const char* what) {
+  const int index = model.FingerIndex(name);
+  if (index < 0) throw std::invalid_argument(std::string(what) + ": unknown finger '" + name + "'");
+  return index;
+}
+
+}  // namespace
+
+Eigen::Vector3d FlexionDirection(const urdf::HandModel& model, int finger) {
+  const auto& variables = model.fingers().at(static_cast<size_t>(finger)).variables;
+  const Eigen::VectorXd home = model.HomePositions();
+  const Eigen::Vector3d tip0 = model.TipInPalm(finger, model.FullPositions(home));
+  Eigen::VectorXd moved = home;
+  constexpr double kStep = 1e-3;
+  // Every variable but the first (the abduction) when the finger has several.
+  for (size_t v = variables.size() > 1 ? 1 : 0; v < variables.size(); ++v) moved[variables[v]] += kStep;
+  const Eigen::Vector3d delta = model.TipInPalm(finger, model.FullPositions(model.Clamp(moved))) - tip0;
+  if (delta.norm() < 1e-9) return -Eigen::Vector3d::UnitZ();
+  return delta.normalized();
+}
+
+Scene::Scene(const urdf::HandModel& model, const SceneOptions& options) : options_(options) {
+  const ButtonOptions& b = options_.button;
+  if (!(b.half_width_m > 0) || !(b.travel_m > 0) || !(b.threshold_m > 0) || b.threshold_m > b.travel_m)
+    throw std::invalid_argument("scene.button: half_width_m, travel_m, threshold_m must be > 0 and threshold_m <= travel_m");
+  if (!(options_.pinch.threshold_m > 0)) throw std::invalid_argument("scene.pinch.threshold_m must be > 0");
+  for (const auto& f : model.fingers()) finger_names_.push_back(f.name);
+  const int press_finger = RequireFinger(model, b.finger, "scene.button.finger");
+  pinch_a_ = RequireFinger(model, options_.pinch.finger_a, "scene.pinch.fingers");
+  pinch_b_ = RequireFinger(model, options_.pinch.finger_b, "scene.pinch.fingers");
+  Eigen::Vector3d axis = b.push_axis ? *b.push_axis : FlexionDirection(model, press_finger);
+  if (!(axis.norm() > 1e-9) || !axis.allFinite())
+    throw std::invalid_argument("scene.button.push_axis must be a non-zero vector");
+  axis.normalize();
+  button_.push_axis = axis;
+  if (b.top_center_m) {
+    button_.top_center_m = *b.top_center_m;
+  } else {
+    const Eigen::VectorXd full = model.FullPositions(model.HomePositions());
+    button_.top_center_m = model.TipInPalm(press_finger, full) + b.offset_m * axis;
+  }
+  button_.half_width_m = b.half_width_m;
+  button_.travel_m = b.travel_m;
+  button_.threshold_m = b.threshold_m;
+}
+
+SceneState Scene::Evaluate(const std::vector<Eigen::Vector3d>& tips) const {
+  SceneState state;
+  double deepest = 0.0;
+  for (size_t i = 0; i < tips.size() && i < finger_names_.size(); ++i) {
+    const Eigen::Vector3d rel = tips[i] - button_.top_center_m;
+    const double depth = rel.dot(button_.push_axis);
+    const double lateral = (rel - depth * button_.push_axis).norm();
+    // Touching: inside the footprint, pushed in, and not far below the travel (beside it).
+    if (lateral > button_.half_width_m || depth <= 0.0 || depth > button_.travel_m + 0.03) continue;
+    if (depth > deepest) {
+      deepest = depth;
+      state.button.by = finger_names_[i];
+    }
+  }
+  state.button.depression_m = std::min(deepest, button_.travel_m);
+  state.button.pressed = state.button.depression_m >= button_.threshold_m;
+  if (!state.button.pressed && deepest <= 0.0) state.button.by.clear();
+  const size_t a = static_cast<size_t>(pinch_a_), b = static_cast<size_t>(pinch_b_);
+  if (a < tips.size() && b < tips.size()) {
+    state.pinch.distance_m = (tips[a] - tips[b]).norm();
+    state.pinch.closed = state.pinch.distance_m < options_.pinch.threshold_m;
+  } else {
+    state.pinch.distance_m = -1.0;
+  }
+  return state;
+}
+
+}  // namespace teleop::mapping

@@ -1,0 +1,92 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "urdf/hand_model.h"
+
+namespace teleop::mapping {
+
+/// The virtual button (the paper's first task): a box in the robot palm frame whose top
+/// face moves down with spring travel when a fingertip pushes into it.
+struct ButtonOptions {
+  /// Centre of the top face at rest, robot palm frame (m). Unset: placed automatically
+  /// `offset_m` beyond the home tip of `finger` along `push_axis`.
+  std::optional<Eigen::Vector3d> top_center_m;
+  /// Unit direction a press moves the top face (into the button), palm frame. Unset: the
+  /// direction `finger`'s tip moves at home when all its flexion variables increase.
+  std::optional<Eigen::Vector3d> push_axis;
+  std::string finger = "index";  ///< finger the automatic placement is made for
+  double offset_m = 0.005;       ///< automatic placement: top face this far beyond the home tip
+  double half_width_m = 0.015;   ///< half size of the top face across the push axis (m)
+  double travel_m = 0.008;       ///< spring travel (m); the top face stops there
+  double threshold_m = 0.005;    ///< pressed when pushed down at least this far (m)
+};
+
+/// The pinch (the paper's second task): two fingertips closer than a threshold.
+struct PinchOptions {
+  std::string finger_a = "thumb";
+  std::string finger_b = "index";
+  double threshold_m = 0.015;  ///< closed when the tips are closer than this (m)
+};
+
+/// Options of the virtual scene.
+struct SceneOptions {
+  ButtonOptions button;
+  PinchOptions pinch;
+};
+
+/// Button state of one frame.
+struct ButtonState {
+  bool pressed = false;
+  std::string by;            ///< finger pushing deepest, empty when nobody touches it
+  double depression_m = 0.0; ///< how far the top face is pushed down, 0..travel (m)
+};
+
+/// Pinch state of one frame.
+struct PinchState {
+  bool closed = false;
+  double distance_m = 0.0;  ///< distance between the two tips (m); -1 if a finger is absent
+};
+
+/// Scene state of one frame.
+struct SceneState {
+  ButtonState button;
+  PinchState pinch;
+};
+
+/// The resolved button geometry (after automatic placement).
+struct ButtonGeometry {
+  Eigen::Vector3d top_center_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d push_axis = -Eigen::Vector3d::UnitZ();
+  double half_width_m = 0.015, travel_m = 0.008, threshold_m = 0.005;
+};
+
+/// The virtual scene of the robot hand: evaluates the button and the pinch from the
+/// commanded fingertip positions in the robot palm frame.
+class Scene {
+ public:
+  /// Resolves the geometry against `model` (home pose FK). Throws std::invalid_argument on
+  /// an unknown finger name or a non-positive size.
+  Scene(const urdf::HandModel& model, const SceneOptions& options);
+
+  /// Scene state for tips indexed like model.fingers() (robot palm frame, m).
+  SceneState Evaluate(const std::vector<Eigen::Vector3d>& tips_in_palm) const;
+
+  const ButtonGeometry& button() const { return button_; }
+  const SceneOptions& options() const { return options_; }
+
+ private:
+  SceneOptions options_;
+  ButtonGeometry button_;
+  std::vector<std::string> finger_names_;
+  int pinch_a_ = -1, pinch_b_ = -1;
+};
+
+/// Unit direction the tip of `finger` moves at the home pose when all its variables
+/// increase together (the flexion direction for hands whose positive angles curl).
+Eigen::Vector3d FlexionDirection(const urdf::HandModel& model, int finger);
+
+}  // namespace teleop::mapping

@@ -1,0 +1,289 @@
+#include "mapping/teleop_mapper.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+
+#include "mapping/palm_frame.h"
+
+namespace teleop::mapping {
+namespace {
+
+std::vector<std::string> FingerNames(const urdf::HandModel& model) {
+  std::vector<std::string> names;
+  for (const auto& f : model.fingers()) names.push_back(f.name);
+  return names;
+}
+
+MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
+  const auto& fingers = model.fingers();
+  for (size_t i = options.fingers.size(); i < fingers.size(); ++i) {
+    options.fingers.push_back({DefaultHumanLength(fingers[i].name), std::nullopt});
+  }
+  if (options.fingers.size() != fingers.size())
+    throw std::invalid_argument("mapping options list more fingers than the hand model has");
+  for (size_t i = 0; i < fingers.size(); ++i) {
+    if (!(options.fingers[i].human_length_m > 0))
+      throw std::invalid_argument("fingers." + fingers[i].name + ".human_length_m must be > 0");
+    if (options.fingers[i].k && !(*options.fingers[i].k > 0))
+      throw std::invalid_argument("fingers." + fingers[i].name + ".k must be > 0");
+  }
+  CheckRotation(options.robot_from_human, "R_RH");
+  return options;
+}
+
+}  // namespace
+
+double DefaultHumanLength(const std::string& finger) {
+  if (finger == "thumb") return 0.060;
+  if (finger == "middle") return 0.080;
+  if (finger == "little" || finger == "pinky") return 0.060;
+  return 0.075;
+}
+
+const char* FingerStateName(FingerState state) {
+  switch (state) {
+    case FingerState::kTracked: return "tracked";
+    case FingerState::kOutOfWorkspace: return "out_of_workspace";
+    case FingerState::kHeld: return "held";
+    case FingerState::kLost: return "lost";
+  }
+  return "held";
+}
+
+TeleopMapper::TeleopMapper(const urdf::HandModel& model, MapperOptions options)
+    : model_(model),
+      options_(Completed(model, std::move(options))),
+      ik_(model_, options_.ik),
+      limiter_(model_, options_.safety),
+      initializer_(FingerNames(model_), options_.init),
+      scene_(model_, options_.scene),
+      filters_(model_.fingers().size(), OneEuroFilter3(options_.filter)),
+      tracks_(model_.fingers().size()) {
+  for (size_t i = 0; i < model_.fingers().size(); ++i)
+    robot_length_m_.push_back(model_.FingerLength(static_cast<int>(i)));
+  commanded_ = model_.HomePositions();
+  last_ = MakeOutput(0, 0.0, commanded_);
+}
+
+std::vector<double> TeleopMapper::k() const {
+  std::vector<double> out;
+  for (size_t i = 0; i < options_.fingers.size(); ++i) {
+    const auto& f = options_.fingers[i];
+    out.push_back(f.k ? *f.k : robot_length_m_[i] / f.human_length_m);
+  }
+  return out;
+}
+
+void TeleopMapper::StartInitialization() { initializer_.Start(); }
+
+void TeleopMapper::EStop() { estop_ = true; }
+
+void TeleopMapper::Resume() {
+  if (estop_) Reanchor();
+  estop_ = false;
+}
+
+void TeleopMapper::SetClutch(bool engaged) {
+  if (clutch_ && !engaged) Reanchor();
+  clutch_ = engaged;
+}
+
+void TeleopMapper::Reanchor() {
+  for (auto& t : tracks_) t.anchored = false;
+}
+
+void TeleopMapper::SetK(int finger, std::optional<double> k) {
+  if (finger < 0 || finger >= static_cast<int>(tracks_.size()))
+    throw std::invalid_argument("SetK: finger index out of range");
+  if (k && !(*k > 0)) throw std::invalid_argument("fingers." + model_.fingers()[finger].name + ".k must be > 0");
+  options_.fingers[finger].k = k;
+  tracks_[finger].anchored = false;
+}
+
+void TeleopMapper::SetHumanLength(int finger, double length_m) {
+  if (finger < 0 || finger >= static_cast<int>(tracks_.size()))
+    throw std::invalid_argument("SetHumanLength: finger index out of range");
+  if (!(length_m > 0))
+    throw std::invalid_argument("fingers." + model_.fingers()[finger].name + ".human_length_m must be > 0");
+  options_.fingers[finger].human_length_m = length_m;
+  tracks_[finger].anchored = false;
+}
+
+void TeleopMapper::SetRobotFromHuman(const Eigen::Matrix3d& rotation) {
+  CheckRotation(rotation, "R_RH");
+  options_.robot_from_human = rotation;
+  Reanchor();
+}
+
+void TeleopMapper::SetFilterOptions(const FilterOptions& options) {
+  options_.filter = options;
+  for (auto& f : filters_) f.set_options(options);
+}
+
+void TeleopMapper::SetSafetyOptions(const SafetyOptions& options) {
+  limiter_ = JointLimiter(model_, options);
+  options_.safety = options;
+}
+
+void TeleopMapper::SetInitOptions(const InitOptions& options) {
+  initializer_.set_options(options);
+  options_.init = options;
+}
+
+void TeleopMapper::SetSceneOptions(const SceneOptions& options) {
+  scene_ = Scene(model_, options);
+  options_.scene = options;
+}
+
+void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
+  FingerTrack& t = tracks_[finger];
+  t.anchor_h = observed_h;
+  t.anchor_r = model_.TipInPalm(finger, model_.FullPositions(commanded_));
+  t.target = t.anchor_r;
+  t.anchored = true;
+}
+
+void TeleopMapper::FinishInitialization() {
+  initialized_ = true;
+  const Eigen::VectorXd home_full = model_.FullPositions(model_.HomePositions());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    FingerTrack& t = tracks_[i];
+    t.anchor_h = initializer_.mean()[i];
+    t.anchor_r = model_.TipInPalm(static_cast<int>(i), home_full);
+    t.target = t.anchor_r;
+    t.anchored = true;
+    filters_[i].Reset();
+  }
+}
+
+void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered, const HandObservation& obs,
+                              Eigen::VectorXd& desired) {
+  const std::vector<double> ratios = k();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    FingerTrack& t = tracks_[i];
+    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;  // holds its last command
+    if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
+    t.target = t.anchor_r + ratios[i] * options_.robot_from_human * (filtered[i] - t.anchor_h);
+    const FingerIkResult r = ik_.SolveFinger(static_cast<int>(i), t.target, desired);
+    t.clamped = r.status == IkStatus::kClamped;
+    t.clamp_distance_m = t.clamped ? r.error_m : 0.0;
+  }
+  last_ik_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+MapperOutput TeleopMapper::Update(const HandObservation& obs) {
+  double dt_s = 0.0;
+  if (have_stamp_) dt_s = std::max<int64_t>(0, obs.stamp_ns - last_stamp_ns_) * 1e-9;
+  if (!have_stamp_ || obs.stamp_ns > last_stamp_ns_) last_stamp_ns_ = obs.stamp_ns;
+  have_stamp_ = true;
+  if (stale_) {
+    stale_ = false;
+    Reanchor();
+  }
+  std::vector<Eigen::Vector3d> filtered(tracks_.size(), Eigen::Vector3d::Zero());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    FingerTrack& t = tracks_[i];
+    const bool seen = i < obs.tips.size() && obs.tips[i].detected && obs.tips[i].position_m.allFinite();
+    if (seen) {
+      if (!t.detected) {
+        filters_[i].Reset();
+        t.anchored = false;  // back after a loss: re-anchor, no jump
+      }
+      filtered[i] = filters_[i].Filter(obs.tips[i].position_m, obs.stamp_ns);
+      t.last_seen_ns = obs.stamp_ns;
+      t.seen_ever = true;
+    }
+    t.detected = seen;
+  }
+  HandObservation clean = obs;
+  clean.tips.resize(tracks_.size());
+  for (size_t i = 0; i < tracks_.size(); ++i) clean.tips[i].detected = tracks_[i].detected;
+
+  if (initializer_.phase() == InitPhase::kCollecting) {
+    initializer_.Feed(clean.tips);
+    if (initializer_.phase() == InitPhase::kDone) FinishInitialization();
+  }
+  const Eigen::VectorXd previous = commanded_;
+  last_ik_us_ = 0.0;
+  const bool collecting = initializer_.phase() == InitPhase::kCollecting;
+  if (initialized_ && !estop_ && !clutch_ && !collecting) {
+    Eigen::VectorXd desired = commanded_;
+    MapFingers(filtered, clean, desired);
+    commanded_ = limiter_.Step(commanded_, desired, dt_s);
+  }
+  last_ = MakeOutput(obs.stamp_ns, dt_s, previous);
+  return last_;
+}
+
+MapperOutput TeleopMapper::Tick(int64_t now_ns) {
+  if (have_stamp_ && now_ns - last_stamp_ns_ > static_cast<int64_t>(options_.safety.stale_timeout_s * 1e9)) {
+    stale_ = true;
+  }
+  last_ik_us_ = 0.0;
+  last_ = MakeOutput(now_ns, 0.0, commanded_);
+  return last_;
+}
+
+MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s, const Eigen::VectorXd& previous) {
+  MapperOutput out;
+  out.stamp_ns = stamp_ns;
+  out.positions = commanded_;
+  out.velocities = Eigen::VectorXd::Zero(commanded_.size());
+  if (dt_s > 0) out.velocities = (commanded_ - previous) / dt_s;
+  out.ik_us = last_ik_us_;
+
+  HandStatus& h = out.hand;
+  h.initialized = initialized_;
+  h.initializing = initializer_.phase() == InitPhase::kCollecting;
+  h.init_progress = initializer_.progress();
+  h.init_refusal = initializer_.phase() == InitPhase::kRefused ? initializer_.refusal() : "";
+  h.estop = estop_;
+  h.clutch = clutch_;
+  h.stale = stale_;
+  if (estop_) {
+    h.hold_reason = "e-stop";
+  } else if (stale_) {
+    char text[96];
+    std::snprintf(text, sizeof text, "no frame for more than %.0f ms", options_.safety.stale_timeout_s * 1e3);
+    h.hold_reason = text;
+  } else if (h.initializing) {
+    h.hold_reason = "initializing";
+  } else if (!initialized_) {
+    h.hold_reason = h.init_refusal.empty() ? "not initialized" : "not initialized: " + h.init_refusal;
+  } else if (clutch_) {
+    h.hold_reason = "clutch engaged";
+  }
+  const bool hand_holds = !h.hold_reason.empty();
+
+  const Eigen::VectorXd full = model_.FullPositions(commanded_);
+  const std::vector<double> ratios = k();
+  std::vector<Eigen::Vector3d> tips;
+  const int64_t lost_ns = static_cast<int64_t>(options_.safety.lost_timeout_s * 1e9);
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    const FingerTrack& t = tracks_[i];
+    FingerStatus s;
+    s.name = model_.fingers()[i].name;
+    s.detected = t.detected && !stale_;
+    s.k = ratios[i];
+    s.tip_in_palm = model_.TipInPalm(static_cast<int>(i), full);
+    s.target_in_palm = t.anchored ? t.target : s.tip_in_palm;
+    s.out_of_workspace = t.clamped && initialized_;
+    s.clamp_distance_m = s.out_of_workspace ? t.clamp_distance_m : 0.0;
+    if (!s.detected && (!t.seen_ever || stamp_ns - t.last_seen_ns > lost_ns)) {
+      s.state = FingerState::kLost;
+    } else if (!s.detected || hand_holds) {
+      s.state = FingerState::kHeld;
+    } else {
+      s.state = s.out_of_workspace ? FingerState::kOutOfWorkspace : FingerState::kTracked;
+    }
+    tips.push_back(s.tip_in_palm);
+    out.fingers.push_back(std::move(s));
+  }
+  out.scene = scene_.Evaluate(tips);
+  return out;
+}
+
+}  // namespace teleop::mapping

@@ -1,0 +1,129 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "mapping/teleop_mapper.h"
+#include "server/config.h"
+#include "server/robot_output.h"
+#include "urdf/hand_model.h"
+#include "vision/fingertip.h"
+#include "vision/stereo_calibration.h"
+#include "vision/stereo_frame.h"
+
+namespace teleop::server {
+
+/// Wall time spent in each stage of one frame, microseconds.
+struct StageTimings {
+  double detect_us = 0.0;  ///< marker detection, both images
+  double match_us = 0.0;   ///< left/right matching + triangulation
+  double map_us = 0.0;     ///< palm frame, filter, mapping, safety, scene (IK excluded)
+  double ik_us = 0.0;      ///< inverse kinematics, whole hand
+  double total_us = 0.0;
+};
+
+/// Everything one frame produced.
+struct FrameResult {
+  int64_t frame = 0;     ///< source frame index
+  int64_t stamp_ns = 0;  ///< capture stamp
+  bool calibrated = false;  ///< a stereo calibration is in use (else nothing is triangulated)
+  bool from_tick = false;   ///< produced by Tick (no new frame), not by Process
+  /// Per finger of the finger table, camera frame (DESIGN.md §6 fingertips).
+  std::vector<vision::FingertipObservation> fingertips;
+  vision::MarkerList left_markers, right_markers;  ///< all markers found in each image
+  std::vector<std::string> joint_names;       ///< independent joints, URDF names
+  std::vector<std::string> mimic_joint_names; ///< mimic joints, URDF names
+  Eigen::VectorXd mimic_positions;            ///< their positions (rule applied)
+  mapping::MapperOutput mapping;              ///< joint command, finger/hand status, scene
+  StageTimings timings;
+};
+
+/// One stereo frame in -> joint state out: detect, match, triangulate, camera -> human
+/// palm, TeleopMapper (filter, mapping, IK, safety, scene). Not thread-safe: every method
+/// is called from one thread (the server's pipeline thread), or under one lock.
+class Pipeline {
+ public:
+  /// `model` loaded with FingerSpecs(config); `calibration` may be absent (nothing is
+  /// triangulated until SetCalibration). Unset config.palm_from_camera: the synthetic
+  /// operator's palm frame. Throws std::invalid_argument on a bad config.
+  Pipeline(urdf::HandModel model, std::optional<vision::StereoCalibration> calibration,
+           TeleopConfig config);
+  /// Loads the URDF at `urdf_path` with the config's finger table, then as above.
+  static std::unique_ptr<Pipeline> Create(const std::string& urdf_path,
+                                          std::optional<vision::StereoCalibration> calibration,
+                                          TeleopConfig config);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  /// Processes one frame (images may be grey or BGR). Never throws on per-frame problems.
+  FrameResult Process(const vision::StereoFrame& frame);
+  /// Maps already triangulated fingertips (camera frame, e.g. a replay or a test) as if
+  /// frame `frame` had produced them: camera -> palm -> TeleopMapper.
+  FrameResult ProcessObservations(int64_t frame, int64_t stamp_ns,
+                                  const std::vector<vision::FingertipObservation>& fingertips);
+  /// Called when no frame came; `now_ns` is std::chrono::steady_clock time (ns). After
+  /// safety.stale_timeout_s without a frame the hand holds and status says why.
+  FrameResult Tick(int64_t now_ns);
+
+  void StartInitialization();  ///< the operator holds still; frames feed it
+  void EStop();                ///< freezes the output until Resume()
+  void Resume();               ///< leaves e-stop, re-anchors (no jump)
+  void SetClutch(bool engaged);  ///< pause the mapping / resume from the new pose
+
+  /// {"fingers":{NAME:{"k","k_default","human_length_m","robot_length_m"}},
+  ///  "R_RH":{"matrix":[[...]],"rpy":[r,p,y]}}
+  nlohmann::json GetMapping() const;
+  /// Accepts {"fingers":{NAME:{"k":number|null,"human_length_m":number}},"R_RH":...}
+  /// (any subset). Throws std::invalid_argument naming the key; nothing changes then.
+  void SetMapping(const nlohmann::json& patch);
+  /// The configuration in force (ConfigToJson).
+  nlohmann::json GetConfig() const;
+  /// Applies a config patch live (mapping, palm, init, filter, safety, scene). The finger
+  /// table's tip_link / marker_edges cannot change live. Throws std::invalid_argument.
+  void SetConfig(const nlohmann::json& patch);
+
+  void SetCalibration(const vision::StereoCalibration& calibration);
+  bool calibrated() const;
+  /// Sets the human palm frame H (p_palm = palm_from_camera * p_camera); re-anchors.
+  void SetPalmFromCamera(const Eigen::Isometry3d& palm_from_camera);
+  /// Sets H from the calibration board's pose (camera_from_board, OpenCV board frame).
+  void SetPalmFromBoardPose(const Eigen::Isometry3d& camera_from_board);
+  const Eigen::Isometry3d& palm_from_camera() const;
+
+  const urdf::HandModel& model() const;
+  const TeleopConfig& config() const;
+  const mapping::TeleopMapper& mapper() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The DESIGN.md §6 track line: frame, stamp_ns, fingertips, joint_state, status, scene.
+nlohmann::json TrackLine(const FrameResult& result);
+/// /hand/joint_states: header.stamp{sec,nanosec}, name, position, velocity (independent
+/// joints; `include_mimic` appends the mimic joints, velocity omitted then).
+nlohmann::json JointStatesMsg(const FrameResult& result, bool include_mimic = false);
+/// /vision/markers: {"left":[{finger,edges,centroid,outline}],"right":[...],
+/// "matched":[{finger,position_m,epipolar_px}]}.
+nlohmann::json MarkersMsg(const FrameResult& result,
+                          const std::vector<vision::FingerMarker>& table);
+/// /status: calibrated, initialized, initializing, init_progress, init_refusal, estop,
+/// clutch, stale, hold_reason, fingers [{finger,state,detected,out_of_workspace,
+/// clamp_distance_m,k}].
+nlohmann::json StatusMsg(const FrameResult& result);
+/// /scene: {"button":{"pressed","by"(null if none),"depression_m"},"pinch":{"closed","distance_m"}}.
+nlohmann::json SceneMsg(const mapping::SceneState& scene);
+/// /stats part of one frame: timings in microseconds.
+nlohmann::json TimingsJson(const StageTimings& timings);
+/// The robot command of a frame (independent joints, capture stamp).
+JointCommand CommandFrom(const FrameResult& result);
+
+}  // namespace teleop::server
