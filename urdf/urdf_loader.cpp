@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <mutex>
@@ -336,6 +337,10 @@ HandModel HandModel::FromString(const std::string& xml, const std::vector<Finger
 }
 
 HandModel HandModel::FromFile(const std::string& path, const std::vector<FingerSpec>& fingers) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw std::runtime_error("cannot read URDF file '" + path + "': it is a directory");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open URDF file '" + path + "'");
   std::ostringstream text;

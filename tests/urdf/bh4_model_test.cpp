@@ -30,6 +30,16 @@ const Bh4Finger kFingers[] = {
     {"ring", {0.05, -0.03, 0.0}, 0.0, {0.050, 0.035, 0.026}},
 };
 
+TEST(HandModelBh4, DefaultFingerTable) {
+  const std::vector<FingerSpec> fingers = HandModel::DefaultFingers();
+  ASSERT_EQ(fingers.size(), 4u);
+  const char* names[] = {"thumb", "index", "middle", "ring"};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(fingers[i].name, names[i]);
+    EXPECT_EQ(fingers[i].tip_link, std::string(names[i]) + "_tip");
+  }
+}
+
 TEST(HandModelBh4, LoadsFourFingersWithThreeIndependentJointsEach) {
   const HandModel model = Bh4();
   EXPECT_EQ(model.name(), "bh4");
@@ -139,6 +149,7 @@ TEST(HandModelBh4, PinchBetweenThumbAndIndexIsReachableWithinLimits) {
       }
     }
   }
+  RecordProperty("pinch_distance_m", std::to_string(best_d));
   EXPECT_LT(best_d, 0.005);
   EXPECT_EQ(model.Clamp(best), best);
   // The pinch happens below the palm, in front of it.

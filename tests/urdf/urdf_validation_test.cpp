@@ -52,6 +52,16 @@ TEST(UrdfValidation, MissingFileNamesThePath) {
   }
 }
 
+TEST(UrdfValidation, DirectoryIsNotAFile) {
+  const std::string dir = std::filesystem::temp_directory_path().string();
+  try {
+    HandModel::FromFile(dir, kTip);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + dir + "': it is a directory"));
+  }
+}
+
 TEST(UrdfValidation, ErrorsFromAFileNameTheFileAndTheProblem) {
   const auto path = std::filesystem::temp_directory_path() /
                     ("urdf_validation_" + std::to_string(::testing::UnitTest::GetInstance()
