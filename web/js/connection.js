@@ -1,0 +1,156 @@
+// WebSocket to /ws (rosbridge-style envelope, DESIGN.md §7) with automatic
+// reconnect, and a REST helper that adds the operator's Bearer token.
+
+/** The operator token from the page URL (?token=...), or '' for an observer. */
+export function TokenFromUrl(location = window.location) {
+  return new URLSearchParams(location.search).get('token') || '';
+}
+
+/** Calls REST `method /api/v1/path`; resolves {status, ok, body} (body JSON or text). */
+export async function Rest(method, path, body, token, contentType = 'application/json') {
+  const headers = {};
+  if (token) headers.Authorization = `Bearer ${token}`;
+  let payload;
+  if (body !== undefined) {
+    headers['Content-Type'] = contentType;
+    payload = contentType === 'application/json' ? JSON.stringify(body) : body;
+  }
+  const response = await fetch(`/api/v1/${path}`, { method, headers, body: payload });
+  const text = await response.text();
+  let parsed = text;
+  if ((response.headers.get('Content-Type') || '').includes('json')) {
+    try { parsed = JSON.parse(text); } catch { parsed = text; }
+  }
+  return { status: response.status, ok: response.ok, body: parsed };
+}
+
+/** Maps a service name (server/controller.h) to its REST method and path. */
+export function ServiceToRest(service) {
+  const parts = service.split('.');
+  const last = parts[parts.length - 1];
+  if (last === 'get') return { method: 'GET', path: parts.slice(0, -1).join('/') };
+  if (last === 'put') return { method: 'PUT', path: parts.slice(0, -1).join('/') };
+  return { method: 'POST', path: parts.join('/') };
+}
+
+/**
+ * One WebSocket session that reconnects by itself. Events (EventTarget):
+ *  'state'   detail {state: 'connecting'|'open'|'closed', attempts}
+ *  'publish' detail {topic, msg, raw}
+ *  'binary'  detail {data: ArrayBuffer}
+ *  'error'   detail {error}  (an unsolicited error reply from the server)
+ */
+export class Connection extends EventTarget {
+  constructor({ token = '', topics = [], path = '/ws' } = {}) {
+    super();
+    this.token = token;
+    this.topics = new Set(topics);
+    this.path = path;
+    this.ws = null;
+    this.state = 'closed';
+    this.attempts = 0;
+    this.nextId = 1;
+    this.pending = new Map();
+    this.retryTimer = null;
+  }
+
+  /** Opens the socket (and keeps reopening it after every close). */
+  connect() {
+    clearTimeout(this.retryTimer);
+    const scheme = window.location.protocol === 'https:' ? 'wss' : 'ws';
+    const query = this.token ? `?token=${encodeURIComponent(this.token)}` : '';
+    this.SetState('connecting');
+    const ws = new WebSocket(`${scheme}://${window.location.host}${this.path}${query}`);
+    ws.binaryType = 'arraybuffer';
+    this.ws = ws;
+    ws.onopen = () => {
+      this.attempts = 0;
+      this.SetState('open');
+      for (const topic of this.topics) this.Send({ op: 'subscribe', topic });
+    };
+    ws.onmessage = (event) => this.OnMessage(event.data);
+    ws.onclose = () => {
+      if (this.ws !== ws) return;
+      this.ws = null;
+      this.FailPending('connection closed');
+      this.SetState('closed');
+      this.attempts += 1;
+      const delay = Math.min(4000, 250 * 2 ** Math.min(this.attempts, 4));
+      this.retryTimer = setTimeout(() => this.connect(), delay);
+    };
+    ws.onerror = () => {};
+  }
+
+  /** Subscribes to `topic` now (if open) and after every reconnect. */
+  Subscribe(topic) {
+    this.topics.add(topic);
+    if (this.state === 'open') this.Send({ op: 'subscribe', topic });
+  }
+
+  /** Calls a service over the socket; resolves {status, ok, body} like Rest(). */
+  Call(service, args = {}) {
+    if (this.state !== 'open') {
+      const { method, path } = ServiceToRest(service);
+      const hasBody = method !== 'GET';
+      return Rest(method, path, hasBody ? args : undefined, this.token);
+    }
+    const id = this.nextId++;
+    return new Promise((resolve) => {
+      const timer = setTimeout(() => {
+        this.pending.delete(id);
+        resolve({ status: 0, ok: false, body: { error: { code: 'timeout', message: `${service}: no reply` } } });
+      }, 15000);
+      this.pending.set(id, { resolve, timer });
+      this.Send({ op: 'call_service', service, args, id });
+    });
+  }
+
+  Send(object) {
+    if (this.ws && this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(object));
+  }
+
+  SetState(state) {
+    this.state = state;
+    this.dispatchEvent(new CustomEvent('state', { detail: { state, attempts: this.attempts } }));
+  }
+
+  FailPending(message) {
+    for (const [id, entry] of this.pending) {
+      clearTimeout(entry.timer);
+      entry.resolve({ status: 0, ok: false, body: { error: { code: 'disconnected', message } } });
+      this.pending.delete(id);
+    }
+  }
+
+  OnMessage(data) {
+    if (typeof data !== 'string') {
+      this.dispatchEvent(new CustomEvent('binary', { detail: { data } }));
+      return;
+    }
+    let message;
+    try { message = JSON.parse(data); } catch { return; }
+    if (message.op === 'publish') {
+      this.dispatchEvent(new CustomEvent('publish', { detail: { topic: message.topic, msg: message.msg, raw: data } }));
+    } else if (message.op === 'service_response' || (message.op === 'error' && message.id != null)) {
+      this.Resolve(message);
+    } else if (message.op === 'error') {
+      this.dispatchEvent(new CustomEvent('error', { detail: { error: message.error } }));
+    } else {
+      this.dispatchEvent(new CustomEvent(message.op || 'message', { detail: message }));
+    }
+  }
+
+  Resolve(message) {
+    const entry = this.pending.get(message.id);
+    if (!entry) return;
+    clearTimeout(entry.timer);
+    this.pending.delete(message.id);
+    if (message.op === 'error') {
+      entry.resolve({ status: message.status || 400, ok: false, body: { error: message.error } });
+    } else {
+      const failed = message.result && message.result.error;
+      const status = message.status || (failed ? 400 : 200);
+      entry.resolve({ status, ok: !failed && status < 400, body: message.result ?? {} });
+    }
+  }
+}

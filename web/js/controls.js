@@ -1,0 +1,151 @@
+// Operator controls: source and scenario, k_i per finger, palm rotation, clutch,
+// e-stop (button and space bar), resume; the role badge and connection state.
+// An observer sees every control disabled (and the server refuses them anyway).
+
+const $ = (id) => document.getElementById(id);
+const kFingers = ['thumb', 'index', 'middle', 'ring'];
+const kAxes = ['roll', 'pitch', 'yaw'];
+
+function ErrorText(result) {
+  const error = result.body && result.body.error;
+  return error ? `${error.code}: ${error.message}` : `request failed (${result.status})`;
+}
+
+function Slider(container, id, label, min, max, step, value, digits) {
+  const name = document.createElement('label');
+  name.htmlFor = id;
+  name.textContent = label;
+  const input = document.createElement('input');
+  Object.assign(input, { type: 'range', id, min, max, step, value, disabled: true });
+  input.className = 'control';
+  const output = document.createElement('output');
+  output.textContent = Number(value).toFixed(digits);
+  input.addEventListener('input', () => { output.textContent = Number(input.value).toFixed(digits); });
+  container.append(name, input, output);
+  return { input, output, digits };
+}
+
+function SetSlider(slider, value) {
+  slider.input.value = value;
+  slider.output.textContent = Number(value).toFixed(slider.digits);
+}
+
+export class Controls {
+  constructor(app) {
+    this.app = app;
+    this.k = {};
+    this.palm = {};
+    this.mapping = null;
+    for (const finger of kFingers) this.k[finger] = Slider($('k-sliders'), `k-${finger}`, finger, 0.2, 3, 0.01, 1, 2);
+    for (const axis of kAxes) this.palm[axis] = Slider($('palm-sliders'), `palm-${axis}`, axis, -180, 180, 1, 0, 0);
+    $('btn-estop').addEventListener('click', () => this.Action('estop'));
+    $('btn-resume').addEventListener('click', () => this.Action('resume'));
+    $('btn-source-apply').addEventListener('click', () => this.ApplySource());
+    $('btn-mapping-apply').addEventListener('click', () => this.ApplyMapping());
+    $('clutch').addEventListener('change', (event) => this.Action('clutch', { engaged: event.target.checked }));
+    $('source-kind').addEventListener('change', () => this.ShowSourceFields());
+    window.addEventListener('keydown', (event) => this.OnKey(event));
+  }
+
+  Message(text, kind = '') {
+    const element = $('controls-message');
+    element.textContent = text;
+    element.className = `message ${kind}`;
+  }
+
+  OnKey(event) {
+    if (event.code !== 'Space' || event.repeat) return;
+    const tag = (event.target && event.target.tagName) || '';
+    if (['INPUT', 'SELECT', 'TEXTAREA', 'BUTTON'].includes(tag) && event.target.type !== 'range') return;
+    event.preventDefault();
+    if (this.app.role === 'operator') this.Action('estop');
+  }
+
+  async Action(service, args = {}) {
+    const result = await this.app.Call(service, args);
+    if (!result.ok) this.Message(`${service}: ${ErrorText(result)}`, 'error');
+    else this.Message(`${service}: done`, 'ok');
+    return result;
+  }
+
+  /** Enables every control for the operator, disables them all for an observer. */
+  SetRole(role) {
+    const operator = role === 'operator';
+    for (const element of document.querySelectorAll('.control')) element.disabled = !operator;
+    document.body.classList.toggle('observer', !operator);
+    const badge = $('role-badge');
+    badge.textContent = operator ? 'operator' : 'observer (read-only)';
+    badge.dataset.role = role;
+    badge.className = `pill ${operator ? 'pill-accent' : 'pill-neutral'}`;
+  }
+
+  SetConnection(state, attempts) {
+    const element = $('conn-state');
+    element.dataset.state = state;
+    const text = { open: 'connected', connecting: attempts ? `reconnecting (${attempts})` : 'connecting', closed: 'disconnected' };
+    element.textContent = text[state] || state;
+    element.className = `pill ${state === 'open' ? 'pill-ok' : state === 'connecting' ? 'pill-warn' : 'pill-bad'}`;
+  }
+
+  ShowSourceFields() {
+    const kind = $('source-kind').value;
+    $('scenario-field').hidden = kind !== 'synthetic';
+    $('source-arg-field').hidden = kind === 'synthetic';
+  }
+
+  /** Shows a source spec such as "synthetic:pinch" in the selects. */
+  SetSource(spec) {
+    if (typeof spec !== 'string' || spec === this.sourceSpec) return;
+    this.sourceSpec = spec;
+    $('source-label').textContent = `source: ${spec}`;
+    const [kind, ...rest] = spec.split(':');
+    const arg = rest.join(':');
+    if ([...$('source-kind').options].some((o) => o.value === kind)) $('source-kind').value = kind;
+    if (kind === 'synthetic') $('source-scenario').value = arg || 'demo';
+    else $('source-arg').value = arg;
+    this.ShowSourceFields();
+  }
+
+  async ApplySource() {
+    const kind = $('source-kind').value;
+    const spec = kind === 'synthetic' ? `synthetic:${$('source-scenario').value}` : `${kind}:${$('source-arg').value}`;
+    const result = await this.Action('source.put', { source: spec });
+    if (result.ok) this.SetSource(result.body.source || spec);
+  }
+
+  /** Shows a mapping: {"fingers":{NAME:{"k",...}},"R_RH":{"rpy":[r,p,y]}} (mapping.get). */
+  SetMapping(mapping) {
+    if (!mapping || typeof mapping !== 'object') return;
+    const fingers = mapping.fingers || {};
+    for (const finger of kFingers) {
+      const value = fingers[finger] && fingers[finger].k;
+      if (typeof value === 'number') SetSlider(this.k[finger], value);
+    }
+    const rpy = mapping.R_RH && mapping.R_RH.rpy;
+    if (Array.isArray(rpy)) kAxes.forEach((axis, i) => SetSlider(this.palm[axis], (rpy[i] * 180) / Math.PI));
+  }
+
+  async ApplyMapping() {
+    const fingers = {};
+    for (const finger of kFingers) fingers[finger] = { k: Number(this.k[finger].input.value) };
+    const rpy = kAxes.map((axis) => (Number(this.palm[axis].input.value) * Math.PI) / 180);
+    const result = await this.Action('mapping.put', { fingers, R_RH: { rpy } });
+    if (result.ok) this.SetMapping(result.body);
+  }
+
+  /** Reads e-stop, clutch, source and flags from /status. */
+  SetStatus(status) {
+    const estop = !!(status.estop ?? status.e_stop);
+    $('flag-estop').hidden = !estop;
+    $('flag-estop').className = 'pill pill-bad';
+    $('btn-estop').classList.toggle('active', estop);
+    const calibrated = !!status.calibrated;
+    $('flag-calibrated').textContent = calibrated ? 'calibrated' : 'not calibrated';
+    $('flag-calibrated').className = `pill ${calibrated ? 'pill-ok' : 'pill-warn'}`;
+    const initialized = !!status.initialized;
+    $('flag-initialized').textContent = initialized ? 'initialized' : 'not initialized';
+    $('flag-initialized').className = `pill ${initialized ? 'pill-ok' : 'pill-warn'}`;
+    if (typeof status.clutch === 'boolean' && document.activeElement !== $('clutch')) $('clutch').checked = status.clutch;
+    if (status.source) this.SetSource(status.source);
+  }
+}
