@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <string>
 
@@ -96,6 +97,29 @@ TEST(HandModelJacobian, FullPositionsIntoMatchesFullPositions) {
   q[2] = 0.5;
   model.FullPositionsInto(q, &full);  // reused: stale values overwritten
   EXPECT_EQ(full, model.FullPositions(q));
+}
+
+TEST(HandModelFk, TipInPalmAgreesWithLinkPosesOnRandomBh4Poses) {
+  const HandModel model = HandModel::FromFile(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf",
+                                              HandModel::DefaultFingers());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(-0.35, 1.6);
+  for (int s = 0; s < 20; ++s) {
+    Eigen::VectorXd q(12);
+    for (Eigen::Index i = 0; i < q.size(); ++i) q[i] = angle(rng);
+    const Eigen::VectorXd full = model.FullPositions(model.Clamp(q));
+    const auto poses = model.LinkPosesInRoot(full);
+    ASSERT_EQ(poses.size(), model.links().size());
+    for (int f = 0; f < 4; ++f) {
+      const Eigen::Vector3d tip = model.TipInPalm(f, full);
+      EXPECT_NEAR((poses[model.fingers()[f].tip_link].translation() - tip).norm(), 0.0, 1e-12);
+      // Rigid links: the fingertip stays at the summed link length from the proximal joint.
+      const int proximal = model.LinkIndex(model.fingers()[f].name + "_proximal");
+      const double reach = (tip - poses[proximal].translation()).norm();
+      EXPECT_LE(reach, model.FingerLength(f) + 1e-12);
+      EXPECT_GT(reach, 0.3 * model.FingerLength(f));
+    }
+  }
 }
 
 }  // namespace

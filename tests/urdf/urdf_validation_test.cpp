@@ -198,5 +198,36 @@ TEST(UrdfValidation, MimicOnAFixedJointIsRefused) {
   EXPECT_THAT(LoadError(xml), HasSubstr("fixed joint 'j3' has a <mimic>"));
 }
 
+TEST(UrdfValidation, ScannerAcceptsOrdinaryXmlFeatures) {
+  // BOM, DOCTYPE, CDATA, single quotes, '>' inside a value and
+  // entities in names: all valid XML that must not trip the pre-scan.
+  const std::string xml = "\xEF\xBB\xBF" R"(<?xml version="1.0" encoding="utf-8"?>
+<!DOCTYPE robot>
+<robot name='odd' xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <![CDATA[ <link name="not_a_link"/> ]]>
+  <link name='base'><visual name="a>b"><geometry><box size="1 1 1"/></geometry></visual></link>
+  <link name="a&amp;b"/>
+  <joint name="j&lt;1&gt;" type='continuous'><parent link="base"/><child link="a&amp;b"/>
+    <axis xyz="0 0 1"/></joint>
+  <gazebo reference="base"><link name="base"/></gazebo>
+</robot>)";
+  const HandModel model = HandModel::FromString(xml, {{"f", "a&b"}});
+  EXPECT_EQ(model.name(), "odd");
+  EXPECT_EQ(model.links().size(), 2u);
+  EXPECT_EQ(model.JointIndex("j<1>"), 0);
+  EXPECT_EQ(model.links()[model.fingers()[0].tip_link].name, "a&b");
+}
+
+TEST(UrdfValidation, ReportsTheLineOfMalformedXml) {
+  EXPECT_THAT(LoadError("<robot name=\"x\">\n<link name=\"a\">\n</joint>\n</robot>"),
+              HasSubstr("closing tag </joint> does not match <link> (line 3)"));
+  EXPECT_THAT(LoadError("<robot name=\"x\">\n<link name=\"a\"/>"),
+              HasSubstr("element <robot> is never closed"));
+  EXPECT_THAT(LoadError("<robot name=\"x\"/><robot name=\"y\"/>"),
+              HasSubstr("more than one root element"));
+  EXPECT_THAT(LoadError("<robot name=\"x\"><!-- unterminated </robot>"),
+              HasSubstr("missing '-->'"));
+}
+
 }  // namespace
 }  // namespace teleop::urdf
