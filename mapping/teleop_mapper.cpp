@@ -147,6 +147,7 @@ void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
 
 void TeleopMapper::FinishInitialization() {
   initialized_ = true;
+  homing_ = true;
   const Eigen::VectorXd home_full = model_.FullPositions(model_.HomePositions());
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];
@@ -209,7 +210,12 @@ MapperOutput TeleopMapper::Update(const HandObservation& obs) {
   const Eigen::VectorXd previous = commanded_;
   last_ik_us_ = 0.0;
   const bool collecting = initializer_.phase() == InitPhase::kCollecting;
-  if (initialized_ && !estop_ && !clutch_ && !collecting) {
+  if (initialized_ && !estop_ && !collecting && homing_) {
+    // After (re-)initialization the robot goes back to its home pose, velocity-limited.
+    const Eigen::VectorXd home = model_.HomePositions();
+    commanded_ = limiter_.Step(commanded_, home, dt_s);
+    if ((commanded_ - home).cwiseAbs().maxCoeff() < 1e-12) homing_ = false;
+  } else if (initialized_ && !estop_ && !clutch_ && !collecting) {
     Eigen::VectorXd desired = commanded_;
     MapFingers(filtered, clean, desired);
     commanded_ = limiter_.Step(commanded_, desired, dt_s);
@@ -251,6 +257,8 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s, const Eigen
     h.hold_reason = text;
   } else if (h.initializing) {
     h.hold_reason = "initializing";
+  } else if (initialized_ && homing_) {
+    h.hold_reason = "returning home after initialization";
   } else if (!initialized_) {
     h.hold_reason = h.init_refusal.empty() ? "not initialized" : "not initialized: " + h.init_refusal;
   } else if (clutch_) {

@@ -155,7 +155,7 @@ class TeleopMapper {
 
   Eigen::VectorXd commanded_;  ///< independent joint command in force
   bool initialized_ = false, estop_ = false, clutch_ = false, stale_ = false;
-  bool have_stamp_ = false;
+  bool have_stamp_ = false, homing_ = false;
   int64_t last_stamp_ns_ = 0;
   struct FingerTrack {
     bool anchored = false;
