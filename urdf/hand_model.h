@@ -57,7 +57,8 @@ struct Finger {
 /// Positions come in two forms: the independent vector (one entry per non-fixed,
 /// non-mimic joint, in the order of independent_joints()) and the full vector (one
 /// entry per joint in joints(), fixed joints 0, mimic joints following their rule).
-/// links() and joints() are in URDF document order.
+/// links() and joints() are in URDF document order. A position vector of the wrong size
+/// throws std::invalid_argument, a finger index out of range std::out_of_range.
 class HandModel {
  public:
   /// Loads a URDF file. Throws std::runtime_error naming the file and the problem.
