@@ -1,0 +1,161 @@
+#include "vision/image_folder_source.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace teleop::vision {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool IsImageName(const fs::path& path) {
+  static const std::set<std::string> kExtensions = {".png", ".jpg", ".jpeg", ".bmp", ".tif",
+                                                    ".tiff", ".pgm", ".ppm", ".webp"};
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return kExtensions.count(ext) > 0 && path.filename().string()[0] != '.';
+}
+
+std::vector<std::string> ListImages(const fs::path& dir) {
+  if (!fs::is_directory(dir)) throw std::runtime_error("image folder " + dir.string() + " does not exist");
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.is_regular_file() && IsImageName(entry.path())) names.push_back(entry.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string SizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+
+/// Reads an 8-bit grey or BGR image; empty Mat if unreadable.
+cv::Mat ReadImage(const std::string& path) {
+  cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (image.empty() || image.depth() != CV_8U) return {};
+  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+  if (image.channels() != 1 && image.channels() != 3) return {};
+  return image;
+}
+
+}  // namespace
+
+ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(dir), loop_(loop) {
+  if (!fs::is_directory(dir)) throw std::runtime_error("image folder " + dir + " does not exist");
+  const fs::path root(dir);
+  names_ = ListImages(root / "left");
+  const std::vector<std::string> right = ListImages(root / "right");
+  if (names_.empty()) throw std::runtime_error("image folder " + (root / "left").string() + " has no images");
+  if (right.empty()) throw std::runtime_error("image folder " + (root / "right").string() + " has no images");
+  if (names_.size() != right.size()) {
+    throw std::runtime_error("image folder " + dir + ": left/ has " + std::to_string(names_.size()) +
+                             " images but right/ has " + std::to_string(right.size()));
+  }
+  for (size_t i = 0; i < names_.size(); ++i) {
+    if (names_[i] != right[i]) {
+      throw std::runtime_error("image folder " + dir + ": left/ and right/ names differ (left/" + names_[i] +
+                               " vs right/" + right[i] + ")");
+    }
+    const std::string stem = fs::path(names_[i]).stem().string();
+    const bool numeric = !stem.empty() && stem.size() < 18 &&
+                         std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); });
+    keys_.push_back(numeric ? std::stoll(stem) : static_cast<int64_t>(i));
+  }
+  cv::Mat left, right_image;
+  const std::string error = ReadPair(0, left, right_image);
+  if (!error.empty()) throw std::runtime_error(error);
+  size_ = left.size();
+  ReadJsonl();
+}
+
+std::string ImageFolderSource::ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const {
+  const std::string left_path = (fs::path(dir_) / "left" / names_[i]).string();
+  const std::string right_path = (fs::path(dir_) / "right" / names_[i]).string();
+  left = ReadImage(left_path);
+  if (left.empty()) return "cannot read image " + left_path + " (unreadable, corrupt or not 8-bit)";
+  right = ReadImage(right_path);
+  if (right.empty()) return "cannot read image " + right_path + " (unreadable, corrupt or not 8-bit)";
+  if (left.size() != right.size()) {
+    return "left/right image sizes differ: " + left_path + " is " + SizeText(left.size()) + " but " +
+           right_path + " is " + SizeText(right.size());
+  }
+  if (!size_.empty() && left.size() != size_) {
+    return "image " + left_path + " is " + SizeText(left.size()) + ", the first pair was " + SizeText(size_);
+  }
+  return {};
+}
+
+void ImageFolderSource::ReadJsonl() {
+  for (const char* name : {"frames.jsonl", "truth.jsonl"}) {
+    const fs::path path = fs::path(dir_) / name;
+    if (!fs::exists(path)) continue;
+    std::ifstream in(path);
+    std::string line;
+    int line_number = 0;
+    while (std::getline(in, line)) {
+      ++line_number;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      const std::string where = path.string() + " line " + std::to_string(line_number);
+      try {
+        const nlohmann::json j = nlohmann::json::parse(line);
+        const int64_t frame = j.at("frame").get<int64_t>();
+        if (j.contains("stamp_ns")) stamps_[frame] = j.at("stamp_ns").get<int64_t>();
+        if (std::string(name) == "truth.jsonl") {
+          auto& tips = truth_[frame];
+          for (const auto& [finger, xyz] : j.at("fingertips").items()) {
+            tips[finger] = xyz.get<std::array<double, 3>>();
+          }
+        }
+      } catch (const nlohmann::json::exception& e) {
+        throw std::runtime_error("malformed " + where + ": " + e.what());
+      }
+    }
+  }
+  if (stamps_.size() >= 2) {
+    const double span_s = (stamps_.rbegin()->second - stamps_.begin()->second) * 1e-9;
+    if (span_s > 0) fps_ = (stamps_.size() - 1) / span_s;
+  }
+}
+
+FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
+  if (next_ >= names_.size()) {
+    if (!loop_) return FrameStatus::kEnd;
+    const int64_t first = keys_.front(), last = keys_.back();
+    const auto stamp = [&](int64_t key) {
+      const auto it = stamps_.find(key);
+      return it != stamps_.end() ? it->second : static_cast<int64_t>(std::llround(key * 1e9 / 30.0));
+    };
+    loop_offset_ns_ += stamp(last) - stamp(first) + static_cast<int64_t>(std::llround(1e9 / fps_));
+    next_ = 0;
+    ++loops_;
+  }
+  const size_t i = next_++;
+  const std::string error = ReadPair(i, frame.left, frame.right);
+  if (!error.empty()) {
+    last_error_ = error;
+    return FrameStatus::kFailed;
+  }
+  const int64_t key = keys_[i];
+  const auto stamp = stamps_.find(key);
+  frame.index = loops_ * static_cast<int64_t>(names_.size()) + static_cast<int64_t>(i);
+  frame.stamp_ns = loop_offset_ns_ + (stamp != stamps_.end() ? stamp->second
+                                                           : static_cast<int64_t>(std::llround(key * 1e9 / 30.0)));
+  const auto truth = truth_.find(key);
+  if (truth != truth_.end()) {
+    frame.truth = truth->second;
+  } else {
+    frame.truth.reset();
+  }
+  return FrameStatus::kFrame;
+}
+
+}  // namespace teleop::vision

@@ -1,0 +1,56 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "vision/stereo_frame.h"
+
+namespace teleop::vision {
+
+/// The `images:DIR` source: DIR/left/ and DIR/right/ hold same-named images (png, jpg,
+/// jpeg, bmp, tif, tiff, pgm, ppm, webp; other files and dot-files are ignored), played
+/// in name order. Optional DIR/frames.jsonl (lines with "frame" and "stamp_ns", e.g. a
+/// recording or `track` output) gives the stamps and DIR/truth.jsonl (lines
+/// {"frame":N,"fingertips":{"thumb":[x,y,z],...}}) the truth; a line belongs to the image
+/// whose numeric name is N (or, for non-numeric names, to the N-th pair). Without
+/// stamps, frame i is at i / 30 s. Images are read as 8-bit grey or BGR.
+class ImageFolderSource : public FrameSource {
+ public:
+  /// Opens and checks the folder: refuses a missing folder, an empty one, left/right
+  /// counts or names that differ, an unreadable or corrupt first pair, left/right
+  /// sizes that differ, malformed JSONL. Throws std::runtime_error naming the file.
+  ImageFolderSource(const std::string& dir, bool loop);
+
+  /// A pair that cannot be read later (corrupt, sizes differ from the first pair)
+  /// gives kFailed with last_error() naming the file, and is skipped.
+  FrameStatus Next(StereoFrame& frame) override;
+  std::string Describe() const override { return "images:" + dir_; }
+  std::string last_error() const override { return last_error_; }
+  double fps() const override { return fps_; }
+
+  /// Number of image pairs.
+  size_t size() const { return names_.size(); }
+
+ private:
+  void ReadJsonl();
+  /// Reads pair `i`; returns an error message, empty on success.
+  std::string ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const;
+
+  std::string dir_;
+  bool loop_;
+  std::vector<std::string> names_;
+  std::vector<int64_t> keys_;  ///< frame number of each pair (numeric name or position)
+  std::map<int64_t, int64_t> stamps_;
+  std::map<int64_t, std::map<std::string, std::array<double, 3>>> truth_;
+  cv::Size size_;
+  double fps_ = 30.0;
+  size_t next_ = 0;
+  int64_t loops_ = 0;
+  int64_t loop_offset_ns_ = 0;
+  std::string last_error_;
+};
+
+}  // namespace teleop::vision

@@ -1,0 +1,201 @@
+#include "vision/synthetic_world.h"
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include <opencv2/calib3d.hpp>
+
+#include "vision/synthetic_rig.h"
+
+namespace teleop::vision {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr int64_t kIdleFrames = 90, kActionFrames = 150, kStillFrames = 45, kCycleFrames = 45;
+constexpr int kBoardPoses = 20, kBoardHold = 10, kBoardMove = 5;
+
+/// Camera-frame axes of the palm frame (columns x, y, z) and its origin.
+cv::Matx33d CameraFromPalmRotation() {
+  const double c = std::cos(10 * kDeg), s = std::sin(10 * kDeg);
+  return cv::Matx33d(0, -1, 0,  //
+                     -c, 0, -s,  //
+                     s, 0, -c);
+}
+const cv::Vec3d kPalmOriginInCamera(0.08, 0.10, 0.50);
+
+struct FingerRest {
+  cv::Vec3d tip;     // palm frame, m
+  double pitch_deg;  // nail normal tilted toward +x of H
+  double roll_deg;   // nail normal tilted toward +y of H
+  double spin_rad;   // polygon rotation in its plane
+};
+
+const std::map<std::string, FingerRest>& Rest() {
+  static const std::map<std::string, FingerRest> rest = {
+      {"thumb", {{0.055, 0.080, -0.012}, 4, 22, 0.30}},
+      {"index", {{0.110, 0.028, 0.000}, 0, 3, 0.10}},
+      {"middle", {{0.118, 0.000, 0.002}, 4, 0, -0.15}},
+      {"ring", {{0.108, -0.028, 0.000}, 6, -6, 0.20}},
+  };
+  return rest;
+}
+
+const cv::Vec3d kIndexPinched(0.088, 0.050, -0.010);
+const cv::Vec3d kPinchDirection = cv::normalize(cv::Vec3d(-0.014, 0.0195, -0.002));
+
+/// Smooth 0 -> 1 -> 0 profile over [0, 1).
+double Bump(double u) { return 0.5 - 0.5 * std::cos(2 * kPi * u); }
+
+/// Activity level (0 still .. 1 full action) of frame `local` of a 150-frame action.
+double ActionLevel(int64_t local) {
+  if (local < kStillFrames || local >= kStillFrames + 2 * kCycleFrames) return 0.0;
+  const int64_t in_cycle = (local - kStillFrames) % kCycleFrames;
+  return Bump(static_cast<double>(in_cycle) / kCycleFrames);
+}
+
+/// Natural tremor of one finger, palm frame, ~0.5 mm peak; smooth in time t (s).
+cv::Vec3d Tremor(int finger_seed, double t) {
+  static const double kFreq[3] = {1.1, 3.7, 9.3};
+  static const double kAmp[3] = {0.00028, 0.00014, 0.00007};
+  cv::Vec3d out(0, 0, 0);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int k = 0; k < 3; ++k) {
+      const double phase = std::fmod(1.7 * finger_seed + 2.3 * axis + 0.9 * k * (axis + 1), 2 * kPi);
+      out[axis] += kAmp[k] * std::sin(2 * kPi * kFreq[k] * t + phase);
+    }
+  }
+  return out;
+}
+
+
+enum class Action { kIdle, kPress, kPinch };
+
+MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action action, double level,
+                       double t) {
+  const FingerRest& rest = Rest().at(finger);
+  cv::Vec3d tip = rest.tip + Tremor(seed, t);
+  double pitch = rest.pitch_deg + 2.0 * std::sin(2 * kPi * 0.4 * t + seed);
+  double roll = rest.roll_deg;
+  if (action == Action::kPress && finger == "index") {
+    tip += level * cv::Vec3d(-0.004, 0.0, -kButtonPressDepthM);
+    pitch += 18.0 * level;
+  } else if (action == Action::kPinch && finger == "index") {
+    tip += level * (kIndexPinched - rest.tip);
+    pitch += 12.0 * level;
+  } else if (action == Action::kPinch && finger == "thumb") {
+    const cv::Vec3d closed = kIndexPinched + kPinchClosedDistanceM * kPinchDirection;
+    tip += level * (closed - rest.tip);
+    roll -= 8.0 * level;
+  }
+  const double p = pitch * kDeg, r = roll * kDeg;
+  const cv::Vec3d normal_palm(std::sin(p) * std::cos(r), std::sin(r), std::cos(p) * std::cos(r));
+  const cv::Matx33d rot = CameraFromPalmRotation();
+  MarkerPose pose;
+  pose.finger = finger;
+  pose.edges = edges;
+  pose.center_m = rot * tip + kPalmOriginInCamera;
+  pose.normal = cv::normalize(rot * normal_palm);
+  const cv::Vec3d x_cam = rot * cv::Vec3d(1, 0, 0);
+  const cv::Vec3d up = cv::normalize(x_cam - x_cam.dot(pose.normal) * pose.normal);
+  const double spin = rest.spin_rad + 0.05 * std::sin(2 * kPi * 0.3 * t + seed);
+  pose.up = std::cos(spin) * up + std::sin(spin) * pose.normal.cross(up);
+  return pose;
+}
+
+SyntheticScene HandScene(Action action, int64_t local, int64_t global,
+                         const std::vector<FingerMarker>& markers) {
+  SyntheticScene scene;
+  const double t = global / kSyntheticFps;
+  const double level = action == Action::kIdle ? 0.0 : ActionLevel(local);
+  int seed = 0;
+  for (const FingerMarker& m : markers) {
+    ++seed;
+    if (Rest().count(m.finger) == 0) continue;
+    scene.markers.push_back(PlaceFinger(m.finger, m.edges, seed, action, level, t));
+  }
+  return scene;
+}
+
+BoardPose Interpolate(const BoardPose& a, const BoardPose& b, double u) {
+  cv::Mat rel_vec;
+  cv::Rodrigues(cv::Mat(b.rotation * a.rotation.t()), rel_vec);
+  cv::Mat rel;
+  cv::Rodrigues(rel_vec * u, rel);
+  return {cv::Matx33d(rel) * a.rotation, (1 - u) * a.translation + u * b.translation};
+}
+
+}  // namespace
+
+Eigen::Isometry3d SyntheticPalmFromCamera() {
+  const cv::Matx33d rot = CameraFromPalmRotation();
+  Eigen::Isometry3d camera_from_palm = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) camera_from_palm.linear()(r, c) = rot(r, c);
+    camera_from_palm.translation()(r) = kPalmOriginInCamera[r];
+  }
+  return camera_from_palm.inverse();
+}
+
+std::vector<std::string> SyntheticScenarioNames() {
+  return {"idle", "button-press", "pinch", "calibration", "demo"};
+}
+
+void CheckSyntheticScenario(const std::string& scenario) {
+  std::string list;
+  for (const std::string& name : SyntheticScenarioNames()) {
+    if (name == scenario) return;
+    list += (list.empty() ? "" : ", ") + name;
+  }
+  throw std::invalid_argument("unknown scenario '" + scenario + "'; scenarios: " + list);
+}
+
+int64_t SyntheticScenarioFrames(const std::string& scenario) {
+  CheckSyntheticScenario(scenario);
+  if (scenario == "idle") return kIdleFrames;
+  if (scenario == "calibration") return kBoardPoses * (kBoardHold + kBoardMove);
+  if (scenario == "demo") return kIdleFrames + 2 * kActionFrames;
+  return kActionFrames;
+}
+
+int64_t SyntheticBoardFrame(int pose) { return pose * (kBoardHold + kBoardMove) + kBoardHold / 2; }
+
+SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index, cv::Size image_size,
+                                const std::vector<FingerMarker>& markers) {
+  const int64_t length = SyntheticScenarioFrames(scenario);
+  const int64_t local = ((index % length) + length) % length;
+  if (scenario == "calibration") {
+    static std::mutex mutex;
+    static std::map<std::pair<int, int>, std::vector<BoardPose>> cache;
+    std::vector<BoardPose> poses;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      auto& cached = cache[{image_size.width, image_size.height}];
+      if (cached.empty()) cached = SyntheticBoardPoses(image_size);
+      poses = cached;
+    }
+    const int64_t k = local / (kBoardHold + kBoardMove), in_pose = local % (kBoardHold + kBoardMove);
+    SyntheticScene scene;
+    if (in_pose < kBoardHold || k + 1 >= kBoardPoses) {
+      scene.board = poses[k];
+    } else {
+      scene.board = Interpolate(poses[k], poses[k + 1],
+                                static_cast<double>(in_pose - kBoardHold + 1) / (kBoardMove + 1));
+    }
+    return scene;
+  }
+  if (scenario == "idle") return HandScene(Action::kIdle, local, index, markers);
+  if (scenario == "button-press") return HandScene(Action::kPress, local, index, markers);
+  if (scenario == "pinch") return HandScene(Action::kPinch, local, index, markers);
+  // demo: idle, button-press, pinch.
+  if (local < kIdleFrames) return HandScene(Action::kIdle, local, index, markers);
+  if (local < kIdleFrames + kActionFrames) {
+    return HandScene(Action::kPress, local - kIdleFrames, index, markers);
+  }
+  return HandScene(Action::kPinch, local - kIdleFrames - kActionFrames, index, markers);
+}
+
+}  // namespace teleop::vision

@@ -1,0 +1,147 @@
+#include "vision/video_source.h"
+
+#include <filesystem>
+#include <stdexcept>
+
+namespace teleop::vision {
+
+namespace {
+
+std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+bool IsIndex(const std::string& device) {
+  return !device.empty() && device.size() < 4 && device.find_first_not_of("0123456789") == std::string::npos;
+}
+
+int64_t SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+VideoPairSource::VideoPairSource(const std::string& left_path, const std::string& right_path, bool loop)
+    : left_path_(left_path), right_path_(right_path), loop_(loop) {
+  for (const std::string& path : {left_path_, right_path_}) {
+    if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("cannot open video " + path + ": no such file");
+  }
+  Open();
+  const int lw = static_cast<int>(left_.get(cv::CAP_PROP_FRAME_WIDTH));
+  const int lh = static_cast<int>(left_.get(cv::CAP_PROP_FRAME_HEIGHT));
+  const int rw = static_cast<int>(right_.get(cv::CAP_PROP_FRAME_WIDTH));
+  const int rh = static_cast<int>(right_.get(cv::CAP_PROP_FRAME_HEIGHT));
+  if (lw != rw || lh != rh) {
+    throw std::runtime_error("video sizes differ: " + left_path_ + " is " + SizeText(lw, lh) + " but " +
+                             right_path_ + " is " + SizeText(rw, rh));
+  }
+  const double fps = left_.get(cv::CAP_PROP_FPS);
+  if (fps > 0 && fps < 1000) fps_ = fps;
+}
+
+void VideoPairSource::Open() {
+  left_.open(left_path_, cv::CAP_ANY);
+  if (!left_.isOpened()) throw std::runtime_error("cannot open video " + left_path_ + " (unreadable or unknown format)");
+  right_.open(right_path_, cv::CAP_ANY);
+  if (!right_.isOpened()) throw std::runtime_error("cannot open video " + right_path_ + " (unreadable or unknown format)");
+}
+
+FrameStatus VideoPairSource::Next(StereoFrame& frame) {
+  bool ok = left_.grab() && right_.grab();
+  if (!ok && loop_ && index_ > 0) {
+    Open();
+    ok = left_.grab() && right_.grab();
+  }
+  if (!ok || !left_.retrieve(frame.left) || !right_.retrieve(frame.right) || frame.left.empty() ||
+      frame.right.empty()) {
+    return FrameStatus::kEnd;
+  }
+  frame.index = index_;
+  frame.stamp_ns = static_cast<int64_t>(index_ * 1e9 / fps_);
+  frame.truth.reset();
+  ++index_;
+  return FrameStatus::kFrame;
+}
+
+CameraSource::CameraSource(const std::vector<std::string>& devices, bool side_by_side,
+                           const CaptureOptions& options)
+    : devices_(devices), side_by_side_(side_by_side), options_(options) {
+  if (devices_.size() != (side_by_side_ ? 1u : 2u)) {
+    throw std::invalid_argument(side_by_side_ ? "sbs: needs one device" : "cameras: needs two devices");
+  }
+  const std::string error = OpenAll();
+  if (!error.empty()) throw std::runtime_error(error);
+}
+
+std::string CameraSource::OpenAll() {
+  captures_.clear();
+  for (const std::string& device : devices_) {
+    if (!IsIndex(device) && !std::filesystem::exists(device)) {
+      return "cannot open camera " + device + ": no such device";
+    }
+    auto capture = std::make_unique<cv::VideoCapture>();
+    const bool opened = IsIndex(device) ? capture->open(std::stoi(device), cv::CAP_V4L2)
+                                        : capture->open(device, cv::CAP_V4L2);
+    if (!opened || !capture->isOpened()) return "cannot open camera " + device;
+    if (options_.width > 0) capture->set(cv::CAP_PROP_FRAME_WIDTH, options_.width);
+    if (options_.height > 0) capture->set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
+    if (options_.fps > 0) capture->set(cv::CAP_PROP_FPS, options_.fps);
+    fps_ = capture->get(cv::CAP_PROP_FPS);
+    captures_.push_back(std::move(capture));
+  }
+  return {};
+}
+
+FrameStatus CameraSource::Fail(const std::string& message) {
+  failed_ = true;
+  last_error_ = message;
+  last_attempt_ = std::chrono::steady_clock::now();
+  captures_.clear();
+  return FrameStatus::kFailed;
+}
+
+FrameStatus CameraSource::Next(StereoFrame& frame) {
+  if (failed_) {
+    if (std::chrono::steady_clock::now() - last_attempt_ < std::chrono::seconds(1)) return FrameStatus::kFailed;
+    const std::string error = OpenAll();
+    if (!error.empty()) return Fail(error + " (reopen failed)");
+    failed_ = false;
+  }
+  const int64_t before_ns = SteadyNowNs();
+  for (size_t i = 0; i < captures_.size(); ++i) {
+    if (!captures_[i]->grab()) return Fail("camera " + devices_[i] + " stopped delivering frames");
+  }
+  const int64_t after_ns = SteadyNowNs();
+  std::vector<cv::Mat> images(captures_.size());
+  for (size_t i = 0; i < captures_.size(); ++i) {
+    if (!captures_[i]->retrieve(images[i]) || images[i].empty()) {
+      return Fail("camera " + devices_[i] + " returned an empty frame");
+    }
+  }
+  if (side_by_side_) {
+    const int half = images[0].cols / 2;
+    frame.left = images[0](cv::Rect(0, 0, half, images[0].rows)).clone();
+    frame.right = images[0](cv::Rect(half, 0, half, images[0].rows)).clone();
+  } else {
+    if (images[0].size() != images[1].size()) {
+      return Fail("cameras deliver different sizes: " + SizeText(images[0].cols, images[0].rows) + " and " +
+                  SizeText(images[1].cols, images[1].rows));
+    }
+    frame.left = images[0];
+    frame.right = images[1];
+  }
+  frame.index = index_++;
+  frame.stamp_ns = before_ns + (after_ns - before_ns) / 2;
+  frame.truth.reset();
+  last_error_.clear();
+  return FrameStatus::kFrame;
+}
+
+std::string CameraSource::Describe() const {
+  std::string text = side_by_side_ ? "sbs:" + devices_[0] : "cameras:" + devices_[0] + "," + devices_[1];
+  if (options_.width > 0) text += "@" + SizeText(options_.width, options_.height);
+  if (options_.fps > 0) text += "@" + std::to_string(static_cast<int>(options_.fps));
+  return text;
+}
+
+}  // namespace teleop::vision

@@ -1,0 +1,77 @@
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/videoio.hpp>
+
+#include "vision/stereo_frame.h"
+
+namespace teleop::vision {
+
+/// The `video:LEFT,RIGHT` source: two video files read with cv::VideoCapture, frame by
+/// frame together; it ends when either ends. Stamps: frame i at i / (the file's fps,
+/// 30 if unknown). Images as decoded (8-bit BGR).
+class VideoPairSource : public FrameSource {
+ public:
+  /// Throws std::runtime_error if a file is missing or cannot be decoded, or if the
+  /// two videos' frame sizes differ.
+  VideoPairSource(const std::string& left_path, const std::string& right_path, bool loop);
+
+  FrameStatus Next(StereoFrame& frame) override;
+  std::string Describe() const override { return "video:" + left_path_ + "," + right_path_; }
+  double fps() const override { return fps_; }
+
+ private:
+  void Open();
+
+  std::string left_path_, right_path_;
+  bool loop_;
+  cv::VideoCapture left_, right_;
+  double fps_ = 30.0;
+  int64_t index_ = 0;
+};
+
+/// Capture options of live devices (spec suffix `@WxH` and `@FPS`); 0 keeps the
+/// device's default.
+struct CaptureOptions {
+  int width = 0, height = 0;
+  double fps = 0.0;
+};
+
+/// The `cameras:L,R` (two devices) and `sbs:DEV` (one side-by-side device, split into
+/// its left and right halves) sources. A device is an index (`0`) or a path
+/// (`/dev/video0`), opened through V4L2. Both devices are grabbed first and then
+/// retrieved; stamp_ns = steady clock at the grabs (their midpoint). A device that
+/// stops delivering: Next returns kFailed with last_error() set, and later calls try
+/// to reopen it at most once a second (kFailed until it is back).
+class CameraSource : public FrameSource {
+ public:
+  /// `devices`: two for cameras:, one for sbs: (`side_by_side`). Throws
+  /// std::runtime_error("cannot open camera /dev/video0 ...") if a device is missing.
+  CameraSource(const std::vector<std::string>& devices, bool side_by_side, const CaptureOptions& options);
+
+  FrameStatus Next(StereoFrame& frame) override;
+  std::string Describe() const override;
+  std::string last_error() const override { return last_error_; }
+  double fps() const override { return fps_; }
+
+ private:
+  /// Opens every device; returns an error message, empty on success.
+  std::string OpenAll();
+  FrameStatus Fail(const std::string& message);
+
+  std::vector<std::string> devices_;
+  bool side_by_side_;
+  CaptureOptions options_;
+  std::vector<std::unique_ptr<cv::VideoCapture>> captures_;
+  bool failed_ = false;
+  std::chrono::steady_clock::time_point last_attempt_{};
+  std::string last_error_;
+  double fps_ = 0.0;
+  int64_t index_ = 0;
+};
+
+}  // namespace teleop::vision
