@@ -169,7 +169,8 @@ export class CameraPanes {
       this.debug.overlays[camera] = pane.markers.map((m) => m.finger || null);
     }
     this.debug.matched = matched.filter((m) => m.detected !== false).map((m) => m.finger);
-    this.UpdateTable(matched);
+    const edges = Object.fromEntries(MarkersOf(msg, 'left').map((m) => [m.finger, m.edges]));
+    this.UpdateTable(matched.map((m) => ({ edges: edges[m.finger], ...m })));
     this.RequestDraw();
   }
 

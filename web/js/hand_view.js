@@ -76,6 +76,7 @@ export class HandView {
     this.controls.update();
 
     this.BuildSceneObjects();
+    this.debug.CanvasCoverage = () => this.Coverage();
     new ResizeObserver(() => this.Resize()).observe(this.container);
     // Render on demand, at most ~30 Hz: software GL in CI and on shared machines is slow.
     this.dirty = true;
@@ -93,6 +94,25 @@ export class HandView {
       this.debug.renders = (this.debug.renders || 0) + 1;
     };
     requestAnimationFrame(loop);
+  }
+
+  /** Renders now and measures the drawn pixels: {drawn (fraction), greyVariance}. */
+  Coverage() {
+    this.renderer.render(this.scene, this.camera);
+    const gl = this.renderer.getContext();
+    const width = gl.drawingBufferWidth;
+    const height = gl.drawingBufferHeight;
+    const pixels = new Uint8Array(width * height * 4);
+    gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
+    let drawn = 0, sum = 0, sum2 = 0;
+    for (let i = 0; i < pixels.length; i += 4) {
+      const grey = 0.299 * pixels[i] + 0.587 * pixels[i + 1] + 0.114 * pixels[i + 2];
+      if (pixels[i + 3] > 0) drawn += 1;
+      sum += grey;
+      sum2 += grey * grey;
+    }
+    const n = width * height;
+    return { width, height, drawn: drawn / n, greyVariance: sum2 / n - (sum / n) ** 2 };
   }
 
   Resize() {
@@ -232,21 +252,26 @@ export class HandView {
     this.dirty = true;
   }
 
-  /** Applies a /hand/joint_states message by joint name; records what was applied. */
+  /**
+   * Applies a /hand/joint_states message by joint name (mimic joints follow their
+   * source, as in the URDF); records the resulting value of every named joint.
+   */
   ApplyJointState(msg, raw) {
-    if (!this.robot || !msg || !Array.isArray(msg.name)) return;
-    const applied = {};
+    if (!this.robot || !msg || !Array.isArray(msg.name) || !Array.isArray(msg.position)) return;
     msg.name.forEach((name, i) => {
       const joint = this.robot.joints[name];
       const value = msg.position[i];
-      if (!joint || typeof value !== 'number') return;
-      joint.setJointValue(value);
-      applied[name] = joint.jointValue[0];
+      if (joint && !joint.isURDFMimicJoint && typeof value === 'number') joint.setJointValue(value);
     });
+    const applied = {};
+    for (const name of msg.name) {
+      const joint = this.robot.joints[name];
+      if (joint && joint.jointValue.length) applied[name] = joint.jointValue[0];
+    }
     this.debug.applied = applied;
-    this.dirty = true;
     this.debug.lastJointState = raw;
     this.debug.jointStateCount = (this.debug.jointStateCount || 0) + 1;
+    this.dirty = true;
   }
 
   /** Colours and labels fingers from /status fingers ({name: {state, ...}}); shows targets. */

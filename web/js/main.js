@@ -25,6 +25,7 @@ const app = {
   Call: (service, args) => connection.Call(service, args),
 };
 debug.role = app.role;
+debug.Call = app.Call;
 
 const hand = new HandView($('hand-view'), debug);
 const cameras = new CameraPanes($('cam-left'), $('cam-right'), $('match-table'), debug);
