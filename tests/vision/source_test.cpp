@@ -1,0 +1,231 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <unistd.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "vision/image_folder_source.h"
+#include "vision/stereo_frame.h"
+#include "vision/synthetic_source.h"
+#include "vision/video_source.h"
+
+namespace teleop::vision {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A fresh temporary folder per test, removed afterwards.
+class SourceFolder : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("teleop_source_" + std::string(info->name()) + "_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "left");
+    fs::create_directories(dir_ / "right");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// Writes `count` small synthetic pairs named 000000.png ... and returns them.
+  std::vector<StereoFrame> WritePairs(int count, cv::Size size = {320, 240}) {
+    SyntheticSource source("idle", false, size);
+    std::vector<StereoFrame> frames(count);
+    for (int i = 0; i < count; ++i) {
+      source.Render(i, frames[i]);
+      char name[32];
+      std::snprintf(name, sizeof(name), "%06d.png", i);
+      cv::imwrite((dir_ / "left" / name).string(), frames[i].left);
+      cv::imwrite((dir_ / "right" / name).string(), frames[i].right);
+    }
+    return frames;
+  }
+
+  std::string ErrorOf(const std::string& spec) {
+    try {
+      OpenSource(spec, false);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(SourceFolder, ImagesRoundTrip) {
+  const std::vector<StereoFrame> written = WritePairs(3);
+  {
+    std::ofstream truth(dir_ / "truth.jsonl");
+    truth << R"({"frame":1,"fingertips":{"index":[0.01,0.02,0.5],"thumb":[-0.01,0.03,0.51]}})" << "\n";
+    std::ofstream stamps(dir_ / "frames.jsonl");
+    for (int i = 0; i < 3; ++i) stamps << "{\"frame\":" << i << ",\"stamp_ns\":" << (1000 + 50000000LL * i) << "}\n";
+  }
+  auto source = OpenSource("images:" + dir_.string(), false);
+  EXPECT_EQ(source->Describe(), "images:" + dir_.string());
+  EXPECT_NEAR(source->fps(), 20.0, 1e-9);
+  StereoFrame frame;
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_EQ(source->Next(frame), FrameStatus::kFrame) << source->last_error();
+    EXPECT_EQ(frame.index, i);
+    EXPECT_EQ(frame.stamp_ns, 1000 + 50000000LL * i);
+    EXPECT_EQ(cv::norm(frame.left, written[i].left, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(frame.right, written[i].right, cv::NORM_INF), 0.0);
+    EXPECT_EQ(frame.truth.has_value(), i == 1);
+  }
+  EXPECT_EQ(source->Next(frame), FrameStatus::kEnd);
+}
+
+TEST_F(SourceFolder, ImagesLoopKeepsCounting) {
+  WritePairs(2);
+  ImageFolderSource source(dir_.string(), true);
+  StereoFrame frame;
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(source.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.index, 4);
+  EXPECT_GT(frame.stamp_ns, 0);
+  EXPECT_FALSE(frame.truth.has_value());
+}
+
+TEST_F(SourceFolder, RefusesMissingAndEmptyFolders) {
+  EXPECT_NE(ErrorOf("images:" + (dir_ / "nope").string()).find("does not exist"), std::string::npos);
+  EXPECT_NE(ErrorOf("images:" + dir_.string()).find("has no images"), std::string::npos);
+  fs::remove_all(dir_ / "right");
+  WritePairs(1);  // right/ is gone: only left/ gets an image
+  EXPECT_NE(ErrorOf("images:" + dir_.string()).find("right"), std::string::npos);
+}
+
+TEST_F(SourceFolder, RefusesCountsOrNamesThatDiffer) {
+  WritePairs(3);
+  fs::remove(dir_ / "right" / "000002.png");
+  const std::string counts = ErrorOf("images:" + dir_.string());
+  EXPECT_NE(counts.find("left/ has 3 images but right/ has 2"), std::string::npos) << counts;
+  fs::copy_file(dir_ / "left" / "000002.png", dir_ / "right" / "000009.png");
+  const std::string names = ErrorOf("images:" + dir_.string());
+  EXPECT_NE(names.find("names differ"), std::string::npos) << names;
+  EXPECT_NE(names.find("000009.png"), std::string::npos) << names;
+}
+
+TEST_F(SourceFolder, RefusesCorruptImagesNamingTheFile) {
+  WritePairs(3);
+  {
+    std::ofstream garbage(dir_ / "right" / "000000.png", std::ios::binary | std::ios::trunc);
+    garbage << "this is not a png at all";
+  }
+  const std::string first = ErrorOf("images:" + dir_.string());
+  EXPECT_NE(first.find("right/000000.png"), std::string::npos) << first;
+  EXPECT_NE(first.find("corrupt"), std::string::npos) << first;
+  WritePairs(3);
+  {
+    std::ofstream garbage(dir_ / "left" / "000001.png", std::ios::binary | std::ios::trunc);
+    garbage << "\x89PNG\r\n\x1a\n garbage";
+  }
+  ImageFolderSource source(dir_.string(), false);
+  StereoFrame frame;
+  EXPECT_EQ(source.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(source.Next(frame), FrameStatus::kFailed);
+  EXPECT_NE(source.last_error().find("left/000001.png"), std::string::npos) << source.last_error();
+  EXPECT_EQ(source.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.index, 2);
+}
+
+TEST_F(SourceFolder, RefusesLeftRightSizesThatDiffer) {
+  WritePairs(2);
+  cv::imwrite((dir_ / "right" / "000000.png").string(), cv::Mat(100, 120, CV_8UC1, cv::Scalar(9)));
+  const std::string error = ErrorOf("images:" + dir_.string());
+  EXPECT_NE(error.find("sizes differ"), std::string::npos) << error;
+  EXPECT_NE(error.find("120x100"), std::string::npos) << error;
+}
+
+TEST_F(SourceFolder, RefusesMalformedTruth) {
+  WritePairs(1);
+  std::ofstream(dir_ / "truth.jsonl") << "{\"frame\":0,\"fingertips\":{\"index\":[1,2]}}\n";
+  const std::string error = ErrorOf("images:" + dir_.string());
+  EXPECT_NE(error.find("truth.jsonl line 1"), std::string::npos) << error;
+}
+
+TEST_F(SourceFolder, VideoRoundTripMjpg) {
+  const cv::Size size(320, 240);
+  SyntheticSource synthetic("idle", false, size);
+  std::vector<StereoFrame> frames(5);
+  const std::string left = (dir_ / "left.avi").string(), right = (dir_ / "right.avi").string();
+  {
+    cv::VideoWriter lw(left, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, size, false);
+    cv::VideoWriter rw(right, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30, size, false);
+    ASSERT_TRUE(lw.isOpened() && rw.isOpened());
+    for (int i = 0; i < 5; ++i) {
+      synthetic.Render(i, frames[i]);
+      lw.write(frames[i].left);
+      rw.write(frames[i].right);
+    }
+  }
+  auto source = OpenSource("video:" + left + "," + right, false);
+  EXPECT_NEAR(source->fps(), 30.0, 0.01);
+  StereoFrame frame;
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_EQ(source->Next(frame), FrameStatus::kFrame);
+    ASSERT_EQ(frame.left.size(), size);
+    cv::Mat grey;
+    cv::extractChannel(frame.left, grey, 0);
+    EXPECT_LT(cv::norm(grey, frames[i].left, cv::NORM_L1) / size.area(), 4.0);
+    EXPECT_EQ(frame.stamp_ns, static_cast<int64_t>(i * 1e9 / 30));
+  }
+  EXPECT_EQ(source->Next(frame), FrameStatus::kEnd);
+  auto looping = OpenSource("video:" + left + "," + right, true);
+  for (int i = 0; i < 7; ++i) ASSERT_EQ(looping->Next(frame), FrameStatus::kFrame) << i;
+}
+
+TEST_F(SourceFolder, VideoMissingOrCorruptFile) {
+  const std::string missing = ErrorOf("video:" + (dir_ / "a.avi").string() + "," + (dir_ / "b.avi").string());
+  EXPECT_NE(missing.find("cannot open video"), std::string::npos) << missing;
+  std::ofstream(dir_ / "bad.avi") << "not a video";
+  const std::string bad = (dir_ / "bad.avi").string();
+  EXPECT_NE(ErrorOf("video:" + bad + "," + bad).find("cannot open video"), std::string::npos);
+}
+
+TEST(SourceCameras, MissingDeviceIsAClearError) {
+  try {
+    OpenSource("cameras:/dev/video99,/dev/video98", false);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open camera /dev/video99"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(OpenSource("sbs:/dev/video97@1280x480@30", false), std::runtime_error);
+}
+
+TEST(SourceSpec, BadSpecsListTheValidForms) {
+  for (const std::string spec : {"", "foo", "images", "images:", "video:a.avi", "video:a,b,c", "cameras:0",
+                                 "cameras:0,1@12x", "cameras:0,1@640x480@fast", "sbs:", "sbs:0,1",
+                                 "synthetic:", "synthetic:idle@big", "cameras:,1"}) {
+    try {
+      OpenSource(spec, false);
+      ADD_FAILURE() << "accepted '" << spec << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("valid sources: synthetic"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(SourceSpec, SyntheticSpecs) {
+  try {
+    OpenSource("synthetic:juggle", false);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("scenarios: idle, button-press, pinch, calibration, demo"),
+              std::string::npos) << e.what();
+  }
+  auto demo = OpenSource("synthetic", true);
+  EXPECT_EQ(demo->Describe(), "synthetic:demo");
+  ASSERT_TRUE(demo->known_calibration().has_value());
+  auto small = OpenSource("synthetic:pinch@640x480", false);
+  StereoFrame frame;
+  ASSERT_EQ(small->Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.left.size(), cv::Size(640, 480));
+  EXPECT_EQ(small->known_calibration()->image_size, cv::Size(640, 480));
+}
+
+}  // namespace
+}  // namespace teleop::vision
