@@ -1,0 +1,193 @@
+#include "vision/marker_coarse.h"
+
+#include <algorithm>
+#include <cstring>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace teleop::vision {
+namespace {
+
+// Rounded mean of two rows of bytes, then of byte pairs: out[i] ~ mean of in[2i], in[2i+1]
+// over rows a and b (pavgb rounding, at most +1 grey level of bias per level).
+void HalveRows(const uint8_t* a, const uint8_t* b, int out_width, uint8_t* out) {
+  int x = 0;
+#if defined(__SSE2__)
+  const __m128i low = _mm_set1_epi16(0x00FF);
+  for (; x + 16 <= out_width; x += 16) {
+    const __m128i v0 = _mm_avg_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 2 * x)),
+                                    _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 2 * x)));
+    const __m128i v1 = _mm_avg_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 2 * x + 16)),
+                                    _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 2 * x + 16)));
+    const __m128i even = _mm_packus_epi16(_mm_and_si128(v0, low), _mm_and_si128(v1, low));
+    const __m128i odd = _mm_packus_epi16(_mm_srli_epi16(v0, 8), _mm_srli_epi16(v1, 8));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + x), _mm_avg_epu8(even, odd));
+  }
+#endif
+  for (; x < out_width; ++x) {
+    const int top = (a[2 * x] + b[2 * x] + 1) >> 1, bottom = (a[2 * x + 1] + b[2 * x + 1] + 1) >> 1;
+    out[x] = static_cast<uint8_t>((top + bottom + 1) >> 1);
+  }
+}
+
+}  // namespace
+
+void DecimateMean(const cv::Mat& src, int factor, cv::Mat& dst) {
+  CV_Assert(src.type() == CV_8UC1 && (factor == 2 || factor == 4));
+  const int width = src.cols / factor, height = src.rows / factor;
+  dst.create(height, width, CV_8UC1);
+  if (factor == 2) {
+    for (int y = 0; y < height; ++y) HalveRows(src.ptr<uint8_t>(2 * y), src.ptr<uint8_t>(2 * y + 1), width, dst.ptr<uint8_t>(y));
+    return;
+  }
+  // Two 2x halvings; +16 bytes of slack so the second one may read a full vector.
+  std::vector<uint8_t> top(2 * static_cast<size_t>(width) + 32), bottom(top.size());
+  for (int y = 0; y < height; ++y) {
+    HalveRows(src.ptr<uint8_t>(4 * y), src.ptr<uint8_t>(4 * y + 1), 2 * width, top.data());
+    HalveRows(src.ptr<uint8_t>(4 * y + 2), src.ptr<uint8_t>(4 * y + 3), 2 * width, bottom.data());
+    HalveRows(top.data(), bottom.data(), width, dst.ptr<uint8_t>(y));
+  }
+}
+
+void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile_min) {
+  CV_Assert(src.type() == CV_8UC1 && tile > 0);
+  const int tw = (src.cols + tile - 1) / tile, th = (src.rows + tile - 1) / tile;
+  tile_max.create(th, tw, CV_8UC1);
+  tile_min.create(th, tw, CV_8UC1);
+  std::vector<uint8_t> col_max(src.cols), col_min(src.cols);
+  for (int ty = 0; ty < th; ++ty) {
+    const int y0 = ty * tile, y1 = std::min(src.rows, y0 + tile);
+    std::memcpy(col_max.data(), src.ptr<uint8_t>(y0), src.cols);
+    std::memcpy(col_min.data(), src.ptr<uint8_t>(y0), src.cols);
+    uint8_t* __restrict hi = col_max.data();
+    uint8_t* __restrict lo = col_min.data();
+    const int width = src.cols;
+    for (int y = y0 + 1; y < y1; ++y) {
+      const uint8_t* __restrict row = src.ptr<uint8_t>(y);
+      for (int x = 0; x < width; ++x) {
+        hi[x] = std::max(hi[x], row[x]);
+        lo[x] = std::min(lo[x], row[x]);
+      }
+    }
+    uint8_t* out_max = tile_max.ptr<uint8_t>(ty);
+    uint8_t* out_min = tile_min.ptr<uint8_t>(ty);
+    for (int tx = 0; tx < tw; ++tx) {
+      const int x0 = tx * tile, x1 = std::min(src.cols, x0 + tile);
+      uint8_t hi = col_max[x0], lo = col_min[x0];
+      for (int x = x0 + 1; x < x1; ++x) {
+        hi = std::max(hi, col_max[x]);
+        lo = std::min(lo, col_min[x]);
+      }
+      out_max[tx] = hi;
+      out_min[tx] = lo;
+    }
+  }
+}
+
+namespace {
+
+int Root(std::vector<MaskBlobWorkspace::Run>& runs, int i) {
+  while (runs[i].parent != i) {
+    runs[i].parent = runs[runs[i].parent].parent;
+    i = runs[i].parent;
+  }
+  return i;
+}
+
+void Unite(std::vector<MaskBlobWorkspace::Run>& runs, int a, int b) {
+  a = Root(runs, a);
+  b = Root(runs, b);
+  if (a < b) {
+    runs[b].parent = a;
+  } else if (b < a) {
+    runs[a].parent = b;
+  }
+}
+
+}  // namespace
+
+void FindMaskBlobs(const cv::Mat& mask, const cv::Mat& values, int max_side, MaskBlobWorkspace& work,
+                   std::vector<MaskBlob>& blobs) {
+  CV_Assert(mask.type() == CV_8UC1 && values.type() == CV_8UC1 && mask.size() == values.size());
+  const int w = mask.cols, h = mask.rows;
+  auto& runs = work.runs;
+  runs.clear();
+  work.row_first.assign(h + 1, 0);
+  for (int y = 0; y < h; ++y) {
+    work.row_first[y] = static_cast<int>(runs.size());
+    const uint8_t* row = mask.ptr<uint8_t>(y);
+    int x = 0;
+    while (x < w) {
+      if (x + 8 <= w) {
+        uint64_t word;
+        std::memcpy(&word, row + x, 8);
+        if (word == 0) {
+          x += 8;
+          continue;
+        }
+      }
+      if (row[x] == 0) {
+        ++x;
+        continue;
+      }
+      const int start = x;
+      while (x < w && row[x] != 0) ++x;
+      const int index = static_cast<int>(runs.size());
+      runs.push_back({y, start, x, index});
+    }
+    if (y == 0) continue;
+    // 8-connectivity: runs of the previous row that overlap [start - 1, end].
+    int p = work.row_first[y - 1];
+    const int p_end = work.row_first[y];
+    for (int i = work.row_first[y]; i < static_cast<int>(runs.size()); ++i) {
+      while (p < p_end && runs[p].x1 < runs[i].x0) ++p;  // ends before start - 1
+      for (int q = p; q < p_end && runs[q].x0 <= runs[i].x1; ++q) Unite(runs, i, q);
+    }
+  }
+  work.row_first[h] = static_cast<int>(runs.size());
+
+  auto& all = work.all;
+  all.assign(runs.size(), MaskBlob{});
+  work.keep.assign(runs.size(), 0);
+  for (int i = 0; i < static_cast<int>(runs.size()); ++i) {
+    const int root = Root(runs, i);
+    MaskBlob& b = all[root];
+    const auto& r = runs[i];
+    if (b.area == 0) {
+      b.x0 = r.x0;
+      b.x1 = r.x1 - 1;
+      b.y0 = b.y1 = r.y;
+      work.keep[root] = 1;
+    }
+    b.area += r.x1 - r.x0;
+    b.x0 = std::min(b.x0, r.x0);
+    b.x1 = std::max(b.x1, r.x1 - 1);
+    b.y1 = std::max(b.y1, r.y);
+    if (r.y == 0 || r.y == h - 1 || r.x0 == 0 || r.x1 == w) work.keep[root] = 2;  // touches the border
+  }
+  for (int i = 0; i < static_cast<int>(runs.size()); ++i) {
+    if (work.keep[i] != 1) continue;
+    const MaskBlob& b = all[i];
+    if (b.x1 - b.x0 + 1 > max_side || b.y1 - b.y0 + 1 > max_side) work.keep[i] = 2;
+  }
+  for (int i = 0; i < static_cast<int>(runs.size()); ++i) {
+    const int root = Root(runs, i);
+    if (work.keep[root] != 1) continue;
+    MaskBlob& b = all[root];
+    const uint8_t* row = values.ptr<uint8_t>(runs[i].y);
+    for (int x = runs[i].x0; x < runs[i].x1; ++x) {
+      if (row[x] < b.darkest) {
+        b.darkest = row[x];
+        b.darkest_x = x;
+        b.darkest_y = runs[i].y;
+      }
+    }
+  }
+  for (int i = 0; i < static_cast<int>(runs.size()); ++i) {
+    if (work.keep[i] == 1) blobs.push_back(all[i]);
+  }
+}
+
+}  // namespace teleop::vision

@@ -1,0 +1,42 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace teleop::vision {
+
+/// `dst` = mean of each factor x factor block of `src` (8-bit grey; factor 2 or 4),
+/// rounded; the last rows/columns that do not fill a block are dropped.
+void DecimateMean(const cv::Mat& src, int factor, cv::Mat& dst);
+
+/// Max and min of each `tile` x `tile` tile of `src` (8-bit grey; partial tiles count).
+void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile_min);
+
+/// An 8-connected region of a mask.
+struct MaskBlob {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< inclusive bounding box, px of the mask
+  int area = 0;                        ///< pixel count
+  int darkest = 255, darkest_x = 0, darkest_y = 0;  ///< lowest value (from `values`) and where
+};
+
+/// Work buffers of FindMaskBlobs.
+struct MaskBlobWorkspace {
+  struct Run {
+    int y, x0, x1;  // [x0, x1)
+    int parent;
+  };
+  std::vector<Run> runs;
+  std::vector<int> row_first;
+  std::vector<MaskBlob> all;
+  std::vector<uint8_t> keep;
+};
+
+/// The 8-connected regions of `mask` != 0 (8-bit) that do not touch the border and
+/// fit in a max_side x max_side box, with the darkest pixel of `values` (same size) in
+/// each. Run-length labelling: cost grows with the number of runs, not of pixels.
+void FindMaskBlobs(const cv::Mat& mask, const cv::Mat& values, int max_side, MaskBlobWorkspace& work,
+                   std::vector<MaskBlob>& blobs);
+
+}  // namespace teleop::vision

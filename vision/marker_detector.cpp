@@ -1,0 +1,152 @@
+#include "vision/marker_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "vision/marker_coarse.h"
+
+namespace teleop::vision {
+namespace {
+
+constexpr int kTile = 4;  // coarse pixels per side of a local-level tile
+
+}  // namespace
+
+MarkerDetector::MarkerDetector(MarkerDetectorOptions options)
+    : options_(Checked(options)), refiner_(options_) {}
+
+MarkerDetectorOptions MarkerDetector::Checked(const MarkerDetectorOptions& options) {
+  const auto& o = options;
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("MarkerDetectorOptions: " + what);
+  };
+  if (!(o.min_marker_px >= 6.0) || !(o.max_marker_px > o.min_marker_px)) {
+    fail("need 6 <= min_marker_px < max_marker_px");
+  }
+  if (o.min_edges < 3 || o.max_edges > 8 || o.min_edges > o.max_edges) fail("need 3 <= min_edges <= max_edges <= 8");
+  if (!(o.min_contrast > 0.0 && o.min_contrast < 255.0)) fail("min_contrast must be in (0, 255)");
+  if (!(o.min_relative_contrast >= 0.0 && o.min_relative_contrast < 1.0)) {
+    fail("min_relative_contrast must be in [0, 1)");
+  }
+  if (!(o.white_ring_ratio >= 1.0) || !(o.white_ring_min_px >= 1.0)) {
+    fail("need white_ring_ratio >= 1 and white_ring_min_px >= 1");
+  }
+  if (!(o.white_fraction > 0.0 && o.white_fraction < 1.0)) fail("white_fraction must be in (0, 1)");
+  if (!(o.min_ring_rays_fraction > 0.0 && o.min_ring_rays_fraction <= 1.0)) {
+    fail("min_ring_rays_fraction must be in (0, 1]");
+  }
+  if (o.ray_count < 32 || o.ray_count > 256 || (o.ray_count & (o.ray_count - 1)) != 0) {
+    fail("ray_count must be a power of two in [32, 256]");
+  }
+  if (o.centroid_dilate_px < 0 || o.centroid_dilate_px > 3) fail("centroid_dilate_px must be in [0, 3]");
+  if (o.coarse_factor != 2 && o.coarse_factor != 4) fail("coarse_factor must be 2 or 4");
+  if (!(o.min_harmonic >= 0.0) || !(o.max_shape_residual > 0.0)) fail("need min_harmonic >= 0, max_shape_residual > 0");
+  return options;
+}
+
+MarkerList MarkerDetector::Detect(const cv::Mat& image) {
+  if (image.empty() || image.depth() != CV_8U ||
+      (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
+    throw std::invalid_argument("MarkerDetector::Detect: need a non-empty 8-bit grey, BGR or BGRA image");
+  }
+  const cv::Mat* grey = &image;
+  if (image.channels() != 1) {
+    cv::cvtColor(image, grey_, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    grey = &grey_;
+  }
+  MarkerList markers;
+  if (grey->cols < 4 * options_.coarse_factor || grey->rows < 4 * options_.coarse_factor) return markers;
+  CoarsePass(*grey);
+  blobs_.clear();
+  const int max_side = static_cast<int>(std::ceil(options_.max_marker_px / options_.coarse_factor)) + 2;
+  FindMaskBlobs(dark_, coarse_, max_side, blob_work_, blobs_);
+  for (const MaskBlob& blob : blobs_) {
+    MarkerDetection marker;
+    if (!Refine(*grey, blob, marker)) continue;
+    const bool duplicate = std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& m) {
+      return cv::norm(m.centroid_px - marker.centroid_px) < 0.5 * std::sqrt(m.area_px);
+    });
+    if (!duplicate) markers.push_back(std::move(marker));
+  }
+  return markers;
+}
+
+void MarkerDetector::CoarsePass(const cv::Mat& grey) {
+  const int f = options_.coarse_factor;
+  DecimateMean(grey, f, coarse_);
+  TileExtremes(coarse_, kTile, tile_max_, tile_min_);
+  // Local white/black: extremes over a window reaching from a big polygon's centre to
+  // its patch.
+  const double reach = 0.5 * options_.max_marker_px * options_.white_ring_ratio + 2.0 * f;
+  const int radius = static_cast<int>(std::ceil(reach / (kTile * f)));
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {2 * radius + 1, 2 * radius + 1});
+  cv::dilate(tile_max_, tile_max_, kernel);
+  cv::erode(tile_min_, tile_min_, kernel);
+
+  // Dark where below the local mid level, and only where the local contrast is enough
+  // (coarse averaging halves a small marker's contrast).
+  const int min_contrast = static_cast<int>(0.5 * options_.min_contrast);
+  dark_.create(coarse_.size(), CV_8UC1);
+  threshold_row_.resize(coarse_.cols);
+  for (int y = 0; y < coarse_.rows; ++y) {
+    if (y % kTile == 0) {
+      const uint8_t* hi = tile_max_.ptr<uint8_t>(y / kTile);
+      const uint8_t* lo = tile_min_.ptr<uint8_t>(y / kTile);
+      for (int x = 0; x < coarse_.cols; ++x) {
+        const int t = x / kTile;
+        threshold_row_[x] = static_cast<uint8_t>(hi[t] - lo[t] >= min_contrast ? (hi[t] + lo[t] + 1) / 2 : 0);
+      }
+    }
+    const uint8_t* __restrict in = coarse_.ptr<uint8_t>(y);
+    const uint8_t* __restrict threshold = threshold_row_.data();
+    uint8_t* __restrict out = dark_.ptr<uint8_t>(y);
+    const int width = coarse_.cols;
+    for (int x = 0; x < width; ++x) out[x] = in[x] < threshold[x] ? 1 : 0;
+  }
+}
+
+bool MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker) {
+  const int f = options_.coarse_factor;
+  // Seed: the pixel of the darkest coarse pixel with the darkest 3x3 neighbourhood (the
+  // blob does not touch the coarse border, so the neighbourhood is inside the image).
+  int seed_x = blob.darkest_x * f, seed_y = blob.darkest_y * f, seed_sum = 9 * 256;
+  for (int y = blob.darkest_y * f; y < (blob.darkest_y + 1) * f; ++y) {
+    for (int x = blob.darkest_x * f; x < (blob.darkest_x + 1) * f; ++x) {
+      int sum = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const uint8_t* row = grey.ptr<uint8_t>(y + dy);
+        sum += row[x - 1] + row[x] + row[x + 1];
+      }
+      if (sum < seed_sum) {
+        seed_sum = sum;
+        seed_x = x;
+        seed_y = y;
+      }
+    }
+  }
+  // Provisional white: the brightest coarse pixel just around the blob (corners skipped).
+  int white0 = 0;
+  for (int x = blob.x0; x <= blob.x1; ++x) {
+    white0 = std::max({white0, int(coarse_.at<uint8_t>(blob.y0 - 1, x)), int(coarse_.at<uint8_t>(blob.y1 + 1, x))});
+  }
+  for (int y = blob.y0; y <= blob.y1; ++y) {
+    white0 = std::max({white0, int(coarse_.at<uint8_t>(y, blob.x0 - 1)), int(coarse_.at<uint8_t>(y, blob.x1 + 1))});
+  }
+  MarkerSeed input;
+  input.seed_px = {seed_x, seed_y};
+  input.white0 = white0;
+  const double half = 0.5 * f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1);
+  const double reach = half * options_.white_ring_ratio + options_.white_ring_min_px + f + 2.0;
+  const cv::Point2d centre(0.5 * f * (blob.x0 + blob.x1 + 1), 0.5 * f * (blob.y0 + blob.y1 + 1));
+  input.roi = cv::Rect(cv::Point(static_cast<int>(centre.x - reach), static_cast<int>(centre.y - reach)),
+                       cv::Point(static_cast<int>(centre.x + reach) + 1, static_cast<int>(centre.y + reach) + 1)) &
+              cv::Rect(0, 0, grey.cols, grey.rows);
+  return refiner_.Refine(grey, input, marker);
+}
+
+}  // namespace teleop::vision

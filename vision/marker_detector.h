@@ -1,0 +1,50 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vision/fingertip.h"
+#include "vision/marker_coarse.h"
+#include "vision/marker_options.h"
+#include "vision/marker_refiner.h"
+
+namespace teleop::vision {
+
+/// Finds fingertip markers (a black regular 3..8-gon on a white round patch) in one
+/// 8-bit image. A coarse pass over a decimated copy finds dark blobs; full-resolution
+/// work is done only in small regions around them: a local black/white level, the
+/// paper's tests (centre and its 8-neighbourhood dark, surrounded by a larger white
+/// area), a sub-pixel radial outline whose dominant harmonic gives the edge count
+/// (after removing the affine distortion of a tilted marker), and a grey-level weighted
+/// centroid. Keeps work buffers: not thread-safe, use one detector per thread.
+class MarkerDetector {
+ public:
+  /// Throws std::invalid_argument on impossible options.
+  explicit MarkerDetector(MarkerDetectorOptions options = {});
+
+  /// Markers of `image` (CV_8UC1, CV_8UC3 BGR or CV_8UC4 BGRA), in no particular order.
+  /// Throws std::invalid_argument on an empty image or another type.
+  MarkerList Detect(const cv::Mat& image);
+
+  /// The options in use.
+  const MarkerDetectorOptions& options() const { return options_; }
+
+ private:
+  static MarkerDetectorOptions Checked(const MarkerDetectorOptions& options);
+  void CoarsePass(const cv::Mat& grey);
+  bool Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker);
+
+  MarkerDetectorOptions options_;
+  MarkerRefiner refiner_;
+  cv::Mat coarse_;                 // decimated grey
+  cv::Mat tile_max_, tile_min_;    // local white / black per tile of coarse pixels
+  cv::Mat dark_;                   // coarse dark mask
+  cv::Mat grey_;                   // converted input when it is colour
+  std::vector<uint8_t> threshold_row_;
+  MaskBlobWorkspace blob_work_;
+  std::vector<MaskBlob> blobs_;
+};
+
+}  // namespace teleop::vision

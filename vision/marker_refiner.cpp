@@ -1,0 +1,269 @@
+#include "vision/marker_refiner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <opencv2/imgproc.hpp>
+
+#include "vision/marker_shape.h"
+
+namespace teleop::vision {
+namespace {
+
+// Bilinear grey level at (x, y); the caller keeps (x, y) and (x+1, y+1) inside.
+inline float Bilinear(const cv::Mat& grey, float x, float y) {
+  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
+  const float fx = x - ix, fy = y - iy;
+  const uint8_t* r0 = grey.ptr<uint8_t>(iy) + ix;
+  const uint8_t* r1 = r0 + grey.step[0];
+  const float top = r0[0] + fx * (r0[1] - r0[0]);
+  const float bottom = r1[0] + fx * (r1[1] - r1[0]);
+  return top + fy * (bottom - top);
+}
+
+// Whitened radii of a regular polygon lie in [1.41, 2.83] (triangle) .. 2 (disc).
+constexpr float kRayStart = 0.8f, kRayEnd = 3.6f;
+
+}  // namespace
+
+MarkerRefiner::MarkerRefiner(const MarkerDetectorOptions& options) : options_(options) {
+  ray_cos_.resize(options_.ray_count);
+  ray_sin_.resize(options_.ray_count);
+  for (int k = 0; k < options_.ray_count; ++k) {
+    const double angle = 2.0 * std::numbers::pi * k / options_.ray_count;
+    ray_cos_[k] = static_cast<float>(std::cos(angle));
+    ray_sin_[k] = static_cast<float>(std::sin(angle));
+  }
+  radii_.resize(options_.ray_count);
+  ring_white_.resize(options_.ray_count);
+  ring_at_.resize(options_.ray_count);
+}
+
+bool MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDetection& marker) {
+  const cv::Point s = seed.seed_px;
+  if (s.x < 1 || s.y < 1 || s.x >= grey.cols - 1 || s.y >= grey.rows - 1) return false;
+  double black0 = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) black0 += grey.at<uint8_t>(s.y + dy, s.x + dx);
+  }
+  black0 /= 9.0;
+  if (seed.white0 - black0 < options_.min_contrast) return false;
+  const double threshold0 = 0.5 * (black0 + seed.white0);
+  if (!FloodRegion(grey, seed, threshold0)) return false;
+  // Black level: the lower quartile of the region (its edge pixels are partly white).
+  std::nth_element(values_.begin(), values_.begin() + values_.size() / 4, values_.end());
+  const double black = values_[values_.size() / 4];
+  if (!CastRays(grey, threshold0, true)) return false;
+
+  // White level: median of the brightest ring sample of every ray.
+  std::vector<float> whites(ring_white_);
+  std::nth_element(whites.begin(), whites.begin() + whites.size() / 2, whites.end());
+  const double white = whites[whites.size() / 2];
+  if (white - black < options_.min_contrast) return false;
+  if (white - black < options_.min_relative_contrast * (white + black)) return false;
+  const double white_enough = black + options_.white_fraction * (white - black);
+  const auto ring_rays = std::count_if(ring_white_.begin(), ring_white_.end(), [&](float w) { return w >= white_enough; });
+  if (ring_rays < options_.min_ring_rays_fraction * options_.ray_count) return false;
+
+  const double threshold = 0.5 * (black + white);
+  if (std::abs(threshold - threshold0) > 0.03 * (white - black) && !CastRays(grey, threshold, false)) return false;
+
+  const PolygonFit fit = FitRegularPolygon(radii_, options_.min_edges, options_.max_edges);
+  if (fit.edges == 0 || fit.harmonic < options_.min_harmonic || fit.residual > options_.max_shape_residual) {
+    return false;
+  }
+
+  double area = 0;
+  const cv::Point2d centroid = WeightedCentroid(grey, black, white, &area);
+  // The paper's position test: the centre and its 8-neighbourhood are dark.
+  const int cx = static_cast<int>(std::lround(centroid.x)), cy = static_cast<int>(std::lround(centroid.y));
+  if (cx < 1 || cy < 1 || cx >= grey.cols - 1 || cy >= grey.rows - 1) return false;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      if (grey.at<uint8_t>(cy + dy, cx + dx) >= threshold) return false;
+    }
+  }
+
+  marker.edges = fit.edges;
+  marker.centroid_px = centroid;
+  marker.area_px = area;
+  marker.outline.clear();
+  for (int j = 0; j < fit.edges; ++j) {
+    const double angle = fit.vertex_angle + 2.0 * std::numbers::pi * j / fit.edges;
+    const double qx = fit.circumradius * std::cos(angle), qy = fit.circumradius * std::sin(angle);
+    marker.outline.emplace_back(static_cast<float>(centre_x_ + l11_ * qx),
+                                static_cast<float>(centre_y_ + l21_ * qx + l22_ * qy));
+  }
+  return true;
+}
+
+bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, double threshold) {
+  roi_ = seed.roi;
+  const int w = roi_.width, h = roi_.height;
+  const int sx = seed.seed_px.x - roi_.x, sy = seed.seed_px.y - roi_.y;
+  if (sx <= 0 || sy <= 0 || sx >= w - 1 || sy >= h - 1) return false;
+  if (grey.at<uint8_t>(seed.seed_px) >= threshold) return false;
+  mask_.assign(static_cast<size_t>(w) * h, 0);
+  values_.clear();
+  const int limit = static_cast<int>(std::ceil(threshold));  // value < threshold <=> value < limit
+  double n = 0, sum_x = 0, sum_y = 0, sum_xx = 0, sum_xy = 0, sum_yy = 0;
+  int x0 = sx, x1 = sx, y0 = sy, y1 = sy;
+  stack_.clear();
+  stack_.push_back(sy * w + sx);
+  mask_[sy * w + sx] = 1;
+  while (!stack_.empty()) {
+    const int index = stack_.back();
+    stack_.pop_back();
+    const int x = index % w, y = index / w;
+    if (x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;  // not isolated
+    const double dx = x - sx, dy = y - sy;
+    n += 1;
+    sum_x += dx;
+    sum_y += dy;
+    sum_xx += dx * dx;
+    sum_xy += dx * dy;
+    sum_yy += dy * dy;
+    x0 = std::min(x0, x);
+    x1 = std::max(x1, x);
+    y0 = std::min(y0, y);
+    y1 = std::max(y1, y);
+    const uint8_t* row = grey.ptr<uint8_t>(roi_.y + y) + roi_.x;
+    values_.push_back(row[x]);
+    const int neighbours[4] = {index - 1, index + 1, index - w, index + w};
+    const int values[4] = {row[x - 1], row[x + 1], row[x - static_cast<int>(grey.step[0])],
+                           row[x + static_cast<int>(grey.step[0])]};
+    for (int i = 0; i < 4; ++i) {
+      if (values[i] < limit && mask_[neighbours[i]] == 0) {
+        mask_[neighbours[i]] = 1;
+        stack_.push_back(neighbours[i]);
+      }
+    }
+  }
+  const double r_min = 0.5 * options_.min_marker_px;
+  if (n < 0.8 * r_min * r_min) return false;
+  const double mx = sum_x / n, my = sum_y / n;
+  const double cxx = sum_xx / n - mx * mx + 1.0 / 12.0, cyy = sum_yy / n - my * my + 1.0 / 12.0;
+  const double cxy = sum_xy / n - mx * my;
+  const double det = cxx * cyy - cxy * cxy;
+  const double trace = cxx + cyy;
+  const double disc = std::sqrt(std::max(0.0, 0.25 * trace * trace - det));
+  const double l_max = 0.5 * trace + disc, l_min = 0.5 * trace - disc;
+  if (!(l_min > 0.2 * l_max)) return false;  // elongated: tilted beyond ~60 deg, or not a polygon
+  centre_x_ = roi_.x + sx + mx;
+  centre_y_ = roi_.y + sy + my;
+  l11_ = std::sqrt(cxx);
+  l21_ = cxy / l11_;
+  l22_ = std::sqrt(cyy - l21_ * l21_);
+  region_box_ = cv::Rect(roi_.x + x0, roi_.y + y0, x1 - x0 + 1, y1 - y0 + 1);
+  step_px_ = std::clamp(std::sqrt(std::sqrt(det)) * 2.0 / 12.0, 0.5, 2.0);
+  return true;
+}
+
+bool MarkerRefiner::CastRays(const cv::Mat& grey, double threshold, bool with_ring) {
+  const float t = static_cast<float>(threshold);
+  const float lo_x = roi_.x, lo_y = roi_.y;
+  const float hi_x = roi_.x + roi_.width - 1.001f, hi_y = roi_.y + roi_.height - 1.001f;
+  const float cx = static_cast<float>(centre_x_), cy = static_cast<float>(centre_y_);
+  const float step = static_cast<float>(step_px_);
+  auto inside = [&](float x, float y) { return x >= lo_x && y >= lo_y && x < hi_x && y < hi_y; };
+  for (int k = 0; k < options_.ray_count; ++k) {
+    const float vx = static_cast<float>(l11_) * ray_cos_[k];
+    const float vy = static_cast<float>(l21_) * ray_cos_[k] + static_cast<float>(l22_) * ray_sin_[k];
+    const float len = std::sqrt(vx * vx + vy * vy);
+    const float dx = vx / len, dy = vy / len;
+    float s_in = kRayStart * len, s_out = -1.0f;
+    float v_in = 0.0f, v_out = 0.0f;
+    for (float s = s_in; s <= kRayEnd * len; s += step) {
+      const float x = cx + s * dx, y = cy + s * dy;
+      if (!inside(x, y)) return false;
+      const float v = Bilinear(grey, x, y);
+      if (v >= t) {
+        s_out = s;
+        v_out = v;
+        break;
+      }
+      s_in = s;
+      v_in = v;
+    }
+    if (s_out < 0.0f) return false;  // no edge: not a closed polygon
+    if (s_out == kRayStart * len) return false;  // the start is already outside
+    for (int i = 0; i < 3 && s_out - s_in > 0.15f; ++i) {
+      const float s = 0.5f * (s_in + s_out);
+      const float v = Bilinear(grey, cx + s * dx, cy + s * dy);
+      if (v >= t) {
+        s_out = s;
+        v_out = v;
+      } else {
+        s_in = s;
+        v_in = v;
+      }
+    }
+    const float s_edge = s_in + (s_out - s_in) * (t - v_in) / std::max(v_out - v_in, 1e-3f);
+    radii_[k] = s_edge / len;
+    if (!with_ring) continue;
+    const float reach = std::max(s_edge * static_cast<float>(options_.white_ring_ratio),
+                                 s_edge + static_cast<float>(options_.white_ring_min_px));
+    float best = 0.0f;
+    cv::Point2f best_at(cx + s_edge * dx, cy + s_edge * dy);
+    for (float s = s_edge + 1.0f; s <= reach + 1e-3f; s += 1.0f) {
+      const float x = cx + s * dx, y = cy + s * dy;
+      if (!inside(x, y)) break;
+      const float v = Bilinear(grey, x, y);
+      if (v > best) {
+        best = v;
+        best_at = {x, y};
+      }
+    }
+    ring_white_[k] = best;
+    ring_at_[k] = best_at;
+  }
+  return true;
+}
+
+cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, double white, double* area) {
+  // White level as a plane through the white ring samples (lighting gradients).
+  const double white_enough = black + options_.white_fraction * (white - black);
+  cv::Matx33d normal = cv::Matx33d::zeros();
+  cv::Vec3d rhs(0, 0, 0);
+  for (int k = 0; k < options_.ray_count; ++k) {
+    if (ring_white_[k] < white_enough) continue;
+    const cv::Vec3d a(1.0, ring_at_[k].x - centre_x_, ring_at_[k].y - centre_y_);
+    normal += a * a.t();
+    rhs += a * static_cast<double>(ring_white_[k]);
+  }
+  cv::Vec3d plane(white, 0, 0);
+  if (cv::determinant(normal) > 1e-9) cv::solve(normal, rhs, plane, cv::DECOMP_CHOLESKY);
+
+  const int d = options_.centroid_dilate_px;
+  const cv::Rect box = cv::Rect(region_box_.x - d, region_box_.y - d, region_box_.width + 2 * d,
+                                region_box_.height + 2 * d) & roi_;
+  const cv::Mat mask(roi_.height, roi_.width, CV_8UC1, mask_.data());
+  const cv::Mat sub = mask(cv::Rect(box.x - roi_.x, box.y - roi_.y, box.width, box.height));
+  if (d > 0) {
+    cv::dilate(sub, dilated_, cv::getStructuringElement(cv::MORPH_RECT, {2 * d + 1, 2 * d + 1}));
+  } else {
+    sub.copyTo(dilated_);
+  }
+  const double cap = 1.25 * (white - black);
+  double sum_w = 0, sum_x = 0, sum_y = 0;
+  for (int y = 0; y < box.height; ++y) {
+    const uint8_t* m = dilated_.ptr<uint8_t>(y);
+    const uint8_t* g = grey.ptr<uint8_t>(box.y + y) + box.x;
+    const double py = box.y + y;
+    const double row_white = plane[0] + plane[2] * (py - centre_y_);
+    for (int x = 0; x < box.width; ++x) {
+      if (m[x] == 0) continue;
+      const double px = box.x + x;
+      const double w = std::clamp(row_white + plane[1] * (px - centre_x_) - g[x], 0.0, cap);
+      sum_w += w;
+      sum_x += w * px;
+      sum_y += w * py;
+    }
+  }
+  *area = sum_w / (white - black);
+  if (sum_w <= 0) return {centre_x_, centre_y_};
+  return {sum_x / sum_w, sum_y / sum_w};
+}
+
+}  // namespace teleop::vision

@@ -1,0 +1,53 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vision/fingertip.h"
+#include "vision/marker_options.h"
+
+namespace teleop::vision {
+
+/// Where to look for one marker at full resolution (from a coarse blob or a track).
+struct MarkerSeed {
+  cv::Point seed_px;  ///< a pixel inside the dark polygon
+  double white0 = 0;  ///< provisional white level of the patch (grey level)
+  cv::Rect roi;       ///< region that holds the polygon and its white ring
+};
+
+/// Full-resolution identification of one marker around a seed: local black/white levels,
+/// the dark region, the paper's tests, the sub-pixel radial outline and its edge count,
+/// and the grey-level weighted centroid. Keeps work buffers: not thread-safe.
+class MarkerRefiner {
+ public:
+  /// `options` must already be valid (MarkerDetector checks them).
+  explicit MarkerRefiner(const MarkerDetectorOptions& options);
+
+  /// Fills `marker` and returns true when `seed` holds a marker; false otherwise.
+  /// `grey` is 8-bit single channel; `seed.roi` must lie inside it.
+  bool Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDetection& marker);
+
+ private:
+  bool FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, double threshold);
+  bool CastRays(const cv::Mat& grey, double threshold, bool with_ring);
+  cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, double* area);
+
+  MarkerDetectorOptions options_;
+  std::vector<float> ray_cos_, ray_sin_;
+  cv::Rect roi_;
+  std::vector<uint8_t> mask_;  // roi_-sized, 1 = region
+  std::vector<int32_t> stack_;
+  std::vector<uint8_t> values_;  // grey levels of the region
+  cv::Rect region_box_;        // bounding box of the region, image px
+  double centre_x_ = 0, centre_y_ = 0;  // region centroid, image px
+  double l11_ = 1, l21_ = 0, l22_ = 1;  // Cholesky factor of the region covariance
+  double step_px_ = 1;
+  std::vector<float> radii_;            // whitened radius of the outline per ray
+  std::vector<float> ring_white_;       // brightest ring sample per ray
+  std::vector<cv::Point2f> ring_at_;    // where it was
+  cv::Mat dilated_;
+};
+
+}  // namespace teleop::vision
