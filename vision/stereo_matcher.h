@@ -1,0 +1,91 @@
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vision/fingertip.h"
+#include "vision/marker_detector.h"
+#include "vision/stereo_calibration.h"
+
+namespace teleop::vision {
+
+/// Tuning of StereoMatcher.
+struct MatcherOptions {
+  /// A left/right pair is accepted only if its symmetric epipolar distance (undistorted
+  /// pixels) is at most this.
+  double max_epipolar_px = 3.0;
+  /// Triangulated depth (left camera z, m) must lie in this range.
+  double min_depth_m = 0.05, max_depth_m = 5.0;
+};
+
+/// F = M2^-T [T]x R M1^-1 of a rig (maps undistorted left pixels to right epipolar lines).
+cv::Matx33d FundamentalFromRig(const cv::Matx33d& M1, const cv::Matx33d& M2, const cv::Matx33d& R,
+                               const cv::Vec3d& T);
+
+/// Symmetric epipolar distance (px) of undistorted pixel points: the mean of the
+/// distances of each point to the other's epipolar line.
+double EpipolarDistancePx(const cv::Matx33d& F, const cv::Point2d& left_px, const cv::Point2d& right_px);
+
+/// Triangulates a point seen at normalized (undistorted, K^-1) coordinates by the left
+/// camera [I|0] and the right camera [R|T]: linear DLT, then Gauss-Newton on the
+/// reprojection error weighted by the focal lengths `focal_left`/`focal_right` (px).
+/// Returns false (and leaves `point_left_m`) if the rays are parallel or the point is not
+/// in front of both cameras. The point is in the left camera frame, in T's unit.
+bool TriangulatePoint(const cv::Matx33d& R, const cv::Vec3d& T, const cv::Point2d& left_normalized,
+                      const cv::Point2d& right_normalized, double focal_left, double focal_right,
+                      cv::Vec3d* point_left_m);
+
+/// Pairs the markers of a stereo image pair into fingertips (the paper's shape matching):
+/// same edge count (per the finger table), checked by the epipolar constraint on
+/// undistorted centroids; among several candidates the pair with the smallest
+/// epipolar residual wins. A finger seen in one image only is not detected.
+class StereoMatcher {
+ public:
+  /// Throws std::invalid_argument on a malformed calibration (M1/M2/R 3x3, T 3 values)
+  /// or finger table (names empty or repeated, edge counts outside 3..8 or repeated).
+  StereoMatcher(const StereoCalibration& calibration, std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
+                MatcherOptions options = {});
+
+  /// One observation per finger of the table, in table order (detected or not).
+  std::vector<FingertipObservation> Match(const MarkerList& left, const MarkerList& right) const;
+
+  /// The finger table.
+  const std::vector<FingerMarker>& fingers() const { return fingers_; }
+
+ private:
+  std::vector<cv::Point2d> Normalized(const MarkerList& markers, const cv::Mat& M, const cv::Mat& D) const;
+
+  std::vector<FingerMarker> fingers_;
+  MatcherOptions options_;
+  cv::Mat M1_, D1_, M2_, D2_;
+  cv::Matx33d K1_, K2_, R_, F_;
+  cv::Vec3d T_;
+};
+
+/// Detect (left) + detect (right) + match + triangulate, for the pipeline.
+/// Not thread-safe (the detectors keep work buffers).
+class StereoTracker {
+ public:
+  /// Throws std::invalid_argument as StereoMatcher and MarkerDetector do.
+  StereoTracker(const StereoCalibration& calibration, std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
+                MarkerDetectorOptions detector_options = {}, MatcherOptions matcher_options = {});
+
+  /// Fingertips of one stereo pair (left camera frame, m); the detections of each image
+  /// go to `left_out` / `right_out` when given (for overlays). Throws
+  /// std::invalid_argument if the images are empty, differ in size, or differ from the
+  /// calibration's image size.
+  std::vector<FingertipObservation> Process(const cv::Mat& left, const cv::Mat& right,
+                                            MarkerList* left_out = nullptr, MarkerList* right_out = nullptr);
+
+  /// The matcher (finger table, calibration).
+  const StereoMatcher& matcher() const { return matcher_; }
+
+ private:
+  cv::Size image_size_;
+  MarkerDetector left_detector_, right_detector_;
+  StereoMatcher matcher_;
+  MarkerList left_, right_;
+};
+
+}  // namespace teleop::vision
