@@ -1,0 +1,271 @@
+#include "mapping/ik.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace teleop::mapping {
+
+namespace {
+
+constexpr int kMaxHalvings = 6;
+constexpr int kMaxRestarts = 64;
+constexpr int kPrimes[kMaxFingerVariables] = {2, 3, 5, 7, 11, 13, 17, 19};
+
+/// Radical inverse of `index` in `base`: the Halton sequence coordinate in (0, 1).
+double Halton(int index, int base) {
+  double result = 0.0;
+  double fraction = 1.0;
+  while (index > 0) {
+    fraction /= base;
+    result += fraction * (index % base);
+    index /= base;
+  }
+  return result;
+}
+
+/// A finite interval to spread seeds in: the limits, or 2*pi wide where a limit is infinite.
+void SeedRange(double lower, double upper, double& from, double& to) {
+  constexpr double kTurn = 2.0 * std::numbers::pi;
+  from = std::isfinite(lower) ? lower : (std::isfinite(upper) ? upper - kTurn : -0.5 * kTurn);
+  to = std::isfinite(upper) ? upper : from + kTurn;
+}
+
+double Home(double lower, double upper) { return std::clamp(0.0, lower, upper); }
+
+bool IsFree(unsigned mask, int k) { return (mask >> k) & 1u; }
+
+/// The damped least squares step for the active (free, not pushing out of a limit)
+/// variables; false when no variable can move.
+bool ActiveSetStep(const FingerChain& chain, const FingerVector& q, const FingerJacobian& jacobian,
+                   const Eigen::Vector3d& error, unsigned free_mask, double damping2,
+                   FingerVector& step) {
+  if (chain.size() == 0) return false;
+  free_mask &= (1u << chain.size()) - 1u;
+  FingerJacobian active = jacobian;
+  for (int k = 0; k < chain.size(); ++k) {
+    if (!IsFree(free_mask, k)) active.col(k).setZero();
+  }
+  for (int pass = 0; pass <= chain.size(); ++pass) {
+    Eigen::Matrix3d normal = active * active.transpose();
+    normal.diagonal().array() += damping2;
+    step = active.transpose() * normal.llt().solve(error);
+    bool dropped = false;
+    for (int k = 0; k < chain.size(); ++k) {
+      if (!IsFree(free_mask, k)) continue;
+      const bool out_low = q[k] <= chain.lower()[k] && step[k] < 0.0;
+      const bool out_high = q[k] >= chain.upper()[k] && step[k] > 0.0;
+      if (out_low || out_high) {
+        free_mask &= ~(1u << k);
+        active.col(k).setZero();
+        dropped = true;
+      }
+    }
+    if (!dropped) break;
+  }
+  return free_mask != 0 && step.allFinite() && step.cwiseAbs().maxCoeff() > 0.0;
+}
+
+}  // namespace
+
+HandIk::HandIk(const urdf::HandModel& model, IkOptions options)
+    : model_(model), options_(options) {
+  if (options_.max_iterations < 1) throw std::invalid_argument("IK: max_iterations must be >= 1");
+  if (!(options_.tolerance_m > 0.0)) throw std::invalid_argument("IK: tolerance_m must be > 0");
+  if (!(options_.damping > 0.0)) throw std::invalid_argument("IK: damping must be > 0");
+  if (!(options_.max_step_rad > 0.0)) throw std::invalid_argument("IK: max_step_rad must be > 0");
+  if (!(options_.stall_m >= 0.0)) throw std::invalid_argument("IK: stall_m must be >= 0");
+  if (!(options_.residual_damping >= 0.0)) {
+    throw std::invalid_argument("IK: residual_damping must be >= 0");
+  }
+  if (options_.restarts < 0 || options_.restarts > kMaxRestarts) {
+    throw std::invalid_argument("IK: restarts must be in [0, " + std::to_string(kMaxRestarts) + "]");
+  }
+  if (options_.seed_samples < 0) throw std::invalid_argument("IK: seed_samples must be >= 0");
+  std::vector<bool> owned(model_.independent_joints().size(), false);
+  for (int f = 0; f < static_cast<int>(model_.fingers().size()); ++f) {
+    const FingerChain& chain = chains_.emplace_back(model_, f);
+    unsigned mask = 0;
+    for (int k = 0; k < chain.size(); ++k) {
+      const auto v = static_cast<size_t>(chain.variables()[k]);
+      if (!owned.at(v)) mask |= 1u << k;
+      owned[v] = true;
+    }
+    owned_mask_.push_back(mask);
+    std::vector<FingerVector>& samples = sample_q_.emplace_back();
+    std::vector<Eigen::Vector3d>& tips = sample_tip_.emplace_back();
+    for (int s = 0; s < options_.seed_samples; ++s) {
+      FingerVector sample(chain.size());
+      for (int k = 0; k < chain.size(); ++k) {
+        double from = 0.0;
+        double to = 0.0;
+        SeedRange(chain.lower()[k], chain.upper()[k], from, to);
+        const double u = s == 0 ? 0.5 : Halton(s, kPrimes[k]);
+        sample[k] = std::clamp(from + u * (to - from), chain.lower()[k], chain.upper()[k]);
+      }
+      samples.push_back(sample);
+      tips.push_back(chain.Tip(sample, nullptr));
+    }
+  }
+}
+
+void HandIk::CheckSize(const Eigen::VectorXd& independent) const {
+  const auto expected = static_cast<Eigen::Index>(model_.independent_joints().size());
+  if (independent.size() != expected) {
+    throw std::invalid_argument("IK: independent vector has " + std::to_string(independent.size()) +
+                                " entries, the model has " + std::to_string(expected));
+  }
+}
+
+FingerIkResult HandIk::SolveFinger(int finger, const Eigen::Vector3d& target_in_palm,
+                                   Eigen::VectorXd& independent) {
+  if (finger < 0 || finger >= static_cast<int>(chains_.size())) {
+    throw std::invalid_argument("IK: finger index " + std::to_string(finger) + " out of range [0, " +
+                                std::to_string(chains_.size()) + ")");
+  }
+  CheckSize(independent);
+  return Solve(finger, target_in_palm, ~0u, independent);
+}
+
+std::vector<FingerIkResult> HandIk::SolveHand(const std::vector<Eigen::Vector3d>& targets_in_palm,
+                                              Eigen::VectorXd& independent) {
+  std::vector<FingerIkResult> results;
+  SolveHand(targets_in_palm, independent, results);
+  return results;
+}
+
+void HandIk::SolveHand(const std::vector<Eigen::Vector3d>& targets_in_palm,
+                       Eigen::VectorXd& independent, std::vector<FingerIkResult>& results) {
+  if (targets_in_palm.size() != chains_.size()) {
+    throw std::invalid_argument("IK: " + std::to_string(targets_in_palm.size()) +
+                                " targets for a hand of " + std::to_string(chains_.size()) +
+                                " fingers");
+  }
+  CheckSize(independent);
+  results.resize(chains_.size());
+  for (size_t f = 0; f < chains_.size(); ++f) {
+    results[f] = Solve(static_cast<int>(f), targets_in_palm[f], owned_mask_[f], independent);
+  }
+}
+
+int HandIk::Descend(const FingerChain& chain, const Eigen::Vector3d& target, unsigned free_mask,
+                    FingerVector& q, Eigen::Vector3d& tip, double& error) const {
+  const double damping2 = options_.damping * options_.damping;
+  FingerJacobian jacobian;
+  tip = chain.Tip(q, &jacobian);
+  Eigen::Vector3d residual = target - tip;
+  error = residual.norm();
+  int iterations = 0;
+  while (iterations < options_.max_iterations && error > options_.tolerance_m) {
+    ++iterations;
+    FingerVector step;
+    // Residual-proportional damping (Levenberg-Marquardt style): far from a reachable
+    // target the Gauss-Newton step is poor and this turns it toward the gradient.
+    const double residual_damping = options_.residual_damping * error;
+    if (!ActiveSetStep(chain, q, jacobian, residual, free_mask,
+                       damping2 + residual_damping * residual_damping, step)) {
+      break;
+    }
+    const double largest = step.cwiseAbs().maxCoeff();
+    if (largest > options_.max_step_rad) step *= options_.max_step_rad / largest;
+    double improvement = -1.0;
+    for (int halving = 0; halving <= kMaxHalvings && improvement < 0.0; ++halving) {
+      const FingerVector trial = (q + step).cwiseMax(chain.lower()).cwiseMin(chain.upper());
+      FingerJacobian trial_jacobian;
+      const Eigen::Vector3d trial_tip = chain.Tip(trial, &trial_jacobian);
+      const Eigen::Vector3d trial_residual = target - trial_tip;
+      const double trial_error = trial_residual.norm();
+      if (trial_error < error) {
+        improvement = error - trial_error;
+        q = trial;
+        jacobian = trial_jacobian;
+        tip = trial_tip;
+        residual = trial_residual;
+        error = trial_error;
+      }
+      step *= 0.5;
+    }
+    if (improvement < options_.stall_m) break;
+  }
+  return iterations;
+}
+
+void HandIk::Restart(int finger, const Eigen::Vector3d& target, unsigned free_mask,
+                     const FingerVector& start, FingerVector& best, double& best_error,
+                     FingerIkResult& result) const {
+  // The `restarts` samples whose tips are nearest the target, kept sorted by distance.
+  const int wanted = options_.restarts;
+  if (wanted == 0) return;
+  std::array<int, kMaxRestarts> nearest{};
+  std::array<double, kMaxRestarts> distance{};
+  int count = 0;
+  const std::vector<Eigen::Vector3d>& tips = sample_tip_[static_cast<size_t>(finger)];
+  for (int s = 0; s < static_cast<int>(tips.size()); ++s) {
+    const double d = (tips[static_cast<size_t>(s)] - target).squaredNorm();
+    if (count == wanted && d >= distance[static_cast<size_t>(count - 1)]) continue;
+    int slot = count < wanted ? count++ : count - 1;
+    for (; slot > 0 && distance[static_cast<size_t>(slot - 1)] > d; --slot) {
+      distance[static_cast<size_t>(slot)] = distance[static_cast<size_t>(slot - 1)];
+      nearest[static_cast<size_t>(slot)] = nearest[static_cast<size_t>(slot - 1)];
+    }
+    distance[static_cast<size_t>(slot)] = d;
+    nearest[static_cast<size_t>(slot)] = s;
+  }
+  const FingerChain& chain = chains_[static_cast<size_t>(finger)];
+  for (int r = 0; r < count && best_error > options_.tolerance_m; ++r) {
+    const FingerVector& seed =
+        sample_q_[static_cast<size_t>(finger)][static_cast<size_t>(nearest[static_cast<size_t>(r)])];
+    FingerVector q = start;
+    for (int k = 0; k < chain.size(); ++k) {
+      if (IsFree(free_mask, k)) q[k] = seed[k];
+    }
+    Eigen::Vector3d tip;
+    double error = 0.0;
+    result.iterations += Descend(chain, target, free_mask, q, tip, error);
+    if (error < best_error - options_.tolerance_m || error <= options_.tolerance_m) {
+      best = q;
+      best_error = error;
+      result.tip_in_palm = tip;
+    }
+  }
+}
+
+FingerIkResult HandIk::Solve(int finger, const Eigen::Vector3d& target, unsigned free_mask,
+                             Eigen::VectorXd& independent) const {
+  const FingerChain& chain = chains_[static_cast<size_t>(finger)];
+  const int n = chain.size();
+  FingerVector start(n);
+  for (int k = 0; k < n; ++k) {
+    const double lower = chain.lower()[k];
+    const double upper = chain.upper()[k];
+    const double value = independent[chain.variables()[k]];
+    start[k] = std::isfinite(value) ? std::clamp(value, lower, upper) : Home(lower, upper);
+  }
+  FingerIkResult result;
+  FingerVector best = start;
+  if (!target.allFinite()) {
+    result.status = IkStatus::kClamped;
+    result.tip_in_palm = chain.Tip(best, nullptr);
+    result.error_m = std::numeric_limits<double>::infinity();
+  } else {
+    double best_error = 0.0;
+    result.iterations = Descend(chain, target, free_mask, best, result.tip_in_palm, best_error);
+    if (best_error > options_.tolerance_m) {
+      Restart(finger, target, free_mask, start, best, best_error, result);
+    }
+    result.error_m = best_error;
+    result.status =
+        best_error <= options_.tolerance_m ? IkStatus::kConverged : IkStatus::kClamped;
+  }
+  for (int k = 0; k < n; ++k) {
+    if (IsFree(free_mask, k)) independent[chain.variables()[k]] = best[k];
+  }
+  return result;
+}
+
+}  // namespace teleop::mapping
