@@ -34,4 +34,21 @@ StereoCalibration LoadCalibration(const std::string& path);
 /// Throws std::runtime_error if the calibration was made for another image size.
 void CheckImageSize(const StereoCalibration& calibration, cv::Size image_size);
 
+/// Parses and validates a calibration held in memory (FileStorage YAML, XML or JSON
+/// text, e.g. a REST upload). `name` appears in error messages. Same checks as
+/// LoadCalibration; throws std::runtime_error naming `name` and the offending key.
+StereoCalibration LoadCalibrationFromString(const std::string& text,
+                                            const std::string& name = "uploaded calibration");
+
+/// The calibration as FileStorage text; `format` is "yaml", "xml" or "json".
+/// Throws std::runtime_error if the calibration is invalid, std::invalid_argument on
+/// an unknown format.
+std::string CalibrationToString(const StereoCalibration& calibration,
+                                const std::string& format = "yaml");
+
+/// Checks every field (shapes M1 3x3, D1 1xN with N in {4,5,8,12,14}, R 3x3 rotation,
+/// T 3x1, ..., finite values, positive sizes). Throws std::runtime_error
+/// "<where>: key '<key>' ...". Matrices must already be CV_64F.
+void ValidateCalibration(const StereoCalibration& calibration, const std::string& where);
+
 }  // namespace teleop::vision
