@@ -49,6 +49,8 @@ bool MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDe
   }
   black0 /= 9.0;
   if (seed.white0 - black0 < options_.min_contrast) return false;
+  // Cheap early rejection of dark blobs on a grey background (before the flood).
+  if (seed.white0 - black0 < options_.min_relative_contrast * (seed.white0 + black0)) return false;
   const double threshold0 = 0.5 * (black0 + seed.white0);
   if (!FloodRegion(grey, seed, threshold0)) return false;
   // Black level: the lower quartile of the region (its edge pixels are partly white).
@@ -107,6 +109,7 @@ bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, dou
   mask_.assign(static_cast<size_t>(w) * h, 0);
   values_.clear();
   const int limit = static_cast<int>(std::ceil(threshold));  // value < threshold <=> value < limit
+  const double max_area = 0.8 * options_.max_marker_px * options_.max_marker_px;  // a disc is 0.785 d^2
   double n = 0, sum_x = 0, sum_y = 0, sum_xx = 0, sum_xy = 0, sum_yy = 0;
   int x0 = sx, x1 = sx, y0 = sy, y1 = sy;
   stack_.clear();
@@ -117,6 +120,7 @@ bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, dou
     stack_.pop_back();
     const int x = index % w, y = index / w;
     if (x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;  // not isolated
+    if (n > max_area) return false;
     const double dx = x - sx, dy = y - sy;
     n += 1;
     sum_x += dx;
