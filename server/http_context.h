@@ -1,0 +1,51 @@
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <boost/asio/thread_pool.hpp>
+
+#include "server/controller.h"
+#include "server/hub.h"
+#include "server/metrics.h"
+#include "server/static_files.h"
+
+namespace teleop::server {
+
+/// Settings of the HTTP + WebSocket server (DESIGN.md §7).
+struct ServerOptions {
+  std::string bind = "127.0.0.1";  ///< address to listen on
+  unsigned short port = 8080;      ///< 0 picks an ephemeral port
+  std::string token;               ///< operator token; empty means no one has control
+  std::vector<std::string> allowed_origins;  ///< extra Origins allowed for control WebSockets
+  std::filesystem::path web_dir = TELEOP_WEB_DIR;  ///< the page's folder
+  std::vector<std::string> web_packages = {"three", "urdf-loader", "uplot"};  ///< node_modules served
+  size_t header_limit = 16 * 1024;  ///< request line + headers, bytes (431 beyond)
+  size_t body_limit = 1024 * 1024;  ///< request body, bytes (413 beyond)
+  size_t ws_message_limit = 64 * 1024;  ///< client WebSocket message, bytes (error reply beyond)
+  int io_threads = 2;       ///< threads running the sockets
+  int worker_threads = 2;   ///< threads running service calls (they may wait on the pipeline)
+};
+
+/// What every HTTP and WebSocket session shares; lives as long as the last session.
+struct ServerContext {
+  ServerContext(ServerOptions options_in, Controller& controller_in, std::shared_ptr<Hub> hub_in)
+      : options(std::move(options_in)),
+        controller(controller_in),
+        hub(std::move(hub_in)),
+        static_files(options.web_dir, options.web_packages),
+        workers(static_cast<size_t>(std::max(1, options.worker_threads))) {}
+
+  ServerOptions options;
+  Controller& controller;
+  std::shared_ptr<Hub> hub;
+  Metrics metrics;
+  StaticFiles static_files;
+  boost::asio::thread_pool workers;  ///< runs Controller::Call off the socket threads
+};
+
+}  // namespace teleop::server

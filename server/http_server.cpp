@@ -1,0 +1,45 @@
+#include "server/http_server.h"
+
+#include <stdexcept>
+
+#include <boost/asio/ip/address.hpp>
+
+#include "server/listener.h"
+
+namespace teleop::server {
+
+namespace net = boost::asio;
+
+HttpServer::HttpServer(ServerOptions options, Controller& controller, std::shared_ptr<Hub> hub)
+    : context_(std::make_shared<ServerContext>(std::move(options), controller, std::move(hub))),
+      io_(std::make_unique<net::io_context>(std::max(1, context_->options.io_threads))) {}
+
+HttpServer::~HttpServer() { Stop(); }
+
+void HttpServer::Start() {
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(context_->options.bind, ec);
+  if (ec) throw std::invalid_argument("--bind: not an IP address: '" + context_->options.bind + "'");
+  listener_ = std::make_shared<Listener>(*io_, net::ip::tcp::endpoint(address, context_->options.port), context_);
+  port_ = listener_->port();
+  listener_->Run();
+  for (int i = 0; i < std::max(1, context_->options.io_threads); ++i) {
+    threads_.emplace_back([io = io_.get()] { io->run(); });
+  }
+}
+
+void HttpServer::Stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  if (listener_) listener_->Stop();
+  io_->stop();
+  for (auto& thread : threads_) thread.join();
+  threads_.clear();
+  context_->workers.stop();
+  context_->workers.join();
+  // Destroying the io_context destroys pending handlers, hence the sessions they hold.
+  listener_.reset();
+  io_.reset();
+}
+
+}  // namespace teleop::server

@@ -1,0 +1,71 @@
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "server/controller.h"
+
+namespace teleop::server {
+
+class WebsocketSession;
+
+/// The fan-out of published messages to WebSocket sessions (DESIGN.md §7).
+///
+/// A message is serialized once into a shared immutable buffer and handed to every
+/// subscribed session; each session keeps only the newest buffer per topic, so its
+/// queue never holds more than one message per topic (older ones are dropped and
+/// counted). Publish never blocks on a client.
+///
+/// Text frames: {"op":"publish","topic":T,"stamp_ns":S,"msg":{...}}; S is the capture
+/// stamp (ns). Camera frames are binary: one line of JSON
+/// {"topic":"/camera/left","camera":"left","stamp_ns":S,"format":"jpeg"}, a '\n' byte
+/// (0x0A), then the JPEG bytes. They go only to sessions subscribed to
+/// /camera/left or /camera/right.
+class Hub : public Publisher {
+ public:
+  /// Topics a client may subscribe to; the first five are on by default.
+  static const std::vector<std::string>& Topics();
+  /// Whether `topic` is one of Topics().
+  static bool IsTopic(const std::string& topic);
+  /// Topics a new session starts subscribed to (the JSON ones, not the cameras).
+  static const std::vector<std::string>& DefaultTopics();
+
+  void Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) override;
+  void PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) override;
+  /// Fans an already serialized buffer out on `topic` (text unless `binary`).
+  void PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer, bool binary);
+
+  /// Registers a session (after its WebSocket handshake).
+  void Join(const std::shared_ptr<WebsocketSession>& session);
+  /// Removes a session (from its destructor).
+  void Leave(const WebsocketSession* session);
+  /// Whether any session is subscribed to `topic` (e.g. to skip JPEG encoding).
+  bool HasSubscribers(const std::string& topic) const;
+
+  /// Network figures for /stats and /metrics: clients, published, sent, drops (total
+  /// and per client), max_queue (largest per-client queue right now).
+  nlohmann::json Stats() const;
+  /// Counts one message dropped by a session (its queue replaced an unsent one).
+  void CountDrop() { drops_total_.fetch_add(1, std::memory_order_relaxed); }
+  /// Counts one WebSocket message written by a session.
+  void CountSent() { sent_total_.fetch_add(1, std::memory_order_relaxed); }
+  /// Number of sessions joined.
+  size_t ClientCount() const;
+
+ private:
+  std::vector<std::shared_ptr<WebsocketSession>> Sessions() const;
+
+  mutable std::mutex mutex_;
+  std::vector<std::weak_ptr<WebsocketSession>> sessions_;
+  std::atomic<uint64_t> published_total_{0};
+  std::atomic<uint64_t> sent_total_{0};
+  std::atomic<uint64_t> drops_total_{0};
+};
+
+}  // namespace teleop::server
