@@ -1,11 +1,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "vision/marker_sheet.h"
 #include "vision/synthetic_board.h"
 #include "vision/synthetic_rig.h"
 #include "vision/synthetic_source.h"
@@ -254,6 +259,41 @@ TEST(SyntheticCalibration, HandScenariosHaveNoBoard) {
   EXPECT_EQ(SyntheticSceneAt("demo", 5).markers.size(), 4u);
   EXPECT_TRUE(SyntheticSceneAt("calibration", 5).board.has_value());
   EXPECT_TRUE(SyntheticSceneAt("calibration", 5).markers.empty());
+}
+
+TEST(SyntheticMarkerSheet, PngIsTrueScaleAndItsBoardIsFound) {
+  const std::string path = (std::filesystem::temp_directory_path() / "teleop_marker_sheet_test.png").string();
+  WriteMarkerSheet(path);
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 41u);
+  EXPECT_EQ(bytes.substr(37, 4), "pHYs");  // right after the IHDR chunk
+  const cv::Mat sheet = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  std::filesystem::remove(path);
+  ASSERT_EQ(sheet.size(), cv::Size(3508, 2480));  // A4 landscape at 300 dpi
+  cv::Mat small;
+  cv::resize(sheet, small, {}, 0.25, 0.25, cv::INTER_AREA);
+  std::vector<cv::Point2f> corners;
+  ASSERT_TRUE(cv::findChessboardCorners(small, {9, 6}, corners));
+  const double expected_px = 25.0 / 25.4 * 300.0 * 0.25;
+  EXPECT_NEAR(cv::norm(corners[0] - corners[1]), expected_px, 0.5);
+  EXPECT_NEAR(cv::norm(corners[0] - corners[9]), expected_px, 0.5);
+}
+
+TEST(SyntheticMarkerSheet, SvgHasTheBoardMarkersAndSizes) {
+  const std::string svg = MarkerSheetSvg();
+  EXPECT_NE(svg.find("width=\"297mm\" height=\"210mm\" viewBox=\"0 0 297 210\""), std::string::npos);
+  size_t polygons = 0;
+  for (size_t at = svg.find("<polygon"); at != std::string::npos; at = svg.find("<polygon", at + 1)) ++polygons;
+  EXPECT_EQ(polygons, 35u + 4u);  // half of the 10x7 squares, rounded up, and four markers
+  for (const char* text : {"9x6 inner corners, 25 mm squares, 250 x 175 mm", "thumb: 3 edges", "index: 4 edges",
+                           "middle: 5 edges", "ring: 6 edges", "patch 22 mm", "100 mm"}) {
+    EXPECT_NE(svg.find(text), std::string::npos) << text;
+  }
+  EXPECT_THROW(WriteMarkerSheet("/tmp/sheet.pdf"), std::invalid_argument);
+  MarkerSheetOptions big;
+  big.board.square_m = 0.04;
+  EXPECT_THROW(MarkerSheetSvg(big), std::invalid_argument);
 }
 
 }  // namespace
