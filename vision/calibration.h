@@ -64,14 +64,17 @@ struct BoardPair {
 };
 
 /// Collects board pairs (from files or a live source) and solves the stereo rig:
-/// cv::calibrateCamera per camera, cv::stereoCalibrate, cv::stereoRectify.
+/// cv::calibrateCamera per camera, cv::stereoCalibrate (CALIB_FIX_INTRINSIC and
+/// CALIB_USE_INTRINSIC_GUESS, the lower RMS wins), cv::stereoRectify. Not thread-safe:
+/// a server sharing one instance between requests must lock it.
 class StereoCalibrator {
  public:
   /// `board` inner corners (cols x rows, each >= 2), `square_size_m` > 0; throws
   /// std::invalid_argument otherwise. `fast_check` is passed to DetectBoard.
   explicit StereoCalibrator(cv::Size board = {9, 6}, double square_size_m = 0.025, bool fast_check = false);
 
-  /// Detects the board in both images and keeps the pair if found in both.
+  /// Detects the board in both images and keeps the pair if found in both. The right
+  /// corners are renumbered if the two images numbered the board from opposite ends.
   PairResult AddPair(const cv::Mat& left, const cv::Mat& right);
   /// The accepted pairs, in order.
   const std::vector<BoardPair>& pairs() const { return pairs_; }
@@ -83,7 +86,9 @@ class StereoCalibrator {
   /// kMinCalibrationPairs pairs or if the solve fails (non-finite result).
   StereoCalibration Solve() const;
 
+  /// Inner corners of the board, cols x rows.
   cv::Size board() const { return board_; }
+  /// Board square size, metres.
   double square_size_m() const { return square_size_m_; }
 
  private:
