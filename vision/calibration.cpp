@@ -171,6 +171,24 @@ double StereoSolve(const std::vector<std::vector<cv::Point3f>>& object,
                              criteria);
 }
 
+/// Per-camera intrinsics, then the stereo solve both ways; the lower RMS wins.
+StereoCalibration SolveRig(const std::vector<std::vector<cv::Point3f>>& object,
+                           const std::vector<std::vector<cv::Point2f>>& left,
+                           const std::vector<std::vector<cv::Point2f>>& right, cv::Size size) {
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6);
+  StereoCalibration fixed;
+  cv::calibrateCamera(object, left, size, fixed.M1, fixed.D1, cv::noArray(), cv::noArray(), 0, criteria);
+  cv::calibrateCamera(object, right, size, fixed.M2, fixed.D2, cv::noArray(), cv::noArray(), 0, criteria);
+  StereoCalibration refined;
+  refined.M1 = fixed.M1.clone();
+  refined.D1 = fixed.D1.clone();
+  refined.M2 = fixed.M2.clone();
+  refined.D2 = fixed.D2.clone();
+  fixed.rms = StereoSolve(object, left, right, size, cv::CALIB_FIX_INTRINSIC, fixed);
+  refined.rms = StereoSolve(object, left, right, size, cv::CALIB_USE_INTRINSIC_GUESS, refined);
+  return std::isfinite(refined.rms) && refined.rms < fixed.rms ? refined : fixed;
+}
+
 }  // namespace
 
 StereoCalibration StereoCalibrator::Solve() const {
@@ -185,28 +203,23 @@ StereoCalibration StereoCalibrator::Solve() const {
     left.push_back(pair.left.corners);
     right.push_back(pair.right.corners);
   }
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6);
-  StereoCalibration fixed;
-  cv::calibrateCamera(object, left, size, fixed.M1, fixed.D1, cv::noArray(), cv::noArray(), 0, criteria);
-  cv::calibrateCamera(object, right, size, fixed.M2, fixed.D2, cv::noArray(), cv::noArray(), 0, criteria);
-  StereoCalibration refined = fixed;
-  refined.M1 = fixed.M1.clone();
-  refined.D1 = fixed.D1.clone();
-  refined.M2 = fixed.M2.clone();
-  refined.D2 = fixed.D2.clone();
-  fixed.rms = StereoSolve(object, left, right, size, cv::CALIB_FIX_INTRINSIC, fixed);
-  refined.rms = StereoSolve(object, left, right, size, cv::CALIB_USE_INTRINSIC_GUESS, refined);
-  // Keep the better of the two flows (both finite), as the issue asks.
-  StereoCalibration c = std::isfinite(refined.rms) && refined.rms < fixed.rms ? refined : fixed;
+  StereoCalibration c;
+  try {
+    c = SolveRig(object, left, right, size);
+    for (cv::Mat* m : {&c.D1, &c.D2}) *m = m->reshape(1, 1);
+    cv::stereoRectify(c.M1, c.D1, c.M2, c.D2, size, c.R, c.T, c.R1, c.R2, c.P1, c.P2, c.Q,
+                      cv::CALIB_ZERO_DISPARITY, 0.0);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(std::string("stereo calibration failed: ") + e.err);
+  }
   c.image_size = size;
   c.pairs_used = n;
   c.board_cols = board_.width;
   c.board_rows = board_.height;
   c.square_size = square_size_m_;
-  for (cv::Mat* m : {&c.D1, &c.D2}) *m = m->reshape(1, 1);
-  cv::stereoRectify(c.M1, c.D1, c.M2, c.D2, size, c.R, c.T, c.R1, c.R2, c.P1, c.P2, c.Q, cv::CALIB_ZERO_DISPARITY,
-                    0.0);
   if (!std::isfinite(c.rms)) throw std::runtime_error("stereo calibration failed: non-finite RMS error");
+  if (!(cv::norm(c.T) > 0.01 * square_size_m_))
+    throw std::runtime_error("stereo calibration failed: no baseline (do both cameras see the same view?)");
   try {
     ValidateCalibration(c, "stereo calibration");
   } catch (const std::runtime_error& e) {

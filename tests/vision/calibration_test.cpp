@@ -146,6 +146,21 @@ TEST(CalibrationCollect, TooFewPairsIsAnError) {
   EXPECT_THROW(StereoCalibrator().Solve(), std::runtime_error);
 }
 
+TEST(CalibrationCollect, DegenerateRigFailsCleanly) {
+  // Both cameras see the same images: no baseline, which Solve must refuse, not return.
+  StereoCalibrator calibrator(kBoard, kSquare);
+  for (const cv::Affine3d& pose : SyntheticPoses()) {
+    const cv::Mat image = RenderBoard(pose);
+    ASSERT_TRUE(calibrator.AddPair(image, image).added());
+  }
+  try {
+    const StereoCalibration c = calibrator.Solve();
+    ADD_FAILURE() << "solved a rig without baseline: |T| = " << c.BaselineM();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("stereo calibration failed"), std::string::npos) << e.what();
+  }
+}
+
 TEST(CalibrationCollect, CoverageGrowsWithVariedBoards) {
   StereoCalibrator calibrator(kBoard, kSquare);
   EXPECT_EQ(calibrator.Coverage().x, 0.0);
