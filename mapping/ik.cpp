@@ -87,6 +87,9 @@ HandIk::HandIk(const urdf::HandModel& model, IkOptions options)
     throw std::invalid_argument("IK: restarts must be in [0, " + std::to_string(kMaxRestarts) + "]");
   }
   if (options_.seed_samples < 0) throw std::invalid_argument("IK: seed_samples must be >= 0");
+  if (!(options_.restart_skip_m >= 0.0)) {
+    throw std::invalid_argument("IK: restart_skip_m must be >= 0");
+  }
   std::vector<bool> owned(model_.independent_joints().size(), false);
   for (int f = 0; f < static_cast<int>(model_.fingers().size()); ++f) {
     const FingerChain& chain = chains_.emplace_back(model_, f);
@@ -97,6 +100,7 @@ HandIk::HandIk(const urdf::HandModel& model, IkOptions options)
       owned[v] = true;
     }
     owned_mask_.push_back(mask);
+    memory_.emplace_back();
     std::vector<FingerVector>& samples = sample_q_.emplace_back();
     std::vector<Eigen::Vector3d>& tips = sample_tip_.emplace_back();
     for (int s = 0; s < options_.seed_samples; ++s) {
@@ -236,7 +240,7 @@ void HandIk::Restart(int finger, const Eigen::Vector3d& target, unsigned free_ma
 }
 
 FingerIkResult HandIk::Solve(int finger, const Eigen::Vector3d& target, unsigned free_mask,
-                             Eigen::VectorXd& independent) const {
+                             Eigen::VectorXd& independent) {
   const FingerChain& chain = chains_[static_cast<size_t>(finger)];
   const int n = chain.size();
   FingerVector start(n);
@@ -255,9 +259,15 @@ FingerIkResult HandIk::Solve(int finger, const Eigen::Vector3d& target, unsigned
   } else {
     double best_error = 0.0;
     result.iterations = Descend(chain, target, free_mask, best, result.tip_in_palm, best_error);
-    if (best_error > options_.tolerance_m) {
+    ClampMemory& memory = memory_[static_cast<size_t>(finger)];
+    const bool still_out = memory.clamped && memory.output == start &&
+                           (target - memory.restart_target).norm() < options_.restart_skip_m;
+    if (best_error > options_.tolerance_m && !still_out) {
       Restart(finger, target, free_mask, start, best, best_error, result);
+      memory.restart_target = target;
     }
+    memory.clamped = best_error > options_.tolerance_m;
+    memory.output = best;
     result.error_m = best_error;
     result.status =
         best_error <= options_.tolerance_m ? IkStatus::kConverged : IkStatus::kClamped;

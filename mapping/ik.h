@@ -10,7 +10,7 @@ namespace teleop::mapping {
 
 /// Options of the per-finger damped least squares solver. HandIk's constructor throws
 /// std::invalid_argument for an impossible value (non-positive tolerance, damping, step
-/// or iteration count, negative stall, residual_damping or seed_samples, restarts outside [0, 64]).
+/// or iteration count, negative stall, residual_damping, seed_samples or restart_skip_m, restarts outside [0, 64]).
 struct IkOptions {
   int max_iterations = 100;       ///< per finger per solve (and per restart)
   double tolerance_m = 1e-5;      ///< stop when the tip is this close to the target
@@ -27,6 +27,10 @@ struct IkOptions {
   /// Configurations per finger sampled over the joint limits at construction (Halton
   /// sequence plus mid-range), with their tips: the restart seeds.
   int seed_samples = 1024;
+  /// Restarts are skipped while a finger stays out of reach: when its previous solve ended
+  /// clamped, it starts from that solve's output and the target moved less than this (m)
+  /// since the last restarted solve. 0: always restart.
+  double restart_skip_m = 0.005;
 };
 
 /// How a finger's solve ended. Expected outcomes are values, never exceptions.
@@ -86,7 +90,7 @@ class HandIk {
                const FingerVector& start, FingerVector& best, double& best_error,
                FingerIkResult& result) const;
   FingerIkResult Solve(int finger, const Eigen::Vector3d& target, unsigned free_mask,
-                       Eigen::VectorXd& independent) const;
+                       Eigen::VectorXd& independent);
   void CheckSize(const Eigen::VectorXd& independent) const;
 
   urdf::HandModel model_;
@@ -96,6 +100,13 @@ class HandIk {
   /// Per finger: sampled configurations and their tips (palm frame, m), restart seeds.
   std::vector<std::vector<FingerVector>> sample_q_;
   std::vector<std::vector<Eigen::Vector3d>> sample_tip_;
+  /// Per finger, for restart_skip_m: the last clamped output and last restarted target.
+  struct ClampMemory {
+    bool clamped = false;
+    FingerVector output;
+    Eigen::Vector3d restart_target = Eigen::Vector3d::Zero();
+  };
+  std::vector<ClampMemory> memory_;
 };
 
 }  // namespace teleop::mapping

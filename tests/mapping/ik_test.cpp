@@ -237,6 +237,29 @@ TEST(IkUnreachable, WarmStartStaysAtNearestPoint) {
   EXPECT_LT((q - settled).norm(), 1e-3);
 }
 
+TEST(IkUnreachable, MovingOutOfReachTargetTracksNearestPoint) {
+  for (const urdf::HandModel& model : Hands()) {
+    HandIk tracking(model);
+    IkOptions always;
+    always.restart_skip_m = 0.0;
+    HandIk fresh(model, always);
+    Eigen::VectorXd q = model.HomePositions();
+    const Eigen::Vector3d home_tip = Tips(model, q)[0];
+    for (int frame = 0; frame < 300; ++frame) {
+      // 4 cm beyond the home tip, circling with a 3 cm radius: 0.6 mm a frame.
+      const double angle = 0.02 * frame;
+      const Eigen::Vector3d target = home_tip * 1.4 +
+                                     0.03 * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
+      const FingerIkResult warm = tracking.SolveFinger(0, target, q);
+      ExpectWithinLimits(model, q);
+      Eigen::VectorXd cold = model.HomePositions();
+      const FingerIkResult reference = fresh.SolveFinger(0, target, cold);
+      EXPECT_EQ(warm.status, IkStatus::kClamped);
+      EXPECT_LE(warm.error_m, reference.error_m + kNearestSlack) << model.name() << " " << frame;
+    }
+  }
+}
+
 TEST(IkInvalidTarget, NanAndInfinityKeepJointsAndReportClamped) {
   const urdf::HandModel model = Bh4();
   HandIk ik(model);
@@ -389,6 +412,8 @@ TEST(IkPreconditions, MisuseThrowsInvalidArgument) {
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.restarts = -1; })), std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.restarts = 65; })), std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.seed_samples = -1; })), std::invalid_argument);
+  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.restart_skip_m = -1; })),
+               std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.residual_damping = -1; })),
                std::invalid_argument);
   EXPECT_THROW(FingerChain(model, 99), std::invalid_argument);
