@@ -54,8 +54,14 @@ bool MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDe
   const double threshold0 = 0.5 * (black0 + seed.white0);
   if (!FloodRegion(grey, seed, threshold0)) return false;
   // Black level: the lower quartile of the region (its edge pixels are partly white).
-  std::nth_element(values_.begin(), values_.begin() + values_.size() / 4, values_.end());
-  const double black = values_[values_.size() / 4];
+  double black = 0;
+  for (int v = 0, seen = 0; v < 256; ++v) {
+    seen += histogram_[v];
+    if (4 * seen >= region_count_) {
+      black = v;
+      break;
+    }
+  }
   if (!CastRays(grey, threshold0, true)) return false;
 
   // White level: median of the brightest ring sample of every ray.
@@ -107,53 +113,68 @@ bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, dou
   if (sx <= 0 || sy <= 0 || sx >= w - 1 || sy >= h - 1) return false;
   if (grey.at<uint8_t>(seed.seed_px) >= threshold) return false;
   mask_.assign(static_cast<size_t>(w) * h, 0);
-  values_.clear();
+  histogram_.fill(0);
   const int limit = static_cast<int>(std::ceil(threshold));  // value < threshold <=> value < limit
   const double max_area = 0.8 * options_.max_marker_px * options_.max_marker_px;  // a disc is 0.785 d^2
-  double n = 0, sum_x = 0, sum_y = 0, sum_xx = 0, sum_xy = 0, sum_yy = 0;
+  // Scanline flood fill (4-connected); moments relative to the seed.
+  int64_t count = 0, sum_x = 0, sum_y = 0, sum_xx = 0, sum_xy = 0, sum_yy = 0;
   int x0 = sx, x1 = sx, y0 = sy, y1 = sy;
+  const auto stride = static_cast<ptrdiff_t>(grey.step[0]);
+  const uint8_t* origin = grey.ptr<uint8_t>(roi_.y) + roi_.x;
   stack_.clear();
   stack_.push_back(sy * w + sx);
-  mask_[sy * w + sx] = 1;
   while (!stack_.empty()) {
     const int index = stack_.back();
     stack_.pop_back();
     const int x = index % w, y = index / w;
-    if (x == 0 || y == 0 || x == w - 1 || y == h - 1) return false;  // not isolated
-    if (n > max_area) return false;
-    const double dx = x - sx, dy = y - sy;
-    n += 1;
-    sum_x += dx;
-    sum_y += dy;
-    sum_xx += dx * dx;
-    sum_xy += dx * dy;
-    sum_yy += dy * dy;
-    x0 = std::min(x0, x);
-    x1 = std::max(x1, x);
+    uint8_t* mask = mask_.data() + static_cast<size_t>(y) * w;
+    const uint8_t* row = origin + y * stride;
+    if (mask[x] != 0 || row[x] >= limit) continue;
+    int left = x, right = x;
+    while (left > 0 && mask[left - 1] == 0 && row[left - 1] < limit) --left;
+    while (right < w - 1 && mask[right + 1] == 0 && row[right + 1] < limit) ++right;
+    if (left == 0 || right == w - 1 || y == 0 || y == h - 1) return false;  // not isolated
+    const int64_t dy = y - sy;
+    for (int i = left; i <= right; ++i) {
+      const int64_t dx = i - sx;
+      mask[i] = 1;
+      ++histogram_[row[i]];
+      sum_x += dx;
+      sum_xx += dx * dx;
+      sum_xy += dx * dy;
+    }
+    const int64_t len = right - left + 1;
+    count += len;
+    sum_y += dy * len;
+    sum_yy += dy * dy * len;
+    if (count > max_area) return false;
+    x0 = std::min(x0, left);
+    x1 = std::max(x1, right);
     y0 = std::min(y0, y);
     y1 = std::max(y1, y);
-    const uint8_t* row = grey.ptr<uint8_t>(roi_.y + y) + roi_.x;
-    values_.push_back(row[x]);
-    const int neighbours[4] = {index - 1, index + 1, index - w, index + w};
-    const int values[4] = {row[x - 1], row[x + 1], row[x - static_cast<int>(grey.step[0])],
-                           row[x + static_cast<int>(grey.step[0])]};
-    for (int i = 0; i < 4; ++i) {
-      if (values[i] < limit && mask_[neighbours[i]] == 0) {
-        mask_[neighbours[i]] = 1;
-        stack_.push_back(neighbours[i]);
+    for (const int ny : {y - 1, y + 1}) {
+      const uint8_t* nrow = origin + ny * stride;
+      const uint8_t* nmask = mask_.data() + static_cast<size_t>(ny) * w;
+      bool in_run = false;
+      for (int i = left; i <= right; ++i) {
+        const bool open = nmask[i] == 0 && nrow[i] < limit;
+        if (open && !in_run) stack_.push_back(ny * w + i);
+        in_run = open;
       }
     }
   }
+  region_count_ = static_cast<int>(count);
+  const double n = static_cast<double>(count);
   const double r_min = 0.5 * options_.min_marker_px;
   if (n < 0.8 * r_min * r_min) return false;
   const double mx = sum_x / n, my = sum_y / n;
   const double cxx = sum_xx / n - mx * mx + 1.0 / 12.0, cyy = sum_yy / n - my * my + 1.0 / 12.0;
-  const double cxy = sum_xy / n - mx * my;
+  const double cxy = static_cast<double>(sum_xy) / n - mx * my;
   const double det = cxx * cyy - cxy * cxy;
   const double trace = cxx + cyy;
   const double disc = std::sqrt(std::max(0.0, 0.25 * trace * trace - det));
   const double l_max = 0.5 * trace + disc, l_min = 0.5 * trace - disc;
-  if (!(l_min > 0.2 * l_max)) return false;  // elongated: tilted beyond ~60 deg, or not a polygon
+  if (!(l_min > 0.35 * l_max)) return false;  // elongated: tilted beyond ~54 deg, or not a polygon
   centre_x_ = roi_.x + sx + mx;
   centre_y_ = roi_.y + sy + my;
   l11_ = std::sqrt(cxx);

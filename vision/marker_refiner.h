@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -39,7 +40,8 @@ class MarkerRefiner {
   cv::Rect roi_;
   std::vector<uint8_t> mask_;  // roi_-sized, 1 = region
   std::vector<int32_t> stack_;
-  std::vector<uint8_t> values_;  // grey levels of the region
+  std::array<int, 256> histogram_{};  // grey levels of the region
+  int region_count_ = 0;
   cv::Rect region_box_;        // bounding box of the region, image px
   double centre_x_ = 0, centre_y_ = 0;  // region centroid, image px
   double l11_ = 1, l21_ = 0, l22_ = 1;  // Cholesky factor of the region covariance
