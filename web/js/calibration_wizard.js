@@ -33,31 +33,24 @@ export class CalibrationWizard {
     element.className = `message ${kind}`;
   }
 
-  /** Live state from /status (calibration block) or /vision/markers (board corners). */
-  SetBoardSeen(found) {
+  /** Board detection of the last capture (the server reports it per capture). */
+  SetBoardSeen(found, reason = '') {
     const element = $('calib-detect');
-    element.textContent = found ? 'board: detected in both images' : 'board: not seen';
+    element.textContent = found ? 'board: detected in both images' : `board: ${reason || 'not seen'}`;
     element.className = `detect ${found ? 'detect-yes' : 'detect-no'}`;
     this.app.debug.boardSeen = !!found;
   }
 
-  SetStatus(status) {
-    const calibration = status.calibration;
-    if (calibration && typeof calibration === 'object') {
-      if ('board_found' in calibration || 'board_detected' in calibration) {
-        this.SetBoardSeen(calibration.board_found ?? calibration.board_detected);
-      }
-      this.ShowProgress(calibration);
-    }
-  }
-
   /** Shows pairs count, coverage and solve results from any calibration reply. */
   ShowProgress(info) {
-    const pairs = info.pairs ?? info.pairs_captured ?? info.captured;
+    if (info.capture && typeof info.capture === 'object') this.ShowProgress(info.capture);
+    if (typeof info.min_pairs === 'number') this.minPairs = info.min_pairs;
+    const pairs = info.pairs;
     if (typeof pairs === 'number') {
       this.pairs = pairs;
       $('calib-pairs').textContent = String(pairs);
-      const wanted = info.pairs_wanted ?? info.pairs_needed ?? kPairsWanted;
+      // Full once there are enough pairs for the coverage ROS asks for (or 3x the minimum).
+      const wanted = Math.max(kPairsWanted, 3 * (this.minPairs || 0));
       $('calib-pairs-bar').style.width = Percent(pairs / wanted);
     }
     const coverage = info.coverage;
@@ -65,20 +58,43 @@ export class CalibrationWizard {
       for (const key of ['x', 'y', 'size', 'skew']) {
         if (key in coverage) $(`calib-cov-${key}`).style.width = Percent(coverage[key]);
       }
+      if (coverage.good_enough) this.Message('coverage good enough: solve', 'ok');
     }
     if (typeof info.rms === 'number') {
       $('calib-rms').textContent = `${info.rms.toFixed(3)} px`;
       this.app.debug.calibrationRms = info.rms;
     }
-    const epipolar = info.epipolar_error ?? info.epipolar_px;
+    const epipolar = info.epipolar_error;
     if (typeof epipolar === 'number') $('calib-epi').textContent = `${epipolar.toFixed(3)} px`;
+    if (typeof info.calibrated === 'boolean') {
+      const origin = info.origin ? ` (${info.origin})` : '';
+      $('calib-origin').textContent = info.calibrated ? `calibrated${origin}` : 'not calibrated';
+    }
+  }
+
+  /** Reads the active calibration (calibration.get) once connected. */
+  async Refresh() {
+    const result = await this.app.Call('calibration.get');
+    if (result.ok && result.body) {
+      this.ShowProgress(result.body);
+      return result.body;
+    }
+    return null;
   }
 
   async Capture() {
     const result = await this.app.Call('calibration.capture');
     if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
-    this.ShowProgress(result.body);
-    this.Message(`captured pair ${this.pairs}`, 'ok');
+    const body = result.body || {};
+    this.ShowProgress(body);
+    const skipped = body.added === false || (typeof body.status === 'string' && body.status !== 'added');
+    if (skipped) {
+      this.SetBoardSeen(false, body.reason);
+      this.Message(`skipped: ${body.reason || body.status}`, 'error');
+    } else {
+      this.SetBoardSeen(true);
+      this.Message(`captured pair ${this.pairs}`, 'ok');
+    }
   }
 
   async Solve() {
@@ -87,7 +103,9 @@ export class CalibrationWizard {
     if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
     this.ShowProgress(result.body);
     this.solved = true;
-    this.Message(`solved from ${result.body.pairs_used ?? this.pairs} pairs`, 'ok');
+    const baseline = typeof result.body.baseline_m === 'number' ? `, baseline ${(result.body.baseline_m * 1000).toFixed(1)} mm` : '';
+    this.Message(`solved from ${result.body.pairs_used ?? this.pairs} pairs${baseline}`, 'ok');
+    this.Refresh();
   }
 
   async Save() {
@@ -101,10 +119,11 @@ export class CalibrationWizard {
     const result = await this.app.Call('calibration.get');
     if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
     const body = result.body;
-    const text = typeof body === 'string' ? body : (body.yaml ?? JSON.stringify(body, null, 2));
+    if (!body.yaml) { this.Message('no calibration to download yet', 'error'); return; }
+    const text = body.yaml;
     const link = document.createElement('a');
     link.href = URL.createObjectURL(new Blob([text], { type: 'application/x-yaml' }));
-    link.download = typeof body === 'string' || body.yaml ? 'stereo.yml' : 'stereo.json';
+    link.download = 'stereo.yml';
     document.body.appendChild(link);
     link.click();
     link.remove();
@@ -119,5 +138,6 @@ export class CalibrationWizard {
     if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
     this.ShowProgress(result.body);
     this.Message(`uploaded ${file.name}`, 'ok');
+    this.Refresh();
   }
 }

@@ -152,6 +152,15 @@ export class CameraPanes {
     this.frameRequested = false;
   }
 
+  /** Size of the camera images the marker coordinates refer to (the calibration's). */
+  SetSourceSize(width, height) {
+    for (const pane of Object.values(this.panes)) {
+      pane.sourceSize = { width, height };
+      pane.SetImageSize(width, height);
+    }
+    this.RequestDraw();
+  }
+
   /** Shows one /vision/markers message. */
   SetMarkers(msg) {
     const matched = msg.matched || msg.matches || msg.fingertips || [];

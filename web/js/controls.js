@@ -110,7 +110,10 @@ export class Controls {
     const kind = $('source-kind').value;
     const spec = kind === 'synthetic' ? `synthetic:${$('source-scenario').value}` : `${kind}:${$('source-arg').value}`;
     const result = await this.Action('source.put', { source: spec });
-    if (result.ok) this.SetSource(result.body.source || spec);
+    if (result.ok) {
+      this.SetSource(result.body.source || spec);
+      if (this.app.OnSourceChanged) this.app.OnSourceChanged();
+    }
   }
 
   /** Shows a mapping: {"fingers":{NAME:{"k",...}},"R_RH":{"rpy":[r,p,y]}} (mapping.get). */

@@ -44,6 +44,7 @@ export class InitPanel {
     } else if (!status.initialized) {
       this.Show('not initialized');
     }
+    if (status.initializing) this.app.debug.sawInitializing = true;
     this.app.debug.initState = { initialized: !!status.initialized, initializing: !!status.initializing, progress, refusal: status.init_refusal || '' };
   }
 }

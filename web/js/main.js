@@ -78,7 +78,6 @@ function OnPublish({ topic, msg, raw }) {
       debug.status = msg;
       controls.SetStatus(msg);
       init.SetStatus(msg);
-      wizard.SetStatus(msg);
       if (msg.fingers) hand.SetFingerStatus(FingerMap(msg.fingers));
       break;
     default: break;
@@ -95,9 +94,13 @@ function FingerMap(fingers) {
 
 async function LoadInitialState() {
   const [source, mapping] = await Promise.all([Rest('GET', 'source'), Rest('GET', 'mapping')]);
-  if (source.ok && source.body) controls.SetSource(source.body.source ?? source.body.spec);
+  if (source.ok && source.body) controls.SetSource(source.body.source);
   if (mapping.ok) controls.SetMapping(mapping.body);
+  const calibration = await wizard.Refresh();
+  if (calibration && calibration.image_width) cameras.SetSourceSize(calibration.image_width, calibration.image_height);
 }
+
+app.OnSourceChanged = () => LoadInitialState().catch(() => {});
 
 connection.addEventListener('state', (event) => {
   const { state, attempts } = event.detail;

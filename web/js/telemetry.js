@@ -143,7 +143,7 @@ export class Telemetry {
     if (clients !== null) parts.push(`${clients} clients`);
     if (drops !== null) parts.push(`${drops} drops`);
     if (error && error.mean != null) parts.push(`error ${error.mean.toFixed(2)} mm`);
-    else parts.push('error vs truth: synthetic source only');
+    else parts.push('3D error vs truth: not in /stats (synthetic source only)');
     $('telemetry-readout').textContent = parts.join(' · ');
   }
 }
