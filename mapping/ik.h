@@ -55,7 +55,9 @@ struct FingerIkResult {
 /// Only independent-joint limits are enforced (mimic joints follow their rule, like
 /// HandModel::Clamp). A target with a NaN/inf coordinate keeps the finger's joints
 /// (non-finite entries replaced by home, all clamped) and reports kClamped with
-/// error_m = +inf. Holds a reusable workspace; not thread-safe, one solver per thread.
+/// error_m = +inf. Out-of-reach targets restart from sampled seeds (see IkOptions); the
+/// solver remembers per finger its last clamped output so a finger that stays out of reach
+/// is not restarted every frame. Not thread-safe, one solver per thread.
 class HandIk {
  public:
   explicit HandIk(const urdf::HandModel& model, IkOptions options = {});
