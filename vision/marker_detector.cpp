@@ -112,6 +112,17 @@ void MarkerDetector::CoarsePass(const cv::Mat& grey) {
 
 bool MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker) {
   const int f = options_.coarse_factor;
+  // Provisional white: the brightest coarse pixel just around the blob (corners skipped).
+  int white0 = 0;
+  for (int x = blob.x0; x <= blob.x1; ++x) {
+    white0 = std::max({white0, int(coarse_.at<uint8_t>(blob.y0 - 1, x)), int(coarse_.at<uint8_t>(blob.y1 + 1, x))});
+  }
+  for (int y = blob.y0; y <= blob.y1; ++y) {
+    white0 = std::max({white0, int(coarse_.at<uint8_t>(y, blob.x0 - 1)), int(coarse_.at<uint8_t>(y, blob.x1 + 1))});
+  }
+  // Cheap rejection of faint blobs (noise, mid-grey background) before full resolution;
+  // coarse averaging halves a small marker's contrast.
+  if (white0 - blob.darkest < 0.5 * options_.min_contrast) return false;
   // Seed: the pixel of the darkest coarse pixel with the darkest 3x3 neighbourhood (the
   // blob does not touch the coarse border, so the neighbourhood is inside the image).
   int seed_x = blob.darkest_x * f, seed_y = blob.darkest_y * f, seed_sum = 9 * 256;
@@ -128,14 +139,6 @@ bool MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDet
         seed_y = y;
       }
     }
-  }
-  // Provisional white: the brightest coarse pixel just around the blob (corners skipped).
-  int white0 = 0;
-  for (int x = blob.x0; x <= blob.x1; ++x) {
-    white0 = std::max({white0, int(coarse_.at<uint8_t>(blob.y0 - 1, x)), int(coarse_.at<uint8_t>(blob.y1 + 1, x))});
-  }
-  for (int y = blob.y0; y <= blob.y1; ++y) {
-    white0 = std::max({white0, int(coarse_.at<uint8_t>(y, blob.x0 - 1)), int(coarse_.at<uint8_t>(y, blob.x1 + 1))});
   }
   MarkerSeed input;
   input.seed_px = {seed_x, seed_y};
