@@ -4,7 +4,7 @@ add_library(teleop_server ${teleop_server_sources})
 target_include_directories(teleop_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_server
   PUBLIC teleop_urdf teleop_vision teleop_mapping Boost::headers nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE teleop_options)
+  PRIVATE teleop_options opencv_aruco)
 target_compile_definitions(teleop_server PUBLIC
   TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TELEOP_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
