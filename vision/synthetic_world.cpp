@@ -1,5 +1,6 @@
 #include "vision/synthetic_world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -44,8 +45,18 @@ const std::map<std::string, FingerRest>& Rest() {
   return rest;
 }
 
-const cv::Vec3d kIndexPinched(0.088, 0.050, -0.010);
-const cv::Vec3d kPinchDirection = cv::normalize(cv::Vec3d(-0.014, 0.0195, -0.002));
+// Pinch closure (palm frame, m), chosen against the BH4 URDF: with its home pose, the
+// default k (thumb 0.110/0.060, index 0.113/0.075) and R_RH = identity, the mapped robot
+// tips end ~12 mm apart (the mapping's pinch threshold is 15 mm) at reachable joint
+// positions, while the markers stay ~20 mm apart across the view (patches 22 mm).
+const cv::Vec3d kIndexPinched(0.0767, 0.0423, -0.0373);
+const cv::Vec3d kThumbPinched(0.0623, 0.0555, -0.0289);
+
+/// Smooth 0 -> 1 ramp of u over [0, 1], clamped outside.
+double Smoothstep(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u * u * (3 - 2 * u);
+}
 
 /// Smooth 0 -> 1 -> 0 profile over [0, 1).
 double Bump(double u) { return 0.5 - 0.5 * std::cos(2 * kPi * u); }
@@ -84,11 +95,14 @@ MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action ac
     tip += level * cv::Vec3d(-0.004, 0.0, -kButtonPressDepthM);
     pitch += 18.0 * level;
   } else if (action == Action::kPinch && finger == "index") {
-    tip += level * (kIndexPinched - rest.tip);
-    pitch += 12.0 * level;
+    // The index first swings toward the thumb (abduction), then curls down and back, so
+    // the robot index leaves the virtual button (under its home tip) before sinking.
+    const cv::Vec3d delta = kIndexPinched - rest.tip;
+    const double sideways = Smoothstep(level / 0.4), curl = Smoothstep((level - 0.35) / 0.65);
+    tip += cv::Vec3d(curl * delta[0], sideways * delta[1], curl * delta[2]);
+    pitch += 22.0 * level;
   } else if (action == Action::kPinch && finger == "thumb") {
-    const cv::Vec3d closed = kIndexPinched + kPinchClosedDistanceM * kPinchDirection;
-    tip += level * (closed - rest.tip);
+    tip += level * (kThumbPinched - rest.tip);
     roll -= 8.0 * level;
   }
   const double p = pitch * kDeg, r = roll * kDeg;

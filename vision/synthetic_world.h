@@ -67,8 +67,12 @@ void CheckSyntheticScenario(const std::string& scenario);
 
 /// Palm-frame fingertip rest positions of the synthetic hand (m): index (0.110,0.028,0),
 /// middle (0.118,0,0.002), ring (0.108,-0.028,0), thumb (0.055,0.080,-0.012).
-/// Pinch: at full closure thumb and index marker centres are kPinchClosedDistanceM apart.
-constexpr double kPinchClosedDistanceM = 0.024;
+/// Pinch: the index swings toward the thumb, then curls (to (0.0767,0.0423,-0.0373)),
+/// and the thumb comes across (to (0.0623,0.0555,-0.0289)); at full closure their marker
+/// centres (on the nails) are kPinchClosedDistanceM apart, which the BH4 mapping (home
+/// pose, default k, R_RH = I) turns into robot tips ~12 mm apart, the robot index clear
+/// of the virtual button under its home tip.
+constexpr double kPinchClosedDistanceM = 0.02134;
 /// Button press depth of the index fingertip along -z of H, m.
 constexpr double kButtonPressDepthM = 0.025;
 
