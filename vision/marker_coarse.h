@@ -7,8 +7,9 @@
 
 namespace teleop::vision {
 
-/// `dst` = mean of each factor x factor block of `src` (8-bit grey; factor 2 or 4),
-/// rounded; the last rows/columns that do not fill a block are dropped.
+/// `dst` = mean of each factor x factor block of `src` (8-bit grey; factor 2 or 4; for 4
+/// only the block's middle two rows are read), rounded; the last rows/columns that do not
+/// fill a block are dropped.
 void DecimateMean(const cv::Mat& src, int factor, cv::Mat& dst);
 
 /// Max and min of each `tile` x `tile` tile of `src` (8-bit grey; partial tiles count).
