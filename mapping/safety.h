@@ -14,6 +14,9 @@ struct SafetyOptions {
   double max_dt_s = 0.1;           ///< dt used for the velocity limit is capped at this (s)
   double velocity_scale = 1.0;     ///< fraction of the URDF velocity limits actually allowed
   double default_velocity = 1.0;   ///< rad/s (or m/s) for joints whose URDF gives no velocity
+  /// A clamped IK target is flagged out of workspace only when the reached tip is farther
+  /// than this from it (m): a straight finger at its reach limit is not flagged for noise.
+  double workspace_tolerance_m = 0.002;
 };
 
 /// Enforces the URDF position limits and a per-frame step of at most

@@ -169,7 +169,7 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered, cons
     if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
     t.target = t.anchor_r + ratios[i] * options_.robot_from_human * (filtered[i] - t.anchor_h);
     const FingerIkResult r = ik_.SolveFinger(static_cast<int>(i), t.target, desired);
-    t.clamped = r.status == IkStatus::kClamped;
+    t.clamped = r.status == IkStatus::kClamped && r.error_m > options_.safety.workspace_tolerance_m;
     t.clamp_distance_m = t.clamped ? r.error_m : 0.0;
   }
   last_ik_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

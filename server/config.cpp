@@ -158,7 +158,12 @@ void ApplyFilter(mapping::FilterOptions& o, const json& j) {
 }
 
 void ApplySafety(mapping::SafetyOptions& o, const json& j) {
-  CheckKeys(j, "safety", {"lost_timeout_s", "stale_timeout_s", "max_dt_s", "velocity_scale", "default_velocity"});
+  CheckKeys(j, "safety", {"lost_timeout_s", "stale_timeout_s", "max_dt_s", "velocity_scale", "default_velocity",
+                          "workspace_tolerance_m"});
+  if (j.contains("workspace_tolerance_m")) {
+    o.workspace_tolerance_m = Number(j["workspace_tolerance_m"], "safety.workspace_tolerance_m");
+    if (o.workspace_tolerance_m < 0) Fail("safety.workspace_tolerance_m", "must be >= 0");
+  }
   if (j.contains("lost_timeout_s")) o.lost_timeout_s = Positive(j["lost_timeout_s"], "safety.lost_timeout_s");
   if (j.contains("stale_timeout_s")) o.stale_timeout_s = Positive(j["stale_timeout_s"], "safety.stale_timeout_s");
   if (j.contains("max_dt_s")) o.max_dt_s = Positive(j["max_dt_s"], "safety.max_dt_s");
@@ -296,7 +301,8 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
                       {"beta", c.filter.beta}, {"d_cutoff_hz", c.filter.d_cutoff_hz}}},
           {"safety", {{"lost_timeout_s", c.safety.lost_timeout_s}, {"stale_timeout_s", c.safety.stale_timeout_s},
                       {"max_dt_s", c.safety.max_dt_s}, {"velocity_scale", c.safety.velocity_scale},
-                      {"default_velocity", c.safety.default_velocity}}},
+                      {"default_velocity", c.safety.default_velocity},
+                      {"workspace_tolerance_m", c.safety.workspace_tolerance_m}}},
           {"scene", {{"button", button},
                      {"pinch", {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
                                 {"threshold_m", c.scene.pinch.threshold_m}}}}}};

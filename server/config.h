@@ -28,7 +28,8 @@ struct FingerConfig {
 ///          "rotation":[[3x3]] | "rpy":[r,p,y]}, "R_RH":[[3x3]] | {"rpy":[r,p,y]}},
 ///  "init":{"frames","max_spread_m"},
 ///  "filter":{"enabled","min_cutoff_hz","beta","d_cutoff_hz"},
-///  "safety":{"lost_timeout_s","stale_timeout_s","max_dt_s","velocity_scale","default_velocity"},
+///  "safety":{"lost_timeout_s","stale_timeout_s","max_dt_s","velocity_scale","default_velocity",
+///          "workspace_tolerance_m"},
 ///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
 ///           "pinch":{"fingers":[A,B],"threshold_m"}}}

@@ -42,6 +42,7 @@ struct FrameResult {
   Eigen::VectorXd mimic_positions;            ///< their positions (rule applied)
   mapping::MapperOutput mapping;              ///< joint command, finger/hand status, scene
   StageTimings timings;
+  std::string vision_error;  ///< why this frame's images could not be used (e.g. wrong size), else empty
 };
 
 /// One stereo frame in -> joint state out: detect, match, triangulate, camera -> human

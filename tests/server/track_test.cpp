@@ -1,0 +1,130 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "urdf/hand_model.h"
+
+namespace {
+
+using nlohmann::json;
+
+struct TrackRun {
+  int exit_code = -1;
+  std::vector<json> lines;
+  std::string summary;
+};
+
+/// Runs `bh4-teleop track` with `extra` arguments; reads its JSONL and stderr.
+TrackRun Track(const std::string& name, const std::string& extra) {
+  const std::string dir = ::testing::TempDir();
+  const std::string out = dir + "track_" + name + ".jsonl", err = dir + "track_" + name + ".err";
+  const std::string cmd = std::string(TELEOP_BINARY) + " track " + extra + " --output " + out + " 2> " + err;
+  TrackRun run;
+  run.exit_code = std::system(cmd.c_str());
+  std::ifstream in(out);
+  for (std::string line; std::getline(in, line);) run.lines.push_back(json::parse(line));
+  std::ifstream e(err);
+  run.summary.assign(std::istreambuf_iterator<char>(e), {});
+  std::remove(out.c_str());
+  std::remove(err.c_str());
+  return run;
+}
+
+/// Checks every line's joint state against the URDF limits; returns the count checked.
+size_t CheckLimits(const TrackRun& run, const teleop::urdf::HandModel& model) {
+  size_t checked = 0;
+  for (const auto& line : run.lines) {
+    const auto& names = line.at("joint_state").at("name");
+    const auto& position = line.at("joint_state").at("position");
+    EXPECT_EQ(names.size(), model.independent_joints().size());
+    for (size_t i = 0; i < names.size(); ++i) {
+      const auto& joint = model.joints()[model.JointIndex(names[i])];
+      const double q = position[i].get<double>();
+      EXPECT_GE(q, joint.lower) << joint.name << " frame " << line["frame"];
+      EXPECT_LE(q, joint.upper) << joint.name << " frame " << line["frame"];
+      ++checked;
+    }
+  }
+  return checked;
+}
+
+bool PressedBy(const TrackRun& run, const std::string& finger) {
+  for (const auto& line : run.lines) {
+    const auto& b = line.at("scene").at("button");
+    if (b.at("pressed").get<bool>() && b.at("by") == finger) return true;
+  }
+  return false;
+}
+
+bool PinchClosed(const TrackRun& run) {
+  for (const auto& line : run.lines)
+    if (line.at("scene").at("pinch").at("closed").get<bool>()) return true;
+  return false;
+}
+
+teleop::urdf::HandModel Bh4() {
+  return teleop::urdf::HandModel::FromFile(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf",
+                                           teleop::urdf::HandModel::DefaultFingers());
+}
+
+teleop::urdf::HandModel Allegro() {
+  return teleop::urdf::HandModel::FromFile(std::string(TELEOP_TEST_DATA_DIR) + "/allegro_hand_right.urdf",
+                                           {{"thumb", "link_15.0_tip"}, {"index", "link_3.0_tip"},
+                                            {"middle", "link_7.0_tip"}, {"ring", "link_11.0_tip"}});
+}
+
+const std::string kAllegro = std::string(" --hand ") + TELEOP_TEST_DATA_DIR + "/allegro_hand_right.urdf --config " +
+                             TELEOP_TEST_DATA_DIR + "/allegro_config.json";
+
+TEST(TrackBh4, ButtonPressIsPressedByTheIndex) {
+  const TrackRun run = Track("bh4_button", "--source synthetic:button-press");
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  ASSERT_EQ(run.lines.size(), 150u);
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_GT(CheckLimits(run, Bh4()), 0u);
+  EXPECT_NE(run.summary.find("known calibration"), std::string::npos) << run.summary;
+  EXPECT_NE(run.summary.find("button pressed: by index"), std::string::npos) << run.summary;
+  EXPECT_FALSE(PinchClosed(run));
+}
+
+TEST(TrackBh4, PinchCloses) {
+  const TrackRun run = Track("bh4_pinch", "--source synthetic:pinch");
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_TRUE(PinchClosed(run)) << run.summary;
+  EXPECT_GT(CheckLimits(run, Bh4()), 0u);
+}
+
+TEST(TrackAllegro, ButtonPressByConfigurationAlone) {
+  const TrackRun run = Track("allegro_button", "--source synthetic:button-press" + kAllegro);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_GT(CheckLimits(run, Allegro()), 0u);
+}
+
+// The Allegro's home pose puts the thumb tip ~260 mm from the index tip; the operator's
+// ~50 mm closure scaled by k brings them ~120 mm closer but not together (reported, not faked).
+TEST(TrackAllegro, PinchDrivesThumbAndIndexTogether) {
+  const TrackRun run = Track("allegro_pinch", "--source synthetic:pinch" + kAllegro);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  ASSERT_FALSE(run.lines.empty());
+  const double start = run.lines.front()["scene"]["pinch"]["distance_m"].get<double>();
+  double closest = start;
+  for (const auto& line : run.lines) closest = std::min(closest, line["scene"]["pinch"]["distance_m"].get<double>());
+  EXPECT_LT(closest, start - 0.08) << run.summary;
+  EXPECT_GT(CheckLimits(run, Allegro()), 0u);
+}
+
+TEST(TrackErrors, BadArgumentsFailCleanly) {
+  EXPECT_NE(Track("bad_source", "--source nothing:here").exit_code, 0);
+  const TrackRun bad_config = Track("bad_config", "--source synthetic:idle --config /nonexistent.json");
+  EXPECT_NE(bad_config.exit_code, 0);
+  EXPECT_NE(bad_config.summary.find("/nonexistent.json"), std::string::npos) << bad_config.summary;
+}
+
+}  // namespace
