@@ -76,7 +76,7 @@ class Plot {
 
   Build() {
     if (this.plot) this.plot.destroy();
-    const width = Math.max(200, this.container.clientWidth || 400);
+    const width = Math.max(120, this.container.clientWidth || 300);
     const series = [{}, ...this.names.map((name, i) => ({
       label: name, stroke: kPalette[i % kPalette.length], width: 1.5, points: { show: false },
       value: (u, v) => (v == null ? '–' : `${v.toFixed(2)}`),
@@ -108,7 +108,7 @@ class Plot {
   }
 
   Resize() {
-    if (this.plot) this.plot.setSize({ width: Math.max(200, this.container.clientWidth), height: 90 });
+    if (this.plot) this.plot.setSize({ width: Math.max(120, this.container.clientWidth), height: 90 });
   }
 }
 
