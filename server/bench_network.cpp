@@ -1,9 +1,182 @@
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+
 #include "server/bench.h"
+#include "server/http_server.h"
 
 namespace teleop::server {
 
+namespace {
+
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
+int64_t NowNs() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
+
+/// Answers nothing: the benchmark measures the network side only.
+class NullController : public Controller {
+ public:
+  ServiceResult Call(const std::string& name, const nlohmann::json&) override {
+    return ServiceResult::Error(404, "unknown_service", "no service '" + name + "'");
+  }
+  std::string RobotUrdfPath() const override { return TELEOP_DEFAULT_URDF; }
+};
+
+/// An observer reading asynchronously; records publish -> receive latency of joint states.
+struct Observer {
+  explicit Observer(net::io_context& io) : ws(io) {}
+  void ReadLoop() {
+    ws.async_read(buffer, [this](beast::error_code ec, size_t) {
+      if (ec) return;
+      const int64_t now = NowNs();
+      const std::string_view text(static_cast<const char*>(buffer.data().data()), buffer.size());
+      constexpr std::string_view kKey = "\"publish_ns\":";
+      const size_t at = text.find(kKey);
+      if (at != std::string_view::npos && recording->load()) {
+        const int64_t published = std::strtoll(text.data() + at + kKey.size(), nullptr, 10);
+        latencies_ms.push_back(static_cast<double>(now - published) * 1e-6);
+      }
+      buffer.consume(buffer.size());
+      ReadLoop();
+    });
+  }
+  websocket::stream<tcp::socket> ws;
+  beast::flat_buffer buffer;
+  std::vector<double> latencies_ms;
+  const std::atomic<bool>* recording = nullptr;
+};
+
+double Percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const size_t index = std::min(values.size() - 1, static_cast<size_t>(fraction * static_cast<double>(values.size())));
+  return values[index];
+}
+
+void Connect(websocket::stream<tcp::socket>& ws, unsigned short port, int receive_buffer = 0) {
+  ws.next_layer().open(tcp::v4());
+  if (receive_buffer > 0) ws.next_layer().set_option(net::socket_base::receive_buffer_size(receive_buffer));
+  ws.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+  ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+}
+
+/// One run: `observers` readers (+ a never-reading client if `slow`), 60 Hz for `seconds`.
+nlohmann::json RunOnce(int observers, bool slow, double seconds) {
+  NullController controller;
+  auto hub = std::make_shared<Hub>();
+  ServerOptions options;
+  options.port = 0;
+  options.token = "bench";
+  HttpServer server(options, controller, hub);
+  server.Start();
+
+  net::io_context io;
+  std::atomic<bool> recording{false};
+  std::vector<std::unique_ptr<Observer>> clients;
+  for (int i = 0; i < observers; ++i) {
+    clients.push_back(std::make_unique<Observer>(io));
+    clients.back()->recording = &recording;
+    Connect(clients.back()->ws, server.port());
+  }
+  net::io_context slow_io;
+  websocket::stream<tcp::socket> slow_ws(slow_io);
+  if (slow) {
+    Connect(slow_ws, server.port(), 4096);
+    slow_ws.write(net::buffer(std::string(R"({"op":"subscribe","topic":"/camera/left"})")));
+  }
+  const size_t expected = static_cast<size_t>(observers + (slow ? 1 : 0));
+  for (int i = 0; i < 1000 && hub->ClientCount() < expected; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  for (auto& client : clients) client->ReadLoop();
+  std::thread reader([&io] { io.run(); });
+
+  // A synthetic publisher at 60 Hz: joint states, status, scene; a 40 KB "JPEG" at 10 Hz.
+  const std::string jpeg(40 * 1024, '\x55');
+  const int frames = static_cast<int>(seconds * 60.0);
+  const int warmup = 20;
+  size_t max_queue = 0;
+  auto next = Clock::now();
+  for (int frame = 0; frame < warmup + frames; ++frame) {
+    recording = frame >= warmup;
+    const int64_t stamp = NowNs();
+    hub->Publish("/hand/joint_states",
+                 {{"header", {{"stamp", {{"sec", stamp / 1000000000}, {"nanosec", stamp % 1000000000}}}}},
+                  {"name", {"j0", "j1", "j2", "j3", "j4", "j5", "j6", "j7", "j8", "j9", "j10", "j11"}},
+                  {"position", std::vector<double>(12, 0.1 * frame)},
+                  {"publish_ns", NowNs()}},
+                 stamp);
+    hub->Publish("/status", {{"frame", frame}, {"estop", false}}, stamp);
+    hub->Publish("/scene", {{"button", {{"pressed", false}}}}, stamp);
+    if (frame % 6 == 0) hub->PublishImage("left", jpeg, stamp);
+    if (frame % 30 == 0) max_queue = std::max(max_queue, hub->Stats()["max_queue"].get<size_t>());
+    next += std::chrono::microseconds(16667);
+    std::this_thread::sleep_until(next);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  recording = false;
+  const nlohmann::json stats = hub->Stats();
+  uint64_t slow_drops = 0;
+  for (const auto& one : stats["per_client"]) {
+    for (const auto& topic : one["subscribed"]) {
+      if (topic == "/camera/left") slow_drops = one["drops"].get<uint64_t>();
+    }
+  }
+  io.stop();
+  reader.join();
+  server.Stop();
+
+  std::vector<double> all;
+  size_t received_min = SIZE_MAX;
+  for (const auto& client : clients) {
+    all.insert(all.end(), client->latencies_ms.begin(), client->latencies_ms.end());
+    received_min = std::min(received_min, client->latencies_ms.size());
+  }
+  return {{"p50", Percentile(all, 0.50)}, {"p99", Percentile(all, 0.99)},
+          {"samples", all.size()},        {"frames", frames},
+          {"min_received", received_min}, {"slow_drops", slow_drops},
+          {"max_queue", max_queue},       {"total_drops", stats["drops"]}};
+}
+
+}  // namespace
+
 nlohmann::json BenchNetwork() {
-  return {{"ws_latency_ms_p99_observers_1", nullptr}, {"ws_latency_ms_p99_observers_100", nullptr}};
+  nlohmann::json out;
+  for (const int observers : {1, 100, 200}) {
+    const bool slow = observers == 200;
+    std::cerr << "bench: network, " << observers << " observers" << (slow ? " + 1 never-reading client" : "")
+              << " at 60 Hz...\n";
+    try {
+      const nlohmann::json run = RunOnce(observers, slow, 3.0);
+      const std::string suffix = "_observers_" + std::to_string(observers);
+      out["ws_latency_ms_p50" + suffix] = run["p50"];
+      out["ws_latency_ms_p99" + suffix] = run["p99"];
+      out["ws_min_received_frames" + suffix] = run["min_received"];
+      out["ws_published_frames" + suffix] = run["frames"];
+      if (slow) {
+        out["ws_never_reading_client_drops_observers_200"] = run["slow_drops"];
+        out["ws_max_client_queue_observers_200"] = run["max_queue"];
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "bench: network with " << observers << " observers failed: " << e.what() << "\n";
+      out["ws_latency_ms_p50_observers_" + std::to_string(observers)] = nullptr;
+      out["ws_latency_ms_p99_observers_" + std::to_string(observers)] = nullptr;
+    }
+  }
+  return out;
 }
 
 }  // namespace teleop::server

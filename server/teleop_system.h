@@ -1,0 +1,118 @@
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "server/controller.h"
+#include "server/hub.h"
+#include "server/pipeline.h"
+#include "server/recorder.h"
+#include "server/robot_output.h"
+#include "vision/calibration.h"
+#include "vision/stereo_frame.h"
+
+namespace teleop::server {
+
+/// What `serve` runs (DESIGN.md §5).
+struct SystemOptions {
+  std::string source = "synthetic:demo";  ///< frame source spec (loops)
+  std::string calibration_path;  ///< --calibration: loaded if it exists; calibration.save target
+  std::string urdf_path = TELEOP_DEFAULT_URDF;  ///< --hand
+  std::string config_path;  ///< --config (JSON), empty: defaults
+  std::string record_dir;   ///< --record: record from the first frame
+  std::string robot_spec;   ///< --robot udp:HOST:PORT, empty: none
+  bool auto_init = true;    ///< start initialization on the first calibrated frame (as `track`)
+  std::chrono::milliseconds call_timeout{2000};     ///< service wait before 503
+  std::chrono::milliseconds solve_timeout{60000};   ///< calibration.solve wait before 503
+  std::chrono::milliseconds stale_after{100};       ///< no frame this long: Pipeline::Tick
+  double camera_rate_hz = 10.0;  ///< JPEG camera frames per second (subscribers only)
+  int camera_width_px = 640;     ///< JPEG width
+};
+
+/// Owns the pipeline thread, the frame source, the calibrator, the recorder and the
+/// robot output; implements Controller. Service calls from network threads are queued
+/// to the pipeline thread and answered through a future (503 "busy" after the timeout),
+/// so the network never blocks the frame loop and the pipeline needs no locks.
+class TeleopSystem : public Controller {
+ public:
+  /// Opens the source, config, calibration, URDF and robot output; throws
+  /// std::runtime_error / std::invalid_argument with a clear message on bad input.
+  TeleopSystem(SystemOptions options, Hub& hub);
+  ~TeleopSystem() override;
+  TeleopSystem(const TeleopSystem&) = delete;
+  TeleopSystem& operator=(const TeleopSystem&) = delete;
+
+  /// Starts the pipeline thread.
+  void Start();
+  /// Stops and joins it. Idempotent.
+  void Stop();
+
+  ServiceResult Call(const std::string& name, const nlohmann::json& args) override;
+  std::string RobotUrdfPath() const override { return options_.urdf_path; }
+  /// Frames processed so far (any thread).
+  int64_t frames() const { return frames_.load(); }
+
+ private:
+  struct Command {
+    std::string name;
+    nlohmann::json args;
+    std::promise<ServiceResult> promise;
+  };
+
+  void Loop();
+  void RunCommands();
+  ServiceResult Execute(const std::string& name, const nlohmann::json& args);
+  ServiceResult ExecuteCalibration(const std::string& name, const nlohmann::json& args);
+  ServiceResult SetSource(const nlohmann::json& args);
+  void OnFrame(const vision::StereoFrame& frame);
+  void PublishResult(const FrameResult& result);
+  void PublishCameras(const vision::StereoFrame& frame);
+  void PublishStats(int64_t stamp_ns);
+  nlohmann::json CalibrationJson() const;
+  nlohmann::json StatsJson() const;
+  nlohmann::json StateJson() const;
+  bool Paced() const;
+
+  SystemOptions options_;
+  Hub& hub_;
+  std::unique_ptr<Pipeline> pipeline_;
+  std::unique_ptr<vision::FrameSource> source_;
+  std::string source_spec_;
+  std::string calibration_origin_;  ///< "file", "source", "uploaded", "solved" or ""
+  std::optional<vision::StereoCalibration> calibration_;
+  vision::StereoCalibrator calibrator_;
+  Recorder recorder_;
+  std::unique_ptr<RobotOutput> robot_;
+
+  // Pipeline-thread state.
+  vision::StereoFrame frame_;
+  bool have_frame_ = false;
+  bool init_pending_ = false;
+  nlohmann::json last_status_ = nlohmann::json::object();
+  nlohmann::json last_joint_state_ = nlohmann::json::object();
+  nlohmann::json last_timings_ = nlohmann::json::object();
+  int64_t last_stamp_ns_ = 0;
+  double fps_ = 0.0;
+  std::chrono::steady_clock::time_point last_frame_time_, next_due_, last_camera_, last_stats_, fps_window_;
+  int64_t fps_frames_ = 0;
+  std::string source_error_;
+
+  std::atomic<int64_t> frames_{0};
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::shared_ptr<Command>> commands_;
+  bool stop_ = false;
+  bool running_ = false;
+  std::thread thread_;
+};
+
+}  // namespace teleop::server
