@@ -1,0 +1,79 @@
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vision/stereo_calibration.h"
+
+namespace teleop::vision {
+
+/// What MeasureAccuracy renders and how it scores it.
+struct AccuracyOptions {
+  std::vector<std::string> scenarios{"button-press", "pinch"};  ///< synthetic scenarios tracked
+  /// Frames tracked per scenario, spread evenly over one play (0: every frame).
+  int frames_per_scenario = 0;
+  cv::Size image_size{1280, 720};
+  /// A marker counts as visible if its true centre projects at least this far inside
+  /// both images, px.
+  double visibility_margin_px = 30.0;
+  /// Identity test radius: wrong if > this from its own truth and < this from another's, m.
+  double identity_radius_m = 0.010;
+};
+
+/// 3D error of one finger over a run, mm.
+struct FingerError {
+  int visible = 0, detected = 0;
+  double mean_mm = 0.0, max_mm = 0.0;
+  std::string worst_frame;  ///< "scenario#frame" of the largest error
+};
+
+/// Tracking figures of one run with one calibration.
+struct TrackingFigures {
+  int frames = 0;
+  int markers_visible = 0;
+  int markers_detected = 0;   ///< detected among the visible
+  int false_detections = 0;   ///< detected while not visible (or without truth)
+  int identity_errors = 0;
+  double mean_mm = 0.0, p95_mm = 0.0, max_mm = 0.0;  ///< 3D error of the detected visible markers
+  double detection_rate = 0.0;                       ///< detected / visible
+  double mean_depth_m = 0.0;                         ///< mean true z of the visible markers
+  std::map<std::string, FingerError> fingers;
+};
+
+/// The whole accuracy report: tracking with the board-estimated calibration, the same
+/// with the exact (known) rig, and the estimated calibration against the true rig.
+struct AccuracyReport {
+  TrackingFigures estimated, known;
+  double calibration_rms_px = 0.0, calibration_epipolar_px = 0.0;
+  int calibration_pairs = 0;
+  double baseline_error_mm = 0.0;      ///< | |T_est| - |T_true| |
+  double focal_error_px = 0.0;         ///< largest |f_est - f_true| over fx fy of both cameras
+  double rotation_error_deg = 0.0;     ///< angle of R_est * R_true^T
+};
+
+/// Board pairs `render` writes to calib/ (board poses 0..19 of the calibration scenario).
+constexpr int kSyntheticBoardPairs = 20;
+
+/// The kSyntheticBoardPairs rendered (left, right) board images of the calibration
+/// scenario at `image_size`, as `render` writes them to calib/.
+std::vector<std::pair<cv::Mat, cv::Mat>> RenderSyntheticBoardPairs(cv::Size image_size);
+
+/// Calibrates the synthetic rig of `image_size` from the 20 rendered board pairs of the
+/// calibration scenario (the images `render` writes to calib/): StereoCalibrator with
+/// real corner detection. Throws std::runtime_error if the solve fails.
+StereoCalibration CalibrateFromSyntheticBoards(cv::Size image_size);
+
+/// Renders the frames of `options.scenarios`, tracks each with StereoTracker under
+/// `calibration` and scores the fingertips against the renderer's truth.
+TrackingFigures MeasureTracking(const StereoCalibration& calibration, const AccuracyOptions& options);
+
+/// CalibrateFromSyntheticBoards, then MeasureTracking with that calibration and with the
+/// known rig (each frame is rendered once and tracked twice). Progress goes to stderr.
+AccuracyReport MeasureAccuracy(const AccuracyOptions& options = {});
+
+}  // namespace teleop::vision
