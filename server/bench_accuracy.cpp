@@ -29,7 +29,7 @@ void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures, const 
 }  // namespace
 
 nlohmann::json BenchAccuracy() {
-  tv::AccuracyOptions options;  // button-press + pinch, every frame, 1280x720
+  tv::AccuracyOptions options;  // demo (idle, button-press, pinch), every frame, 1280x720
   const tv::AccuracyReport report = tv::MeasureAccuracy(options);
   nlohmann::json out;
   std::string scenarios;

@@ -14,7 +14,8 @@ namespace teleop::vision {
 
 /// What MeasureAccuracy renders and how it scores it.
 struct AccuracyOptions {
-  std::vector<std::string> scenarios{"button-press", "pinch"};  ///< synthetic scenarios tracked
+  /// Synthetic scenarios tracked (demo = idle, button-press, pinch, each frame its own noise).
+  std::vector<std::string> scenarios{"demo"};
   /// Frames tracked per scenario, spread evenly over one play (0: every frame).
   int frames_per_scenario = 0;
   cv::Size image_size{1280, 720};

@@ -7,11 +7,11 @@ namespace teleop::vision {
 namespace {
 
 // A short run of the `bench --accuracy` flow: calibration from the rendered boards
-// (real corner detection), 15 frames each of button-press and pinch spread over the
+// (real corner detection), 30 frames of demo (idle, press, pinch) spread over the
 // play, tracked with that calibration and scored against the renderer's truth.
 TEST(Accuracy, ShortRunMeetsTargetsWithBoardCalibration) {
   AccuracyOptions options;
-  options.frames_per_scenario = 15;
+  options.frames_per_scenario = 30;
   const StereoCalibration calibration = CalibrateFromSyntheticBoards(options.image_size);
   EXPECT_GE(calibration.pairs_used, 15);
   EXPECT_LT(calibration.rms, 0.5);
