@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -24,9 +25,11 @@ std::string CpuModel() {
 }
 
 void PrintTable(const nlohmann::json& figures) {
+  size_t width = 0;
+  for (const auto& [key, value] : figures.items()) width = std::max(width, key.size());
   for (const auto& [key, value] : figures.items()) {
     std::cout << "  " << key;
-    for (size_t i = key.size(); i < 34; ++i) std::cout << ' ';
+    for (size_t i = key.size(); i < width + 2; ++i) std::cout << ' ';
     std::cout << (value.is_null() ? std::string("null (not measured yet)") : value.dump()) << "\n";
   }
 }
