@@ -1,5 +1,4 @@
-// Kept apart from accuracy.cpp: vision/calibration.h and vision/synthetic_world.h both
-// declare teleop::vision::BoardPose, so no file can include both.
+// Calibration from the rendered boards of the synthetic rig, for the accuracy report.
 #include <iostream>
 
 #include "vision/accuracy.h"

@@ -13,13 +13,13 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kEdgeSteps = 6;  // sub-segments per square edge, so distortion bends edges
 
-cv::Point3d ToCamera(const BoardPose& pose, double x, double y) {
+cv::Point3d ToCamera(const SyntheticBoardPose& pose, double x, double y) {
   const cv::Vec3d p = pose.rotation * cv::Vec3d(x, y, 0) + pose.translation;
   return {p[0], p[1], p[2]};
 }
 
 /// A board-frame rectangle as a densely sampled outline in the camera frame.
-std::vector<cv::Point3d> Rectangle(const BoardPose& pose, double x0, double y0, double x1, double y1) {
+std::vector<cv::Point3d> Rectangle(const SyntheticBoardPose& pose, double x0, double y0, double x1, double y1) {
   const double xs[4] = {x0, x1, x1, x0}, ys[4] = {y0, y0, y1, y1};
   std::vector<cv::Point3d> out;
   out.reserve(4 * kEdgeSteps);
@@ -45,7 +45,7 @@ cv::Matx33d EulerRotation(double rx, double ry, double rz) {
   return cv::Matx33d(r);
 }
 
-bool InsideBoth(const std::vector<SyntheticView>& views, const BoardPose& pose,
+bool InsideBoth(const std::vector<SyntheticView>& views, const SyntheticBoardPose& pose,
                 const BoardGeometry& board) {
   std::vector<cv::Point3d> outline;
   for (const cv::Point3d& p : BoardOutline(board)) {
@@ -69,7 +69,7 @@ std::vector<cv::Point3d> BoardOutline(const BoardGeometry& board) {
   return {{-m, -m, 0}, {x1, -m, 0}, {x1, y1, 0}, {-m, y1, 0}};
 }
 
-void DrawBoard(cv::Mat& image, const SyntheticView& view, const BoardPose& pose,
+void DrawBoard(cv::Mat& image, const SyntheticView& view, const SyntheticBoardPose& pose,
                const BoardGeometry& board, double blur_sigma) {
   const std::vector<cv::Point3d> corners = BoardOutline(board);
   const std::vector<cv::Point2d> outline =
@@ -91,7 +91,7 @@ void DrawBoard(cv::Mat& image, const SyntheticView& view, const BoardPose& pose,
   BlurRegion(image, roi, blur_sigma);
 }
 
-std::vector<BoardPose> SyntheticBoardPoses(cv::Size image_size) {
+std::vector<SyntheticBoardPose> SyntheticBoardPoses(cv::Size image_size) {
   const StereoCalibration rig = SyntheticRigCalibration(image_size);
   std::vector<SyntheticView> views(2);
   views[0] = {rig.M1, rig.D1, cv::Mat::zeros(3, 1, CV_64F), cv::Mat::zeros(3, 1, CV_64F), image_size};
@@ -102,7 +102,7 @@ std::vector<BoardPose> SyntheticBoardPoses(cv::Size image_size) {
   const cv::Vec3d board_centre(board.cols * board.square_m / 2 - board.square_m / 2,
                                board.rows * board.square_m / 2 - board.square_m / 2, 0);
   cv::RNG rng(20261213);
-  std::vector<BoardPose> poses;
+  std::vector<SyntheticBoardPose> poses;
   const double fx = rig.M1.at<double>(0, 0), cx = rig.M1.at<double>(0, 2), cy = rig.M1.at<double>(1, 2);
   for (int k = 0; k < 20; ++k) {
     const double base_z = 0.42 + 0.38 * ((k * 7) % 20) / 19.0;
@@ -115,7 +115,7 @@ std::vector<BoardPose> SyntheticBoardPoses(cv::Size image_size) {
       const double rz = rng.uniform(-15.0, 15.0) * kDeg;
       const double u = rng.uniform(0.1, 0.9) * image_size.width, v = rng.uniform(0.1, 0.9) * image_size.height;
       const cv::Vec3d centre((u - cx) / fx * z, (v - cy) / fx * z, z);
-      BoardPose pose{EulerRotation(rx, ry, rz), {}};
+      SyntheticBoardPose pose{EulerRotation(rx, ry, rz), {}};
       pose.translation = centre - pose.rotation * board_centre;
       if (InsideBoth(views, pose, board) || attempt > 2000) {
         poses.push_back(pose);

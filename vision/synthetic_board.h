@@ -22,7 +22,7 @@ std::vector<cv::Point3d> BoardOutline(const BoardGeometry& board);
 /// Draws the board at `pose` (camera_from_board, left camera frame) into `image`
 /// (CV_8UC1) through `view`: squares projected with distortion, anti-aliased
 /// (exact pixel coverage), lit like the scene, then blurred with `blur_sigma`.
-void DrawBoard(cv::Mat& image, const SyntheticView& view, const BoardPose& pose,
+void DrawBoard(cv::Mat& image, const SyntheticView& view, const SyntheticBoardPose& pose,
                const BoardGeometry& board, double blur_sigma);
 
 }  // namespace teleop::vision

@@ -134,7 +134,7 @@ SyntheticScene HandScene(Action action, int64_t local, int64_t global,
   return scene;
 }
 
-BoardPose Interpolate(const BoardPose& a, const BoardPose& b, double u) {
+SyntheticBoardPose Interpolate(const SyntheticBoardPose& a, const SyntheticBoardPose& b, double u) {
   cv::Mat rel_vec;
   cv::Rodrigues(cv::Mat(b.rotation * a.rotation.t()), rel_vec);
   cv::Mat rel;
@@ -183,8 +183,8 @@ SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index, cv::
   const int64_t local = ((index % length) + length) % length;
   if (scenario == "calibration") {
     static std::mutex mutex;
-    static std::map<std::pair<int, int>, std::vector<BoardPose>> cache;
-    std::vector<BoardPose> poses;
+    static std::map<std::pair<int, int>, std::vector<SyntheticBoardPose>> cache;
+    std::vector<SyntheticBoardPose> poses;
     {
       std::lock_guard<std::mutex> lock(mutex);
       auto& cached = cache[{image_size.width, image_size.height}];

@@ -41,7 +41,7 @@ struct MarkerGeometry {
 
 /// A chessboard pose: board -> camera. Board frame: origin at the first inner corner,
 /// x along the 9 corner columns, y along the 6 rows, z into the board (away from camera).
-struct BoardPose {
+struct SyntheticBoardPose {
   cv::Matx33d rotation;   ///< camera_from_board rotation
   cv::Vec3d translation;  ///< camera_from_board translation, m
 };
@@ -49,7 +49,7 @@ struct BoardPose {
 /// What the synthetic cameras see at one instant.
 struct SyntheticScene {
   std::vector<MarkerPose> markers;  ///< empty in the calibration scenario
-  std::optional<BoardPose> board;   ///< set in the calibration scenario
+  std::optional<SyntheticBoardPose> board;   ///< set in the calibration scenario
 };
 
 /// Scenario names: idle, button-press, pinch, calibration, demo.
@@ -86,7 +86,7 @@ SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index,
 /// The 20 board poses of the calibration scenario for a rig of `image_size`: distance
 /// 0.4-0.8 m, tilts up to ~35 deg, spread over the image, the whole board (with its
 /// one-square white margin) inside both images. Deterministic.
-std::vector<BoardPose> SyntheticBoardPoses(cv::Size image_size);
+std::vector<SyntheticBoardPose> SyntheticBoardPoses(cv::Size image_size);
 
 /// Index (in the calibration scenario) of the frame where board pose `pose` is held.
 int64_t SyntheticBoardFrame(int pose);

@@ -220,7 +220,7 @@ TEST(SyntheticScenario, UnknownScenarioListsTheScenarios) {
 TEST(SyntheticCalibration, BoardsAreFoundAndCornersAreAccurate) {
   SyntheticSource source("calibration", false);
   const StereoCalibration c = *source.known_calibration();
-  const std::vector<BoardPose> poses = SyntheticBoardPoses(c.image_size);
+  const std::vector<SyntheticBoardPose> poses = SyntheticBoardPoses(c.image_size);
   ASSERT_EQ(poses.size(), 20u);
   int found = 0;
   double worst_px = 0;
