@@ -66,6 +66,10 @@ json StatusMsg(const FrameResult& r) {
                        {"out_of_workspace", f.out_of_workspace},
                        {"clamp_distance_m", f.clamp_distance_m},
                        {"k", f.k}});
+    if (h.initialized) {
+      fingers.back()["target_in_palm_m"] = {f.target_in_palm.x(), f.target_in_palm.y(), f.target_in_palm.z()};
+      fingers.back()["tip_in_palm_m"] = {f.tip_in_palm.x(), f.tip_in_palm.y(), f.tip_in_palm.z()};
+    }
   }
   return {{"calibrated", r.calibrated},
           {"initialized", h.initialized},

@@ -163,8 +163,26 @@ void TeleopSystem::OnFrame(const vision::StereoFrame& frame) {
   }
   if (robot_) robot_->Send(CommandFrom(result));
   last_timings_ = TimingsJson(result.timings);
+  AccumulateTruthError(frame, result);
   PublishResult(result);
   PublishCameras(frame);
+}
+
+void TeleopSystem::AccumulateTruthError(const vision::StereoFrame& frame, const FrameResult& result) {
+  if (!frame.truth) return;
+  for (const auto& tip : result.fingertips) {
+    const auto truth = frame.truth->find(tip.finger);
+    if (!tip.detected || truth == frame.truth->end()) continue;
+    double squared = 0.0;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double d = tip.position_m[axis] - truth->second[axis];
+      squared += d * d;
+    }
+    const double error_m = std::sqrt(squared);
+    truth_error_sum_m_ += error_m;
+    truth_error_max_m_ = std::max(truth_error_max_m_, error_m);
+    ++truth_error_samples_;
+  }
 }
 
 void TeleopSystem::PublishResult(const FrameResult& result) {
@@ -211,6 +229,8 @@ void TeleopSystem::PublishStats(int64_t stamp_ns) {
   network["per_client"] = std::move(clients);
   stats["network"] = std::move(network);
   hub_.Publish("/stats", stats, stamp_ns);
+  truth_error_sum_m_ = truth_error_max_m_ = 0.0;
+  truth_error_samples_ = 0;
 }
 
 nlohmann::json TeleopSystem::StatsJson() const {
@@ -221,6 +241,11 @@ nlohmann::json TeleopSystem::StatsJson() const {
                           {"recording", recorder_.recording()},
                           {"recorded_frames", recorder_.frames()}};
   if (robot_) stats["robot"] = {{"sent", robot_->sent()}, {"errors", robot_->errors()}};
+  if (truth_error_samples_ > 0) {
+    stats["truth_error_mm"] = {{"mean", 1000.0 * truth_error_sum_m_ / truth_error_samples_},
+                               {"max", 1000.0 * truth_error_max_m_},
+                               {"samples", truth_error_samples_}};
+  }
   return stats;
 }
 

@@ -74,6 +74,8 @@ class TeleopSystem : public Controller {
   ServiceResult ExecuteCalibration(const std::string& name, const nlohmann::json& args);
   ServiceResult SetSource(const nlohmann::json& args);
   void OnFrame(const vision::StereoFrame& frame);
+  /// Adds this frame's fingertip errors against `frame.truth` (when the source knows it).
+  void AccumulateTruthError(const vision::StereoFrame& frame, const FrameResult& result);
   void PublishResult(const FrameResult& result);
   void PublishCameras(const vision::StereoFrame& frame);
   void PublishStats(int64_t stamp_ns);
@@ -104,6 +106,9 @@ class TeleopSystem : public Controller {
   double fps_ = 0.0;
   std::chrono::steady_clock::time_point last_frame_time_, next_due_, last_camera_, last_stats_, fps_window_;
   int64_t fps_frames_ = 0;
+  /// 3D error of detected fingertips against the source's truth (synthetic), this stats window.
+  double truth_error_sum_m_ = 0.0, truth_error_max_m_ = 0.0;
+  int64_t truth_error_samples_ = 0;
   std::string source_error_;
 
   std::atomic<int64_t> frames_{0};

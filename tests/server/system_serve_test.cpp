@@ -121,6 +121,28 @@ TEST_F(SystemServe, OperatorCommandsTakeEffectObserverCommandsAreRefused) {
   EXPECT_TRUE(status);
 }
 
+TEST_F(SystemServe, StatsCarryTheErrorAgainstTruthAndStatusTheTargets) {
+  Launch("synthetic:idle");
+  WsClient observer(server_->port(), "/ws");
+  ASSERT_TRUE(observer.ReadOp("hello"));
+  const auto stats = observer.ReadUntil(
+      [](const nlohmann::json& m) { return m.value("topic", "") == "/stats" && m["msg"].contains("truth_error_mm"); },
+      std::chrono::milliseconds(5000));
+  ASSERT_TRUE(stats);
+  const auto& error = (*stats)["msg"]["truth_error_mm"];
+  EXPECT_GT(error["samples"].get<int64_t>(), 0);
+  EXPECT_LT(error["mean"].get<double>(), 1.0);
+  EXPECT_LE(error["mean"].get<double>(), error["max"].get<double>());
+  const auto status = observer.ReadUntil(
+      [](const nlohmann::json& m) { return m.value("topic", "") == "/status" && m["msg"].value("initialized", false); },
+      std::chrono::milliseconds(5000));
+  ASSERT_TRUE(status);
+  for (const auto& finger : (*status)["msg"]["fingers"]) {
+    ASSERT_TRUE(finger.contains("target_in_palm_m")) << finger.dump();
+    EXPECT_EQ(finger["target_in_palm_m"].size(), 3u);
+  }
+}
+
 TEST_F(SystemServe, ConfigMappingAndSourceEndpoints) {
   Launch("synthetic:pinch");
   const auto config = Api(Verb::get, "config", "", false);
