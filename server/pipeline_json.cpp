@@ -33,7 +33,8 @@ json Fingertip(const vision::FingertipObservation& f) {
   return j;
 }
 
-json MarkerListJson(const vision::MarkerList& list, const std::vector<vision::FingerMarker>& table) {
+json MarkerListJson(const vision::MarkerList& list,
+                    const std::vector<vision::FingerMarker>& table) {
   json a = json::array();
   for (const auto& m : list) {
     json finger = nullptr;
@@ -41,7 +42,9 @@ json MarkerListJson(const vision::MarkerList& list, const std::vector<vision::Fi
       if (row.edges == m.edges) finger = row.finger;
     json outline = json::array();
     for (const auto& p : m.outline) outline.push_back({p.x, p.y});
-    a.push_back({{"finger", finger}, {"edges", m.edges}, {"centroid", {m.centroid_px.x, m.centroid_px.y}},
+    a.push_back({{"finger", finger},
+                 {"edges", m.edges},
+                 {"centroid", {m.centroid_px.x, m.centroid_px.y}},
                  {"outline", outline}});
   }
   return a;
@@ -50,9 +53,10 @@ json MarkerListJson(const vision::MarkerList& list, const std::vector<vision::Fi
 }  // namespace
 
 json SceneMsg(const mapping::SceneState& scene) {
-  return {{"button", {{"pressed", scene.button.pressed},
-                      {"by", scene.button.pressed ? json(scene.button.by) : json(nullptr)},
-                      {"depression_m", scene.button.depression_m}}},
+  return {{"button",
+           {{"pressed", scene.button.pressed},
+            {"by", scene.button.pressed ? json(scene.button.by) : json(nullptr)},
+            {"depression_m", scene.button.depression_m}}},
           {"pinch", {{"closed", scene.pinch.closed}, {"distance_m", scene.pinch.distance_m}}}};
 }
 
@@ -67,7 +71,8 @@ json StatusMsg(const FrameResult& r) {
                        {"clamp_distance_m", f.clamp_distance_m},
                        {"k", f.k}});
     if (h.initialized) {
-      fingers.back()["target_in_palm_m"] = {f.target_in_palm.x(), f.target_in_palm.y(), f.target_in_palm.z()};
+      fingers.back()["target_in_palm_m"] = {f.target_in_palm.x(), f.target_in_palm.y(),
+                                            f.target_in_palm.z()};
       fingers.back()["tip_in_palm_m"] = {f.tip_in_palm.x(), f.tip_in_palm.y(), f.tip_in_palm.z()};
     }
   }
@@ -113,7 +118,8 @@ json MarkersMsg(const FrameResult& r, const std::vector<vision::FingerMarker>& t
   json matched = json::array();
   for (const auto& f : r.fingertips) {
     if (!f.detected) continue;
-    matched.push_back({{"finger", f.finger}, {"position_m", f.position_m}, {"epipolar_px", f.epipolar_px}});
+    matched.push_back(
+        {{"finger", f.finger}, {"position_m", f.position_m}, {"epipolar_px", f.epipolar_px}});
   }
   return {{"left", MarkerListJson(r.left_markers, table)},
           {"right", MarkerListJson(r.right_markers, table)},
@@ -121,16 +127,21 @@ json MarkersMsg(const FrameResult& r, const std::vector<vision::FingerMarker>& t
 }
 
 json TimingsJson(const StageTimings& t) {
-  return {{"detect_us", t.detect_us}, {"match_us", t.match_us}, {"map_us", t.map_us},
-          {"ik_us", t.ik_us}, {"total_us", t.total_us}};
+  return {{"detect_us", t.detect_us},
+          {"match_us", t.match_us},
+          {"map_us", t.map_us},
+          {"ik_us", t.ik_us},
+          {"total_us", t.total_us}};
 }
 
 JointCommand CommandFrom(const FrameResult& r) {
   JointCommand c;
   c.stamp_ns = r.stamp_ns;
   c.name = r.joint_names;
-  c.position.assign(r.mapping.positions.data(), r.mapping.positions.data() + r.mapping.positions.size());
-  c.velocity.assign(r.mapping.velocities.data(), r.mapping.velocities.data() + r.mapping.velocities.size());
+  c.position.assign(r.mapping.positions.data(),
+                    r.mapping.positions.data() + r.mapping.positions.size());
+  c.velocity.assign(r.mapping.velocities.data(),
+                    r.mapping.velocities.data() + r.mapping.velocities.size());
   return c;
 }
 

@@ -2,7 +2,6 @@
 
 #include <filesystem>
 #include <iostream>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -15,15 +14,16 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 int64_t SteadyNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
 }
-
 
 }  // namespace
 
 TeleopSystem::TeleopSystem(SystemOptions options, Hub& hub)
     : options_(std::move(options)), hub_(hub) {
-  const TeleopConfig config = options_.config_path.empty() ? DefaultConfig() : LoadConfigFile(options_.config_path);
+  const TeleopConfig config =
+      options_.config_path.empty() ? DefaultConfig() : LoadConfigFile(options_.config_path);
   source_ = vision::OpenSource(options_.source, true);
   source_spec_ = options_.source;
   if (!options_.calibration_path.empty() && std::filesystem::exists(options_.calibration_path)) {
@@ -73,7 +73,8 @@ ServiceResult TeleopSystem::Call(const std::string& name, const nlohmann::json& 
   auto future = command->promise.get_future();
   {
     std::lock_guard lock(mutex_);
-    if (!running_ || stop_) return ServiceResult::Error(503, "not_running", "the pipeline is not running");
+    if (!running_ || stop_)
+      return ServiceResult::Error(503, "not_running", "the pipeline is not running");
     commands_.push_back(command);
   }
   wake_.notify_all();
@@ -102,7 +103,8 @@ void TeleopSystem::RunCommands() {
 }
 
 bool TeleopSystem::Paced() const {
-  return source_ && source_->fps() > 0 && !source_spec_.starts_with("cameras:") && !source_spec_.starts_with("sbs:");
+  return source_ && source_->fps() > 0 && !source_spec_.starts_with("cameras:") &&
+         !source_spec_.starts_with("sbs:");
 }
 
 void TeleopSystem::Loop() {
@@ -126,20 +128,25 @@ void TeleopSystem::Loop() {
     if (Paced() && now < next_due_) continue;
     if (!source_) {
       std::unique_lock lock(mutex_);
-      wake_.wait_for(lock, std::chrono::milliseconds(20), [this] { return stop_ || !commands_.empty(); });
+      wake_.wait_for(lock, std::chrono::milliseconds(20),
+                     [this] { return stop_ || !commands_.empty(); });
       continue;
     }
     const vision::FrameStatus status = source_->Next(frame_);
     if (status == vision::FrameStatus::kFrame) {
       failures = 0;
-      if (Paced()) next_due_ = std::max(next_due_ + std::chrono::nanoseconds(static_cast<int64_t>(1e9 / source_->fps())),
-                                        now - std::chrono::milliseconds(100));
+      if (Paced())
+        next_due_ = std::max(
+            next_due_ + std::chrono::nanoseconds(static_cast<int64_t>(1e9 / source_->fps())),
+            now - std::chrono::milliseconds(100));
       OnFrame(frame_);
     } else if (status == vision::FrameStatus::kFailed) {
       source_error_ = source_->last_error();
-      if (++failures % 50 == 1) std::cerr << "serve: " << source_->Describe() << ": " << source_error_ << "\n";
+      if (++failures % 50 == 1)
+        std::cerr << "serve: " << source_->Describe() << ": " << source_error_ << "\n";
       std::unique_lock lock(mutex_);
-      wake_.wait_for(lock, std::chrono::milliseconds(20), [this] { return stop_ || !commands_.empty(); });
+      wake_.wait_for(lock, std::chrono::milliseconds(20),
+                     [this] { return stop_ || !commands_.empty(); });
     } else {
       std::unique_lock lock(mutex_);
       wake_.wait_for(lock, std::chrono::milliseconds(status == vision::FrameStatus::kEnd ? 20 : 1),
@@ -168,7 +175,8 @@ void TeleopSystem::OnFrame(const vision::StereoFrame& frame) {
   PublishCameras(frame);
 }
 
-void TeleopSystem::AccumulateTruthError(const vision::StereoFrame& frame, const FrameResult& result) {
+void TeleopSystem::AccumulateTruthError(const vision::StereoFrame& frame,
+                                        const FrameResult& result) {
   if (!frame.truth) return;
   for (const auto& tip : result.fingertips) {
     const auto truth = frame.truth->find(tip.finger);
@@ -193,16 +201,19 @@ void TeleopSystem::PublishResult(const FrameResult& result) {
   hub_.Publish("/hand/joint_states", last_joint_state_, stamp);
   hub_.Publish("/status", last_status_, stamp);
   hub_.Publish("/scene", SceneMsg(result.mapping.scene), stamp);
-  if (!result.from_tick) hub_.Publish("/vision/markers", MarkersMsg(result, FingerMarkers(pipeline_->config())), stamp);
+  if (!result.from_tick)
+    hub_.Publish("/vision/markers", MarkersMsg(result, FingerMarkers(pipeline_->config())), stamp);
 }
 
 void TeleopSystem::PublishCameras(const vision::StereoFrame& frame) {
   const auto now = Clock::now();
-  if (options_.camera_rate_hz <= 0 || now - last_camera_ < std::chrono::duration<double>(1.0 / options_.camera_rate_hz)) {
+  if (options_.camera_rate_hz <= 0 ||
+      now - last_camera_ < std::chrono::duration<double>(1.0 / options_.camera_rate_hz)) {
     return;
   }
-  for (const auto& [camera, image] : {std::pair<std::string, const cv::Mat*>{"left", &frame.left},
-                                      std::pair<std::string, const cv::Mat*>{"right", &frame.right}}) {
+  for (const auto& [camera, image] :
+       {std::pair<std::string, const cv::Mat*>{"left", &frame.left},
+        std::pair<std::string, const cv::Mat*>{"right", &frame.right}}) {
     if (image->empty() || !hub_.HasSubscribers("/camera/" + camera)) continue;
     cv::Mat small;
     const double scale = std::min(1.0, static_cast<double>(options_.camera_width_px) / image->cols);
@@ -224,7 +235,10 @@ void TeleopSystem::PublishStats(int64_t stamp_ns) {
   nlohmann::json network = hub_.Stats();
   nlohmann::json clients = nlohmann::json::array();
   for (const auto& one : network["per_client"]) {
-    clients.push_back({{"id", one["id"]}, {"role", one["role"]}, {"drops", one["drops"]}, {"queued", one["queued"]}});
+    clients.push_back({{"id", one["id"]},
+                       {"role", one["role"]},
+                       {"drops", one["drops"]},
+                       {"queued", one["queued"]}});
   }
   network["per_client"] = std::move(clients);
   stats["network"] = std::move(network);
@@ -250,14 +264,10 @@ nlohmann::json TeleopSystem::StatsJson() const {
 }
 
 nlohmann::json TeleopSystem::StateJson() const {
-  return {{"source", source_spec_},
-          {"frames", frames_.load()},
-          {"stamp_ns", last_stamp_ns_},
-          {"calibrated", pipeline_->calibrated()},
-          {"status", last_status_},
-          {"joint_state", last_joint_state_},
-          {"record", recorder_.Json()},
-          {"source_error", source_error_}};
+  return {{"source", source_spec_},     {"frames", frames_.load()},
+          {"stamp_ns", last_stamp_ns_}, {"calibrated", pipeline_->calibrated()},
+          {"status", last_status_},     {"joint_state", last_joint_state_},
+          {"record", recorder_.Json()}, {"source_error", source_error_}};
 }
 
 }  // namespace teleop::server

@@ -6,11 +6,10 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 #include "server/controller.h"
 #include "server/hub.h"
@@ -27,13 +26,13 @@ struct SystemOptions {
   std::string source = "synthetic:demo";  ///< frame source spec (loops)
   std::string calibration_path;  ///< --calibration: loaded if it exists; calibration.save target
   std::string urdf_path = TELEOP_DEFAULT_URDF;  ///< --hand
-  std::string config_path;  ///< --config (JSON), empty: defaults
-  std::string record_dir;   ///< --record: record from the first frame
-  std::string robot_spec;   ///< --robot udp:HOST:PORT, empty: none
-  bool auto_init = true;    ///< start initialization on the first calibrated frame (as `track`)
-  std::chrono::milliseconds call_timeout{2000};     ///< service wait before 503
-  std::chrono::milliseconds solve_timeout{60000};   ///< calibration.solve wait before 503
-  std::chrono::milliseconds stale_after{100};       ///< no frame this long: Pipeline::Tick
+  std::string config_path;                      ///< --config (JSON), empty: defaults
+  std::string record_dir;                       ///< --record: record from the first frame
+  std::string robot_spec;                       ///< --robot udp:HOST:PORT, empty: none
+  bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)
+  std::chrono::milliseconds call_timeout{2000};    ///< service wait before 503
+  std::chrono::milliseconds solve_timeout{60000};  ///< calibration.solve wait before 503
+  std::chrono::milliseconds stale_after{100};      ///< no frame this long: Pipeline::Tick
   double camera_rate_hz = 10.0;  ///< JPEG camera frames per second (subscribers only)
   int camera_width_px = 640;     ///< JPEG width
 };
@@ -104,7 +103,8 @@ class TeleopSystem : public Controller {
   nlohmann::json last_timings_ = nlohmann::json::object();
   int64_t last_stamp_ns_ = 0;
   double fps_ = 0.0;
-  std::chrono::steady_clock::time_point last_frame_time_, next_due_, last_camera_, last_stats_, fps_window_;
+  std::chrono::steady_clock::time_point last_frame_time_, next_due_, last_camera_, last_stats_,
+      fps_window_;
   int64_t fps_frames_ = 0;
   /// 3D error of detected fingertips against the source's truth (synthetic), this stats window.
   double truth_error_sum_m_ = 0.0, truth_error_max_m_ = 0.0;

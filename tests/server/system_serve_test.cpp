@@ -1,8 +1,8 @@
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "server/http_server.h"
 #include "server/teleop_system.h"
@@ -44,14 +44,16 @@ class SystemServe : public ::testing::Test {
     if (system_) system_->Stop();
     fs::remove_all(tmp_);
   }
-  testing::Reply Api(Verb verb, const std::string& path, const std::string& body = "", bool auth = true) {
+  testing::Reply Api(Verb verb, const std::string& path, const std::string& body = "",
+                     bool auth = true) {
     std::map<std::string, std::string> headers;
     if (auth) headers["Authorization"] = std::string("Bearer ") + kToken;
     return Request(server_->port(), verb, "/api/v1/" + path, body, headers);
   }
   void WaitFrames(int64_t count) {
     const int64_t target = system_->frames() + count;
-    for (int i = 0; i < 2000 && system_->frames() < target; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int i = 0; i < 2000 && system_->frames() < target; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     ASSERT_GE(system_->frames(), target);
   }
 
@@ -72,15 +74,17 @@ TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {
   bool stamps_increase = true;
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(1);
   while (std::chrono::steady_clock::now() < end) {
-    const auto message = observer.ReadUntil([](const nlohmann::json& m) { return m.value("topic", "") == "/hand/joint_states"; },
-                                            std::chrono::milliseconds(500));
+    const auto message = observer.ReadUntil(
+        [](const nlohmann::json& m) { return m.value("topic", "") == "/hand/joint_states"; },
+        std::chrono::milliseconds(500));
     if (!message) break;
     ++joint_states;
     const auto& msg = (*message)["msg"];
     EXPECT_FALSE(msg["name"].empty());
     EXPECT_EQ(msg["name"].size(), msg["position"].size());
     const int64_t stamp = (*message)["stamp_ns"];
-    EXPECT_EQ(msg["header"]["stamp"]["sec"].get<int64_t>() * 1000000000 + msg["header"]["stamp"]["nanosec"].get<int64_t>(),
+    EXPECT_EQ(msg["header"]["stamp"]["sec"].get<int64_t>() * 1000000000 +
+                  msg["header"]["stamp"]["nanosec"].get<int64_t>(),
               stamp);
     if (stamp <= last_stamp) stamps_increase = false;
     last_stamp = stamp;
@@ -116,8 +120,9 @@ TEST_F(SystemServe, OperatorCommandsTakeEffectObserverCommandsAreRefused) {
   const auto reply = operator_client.ReadOp("service_response", 1);
   ASSERT_TRUE(reply);
   EXPECT_EQ((*reply)["status"], 200);
-  const auto status = operator_client.ReadUntil(
-      [](const nlohmann::json& m) { return m.value("topic", "") == "/status" && m["msg"].value("estop", false); });
+  const auto status = operator_client.ReadUntil([](const nlohmann::json& m) {
+    return m.value("topic", "") == "/status" && m["msg"].value("estop", false);
+  });
   EXPECT_TRUE(status);
 }
 
@@ -126,7 +131,9 @@ TEST_F(SystemServe, StatsCarryTheErrorAgainstTruthAndStatusTheTargets) {
   WsClient observer(server_->port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
   const auto stats = observer.ReadUntil(
-      [](const nlohmann::json& m) { return m.value("topic", "") == "/stats" && m["msg"].contains("truth_error_mm"); },
+      [](const nlohmann::json& m) {
+        return m.value("topic", "") == "/stats" && m["msg"].contains("truth_error_mm");
+      },
       std::chrono::milliseconds(5000));
   ASSERT_TRUE(stats);
   const auto& error = (*stats)["msg"]["truth_error_mm"];
@@ -134,7 +141,9 @@ TEST_F(SystemServe, StatsCarryTheErrorAgainstTruthAndStatusTheTargets) {
   EXPECT_LT(error["mean"].get<double>(), 1.0);
   EXPECT_LE(error["mean"].get<double>(), error["max"].get<double>());
   const auto status = observer.ReadUntil(
-      [](const nlohmann::json& m) { return m.value("topic", "") == "/status" && m["msg"].value("initialized", false); },
+      [](const nlohmann::json& m) {
+        return m.value("topic", "") == "/status" && m["msg"].value("initialized", false);
+      },
       std::chrono::milliseconds(5000));
   ASSERT_TRUE(status);
   for (const auto& finger : (*status)["msg"]["fingers"]) {
@@ -151,7 +160,8 @@ TEST_F(SystemServe, ConfigMappingAndSourceEndpoints) {
   EXPECT_EQ(Api(Verb::put, "config", R"({"nonsense":1})").status, 400);
   const auto mapping = Api(Verb::put, "mapping", R"({"fingers":{"index":{"k":1.5}}})");
   ASSERT_EQ(mapping.status, 200) << mapping.body;
-  EXPECT_DOUBLE_EQ(Api(Verb::get, "mapping", "", false).Json()["fingers"]["index"]["k"].get<double>(), 1.5);
+  EXPECT_DOUBLE_EQ(
+      Api(Verb::get, "mapping", "", false).Json()["fingers"]["index"]["k"].get<double>(), 1.5);
   EXPECT_EQ(Api(Verb::put, "mapping", R"({"fingers":{"index":{"k":"big"}}})").status, 400);
   EXPECT_EQ(Api(Verb::put, "source", R"({"source":"nonsense:x"})").status, 400);
   ASSERT_EQ(Api(Verb::put, "source", R"({"source":"synthetic:button-press"})").status, 200);
@@ -179,8 +189,10 @@ TEST_F(SystemServe, CalibrationEndpoints) {
     ASSERT_EQ(capture.status, 200) << capture.body;
     const auto body = capture.Json();
     EXPECT_TRUE(body.contains("coverage"));
-    if (body["added"]) ++added;
-    else EXPECT_FALSE(body["reason"].get<std::string>().empty());
+    if (body["added"])
+      ++added;
+    else
+      EXPECT_FALSE(body["reason"].get<std::string>().empty());
     EXPECT_EQ(body["pairs"].get<int>(), added);
     WaitFrames(3);
   }
@@ -195,7 +207,8 @@ TEST_F(SystemServe, CalibrationEndpoints) {
   const auto loaded = vision::LoadCalibration((tmp_ / "stereo.yml").string());
   EXPECT_NEAR(loaded.BaselineM(), solved.Json()["baseline_m"].get<double>(), 1e-9);
   const std::string other = (tmp_ / "other.yml").string();
-  ASSERT_EQ(Api(Verb::post, "calibration/save", nlohmann::json{{"path", other}}.dump()).status, 200);
+  ASSERT_EQ(Api(Verb::post, "calibration/save", nlohmann::json{{"path", other}}.dump()).status,
+            200);
   EXPECT_TRUE(fs::exists(other));
 }
 
