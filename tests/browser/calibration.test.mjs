@@ -27,9 +27,35 @@ async function CapturedPairs() {
   return Number(await page.textContent('#calib-pairs'));
 }
 
-test('the wizard captures board pairs, solves and shows the RMS', { timeout: 30000 }, async () => {
+test('the open wizard shows the live board corners on both cameras before any capture', { timeout: 60000 }, async () => {
+  assert.equal(await page.evaluate(() => window.__bh4.liveBoards), 0, 'board messages while the wizard is closed');
   await page.click('#panel-calibration > summary');
   assert.equal(await page.isVisible('#btn-calib-capture'), true);
+  // The synthetic board holds each pose for 10 of 15 frames: wait for one seen by both.
+  await WaitForDebug(page, () => window.__bh4.liveBoard && window.__bh4.liveBoard.left && window.__bh4.liveBoard.right
+    && window.__bh4.boardDrawn && window.__bh4.boardDrawn.left === 54 && window.__bh4.boardDrawn.right === 54, null, 20000);
+  assert.equal(await CapturedPairs(), 0);
+  assert.match(await page.textContent('#calib-detect'), /seen by both cameras/);
+  // The corners the server sent are drawn on the canvas: the image is grey, the overlay
+  // coloured. Read in one evaluation so no redraw comes in between.
+  const board = JSON.parse(await page.evaluate(() => window.__bh4.lastRaw['/calibration/board'])).msg;
+  assert.deepEqual(board.left.image_size, [1280, 720]);
+  const drawn = await page.evaluate(() => ['left', 'right'].map((camera) => {
+    const corners = window.__bh4.boardDrawnCorners[camera];
+    const ctx = document.getElementById(`cam-${camera}`).getContext('2d');
+    return { camera, count: corners.length, saturation: [corners[0], corners[corners.length - 1]].map(([u, v]) => {
+      const [r, g, b] = ctx.getImageData(Math.round(u), Math.round(v), 1, 1).data;
+      return Math.max(r, g, b) - Math.min(r, g, b);
+    }) };
+  }));
+  for (const { camera, count, saturation } of drawn) {
+    assert.equal(count, 54, camera);
+    for (const s of saturation) assert.ok(s > 60, `${camera}: no overlay colour at a corner (saturation ${s})`);
+  }
+  await SaveScreenshot(page, 'calibration-live.png');
+});
+
+test('the wizard captures board pairs, solves and shows the RMS', { timeout: 60000 }, async () => {
   let captured = 0;
   for (let attempt = 0; attempt < 30 && captured < 8; attempt++) {
     await page.click('#btn-calib-capture');
@@ -39,19 +65,24 @@ test('the wizard captures board pairs, solves and shows the RMS', { timeout: 300
   }
   assert.ok(captured >= 8, `only ${captured} pairs captured`);
   assert.equal(await page.evaluate(() => window.__bh4.boardSeen), true);
-  const coverage = await page.$eval('#calib-cov-x', (e) => parseFloat(e.style.width));
-  assert.ok(coverage > 0, 'x coverage bar empty');
+  // The coverage bars follow the server's coverage of the captured pairs.
+  const served = await page.evaluate(() => window.__bh4.coverage);
+  for (const key of ['x', 'y', 'size', 'skew']) {
+    const width = await page.$eval(`#calib-cov-${key}`, (e) => parseFloat(e.style.width));
+    assert.equal(width, Math.round(Math.max(0, Math.min(1, served[key])) * 100), `${key} bar ${width}% vs ${served[key]}`);
+  }
+  assert.ok(served.x > 0 && served.y > 0 && served.size > 0, `coverage ${JSON.stringify(served)}`);
   await page.click('#btn-calib-solve');
   await page.waitForFunction(() => document.getElementById('calib-message').textContent.startsWith('solved'), null, { timeout: 20000 });
   const rms = parseFloat(await page.textContent('#calib-rms'));
   assert.ok(rms > 0 && rms < 1.0, `RMS ${rms} px`);
   assert.match(await page.textContent('#calib-epi'), /^\d+\.\d+ px$/);
-  const served = await page.evaluate(() => window.__bh4.calibrationRms);
-  assert.ok(Math.abs(served - rms) < 0.001, `page shows ${rms}, the server said ${served}`);
+  const servedRms = await page.evaluate(() => window.__bh4.calibrationRms);
+  assert.ok(Math.abs(servedRms - rms) < 0.001, `page shows ${rms}, the server said ${servedRms}`);
   await SaveScreenshot(page, 'calibration.png');
 });
 
-test('the calibration file downloads', { timeout: 30000 }, async () => {
+test('the calibration file downloads', { timeout: 60000 }, async () => {
   const [download] = await Promise.all([page.waitForEvent('download', { timeout: 10000 }), page.click('#btn-calib-download')]);
   const file = await download.path();
   const text = fs.readFileSync(file, 'utf8');

@@ -20,7 +20,7 @@ after(async () => {
   if (server) await server.Stop();
 });
 
-test('initialization from the page shows progress and completes', { timeout: 30000 }, async () => {
+test('initialization from the page shows progress and completes', { timeout: 60000 }, async () => {
   await page.evaluate(() => { window.__bh4.sawInitializing = false; });
   await page.click('#btn-init');
   await WaitForDebug(page, () => window.__bh4.sawInitializing === true, null, 10000);
@@ -29,20 +29,57 @@ test('initialization from the page shows progress and completes', { timeout: 300
   assert.equal(await page.textContent('#flag-initialized'), 'initialized');
 });
 
-test('the button-press scenario shows the button pressed', { timeout: 30000 }, async () => {
-  // The source control switches scenarios; the press itself is checked on a server that
-  // starts in button-press, where initialization happens while the hand is still.
+test('after initialization the target markers are where the server sent them', { timeout: 60000 }, async () => {
+  await WaitForDebug(page, () => {
+    const raw = window.__bh4.lastRaw['/status'];
+    return raw && JSON.parse(raw).msg.fingers.every((f) => Array.isArray(f.target_in_palm_m));
+  }, null, 15000);
+  // One evaluation: the last /status and the markers it placed, with no message in between.
+  const { raw, markers } = await page.evaluate(() => ({
+    raw: window.__bh4.lastRaw['/status'], markers: window.__bh4.TargetMarkers(),
+  }));
+  const fingers = JSON.parse(raw).msg.fingers;
+  assert.deepEqual(fingers.map((f) => f.finger).sort(), ['index', 'middle', 'ring', 'thumb']);
+  const hues = { thumb: 0x4ea1ff, index: 0x3ecf8e, middle: 0xf5b942, ring: 0xff7ab8 };
+  const states = { held: 0xf5b942, lost: 0xff5d5d, out_of_workspace: 0xc77dff };
+  for (const finger of fingers) {
+    const marker = markers[finger.finger];
+    assert.ok(marker && marker.visible, `${finger.finger}: target marker not shown`);
+    assert.ok(marker.parentIsRobot, `${finger.finger}: marker not in the robot's root frame`);
+    finger.target_in_palm_m.forEach((v, axis) => {
+      assert.ok(Math.abs(marker.position[axis] - v) < 1e-9, `${finger.finger}[${axis}]: marker ${marker.position[axis]} sent ${v}`);
+    });
+    // A target within ~20 cm of the palm: metres, not millimetres.
+    assert.ok(Math.hypot(...finger.target_in_palm_m) < 0.3, `${finger.finger}: target ${finger.target_in_palm_m}`);
+    assert.equal(marker.colour, states[finger.state] ?? hues[finger.finger], `${finger.finger} (${finger.state}) colour`);
+  }
+});
+
+async function SwitchScenario(scenario) {
   await page.selectOption('#source-kind', 'synthetic');
-  await page.selectOption('#source-scenario', 'button-press');
+  await page.selectOption('#source-scenario', scenario);
   await page.click('#btn-source-apply');
-  await page.waitForFunction(() => document.getElementById('source-label').textContent.includes('button-press'), null, { timeout: 10000 });
-  await server.Stop();
-  server = await StartServer({ extra: ['--source', 'synthetic:button-press'] });
-  await page.goto(server.operatorUrl);
-  await WaitForDebug(page, () => window.__bh4.ready && window.__bh4.status && window.__bh4.status.initialized, null, 15000);
+  await page.waitForFunction((name) => document.getElementById('source-label').textContent.includes(name), scenario, { timeout: 10000 });
+}
+
+test('a scenario without a hand: the page says initialization is needed', { timeout: 60000 }, async () => {
+  await SwitchScenario('calibration');
+  await page.waitForFunction(() => document.getElementById('init-state').textContent.startsWith('source changed: press Initialize'),
+    null, { timeout: 20000 });
+  assert.equal(await page.textContent('#flag-initialized'), 'initialization needed');
+  assert.equal(await page.evaluate(() => document.getElementById('btn-init').classList.contains('attention')), true);
+});
+
+test('switching to button-press re-initializes, then the button is pressed', { timeout: 40000 }, async () => {
+  await SwitchScenario('button-press');
+  // No restart and no click on Initialize: the page initializes again while the hand is still.
+  await WaitForDebug(page, () => window.__bh4.initState && window.__bh4.initState.reinit === null
+    && window.__bh4.status.initialized && !window.__bh4.status.initializing, null, 20000);
+  assert.equal(await page.textContent('#flag-initialized'), 'initialized');
+  assert.equal(await page.evaluate(() => document.getElementById('btn-init').classList.contains('attention')), false);
   // The readout and the 3D label both show the press while the server says pressed.
   await WaitForDebug(page, () => window.__bh4.scene && window.__bh4.scene.button.pressed === true
     && document.getElementById('button-state').textContent.startsWith('pressed by index'), null, 15000);
   await SaveScreenshot(page, 'button-press.png');
-  assert.deepEqual(errors.filter((e) => !e.includes('WebSocket')), []);
+  assert.deepEqual(errors, []);
 });

@@ -25,6 +25,40 @@ export class CalibrationWizard {
     $('btn-calib-save').addEventListener('click', () => this.Save());
     $('btn-calib-download').addEventListener('click', () => this.Download());
     $('calib-upload').addEventListener('change', (event) => this.Upload(event.target.files[0]));
+    // The server detects the board live only while someone subscribes: while this panel is open.
+    this.panel = $('panel-calibration');
+    this.panel.addEventListener('toggle', () => this.OnToggle());
+    this.app.debug.liveBoards = 0;
+  }
+
+  get open() { return this.panel.open; }
+
+  OnToggle() {
+    // The wizard sits at the bottom of the sidebar: bring it into view when opened.
+    if (this.open) this.panel.scrollIntoView({ block: 'start', behavior: 'instant' });
+    if (this.open) this.app.Subscribe('/calibration/board');
+    else this.app.Unsubscribe('/calibration/board');
+    if (!this.open && this.app.OnBoard) this.app.OnBoard(null);
+    if (!this.open) this.SetLive(null);
+  }
+
+  /** Shows one /calibration/board message (live detection on both cameras). */
+  SetLive(msg) {
+    const element = $('calib-detect');
+    if (!msg) {
+      element.textContent = 'board: not seen';
+      element.className = 'detect detect-no';
+      return;
+    }
+    const left = !!(msg.left && msg.left.found);
+    const right = !!(msg.right && msg.right.found);
+    this.app.debug.liveBoards += 1;
+    this.app.debug.liveBoard = { left, right, stamp_ns: msg.stamp_ns, detect_ms: msg.detect_ms };
+    let text = 'board: not seen by either camera';
+    if (left && right) text = 'board: seen by both cameras, ready to capture';
+    else if (left || right) text = `board: seen by the ${left ? 'left' : 'right'} camera only`;
+    element.textContent = text;
+    element.className = `detect ${left && right ? 'detect-yes' : left || right ? 'detect-part' : 'detect-no'}`;
   }
 
   Message(text, kind = '') {
@@ -34,10 +68,7 @@ export class CalibrationWizard {
   }
 
   /** Board detection of the last capture (the server reports it per capture). */
-  SetBoardSeen(found, reason = '') {
-    const element = $('calib-detect');
-    element.textContent = found ? 'board: detected in both images' : `board: ${reason || 'not seen'}`;
-    element.className = `detect ${found ? 'detect-yes' : 'detect-no'}`;
+  SetBoardSeen(found) {
     this.app.debug.boardSeen = !!found;
   }
 
@@ -55,6 +86,7 @@ export class CalibrationWizard {
     }
     const coverage = info.coverage;
     if (coverage) {
+      this.app.debug.coverage = { ...coverage };
       for (const key of ['x', 'y', 'size', 'skew']) {
         if (key in coverage) $(`calib-cov-${key}`).style.width = Percent(coverage[key]);
       }
@@ -89,7 +121,7 @@ export class CalibrationWizard {
     this.ShowProgress(body);
     const skipped = body.added === false || (typeof body.status === 'string' && body.status !== 'added');
     if (skipped) {
-      this.SetBoardSeen(false, body.reason);
+      this.SetBoardSeen(false);
       this.Message(`skipped: ${body.reason || body.status}`, 'error');
     } else {
       this.SetBoardSeen(true);

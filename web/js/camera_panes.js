@@ -4,6 +4,8 @@
 
 const kHues = { thumb: '#4ea1ff', index: '#3ecf8e', middle: '#f5b942', ring: '#ff7ab8' };
 const kDefaultHue = '#e0e6ee';
+// Side of each finger's tag ([x, y], ±1): thumb below left, index above left, middle above right, ring below right.
+const kTagSides = { thumb: [-1, 1], index: [-1, -1], middle: [1, -1], ring: [1, 1] };
 
 /**
  * Splits a binary camera frame into {camera, stamp_ns, jpeg}. Layout (server/hub.h): one
@@ -70,7 +72,7 @@ class Pane {
     else this.DrawNoImage();
     // Line widths and text at a constant on-screen size whatever the image size.
     const scale = Math.max(1, width / (this.canvas.clientWidth || width));
-    if (this.board) this.DrawBoard(scale);
+    this.drawnCorners = this.board && this.board.found ? this.DrawBoard(scale) : 0;
     for (const marker of this.markers) this.DrawMarker(marker, scale);
   }
 
@@ -83,15 +85,28 @@ class Pane {
     ctx.textAlign = 'left';
   }
 
+  /** Live chessboard corners (like cv::drawChessboardCorners): a coloured line per row when found. */
   DrawBoard(scale) {
     const ctx = this.context;
-    const corners = (this.board.corners || []).map(Point).filter(Boolean);
-    ctx.fillStyle = this.board.found ? '#3ecf8e' : '#ff5d5d';
-    for (const [u, v] of corners) {
+    const board = this.board;
+    const corners = (board.corners || []).map(Point).filter(Boolean);
+    const cols = (board.cols || corners.length) || 1;
+    const RowHue = (i) => `hsl(${(Math.floor(i / cols) * 47) % 360}, 90%, 58%)`;
+    ctx.lineWidth = 1.5 * scale;
+    for (let i = 1; i < corners.length; i++) {
+      ctx.strokeStyle = RowHue(i);
       ctx.beginPath();
-      ctx.arc(u, v, 2.5 * scale, 0, 2 * Math.PI);
-      ctx.fill();
+      ctx.moveTo(corners[i - 1][0], corners[i - 1][1]);
+      ctx.lineTo(corners[i][0], corners[i][1]);
+      ctx.stroke();
     }
+    corners.forEach(([u, v], i) => {
+      ctx.fillStyle = RowHue(i);
+      ctx.beginPath();
+      ctx.arc(u, v, 3 * scale, 0, 2 * Math.PI);
+      ctx.fill();
+    });
+    return corners.length;
   }
 
   DrawMarker(marker, scale) {
@@ -126,15 +141,18 @@ class Pane {
     const name = marker.finger || 'unknown';
     const lines = [`${name} (${marker.edges})`];
     if (match && typeof match.epipolar_px === 'number') lines.push(`${match.epipolar_px.toFixed(2)} px`);
-    this.DrawTag(lines, cu + 14 * scale, cv - 14 * scale, hue, scale);
+    this.DrawTag(lines, cu, cv, kTagSides[marker.finger] || [1, -1], hue, scale);
   }
 
-  DrawTag(lines, x, y, hue, scale) {
+  /** A tag beside (cu, cv), on side [sx, sy] (±1) so the four fingers' tags do not overlap. */
+  DrawTag(lines, cu, cv, [sx, sy], hue, scale) {
     const ctx = this.context;
     const size = Math.round(11 * scale);
     ctx.font = `600 ${size}px sans-serif`;
     const width = Math.max(...lines.map((l) => ctx.measureText(l).width)) + 8 * scale;
     const height = lines.length * (size + 3 * scale) + 4 * scale;
+    const x = sx > 0 ? cu + 14 * scale : cu - 14 * scale - width;
+    const y = sy < 0 ? cv - 14 * scale - height + size : cv + 14 * scale + size;
     ctx.fillStyle = 'rgba(10, 12, 15, 0.78)';
     ctx.fillRect(x, y - size, width, height);
     ctx.fillStyle = hue;
@@ -168,8 +186,6 @@ export class CameraPanes {
       const pane = this.panes[camera];
       pane.markers = MarkersOf(msg, camera);
       pane.matched = matched.filter((m) => m.detected !== false);
-      const side = msg[camera] ?? (msg.cameras && msg.cameras[camera]);
-      pane.board = (side && side.board) || (msg.board && msg.board[camera]) || null;
       const size = ImageSizeOf(msg, camera);
       if (size) {
         pane.sourceSize = size;
@@ -180,6 +196,21 @@ export class CameraPanes {
     this.debug.matched = matched.filter((m) => m.detected !== false).map((m) => m.finger);
     const edges = Object.fromEntries(MarkersOf(msg, 'left').map((m) => [m.finger, m.edges]));
     this.UpdateTable(matched.map((m) => ({ edges: edges[m.finger], ...m })));
+    this.RequestDraw();
+  }
+
+  /** Shows the live board detection of one /calibration/board message (null clears it). */
+  SetBoard(msg) {
+    for (const camera of ['left', 'right']) {
+      const pane = this.panes[camera];
+      const side = msg && msg[camera];
+      pane.board = side ? { ...side, cols: Array.isArray(msg.board) ? msg.board[0] : 0 } : null;
+      const size = side && Array.isArray(side.image_size) ? { width: side.image_size[0], height: side.image_size[1] } : null;
+      if (size && !pane.sourceSize) {
+        pane.sourceSize = size;
+        pane.SetImageSize(size.width, size.height);
+      }
+    }
     this.RequestDraw();
   }
 
@@ -219,6 +250,11 @@ export class CameraPanes {
       this.frameRequested = false;
       this.panes.left.Draw();
       this.panes.right.Draw();
+      this.debug.boardDrawn = { left: this.panes.left.drawnCorners, right: this.panes.right.drawnCorners };
+      this.debug.boardDrawnCorners = {
+        left: this.panes.left.drawnCorners ? this.panes.left.board.corners : [],
+        right: this.panes.right.drawnCorners ? this.panes.right.board.corners : [],
+      };
     });
   }
 }

@@ -87,6 +87,12 @@ export class Connection extends EventTarget {
     if (this.state === 'open') this.Send({ op: 'subscribe', topic });
   }
 
+  /** Unsubscribes from `topic` now (if open) and after every reconnect. */
+  Unsubscribe(topic) {
+    this.topics.delete(topic);
+    if (this.state === 'open') this.Send({ op: 'unsubscribe', topic });
+  }
+
   /** Calls a service over the socket; resolves {status, ok, body} like Rest(). */
   Call(service, args = {}) {
     if (this.state !== 'open') {

@@ -72,6 +72,8 @@ export class Controls {
   SetRole(role) {
     const operator = role === 'operator';
     for (const element of document.querySelectorAll('.control')) element.disabled = !operator;
+    // Resume only means something while the e-stop is engaged.
+    $('btn-resume').disabled = !operator || !this.estop;
     document.body.classList.toggle('observer', !operator);
     const badge = $('role-badge');
     badge.textContent = operator ? 'operator' : 'observer (read-only)';
@@ -142,6 +144,9 @@ export class Controls {
     $('flag-estop').hidden = !estop;
     $('flag-estop').className = 'pill pill-bad';
     $('btn-estop').classList.toggle('active', estop);
+    this.estop = estop;
+    $('btn-resume').disabled = this.app.role !== 'operator' || !estop;
+    $('btn-resume').title = estop ? 'Release the e-stop (the hand re-anchors, nothing jumps)' : 'Only after an E-STOP';
     const calibrated = !!status.calibrated;
     $('flag-calibrated').textContent = calibrated ? 'calibrated' : 'not calibrated';
     $('flag-calibrated').className = `pill ${calibrated ? 'pill-ok' : 'pill-warn'}`;

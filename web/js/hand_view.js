@@ -35,6 +35,9 @@ export class HandView {
     this.fingerState = {};    // name -> 'ok'|'held'|'lost'|'clamped'
     this.targets = {};        // name -> Mesh
     this.labels = {};         // name -> CSS2DObject
+    this.reachLines = {};     // name -> Line (target -> clamped tip)
+    debug.TargetMarkers = () => this.TargetMarkers();
+    debug.MeshStats = () => this.MeshStats();
     this.InitScene();
   }
 
@@ -200,11 +203,21 @@ export class HandView {
       const tip = this.robot.links[finger.tip_link];
       if (!tip) continue;
       this.fingerLinks[finger.name] = this.ChainLinks(tip);
-      const target = new THREE.Mesh(new THREE.SphereGeometry(0.0045, 20, 14),
-        new THREE.MeshBasicMaterial({ color: kFingerHues[finger.name] || 0x4ea1ff, transparent: true, opacity: 0.85 }));
+      // Drawn on top of the hand: a tracked target sits inside the robot's fingertip.
+      const target = new THREE.Mesh(new THREE.SphereGeometry(0.0035, 20, 14),
+        new THREE.MeshBasicMaterial({ color: kFingerHues[finger.name] || 0x4ea1ff, transparent: true, opacity: 0.9, depthTest: false }));
+      target.renderOrder = 10;
       target.visible = false;
+      target.name = `target:${finger.name}`;
       this.robot.add(target);
       this.targets[finger.name] = target;
+      // Clamped: a line from the target to the nearest reachable tip the robot is sent to.
+      const reach = new THREE.Line(new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
+        new THREE.LineBasicMaterial({ color: kStateColours.clamped, depthTest: false }));
+      reach.renderOrder = 10;
+      reach.visible = false;
+      this.robot.add(reach);
+      this.reachLines[finger.name] = reach;
       const label = this.MakeLabel(finger.name);
       label.position.set(0, 0, 0.012);
       tip.add(label);
@@ -243,7 +256,7 @@ export class HandView {
     this.grid.position.y = box.min.y - 0.002;
     this.controls.target.copy(center);
     const direction = new THREE.Vector3(0.75, 0.55, 0.95).normalize();
-    this.camera.position.copy(center).addScaledVector(direction, size * 1.6);
+    this.camera.position.copy(center).addScaledVector(direction, size * 1.25);
     this.camera.near = size / 100;
     this.camera.far = size * 50;
     this.camera.updateProjectionMatrix();
@@ -283,13 +296,65 @@ export class HandView {
       let state = names[info.state] || 'ok';
       if (!info.state && info.out_of_workspace) state = 'clamped';
       this.SetFingerState(finger.name, state, info);
-      const target = info.target_in_palm_m || info.target_in_palm || info.target_m;
-      if (Array.isArray(target) && this.targets[finger.name]) {
-        this.targets[finger.name].position.set(target[0], target[1], target[2]);
-        this.targets[finger.name].visible = true;
-        this.dirty = true;
-      }
+      this.SetTarget(finger.name, state, info.target_in_palm_m, info.tip_in_palm_m);
     }
+  }
+
+  /**
+   * Places a finger's target point (frame R = the URDF root, where /status gives it),
+   * coloured by state; hidden until initialized (no target sent). Clamped: a line to
+   * the commanded tip.
+   */
+  SetTarget(name, state, target, tip) {
+    const marker = this.targets[name];
+    const reach = this.reachLines[name];
+    if (!marker) return;
+    const valid = Array.isArray(target) && target.length === 3 && target.every(Number.isFinite);
+    if (marker.visible !== valid) this.dirty = true;
+    marker.visible = valid;
+    reach.visible = false;
+    if (!valid) return;
+    marker.position.set(target[0], target[1], target[2]);
+    marker.material.color.setHex(kStateColours[state] || kFingerHues[name] || 0x4ea1ff);
+    if (state === 'clamped' && Array.isArray(tip) && tip.length === 3) {
+      reach.geometry.setFromPoints([marker.position, new THREE.Vector3(tip[0], tip[1], tip[2])]);
+      reach.visible = true;
+    }
+    this.dirty = true;
+  }
+
+  /** Per URDF link, the meshes its visuals loaded: {link: {meshes, vertices}} (tests). */
+  MeshStats() {
+    const out = {};
+    if (!this.robot) return out;
+    for (const [name, link] of Object.entries(this.robot.links)) {
+      let meshes = 0, vertices = 0;
+      for (const visual of link.children.filter((c) => c.isURDFVisual)) {
+        visual.traverse((child) => {
+          if (!child.isMesh || !child.geometry) return;
+          meshes += 1;
+          const position = child.geometry.getAttribute('position');
+          vertices += position ? position.count : 0;
+        });
+      }
+      out[name] = { meshes, vertices };
+    }
+    return out;
+  }
+
+  /** Read-only view of the target markers for tests: {name: {visible, position (frame R), colour}}. */
+  TargetMarkers() {
+    const out = {};
+    for (const [name, marker] of Object.entries(this.targets)) {
+      out[name] = {
+        visible: marker.visible,
+        parentIsRobot: marker.parent === this.robot,
+        position: marker.position.toArray(),
+        colour: marker.material.color.getHex(),
+        state: this.fingerState[name] || null,
+      };
+    }
+    return out;
   }
 
   SetFingerState(name, state, info = {}) {
@@ -348,7 +413,8 @@ export class HandView {
     this.buttonCap.position.z = -0.002;
     this.buttonBase.scale.set(width * 1.35, width * 1.35, travel + 0.006);
     this.buttonBase.position.z = -(travel + 0.004) / 2 - 0.004;
-    this.buttonLabel.position.set(0, 0, 0.012);
+    // Beside the button, away from the finger labels at the tips above it.
+    this.buttonLabel.position.set(width * 0.9, 0, -travel);
     this.button.visible = true;
     this.dirty = true;
   }
@@ -409,7 +475,9 @@ export class HandView {
     this.pinchLine.computeLineDistances();
     this.pinchLine.material.color.setHex(this.pinch.closed ? 0x3ecf8e : 0x8b95a3);
     this.pinchLine.visible = true;
-    this.pinchLabel.position.copy(a).lerp(b, 0.5);
+    // Nearer the index than the thumb, below the line: clear of the thumb's label.
+    this.pinchLabel.position.copy(a).lerp(b, 0.6);
+    this.pinchLabel.position.y -= 0.012;
     this.pinchLabel.visible = true;
     const mm = (this.pinch.distance_m * 1000).toFixed(1);
     this.pinchLabel.element.textContent = this.pinch.closed ? `pinch: closed ${mm} mm` : `pinch ${mm} mm`;

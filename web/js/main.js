@@ -23,6 +23,8 @@ const app = {
   token,
   role: 'observer',
   Call: (service, args) => connection.Call(service, args),
+  Subscribe: (topic) => connection.Subscribe(topic),
+  Unsubscribe: (topic) => connection.Unsubscribe(topic),
 };
 debug.role = app.role;
 debug.Call = app.Call;
@@ -33,6 +35,7 @@ const wizard = new CalibrationWizard(app);
 const init = new InitPanel(app);
 const controls = new Controls(app);
 const telemetry = new Telemetry(debug);
+app.OnBoard = (msg) => cameras.SetBoard(msg);
 controls.SetRole(app.role);
 
 function Toast(text, isError) {
@@ -74,6 +77,11 @@ function OnPublish({ topic, msg, raw }) {
     case '/vision/markers': cameras.SetMarkers(msg); break;
     case '/scene': debug.scene = msg; hand.SetScene(msg); ShowScene(msg); break;
     case '/stats': telemetry.SetStats(msg); break;
+    case '/calibration/board':
+      if (!wizard.open) break;
+      wizard.SetLive(msg);
+      cameras.SetBoard(msg);
+      break;
     case '/status':
       debug.status = msg;
       controls.SetStatus(msg);
@@ -100,7 +108,10 @@ async function LoadInitialState() {
   if (calibration && calibration.image_width) cameras.SetSourceSize(calibration.image_width, calibration.image_height);
 }
 
-app.OnSourceChanged = () => LoadInitialState().catch(() => {});
+app.OnSourceChanged = () => {
+  LoadInitialState().catch(() => {});
+  init.AfterSourceChange();
+};
 
 connection.addEventListener('state', (event) => {
   const { state, attempts } = event.detail;

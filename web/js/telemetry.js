@@ -117,7 +117,7 @@ export class Telemetry {
     this.debug = debug;
     this.fps = new Plot($('plot-fps'), 'frame rate', 'Hz');
     this.latency = new Plot($('plot-latency'), 'latency per stage', 'ms', 0.05);
-    this.drops = new Plot($('plot-drops'), 'dropped messages', 'count');
+    this.drops = new Plot($('plot-drops'), 'dropped messages per second', 'count');
     this.error = new Plot($('plot-error'), '3D error vs truth', 'mm', 0.1);
     this.samples = 0;
     new ResizeObserver(() => [this.fps, this.latency, this.drops, this.error].forEach((p) => p.Resize()))
@@ -134,14 +134,19 @@ export class Telemetry {
     const stages = Stages(stats);
     if (Object.keys(stages).length) this.latency.Push(time, stages);
     const drops = DropsOf(stats);
-    if (drops !== null) this.drops.Push(time, { drops });
+    // The server counts drops since start; the plot shows the new ones of each second.
+    if (drops !== null) {
+      const fresh = this.lastDrops == null || drops < this.lastDrops ? 0 : drops - this.lastDrops;
+      this.lastDrops = drops;
+      this.drops.Push(time, { drops: fresh });
+    }
     const error = ErrorMmOf(stats);
     if (error) this.error.Push(time, { mean: error.mean, max: error.max });
     const clients = ClientsOf(stats);
     const parts = [];
     if (typeof fps === 'number') parts.push(`${fps.toFixed(1)} fps`);
     if (clients !== null) parts.push(`${clients} clients`);
-    if (drops !== null) parts.push(`${drops} drops`);
+    if (drops !== null) parts.push(`${drops} messages dropped since start (a slow client gets the newest only)`);
     if (error && error.mean != null) parts.push(`error ${error.mean.toFixed(2)} mm`);
     else parts.push('3D error vs truth: not in /stats (synthetic source only)');
     $('telemetry-readout').textContent = parts.join(' · ');
