@@ -9,7 +9,7 @@ namespace teleop::server {
 const std::vector<std::string>& Hub::Topics() {
   static const std::vector<std::string> kTopics = {"/hand/joint_states", "/vision/markers", "/status",
                                                    "/scene",             "/stats",          "/camera/left",
-                                                   "/camera/right"};
+                                                   "/camera/right",      "/calibration/board"};
   return kTopics;
 }
 
