@@ -13,31 +13,48 @@ int RequireFinger(const urdf::HandModel& model, const std::string& name, const c
   return index;
 }
 
+Eigen::VectorXd StartPose(const urdf::HandModel& model, const Eigen::VectorXd& home) {
+  if (home.size() == 0) return model.HomePositions();
+  if (home.size() != static_cast<Eigen::Index>(model.independent_joints().size()))
+    throw std::invalid_argument("scene: the start pose has the wrong number of joints");
+  return home;
+}
+
 }  // namespace
 
-Eigen::Vector3d FlexionDirection(const urdf::HandModel& model, int finger) {
+Eigen::Vector3d FlexionDirection(const urdf::HandModel& model, int finger,
+                                 const Eigen::VectorXd& start) {
   const auto& variables = model.fingers().at(static_cast<size_t>(finger)).variables;
-  const Eigen::VectorXd home = model.HomePositions();
+  const Eigen::VectorXd home = StartPose(model, start);
   const Eigen::Vector3d tip0 = model.TipInPalm(finger, model.FullPositions(home));
   Eigen::VectorXd moved = home;
   constexpr double kStep = 1e-3;
   // Every variable but the first (the abduction) when the finger has several.
-  for (size_t v = variables.size() > 1 ? 1 : 0; v < variables.size(); ++v) moved[variables[v]] += kStep;
-  const Eigen::Vector3d delta = model.TipInPalm(finger, model.FullPositions(model.Clamp(moved))) - tip0;
+  for (size_t v = variables.size() > 1 ? 1 : 0; v < variables.size(); ++v)
+    moved[variables[v]] += kStep;
+  const Eigen::Vector3d delta =
+      model.TipInPalm(finger, model.FullPositions(model.Clamp(moved))) - tip0;
   if (delta.norm() < 1e-9) return -Eigen::Vector3d::UnitZ();
   return delta.normalized();
 }
 
-Scene::Scene(const urdf::HandModel& model, const SceneOptions& options) : options_(options) {
+Scene::Scene(const urdf::HandModel& model, const SceneOptions& options,
+             const Eigen::VectorXd& start)
+    : options_(options) {
+  const Eigen::VectorXd home = StartPose(model, start);
   const ButtonOptions& b = options_.button;
-  if (!(b.half_width_m > 0) || !(b.travel_m > 0) || !(b.threshold_m > 0) || b.threshold_m > b.travel_m)
-    throw std::invalid_argument("scene.button: half_width_m, travel_m, threshold_m must be > 0 and threshold_m <= travel_m");
-  if (!(options_.pinch.threshold_m > 0)) throw std::invalid_argument("scene.pinch.threshold_m must be > 0");
+  if (!(b.half_width_m > 0) || !(b.travel_m > 0) || !(b.threshold_m > 0) ||
+      b.threshold_m > b.travel_m)
+    throw std::invalid_argument(
+        "scene.button: half_width_m, travel_m, threshold_m must be > 0 and threshold_m <= "
+        "travel_m");
+  if (!(options_.pinch.threshold_m > 0))
+    throw std::invalid_argument("scene.pinch.threshold_m must be > 0");
   for (const auto& f : model.fingers()) finger_names_.push_back(f.name);
   const int press_finger = RequireFinger(model, b.finger, "scene.button.finger");
   pinch_a_ = RequireFinger(model, options_.pinch.finger_a, "scene.pinch.fingers");
   pinch_b_ = RequireFinger(model, options_.pinch.finger_b, "scene.pinch.fingers");
-  Eigen::Vector3d axis = b.push_axis ? *b.push_axis : FlexionDirection(model, press_finger);
+  Eigen::Vector3d axis = b.push_axis ? *b.push_axis : FlexionDirection(model, press_finger, home);
   if (!(axis.norm() > 1e-9) || !axis.allFinite())
     throw std::invalid_argument("scene.button.push_axis must be a non-zero vector");
   axis.normalize();
@@ -45,7 +62,7 @@ Scene::Scene(const urdf::HandModel& model, const SceneOptions& options) : option
   if (b.top_center_m) {
     button_.top_center_m = *b.top_center_m;
   } else {
-    const Eigen::VectorXd full = model.FullPositions(model.HomePositions());
+    const Eigen::VectorXd full = model.FullPositions(home);
     button_.top_center_m = model.TipInPalm(press_finger, full) + b.offset_m * axis;
   }
   button_.half_width_m = b.half_width_m;

@@ -41,8 +41,8 @@ struct SceneOptions {
 /// Button state of one frame.
 struct ButtonState {
   bool pressed = false;
-  std::string by;            ///< finger pushing deepest, empty when nobody touches it
-  double depression_m = 0.0; ///< how far the top face is pushed down, 0..travel (m)
+  std::string by;             ///< finger pushing deepest, empty when nobody touches it
+  double depression_m = 0.0;  ///< how far the top face is pushed down, 0..travel (m)
 };
 
 /// Pinch state of one frame.
@@ -68,9 +68,11 @@ struct ButtonGeometry {
 /// commanded fingertip positions in the robot palm frame.
 class Scene {
  public:
-  /// Resolves the geometry against `model` (home pose FK). Throws std::invalid_argument on
-  /// an unknown finger name or a non-positive size.
-  Scene(const urdf::HandModel& model, const SceneOptions& options);
+  /// Resolves the geometry against `model` at the start pose `home` (independent joints;
+  /// empty: model.HomePositions()). Throws std::invalid_argument on an unknown finger name,
+  /// a non-positive size or a `home` of the wrong size.
+  Scene(const urdf::HandModel& model, const SceneOptions& options,
+        const Eigen::VectorXd& home = {});
 
   /// Scene state for tips indexed like model.fingers() (robot palm frame, m).
   SceneState Evaluate(const std::vector<Eigen::Vector3d>& tips_in_palm) const;
@@ -85,8 +87,10 @@ class Scene {
   int pinch_a_ = -1, pinch_b_ = -1;
 };
 
-/// Unit direction the tip of `finger` moves at the home pose when all its variables
-/// increase together (the flexion direction for hands whose positive angles curl).
-Eigen::Vector3d FlexionDirection(const urdf::HandModel& model, int finger);
+/// Unit direction the tip of `finger` moves at the pose `home` (empty: model.HomePositions())
+/// when all its variables but the abduction increase together (the flexion direction for
+/// hands whose positive angles curl).
+Eigen::Vector3d FlexionDirection(const urdf::HandModel& model, int finger,
+                                 const Eigen::VectorXd& home = {});
 
 }  // namespace teleop::mapping

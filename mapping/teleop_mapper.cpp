@@ -16,6 +16,24 @@ std::vector<std::string> FingerNames(const urdf::HandModel& model) {
   return names;
 }
 
+/// `home`, or the model's HomePositions() when empty; throws if outside the limits.
+Eigen::VectorXd ResolvedHome(const urdf::HandModel& model, const Eigen::VectorXd& home) {
+  if (home.size() == 0) return model.HomePositions();
+  const auto& independent = model.independent_joints();
+  if (home.size() != static_cast<Eigen::Index>(independent.size()))
+    throw std::invalid_argument("home: " + std::to_string(home.size()) + " positions for " +
+                                std::to_string(independent.size()) + " independent joints");
+  for (size_t i = 0; i < independent.size(); ++i) {
+    const urdf::Joint& j = model.joints()[independent[i]];
+    const double q = home[static_cast<Eigen::Index>(i)];
+    if (!(q >= j.lower && q <= j.upper))
+      throw std::invalid_argument("home: " + j.name + " = " + std::to_string(q) +
+                                  " is outside its limits [" + std::to_string(j.lower) + ", " +
+                                  std::to_string(j.upper) + "]");
+  }
+  return home;
+}
+
 MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
   const auto& fingers = model.fingers();
   for (size_t i = options.fingers.size(); i < fingers.size(); ++i) {
@@ -30,6 +48,7 @@ MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
       throw std::invalid_argument("fingers." + fingers[i].name + ".k must be > 0");
   }
   CheckRotation(options.robot_from_human, "R_RH");
+  options.home = ResolvedHome(model, options.home);
   return options;
 }
 
@@ -44,10 +63,14 @@ double DefaultHumanLength(const std::string& finger) {
 
 const char* FingerStateName(FingerState state) {
   switch (state) {
-    case FingerState::kTracked: return "tracked";
-    case FingerState::kOutOfWorkspace: return "out_of_workspace";
-    case FingerState::kHeld: return "held";
-    case FingerState::kLost: return "lost";
+    case FingerState::kTracked:
+      return "tracked";
+    case FingerState::kOutOfWorkspace:
+      return "out_of_workspace";
+    case FingerState::kHeld:
+      return "held";
+    case FingerState::kLost:
+      return "lost";
   }
   return "held";
 }
@@ -58,12 +81,12 @@ TeleopMapper::TeleopMapper(const urdf::HandModel& model, MapperOptions options)
       ik_(model_, options_.ik),
       limiter_(model_, options_.safety),
       initializer_(FingerNames(model_), options_.init),
-      scene_(model_, options_.scene),
+      scene_(model_, options_.scene, options_.home),
       filters_(model_.fingers().size(), OneEuroFilter3(options_.filter)),
       tracks_(model_.fingers().size()) {
   for (size_t i = 0; i < model_.fingers().size(); ++i)
     robot_length_m_.push_back(model_.FingerLength(static_cast<int>(i)));
-  commanded_ = model_.HomePositions();
+  commanded_ = options_.home;
   last_ = MakeOutput(0, 0.0, commanded_);
 }
 
@@ -97,7 +120,8 @@ void TeleopMapper::Reanchor() {
 void TeleopMapper::SetK(int finger, std::optional<double> k) {
   if (finger < 0 || finger >= static_cast<int>(tracks_.size()))
     throw std::invalid_argument("SetK: finger index out of range");
-  if (k && !(*k > 0)) throw std::invalid_argument("fingers." + model_.fingers()[finger].name + ".k must be > 0");
+  if (k && !(*k > 0))
+    throw std::invalid_argument("fingers." + model_.fingers()[finger].name + ".k must be > 0");
   options_.fingers[finger].k = k;
   tracks_[finger].anchored = false;
 }
@@ -106,7 +130,8 @@ void TeleopMapper::SetHumanLength(int finger, double length_m) {
   if (finger < 0 || finger >= static_cast<int>(tracks_.size()))
     throw std::invalid_argument("SetHumanLength: finger index out of range");
   if (!(length_m > 0))
-    throw std::invalid_argument("fingers." + model_.fingers()[finger].name + ".human_length_m must be > 0");
+    throw std::invalid_argument("fingers." + model_.fingers()[finger].name +
+                                ".human_length_m must be > 0");
   options_.fingers[finger].human_length_m = length_m;
   tracks_[finger].anchored = false;
 }
@@ -133,8 +158,18 @@ void TeleopMapper::SetInitOptions(const InitOptions& options) {
 }
 
 void TeleopMapper::SetSceneOptions(const SceneOptions& options) {
-  scene_ = Scene(model_, options);
+  scene_ = Scene(model_, options, options_.home);
   options_.scene = options;
+}
+
+void TeleopMapper::SetHome(const Eigen::VectorXd& home) {
+  Eigen::VectorXd resolved = ResolvedHome(model_, home);
+  scene_ = Scene(model_, options_.scene, resolved);
+  options_.home = std::move(resolved);
+  if (initialized_) {
+    homing_ = true;
+    Reanchor();
+  }
 }
 
 void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
@@ -148,7 +183,7 @@ void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
 void TeleopMapper::FinishInitialization() {
   initialized_ = true;
   homing_ = true;
-  const Eigen::VectorXd home_full = model_.FullPositions(model_.HomePositions());
+  const Eigen::VectorXd home_full = model_.FullPositions(options_.home);
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];
     t.anchor_h = initializer_.mean()[i];
@@ -159,8 +194,8 @@ void TeleopMapper::FinishInitialization() {
   }
 }
 
-void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered, const HandObservation& obs,
-                              Eigen::VectorXd& desired) {
+void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
+                              const HandObservation& obs, Eigen::VectorXd& desired) {
   const std::vector<double> ratios = k();
   const auto t0 = std::chrono::steady_clock::now();
   for (size_t i = 0; i < tracks_.size(); ++i) {
@@ -172,7 +207,8 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered, cons
     t.clamped = r.status == IkStatus::kClamped && r.error_m > options_.safety.workspace_tolerance_m;
     t.clamp_distance_m = t.clamped ? r.error_m : 0.0;
   }
-  last_ik_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  last_ik_us_ =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
 MapperOutput TeleopMapper::Update(const HandObservation& obs) {
@@ -187,7 +223,8 @@ MapperOutput TeleopMapper::Update(const HandObservation& obs) {
   std::vector<Eigen::Vector3d> filtered(tracks_.size(), Eigen::Vector3d::Zero());
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];
-    const bool seen = i < obs.tips.size() && obs.tips[i].detected && obs.tips[i].position_m.allFinite();
+    const bool seen =
+        i < obs.tips.size() && obs.tips[i].detected && obs.tips[i].position_m.allFinite();
     if (seen) {
       if (!t.detected) {
         filters_[i].Reset();
@@ -212,7 +249,7 @@ MapperOutput TeleopMapper::Update(const HandObservation& obs) {
   const bool collecting = initializer_.phase() == InitPhase::kCollecting;
   if (initialized_ && !estop_ && !collecting && homing_) {
     // After (re-)initialization the robot goes back to its home pose, velocity-limited.
-    const Eigen::VectorXd home = model_.HomePositions();
+    const Eigen::VectorXd& home = options_.home;
     commanded_ = limiter_.Step(commanded_, home, dt_s);
     if ((commanded_ - home).cwiseAbs().maxCoeff() < 1e-12) homing_ = false;
   } else if (initialized_ && !estop_ && !clutch_ && !collecting) {
@@ -225,7 +262,8 @@ MapperOutput TeleopMapper::Update(const HandObservation& obs) {
 }
 
 MapperOutput TeleopMapper::Tick(int64_t now_ns) {
-  if (have_stamp_ && now_ns - last_stamp_ns_ > static_cast<int64_t>(options_.safety.stale_timeout_s * 1e9)) {
+  if (have_stamp_ &&
+      now_ns - last_stamp_ns_ > static_cast<int64_t>(options_.safety.stale_timeout_s * 1e9)) {
     stale_ = true;
   }
   last_ik_us_ = 0.0;
@@ -233,7 +271,8 @@ MapperOutput TeleopMapper::Tick(int64_t now_ns) {
   return last_;
 }
 
-MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s, const Eigen::VectorXd& previous) {
+MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s,
+                                      const Eigen::VectorXd& previous) {
   MapperOutput out;
   out.stamp_ns = stamp_ns;
   out.positions = commanded_;
@@ -253,14 +292,16 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s, const Eigen
     h.hold_reason = "e-stop";
   } else if (stale_) {
     char text[96];
-    std::snprintf(text, sizeof text, "no frame for more than %.0f ms", options_.safety.stale_timeout_s * 1e3);
+    std::snprintf(text, sizeof text, "no frame for more than %.0f ms",
+                  options_.safety.stale_timeout_s * 1e3);
     h.hold_reason = text;
   } else if (h.initializing) {
     h.hold_reason = "initializing";
   } else if (initialized_ && homing_) {
     h.hold_reason = "returning home after initialization";
   } else if (!initialized_) {
-    h.hold_reason = h.init_refusal.empty() ? "not initialized" : "not initialized: " + h.init_refusal;
+    h.hold_reason =
+        h.init_refusal.empty() ? "not initialized" : "not initialized: " + h.init_refusal;
   } else if (clutch_) {
     h.hold_reason = "clutch engaged";
   }

@@ -32,6 +32,10 @@ struct MapperOptions {
   SafetyOptions safety;
   SceneOptions scene;
   IkOptions ik;
+  /// Robot start pose r_iR(0): independent joints in model.independent_joints() order.
+  /// Empty: the model's HomePositions(). Initialization returns to it; the scene is placed
+  /// from it. Must lie within the joint limits.
+  Eigen::VectorXd home;
 };
 
 /// Adult default human finger length (m) for a finger name (thumb 0.060, index 0.075,
@@ -75,8 +79,8 @@ struct HandStatus {
   std::string init_refusal;    ///< reason of the last refused initialization, empty if none
   bool estop = false;
   bool clutch = false;
-  bool stale = false;          ///< no frame for longer than the stale timeout
-  std::string hold_reason;     ///< why the whole hand holds, empty when it follows
+  bool stale = false;       ///< no frame for longer than the stale timeout
+  std::string hold_reason;  ///< why the whole hand holds, empty when it follows
 };
 
 /// The mapper's output for one frame (or one Tick).
@@ -126,6 +130,10 @@ class TeleopMapper {
   void SetInitOptions(const InitOptions& options);
   /// Replaces the scene (button, pinch). Throws std::invalid_argument on a bad value.
   void SetSceneOptions(const SceneOptions& options);
+  /// Replaces the start pose (empty: the model's HomePositions()) and re-places the scene;
+  /// an initialized hand returns to it (velocity-limited) and re-anchors. Throws
+  /// std::invalid_argument on a wrong size or a position outside the joint limits.
+  void SetHome(const Eigen::VectorXd& home);
   /// Every finger re-anchors at its next observation (e.g. the palm frame changed).
   void Reanchor();
 

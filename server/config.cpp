@@ -1,5 +1,6 @@
 #include "server/config.h"
 
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -212,6 +213,42 @@ void ApplyScene(mapping::SceneOptions& o, const json& j) {
   }
 }
 
+void ApplyRobot(TeleopConfig& c, const json& j) {
+  CheckKeys(j, "robot", {"home"});
+  if (!j.contains("home")) return;
+  const json& home = j["home"];
+  if (!home.is_object()) Fail("robot.home", "must be an object: joint name -> position (rad)");
+  for (const auto& [joint, value] : home.items()) {
+    if (value.is_null()) {
+      c.robot_home.erase(joint);
+    } else {
+      const double q = Number(value, "robot.home." + joint);
+      if (!std::isfinite(q)) Fail("robot.home." + joint, "must be finite");
+      c.robot_home[joint] = q;
+    }
+  }
+}
+
+/// The robot.home positions over the model's home; throws naming the key.
+Eigen::VectorXd RobotHome(const TeleopConfig& config, const urdf::HandModel& model) {
+  Eigen::VectorXd home = model.HomePositions();
+  for (const auto& [name, q] : config.robot_home) {
+    const std::string where = "robot.home." + name;
+    const int index = model.JointIndex(name);
+    if (index < 0) Fail(where, "names no joint of the hand model '" + model.name() + "'");
+    const urdf::Joint& joint = model.joints()[index];
+    if (joint.independent_index < 0) Fail(where, "is not an independent joint (fixed or mimic)");
+    if (!(q >= joint.lower && q <= joint.upper)) {
+      std::ostringstream what;
+      what << "= " << q << " is outside the joint limits [" << joint.lower << ", " << joint.upper
+           << "]";
+      Fail(where, what.str());
+    }
+    home[joint.independent_index] = q;
+  }
+  return home;
+}
+
 }  // namespace
 
 Eigen::Isometry3d TransformFromJson(const nlohmann::json& j, const std::string& where) {
@@ -251,13 +288,14 @@ TeleopConfig DefaultConfig() {
 
 TeleopConfig ApplyConfigJson(const TeleopConfig& base, const nlohmann::json& patch) {
   TeleopConfig c = base;
-  CheckKeys(patch, "", {"fingers", "palm", "init", "filter", "safety", "scene"});
+  CheckKeys(patch, "", {"fingers", "palm", "init", "filter", "safety", "scene", "robot"});
   if (patch.contains("fingers")) ApplyFingers(c, patch["fingers"]);
   if (patch.contains("palm")) ApplyPalm(c, patch["palm"]);
   if (patch.contains("init")) ApplyInit(c.init, patch["init"]);
   if (patch.contains("filter")) ApplyFilter(c.filter, patch["filter"]);
   if (patch.contains("safety")) ApplySafety(c.safety, patch["safety"]);
   if (patch.contains("scene")) ApplyScene(c.scene, patch["scene"]);
+  if (patch.contains("robot")) ApplyRobot(c, patch["robot"]);
   return c;
 }
 
@@ -305,7 +343,8 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
                       {"workspace_tolerance_m", c.safety.workspace_tolerance_m}}},
           {"scene", {{"button", button},
                      {"pinch", {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
-                                {"threshold_m", c.scene.pinch.threshold_m}}}}}};
+                                {"threshold_m", c.scene.pinch.threshold_m}}}}},
+          {"robot", {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)}}}};
 }
 
 std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {
@@ -334,6 +373,7 @@ mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::
   o.filter = config.filter;
   o.safety = config.safety;
   o.scene = config.scene;
+  o.home = RobotHome(config, model);
   return o;
 }
 

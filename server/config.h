@@ -1,11 +1,11 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "mapping/teleop_mapper.h"
 #include "urdf/hand_model.h"
@@ -32,7 +32,8 @@ struct FingerConfig {
 ///          "workspace_tolerance_m"},
 ///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
-///           "pinch":{"fingers":[A,B],"threshold_m"}}}
+///           "pinch":{"fingers":[A,B],"threshold_m"}},
+///  "robot":{"home":{JOINT:rad|null}}}
 struct TeleopConfig {
   std::vector<FingerConfig> fingers;  ///< in order; default: the BH4 table
   /// Human palm frame H. Unset: the synthetic operator's palm (the demo works as is).
@@ -42,6 +43,10 @@ struct TeleopConfig {
   mapping::FilterOptions filter;
   mapping::SafetyOptions safety;
   mapping::SceneOptions scene;
+  /// robot.home: robot start pose, independent joint name -> position (rad or m); joints
+  /// not listed start at the URDF home (0 clamped into the limits). Checked against the
+  /// model by MapperOptionsFor.
+  std::map<std::string, double> robot_home;
 };
 
 /// The built-in defaults: thumb/index/middle/ring, <f>_tip, edges 3/4/5/6, human lengths
@@ -60,7 +65,9 @@ nlohmann::json ConfigToJson(const TeleopConfig& config);
 std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config);
 /// Finger <-> marker table for vision.
 std::vector<vision::FingerMarker> FingerMarkers(const TeleopConfig& config);
-/// Mapper options for `model` (whose fingers were loaded from FingerSpecs(config)).
+/// Mapper options for `model` (whose fingers were loaded from FingerSpecs(config)). Throws
+/// std::invalid_argument naming the key when robot.home names a joint that is not an
+/// independent joint of `model` or a position outside its limits.
 mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::HandModel& model);
 
 /// Transform JSON {"translation_m":[x,y,z],"rotation":[[...]]} or {"...","rpy":[r,p,y]}.

@@ -4,9 +4,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "urdf/hand_model.h"
 
@@ -24,7 +23,8 @@ struct TrackRun {
 TrackRun Track(const std::string& name, const std::string& extra) {
   const std::string dir = ::testing::TempDir();
   const std::string out = dir + "track_" + name + ".jsonl", err = dir + "track_" + name + ".err";
-  const std::string cmd = std::string(TELEOP_BINARY) + " track " + extra + " --output " + out + " 2> " + err;
+  const std::string cmd =
+      std::string(TELEOP_BINARY) + " track " + extra + " --output " + out + " 2> " + err;
   TrackRun run;
   run.exit_code = std::system(cmd.c_str());
   std::ifstream in(out);
@@ -74,13 +74,16 @@ teleop::urdf::HandModel Bh4() {
 }
 
 teleop::urdf::HandModel Allegro() {
-  return teleop::urdf::HandModel::FromFile(std::string(TELEOP_TEST_DATA_DIR) + "/allegro_hand_right.urdf",
-                                           {{"thumb", "link_15.0_tip"}, {"index", "link_3.0_tip"},
-                                            {"middle", "link_7.0_tip"}, {"ring", "link_11.0_tip"}});
+  return teleop::urdf::HandModel::FromFile(
+      std::string(TELEOP_TEST_DATA_DIR) + "/allegro_hand_right.urdf", {{"thumb", "link_15.0_tip"},
+                                                                       {"index", "link_3.0_tip"},
+                                                                       {"middle", "link_7.0_tip"},
+                                                                       {"ring", "link_11.0_tip"}});
 }
 
-const std::string kAllegro = std::string(" --hand ") + TELEOP_TEST_DATA_DIR + "/allegro_hand_right.urdf --config " +
-                             TELEOP_TEST_DATA_DIR + "/allegro_config.json";
+const std::string kAllegro = std::string(" --hand ") + TELEOP_TEST_DATA_DIR +
+                             "/allegro_hand_right.urdf --config " + TELEOP_TEST_DATA_DIR +
+                             "/allegro_config.json";
 
 TEST(TrackBh4, ButtonPressIsPressedByTheIndex) {
   const TrackRun run = Track("bh4_button", "--source synthetic:button-press");
@@ -104,25 +107,34 @@ TEST(TrackAllegro, ButtonPressByConfigurationAlone) {
   const TrackRun run = Track("allegro_button", "--source synthetic:button-press" + kAllegro);
   ASSERT_EQ(run.exit_code, 0) << run.summary;
   EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_NE(run.summary.find("button pressed: by index"), std::string::npos) << run.summary;
+  EXPECT_FALSE(PinchClosed(run)) << run.summary;
   EXPECT_GT(CheckLimits(run, Allegro()), 0u);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
 
-// The Allegro's home pose puts the thumb tip ~260 mm from the index tip; the operator's
-// ~50 mm closure scaled by k brings them ~120 mm closer but not together (reported, not faked).
-TEST(TrackAllegro, PinchDrivesThumbAndIndexTogether) {
+// robot.home in allegro_config.json starts the thumb where the operator's mapped closure
+// (k_i * R_RH * delta r_iH) brings it onto the index: the pinch closes on the Allegro.
+TEST(TrackAllegro, PinchCloses) {
   const TrackRun run = Track("allegro_pinch", "--source synthetic:pinch" + kAllegro);
   ASSERT_EQ(run.exit_code, 0) << run.summary;
-  ASSERT_FALSE(run.lines.empty());
-  const double start = run.lines.front()["scene"]["pinch"]["distance_m"].get<double>();
-  double closest = start;
-  for (const auto& line : run.lines) closest = std::min(closest, line["scene"]["pinch"]["distance_m"].get<double>());
-  EXPECT_LT(closest, start - 0.08) << run.summary;
+  ASSERT_EQ(run.lines.size(), 150u);
+  double closest = 1e9;
+  for (const auto& line : run.lines)
+    closest = std::min(closest, line["scene"]["pinch"]["distance_m"].get<double>());
+  EXPECT_LT(closest, 0.015) << run.summary;  // the scene's default pinch threshold
+  EXPECT_TRUE(PinchClosed(run)) << run.summary;
+  EXPECT_NE(run.summary.find("pinch closed: yes"), std::string::npos) << run.summary;
   EXPECT_GT(CheckLimits(run, Allegro()), 0u);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+  // It starts apart: the closure is the mapping's doing.
+  EXPECT_GT(run.lines.front()["scene"]["pinch"]["distance_m"].get<double>(), 0.1) << run.summary;
 }
 
 TEST(TrackErrors, BadArgumentsFailCleanly) {
   EXPECT_NE(Track("bad_source", "--source nothing:here").exit_code, 0);
-  const TrackRun bad_config = Track("bad_config", "--source synthetic:idle --config /nonexistent.json");
+  const TrackRun bad_config =
+      Track("bad_config", "--source synthetic:idle --config /nonexistent.json");
   EXPECT_NE(bad_config.exit_code, 0);
   EXPECT_NE(bad_config.summary.find("/nonexistent.json"), std::string::npos) << bad_config.summary;
 }
