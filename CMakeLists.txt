@@ -10,6 +10,7 @@ endif()
 
 option(TELEOP_WERROR "Treat warnings as errors" OFF)
 option(TELEOP_BUILD_TESTS "Build the tests" ON)
+option(TELEOP_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 set(TELEOP_SANITIZE "" CACHE STRING "Sanitizers: empty, address,undefined or thread")
 
 # Project-wide warning and sanitizer flags, applied to our targets only.
@@ -42,4 +43,8 @@ add_subdirectory(server)
 if(TELEOP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(TELEOP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
