@@ -92,12 +92,14 @@ export class CalibrationWizard {
       }
       if (coverage.good_enough) this.Message('coverage good enough: solve', 'ok');
     }
+    // A calibration that was not solved here (known synthetic rig, file) has no RMS: not "0.000 px".
+    const unsolved = info.origin && info.origin !== 'solved' && !info.rms;
     if (typeof info.rms === 'number') {
-      $('calib-rms').textContent = `${info.rms.toFixed(3)} px`;
+      $('calib-rms').textContent = unsolved ? `– (${info.origin})` : `${info.rms.toFixed(3)} px`;
       this.app.debug.calibrationRms = info.rms;
     }
     const epipolar = info.epipolar_error;
-    if (typeof epipolar === 'number') $('calib-epi').textContent = `${epipolar.toFixed(3)} px`;
+    if (typeof epipolar === 'number') $('calib-epi').textContent = unsolved && !epipolar ? '–' : `${epipolar.toFixed(3)} px`;
     if (typeof info.calibrated === 'boolean') {
       const origin = info.origin ? ` (${info.origin})` : '';
       $('calib-origin').textContent = info.calibrated ? `calibrated${origin}` : 'not calibrated';

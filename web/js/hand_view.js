@@ -475,10 +475,10 @@ export class HandView {
     this.pinchLine.computeLineDistances();
     this.pinchLine.material.color.setHex(this.pinch.closed ? 0x3ecf8e : 0x8b95a3);
     this.pinchLine.visible = true;
-    // Nearer the index than the thumb, below the line: clear of the thumb's label.
-    this.pinchLabel.position.copy(a).lerp(b, 0.6);
-    this.pinchLabel.position.y -= 0.012;
-    this.pinchLabel.visible = true;
+    // The distance is in the readout; in the view the label only marks a closed pinch
+    // (an open one's label sat on the finger labels).
+    this.pinchLabel.position.copy(a).lerp(b, 0.5);
+    this.pinchLabel.visible = this.pinch.closed;
     const mm = (this.pinch.distance_m * 1000).toFixed(1);
     this.pinchLabel.element.textContent = this.pinch.closed ? `pinch: closed ${mm} mm` : `pinch ${mm} mm`;
     this.pinchLabel.element.className = `finger-label${this.pinch.closed ? ' held' : ''}`;

@@ -148,7 +148,7 @@ export class Telemetry {
     if (clients !== null) parts.push(`${clients} clients`);
     if (drops !== null) parts.push(`${drops} messages dropped since start (a slow client gets the newest only)`);
     if (error && error.mean != null) parts.push(`error ${error.mean.toFixed(2)} mm`);
-    else parts.push('3D error vs truth: not in /stats (synthetic source only)');
+    else parts.push('3D error vs truth: none (only a synthetic source with a hand has a truth)');
     $('telemetry-readout').textContent = parts.join(' · ');
   }
 }
