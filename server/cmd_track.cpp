@@ -54,25 +54,28 @@ struct TrackSummary {
     std::string by;
     for (const auto& f : pressed_by) by += (by.empty() ? "" : ",") + f;
     char text[512];
-    std::snprintf(text, sizeof text,
-                  "track: %lld frames, detection %.1f%% (%lld/%lld fingertips), initialized %s, "
-                  "button pressed: %s (%lld frames), pinch closed: %s (min distance %.1f mm), "
-                  "out-of-workspace finger-frames: %lld, joint limit violations: %lld",
-                  static_cast<long long>(frames), tips ? 100.0 * tips_detected / tips : 0.0,
-                  static_cast<long long>(tips_detected), static_cast<long long>(tips),
-                  initialized_at >= 0 ? ("at frame " + std::to_string(initialized_at)).c_str()
-                                      : ("never" + (refusal.empty() ? "" : " (" + refusal + ")")).c_str(),
-                  by.empty() ? "no" : ("by " + by).c_str(), static_cast<long long>(press_frames),
-                  pinch_closed ? "yes" : "no", std::isfinite(min_pinch_m) ? min_pinch_m * 1e3 : -1.0,
-                  static_cast<long long>(out_of_workspace), static_cast<long long>(limit_violations));
+    std::snprintf(
+        text, sizeof text,
+        "track: %lld frames, detection %.1f%% (%lld/%lld fingertips), initialized %s, "
+        "button pressed: %s (%lld frames), pinch closed: %s (min distance %.1f mm), "
+        "out-of-workspace finger-frames: %lld, joint limit violations: %lld",
+        static_cast<long long>(frames), tips ? 100.0 * tips_detected / tips : 0.0,
+        static_cast<long long>(tips_detected), static_cast<long long>(tips),
+        initialized_at >= 0 ? ("at frame " + std::to_string(initialized_at)).c_str()
+                            : ("never" + (refusal.empty() ? "" : " (" + refusal + ")")).c_str(),
+        by.empty() ? "no" : ("by " + by).c_str(), static_cast<long long>(press_frames),
+        pinch_closed ? "yes" : "no", std::isfinite(min_pinch_m) ? min_pinch_m * 1e3 : -1.0,
+        static_cast<long long>(out_of_workspace), static_cast<long long>(limit_violations));
     return text;
   }
 };
 
-std::optional<vision::StereoCalibration> ChooseCalibration(const Args& args, const vision::FrameSource& source) {
+std::optional<vision::StereoCalibration> ChooseCalibration(const Args& args,
+                                                           const vision::FrameSource& source) {
   if (args.Has("calibration")) return vision::LoadCalibration(args.Get("calibration"));
   if (auto known = source.known_calibration()) {
-    std::cerr << "track: no --calibration given: using the known calibration of " << source.Describe() << "\n";
+    std::cerr << "track: no --calibration given: using the known calibration of "
+              << source.Describe() << "\n";
     return known;
   }
   std::cerr << "track: no --calibration given and " << source.Describe()
@@ -80,16 +83,42 @@ std::optional<vision::StereoCalibration> ChooseCalibration(const Args& args, con
   return std::nullopt;
 }
 
+/// The journal of a recording (`images:DIR` with DIR/replay.jsonl), if it can replay exactly.
+std::optional<RecordedJournal> ExactJournal(const std::string& spec) {
+  if (!spec.starts_with("images:")) return std::nullopt;
+  std::optional<RecordedJournal> journal = ReadRecordedJournal(spec.substr(7));
+  if (journal && !journal->header.value("exact", false)) {
+    std::cerr << "track: " << spec
+              << ": the recording's replay log is incomplete (the session ran longer than "
+              << PipelineJournal::kMaxEntries
+              << " journal entries before recording); initializing at frame 0\n";
+    return std::nullopt;
+  }
+  return journal;
+}
+
 }  // namespace
 
 int RunTrack(const std::vector<std::string>& words) {
   const Args args(words, {"source", "calibration", "hand", "config", "output", "robot"});
-  const std::unique_ptr<vision::FrameSource> source = vision::OpenSource(args.Require("source"), false);
+  const std::unique_ptr<vision::FrameSource> source =
+      vision::OpenSource(args.Require("source"), false);
   const std::optional<vision::StereoCalibration> calibration = ChooseCalibration(args, *source);
-  const TeleopConfig config = args.Has("config") ? LoadConfigFile(args.Get("config")) : DefaultConfig();
+  const std::optional<RecordedJournal> journal = ExactJournal(args.Require("source"));
+  // A recording replays with the config its session started with (the journal applies later edits).
+  const TeleopConfig config = args.Has("config") ? LoadConfigFile(args.Get("config"))
+                              : journal
+                                  ? ApplyConfigJson(DefaultConfig(), journal->header.at("config"))
+                                  : DefaultConfig();
   const std::unique_ptr<Pipeline> pipeline =
       Pipeline::Create(args.Get("hand", TELEOP_DEFAULT_URDF), calibration, config);
-  const std::unique_ptr<RobotOutput> robot = args.Has("robot") ? OpenRobotOutput(args.Get("robot")) : nullptr;
+  const std::unique_ptr<RobotOutput> robot =
+      args.Has("robot") ? OpenRobotOutput(args.Get("robot")) : nullptr;
+  size_t live = 0;
+  if (journal) {
+    // The session before the recording started: brings the mapper to the recorded state.
+    for (const auto& entry : journal->preroll) ReplayJournalEntry(*pipeline, entry);
+  }
 
   std::ofstream file;
   if (args.Has("output")) {
@@ -110,14 +139,20 @@ int RunTrack(const std::vector<std::string>& words) {
     }
     if (status == vision::FrameStatus::kFailed) {
       std::cerr << "track: " << source->Describe() << ": " << source->last_error() << "\n";
-      if (++failures_in_a_row >= 50) throw std::runtime_error(source->Describe() + " keeps failing; stopped");
+      if (++failures_in_a_row >= 50)
+        throw std::runtime_error(source->Describe() + " keeps failing; stopped");
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       continue;
     }
     failures_in_a_row = 0;
     if (summary.frames == 0) {
       if (calibration) vision::CheckImageSize(*calibration, frame.left.size());
-      pipeline->StartInitialization();  // headless: the operator is assumed still at the start
+      // headless: the operator is assumed still at the start (a recording's journal says when
+      // instead)
+      if (!journal) pipeline->StartInitialization();
+    }
+    while (journal && live < journal->live.size() && journal->live[live].first <= summary.frames) {
+      ReplayJournalEntry(*pipeline, journal->live[live++].second);
     }
     const FrameResult result = pipeline->Process(frame);
     out << TrackLine(result).dump() << "\n";
@@ -127,7 +162,9 @@ int RunTrack(const std::vector<std::string>& words) {
   out.flush();
   if (!out) throw std::runtime_error("writing the track output failed");
   std::cerr << summary.Text() << "\n";
-  if (robot) std::cerr << "track: robot " << robot->Describe() << ": " << robot->sent() << " sent, " << robot->errors() << " errors\n";
+  if (robot)
+    std::cerr << "track: robot " << robot->Describe() << ": " << robot->sent() << " sent, "
+              << robot->errors() << " errors\n";
   return 0;
 }
 

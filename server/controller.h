@@ -27,7 +27,8 @@ struct ServiceResult {
 ///   state.get, config.get, config.put, mapping.get, mapping.put, init, estop, resume,
 ///   clutch, calibration.get, calibration.put (args {"yaml": TEXT}), calibration.capture,
 ///   calibration.solve, calibration.save, record.start (args {"dir": DIR}), record.stop,
-///   source.get, source.put (args {"source": SPEC}).
+///   source.get, source.put (args {"source": SPEC}), config.save (args {"path"?: FILE};
+///   default the --config path; written atomically).
 class Controller {
  public:
   virtual ~Controller() = default;

@@ -1,6 +1,7 @@
 #include "server/pipeline.h"
 
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 #include "mapping/palm_frame.h"
@@ -19,7 +20,8 @@ double MicrosSince(Clock::time_point t0) {
 }
 
 int64_t SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
 }
 
 bool SameFingerTable(const TeleopConfig& a, const TeleopConfig& b) {
@@ -39,10 +41,12 @@ struct Pipeline::Impl {
       : model(std::move(m)),
         calibration(std::move(calib)),
         config(std::move(c)),
-        palm_from_camera(config.palm_from_camera ? *config.palm_from_camera : vision::SyntheticPalmFromCamera()),
+        palm_from_camera(config.palm_from_camera ? *config.palm_from_camera
+                                                 : vision::SyntheticPalmFromCamera()),
         mapper(model, MapperOptionsFor(config, model)),
         markers(FingerMarkers(config)) {
     if (calibration) matcher = std::make_unique<vision::StereoMatcher>(*calibration, markers);
+    journal.Reset(ConfigToJson(config));
     for (int j : model.independent_joints()) joint_names.push_back(model.joints()[j].name);
     for (size_t j = 0; j < model.joints().size(); ++j) {
       const auto& joint = model.joints()[j];
@@ -65,6 +69,7 @@ struct Pipeline::Impl {
   std::unique_ptr<vision::StereoMatcher> matcher;
   bool have_frame = false;
   int64_t last_frame = 0, last_stamp_ns = 0, last_arrival_ns = 0;
+  PipelineJournal journal;
 
   void Fill(FrameResult& r, const mapping::MapperOutput& out) const {
     r.calibrated = calibration.has_value();
@@ -72,7 +77,8 @@ struct Pipeline::Impl {
     r.mimic_joint_names = mimic_names;
     const Eigen::VectorXd full = model.FullPositions(out.positions);
     r.mimic_positions.resize(static_cast<Eigen::Index>(mimic_joints.size()));
-    for (size_t i = 0; i < mimic_joints.size(); ++i) r.mimic_positions[static_cast<Eigen::Index>(i)] = full[mimic_joints[i]];
+    for (size_t i = 0; i < mimic_joints.size(); ++i)
+      r.mimic_positions[static_cast<Eigen::Index>(i)] = full[mimic_joints[i]];
     r.mapping = out;
     r.timings.ik_us = out.ik_us;
   }
@@ -91,8 +97,8 @@ std::unique_ptr<Pipeline> Pipeline::Create(const std::string& urdf_path,
 
 Pipeline::~Pipeline() = default;
 
-FrameResult Pipeline::ProcessObservations(int64_t frame, int64_t stamp_ns,
-                                          const std::vector<vision::FingertipObservation>& fingertips) {
+FrameResult Pipeline::ProcessObservations(
+    int64_t frame, int64_t stamp_ns, const std::vector<vision::FingertipObservation>& fingertips) {
   const auto t0 = Clock::now();
   Impl& s = *impl_;
   mapping::HandObservation obs;
@@ -104,6 +110,14 @@ FrameResult Pipeline::ProcessObservations(int64_t frame, int64_t stamp_ns,
     const Eigen::Vector3d in_camera(f.position_m[0], f.position_m[1], f.position_m[2]);
     obs.tips[static_cast<size_t>(index)] = {true, s.palm_from_camera * in_camera};
   }
+  json tips = json::object();
+  for (const auto& f : fingertips) {
+    const bool finite = std::isfinite(f.position_m[0]) && std::isfinite(f.position_m[1]) &&
+                        std::isfinite(f.position_m[2]);
+    if (f.detected && finite && s.model.FingerIndex(f.finger) >= 0) tips[f.finger] = f.position_m;
+  }
+  s.journal.Add(
+      {{"op", "observe"}, {"frame", frame}, {"stamp_ns", stamp_ns}, {"tips", std::move(tips)}});
   FrameResult r;
   r.frame = frame;
   r.stamp_ns = stamp_ns;
@@ -129,8 +143,9 @@ FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
     if (frame.left.empty() || frame.right.empty() || frame.left.size() != frame.right.size())
       throw std::invalid_argument("left and right images must be non-empty and of the same size");
     if (s.calibration && frame.left.size() != s.calibration->image_size)
-      throw std::invalid_argument("images are " + std::to_string(frame.left.cols) + "x" + std::to_string(frame.left.rows) +
-                                  " but the calibration is for " + std::to_string(s.calibration->image_size.width) + "x" +
+      throw std::invalid_argument("images are " + std::to_string(frame.left.cols) + "x" +
+                                  std::to_string(frame.left.rows) + " but the calibration is for " +
+                                  std::to_string(s.calibration->image_size.width) + "x" +
                                   std::to_string(s.calibration->image_size.height));
     left = s.left_detector.Detect(frame.left);
     right = s.right_detector.Detect(frame.right);
@@ -155,20 +170,43 @@ FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
 }
 
 FrameResult Pipeline::Tick(int64_t now_ns) {
+  const Impl& s = *impl_;
+  return TickAt(s.have_frame ? s.last_stamp_ns + (now_ns - s.last_arrival_ns) : 0);
+}
+
+FrameResult Pipeline::TickAt(int64_t mapper_ns) {
   Impl& s = *impl_;
   FrameResult r;
   r.from_tick = true;
   r.frame = s.last_frame;
-  const int64_t mapper_now = s.have_frame ? s.last_stamp_ns + (now_ns - s.last_arrival_ns) : 0;
-  r.stamp_ns = mapper_now;
-  s.Fill(r, s.mapper.Tick(mapper_now));
+  r.stamp_ns = mapper_ns;
+  const bool was_stale = s.mapper.last().hand.stale;
+  s.Fill(r, s.mapper.Tick(mapper_ns));
+  // Only the tick that makes the hand stale changes the mapper's state (a re-anchor follows).
+  if (r.mapping.hand.stale && !was_stale) s.journal.Add({{"op", "tick"}, {"mapper_ns", mapper_ns}});
   return r;
 }
 
-void Pipeline::StartInitialization() { impl_->mapper.StartInitialization(); }
-void Pipeline::EStop() { impl_->mapper.EStop(); }
-void Pipeline::Resume() { impl_->mapper.Resume(); }
-void Pipeline::SetClutch(bool engaged) { impl_->mapper.SetClutch(engaged); }
+void Pipeline::StartInitialization() {
+  impl_->mapper.StartInitialization();
+  impl_->journal.Add({{"op", "init"}});
+}
+void Pipeline::EStop() {
+  impl_->mapper.EStop();
+  impl_->journal.Add({{"op", "estop"}});
+}
+void Pipeline::Resume() {
+  impl_->mapper.Resume();
+  impl_->journal.Add({{"op", "resume"}});
+}
+void Pipeline::SetClutch(bool engaged) {
+  impl_->mapper.SetClutch(engaged);
+  impl_->journal.Add({{"op", "clutch"}, {"engaged", engaged}});
+}
+void Pipeline::Reanchor() {
+  impl_->mapper.Reanchor();
+  impl_->journal.Add({{"op", "reanchor"}});
+}
 
 json Pipeline::GetMapping() const {
   const Impl& s = *impl_;
@@ -197,8 +235,10 @@ void Pipeline::SetMapping(const json& patch) {
     if (key == "fingers") {
       if (!value.is_object()) throw std::invalid_argument("mapping: fingers must be an object");
       for (const auto& [name, f] : value.items()) {
-        if (impl_->model.FingerIndex(name) < 0) throw std::invalid_argument("mapping: unknown finger '" + name + "'");
-        if (!f.is_object()) throw std::invalid_argument("mapping: fingers." + name + " must be an object");
+        if (impl_->model.FingerIndex(name) < 0)
+          throw std::invalid_argument("mapping: unknown finger '" + name + "'");
+        if (!f.is_object())
+          throw std::invalid_argument("mapping: fingers." + name + " must be an object");
         for (const auto& [fk, fv] : f.items()) {
           if (fk != "k" && fk != "human_length_m")
             throw std::invalid_argument("mapping: unknown key 'fingers." + name + "." + fk + "'");
@@ -224,37 +264,47 @@ void Pipeline::SetConfig(const json& patch) {
   Impl& s = *impl_;
   TeleopConfig next = ApplyConfigJson(s.config, patch);
   if (!SameFingerTable(s.config, next))
-    throw std::invalid_argument("config: the finger table (names, tip_link, marker_edges) cannot change while running");
+    throw std::invalid_argument(
+        "config: the finger table (names, tip_link, marker_edges) cannot change while running");
   const mapping::MapperOptions options = MapperOptionsFor(next, s.model);
   mapping::TeleopMapper probe(s.model, options);  // validates everything before any change
   const mapping::MapperOptions& now = s.mapper.options();
   for (size_t i = 0; i < options.fingers.size(); ++i) {
     if (options.fingers[i].human_length_m != now.fingers[i].human_length_m)
       s.mapper.SetHumanLength(static_cast<int>(i), options.fingers[i].human_length_m);
-    if (options.fingers[i].k != now.fingers[i].k) s.mapper.SetK(static_cast<int>(i), options.fingers[i].k);
+    if (options.fingers[i].k != now.fingers[i].k)
+      s.mapper.SetK(static_cast<int>(i), options.fingers[i].k);
   }
-  if (options.robot_from_human != now.robot_from_human) s.mapper.SetRobotFromHuman(options.robot_from_human);
+  if (options.robot_from_human != now.robot_from_human)
+    s.mapper.SetRobotFromHuman(options.robot_from_human);
   s.mapper.SetFilterOptions(options.filter);
   s.mapper.SetSafetyOptions(options.safety);
   s.mapper.SetInitOptions(options.init);
   s.mapper.SetSceneOptions(options.scene);
   if (next.palm_from_camera && (!s.config.palm_from_camera ||
                                 !next.palm_from_camera->isApprox(*s.config.palm_from_camera))) {
-    SetPalmFromCamera(*next.palm_from_camera);
+    ApplyPalm(*next.palm_from_camera);
   }
   s.config = next;
+  s.journal.Add({{"op", "config"}, {"patch", patch}});
 }
 
 void Pipeline::SetCalibration(const vision::StereoCalibration& calibration) {
   vision::ValidateCalibration(calibration, "calibration");
   impl_->matcher = std::make_unique<vision::StereoMatcher>(calibration, impl_->markers);
   impl_->calibration = calibration;
-  impl_->mapper.Reanchor();
+  Reanchor();
 }
 
 bool Pipeline::calibrated() const { return impl_->calibration.has_value(); }
 
 void Pipeline::SetPalmFromCamera(const Eigen::Isometry3d& palm_from_camera) {
+  ApplyPalm(palm_from_camera);
+  const Eigen::Matrix4d& m = palm_from_camera.matrix();
+  impl_->journal.Add({{"op", "palm"}, {"matrix", std::vector<double>(m.data(), m.data() + 16)}});
+}
+
+void Pipeline::ApplyPalm(const Eigen::Isometry3d& palm_from_camera) {
   mapping::CheckRotation(palm_from_camera.linear(), "palm_from_camera rotation");
   if (!palm_from_camera.translation().allFinite())
     throw std::invalid_argument("palm_from_camera translation must be finite");
@@ -271,5 +321,7 @@ const Eigen::Isometry3d& Pipeline::palm_from_camera() const { return impl_->palm
 const urdf::HandModel& Pipeline::model() const { return impl_->model; }
 const TeleopConfig& Pipeline::config() const { return impl_->config; }
 const mapping::TeleopMapper& Pipeline::mapper() const { return impl_->mapper; }
+PipelineJournal& Pipeline::journal() { return impl_->journal; }
+const PipelineJournal& Pipeline::journal() const { return impl_->journal; }
 
 }  // namespace teleop::server

@@ -2,13 +2,25 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <stdexcept>
-
 #include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
 
 namespace teleop::server {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+/// Writes `image` as DIR/.NAME, then renames it to DIR/NAME: a visible image is whole.
+bool WriteImage(const fs::path& dir, const std::string& name, const cv::Mat& image) {
+  const fs::path hidden = dir / ("." + name), target = dir / name;
+  if (!cv::imwrite(hidden.string(), image)) return false;
+  std::error_code ec;
+  fs::rename(hidden, target, ec);
+  return !ec;
+}
+
+}  // namespace
 
 void Recorder::Start(const std::string& dir) {
   if (dir.empty()) throw std::runtime_error("record: no folder given");
@@ -18,7 +30,8 @@ void Recorder::Start(const std::string& dir) {
   if (!ec) fs::create_directories(fs::path(dir) / "right", ec);
   if (ec) throw std::runtime_error("record: cannot create '" + dir + "': " + ec.message());
   const fs::path lines = fs::path(dir) / "frames.jsonl";
-  if (fs::exists(lines)) throw std::runtime_error("record: '" + lines.string() + "' exists already");
+  if (fs::exists(lines))
+    throw std::runtime_error("record: '" + lines.string() + "' exists already");
   file_.open(lines, std::ios::out | std::ios::app);
   if (!file_) throw std::runtime_error("record: cannot write '" + lines.string() + "'");
   dir_ = dir;
@@ -28,6 +41,33 @@ void Recorder::Start(const std::string& dir) {
 
 void Recorder::Stop() {
   if (file_.is_open()) file_.close();
+  if (replay_.is_open()) replay_.close();
+}
+
+bool Recorder::StartReplayLog(const nlohmann::json& header,
+                              const std::vector<std::string>& preroll) {
+  if (!file_.is_open()) return false;
+  const fs::path path = fs::path(dir_) / "replay.jsonl";
+  replay_.open(path, std::ios::out | std::ios::trunc);
+  if (replay_) {
+    replay_ << header.dump() << '\n';
+    for (const std::string& line : preroll) replay_ << line << '\n';
+    replay_.flush();
+  }
+  if (!replay_) {
+    last_error_ = "cannot write '" + path.string() + "'";
+    replay_.close();
+    return false;
+  }
+  return true;
+}
+
+void Recorder::AppendReplay(const nlohmann::json& entry) {
+  if (!replay_.is_open() || entry.value("op", "") == "observe") return;
+  nlohmann::json line = entry;
+  line["at"] = frames_;
+  replay_ << line.dump() << '\n';
+  replay_.flush();
 }
 
 bool Recorder::Write(const vision::StereoFrame& frame, nlohmann::json track_line) {
@@ -37,8 +77,8 @@ bool Recorder::Write(const vision::StereoFrame& frame, nlohmann::json track_line
   const fs::path root(dir_);
   bool ok = false;
   try {
-    ok = cv::imwrite((root / "left" / name).string(), frame.left) &&
-         cv::imwrite((root / "right" / name).string(), frame.right);
+    ok = WriteImage(root / "left", name, frame.left) &&
+         WriteImage(root / "right", name, frame.right);
   } catch (const cv::Exception& e) {
     last_error_ = e.what();
   }
@@ -49,7 +89,8 @@ bool Recorder::Write(const vision::StereoFrame& frame, nlohmann::json track_line
     ok = static_cast<bool>(file_);
   }
   if (!ok) {
-    if (last_error_.empty()) last_error_ = "writing frame " + std::to_string(frames_) + " into '" + dir_ + "' failed";
+    if (last_error_.empty())
+      last_error_ = "writing frame " + std::to_string(frames_) + " into '" + dir_ + "' failed";
     Stop();
     return false;
   }

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "server/board_preview.h"
 #include "server/config.h"
 
 namespace teleop::server {
@@ -35,7 +36,7 @@ TeleopSystem::TeleopSystem(SystemOptions options, Hub& hub)
   }
   pipeline_ = Pipeline::Create(options_.urdf_path, calibration_, config);
   if (!options_.robot_spec.empty()) robot_ = OpenRobotOutput(options_.robot_spec);
-  if (!options_.record_dir.empty()) recorder_.Start(options_.record_dir);
+  if (!options_.record_dir.empty()) StartRecording(options_.record_dir);
   init_pending_ = options_.auto_init;
 }
 
@@ -63,7 +64,7 @@ void TeleopSystem::Stop() {
     command->promise.set_value(ServiceResult::Error(503, "stopping", "the server is stopping"));
   }
   commands_.clear();
-  recorder_.Stop();
+  StopRecording();
 }
 
 ServiceResult TeleopSystem::Call(const std::string& name, const nlohmann::json& args) {
@@ -107,9 +108,21 @@ bool TeleopSystem::Paced() const {
          !source_spec_.starts_with("sbs:");
 }
 
+template <class Step>
+void TeleopSystem::Guarded(const char* what, Step&& step) {
+  try {
+    step();
+  } catch (const std::exception& e) {
+    last_frame_error_ = std::string(what) + ": " + e.what();
+    // Logged, counted, and the loop goes on with the next frame (rate-limited log).
+    const int64_t count = ++frame_errors_;
+    if (count <= 10 || count % 100 == 0)
+      std::cerr << "serve: error #" << count << " in " << last_frame_error_ << "\n";
+  }
+}
+
 void TeleopSystem::Loop() {
   last_frame_time_ = next_due_ = last_camera_ = last_stats_ = fps_window_ = Clock::now();
-  int failures = 0;
   while (true) {
     {
       std::unique_lock lock(mutex_);
@@ -119,43 +132,50 @@ void TeleopSystem::Loop() {
     }
     RunCommands();
     const auto now = Clock::now();
-    if (now - last_stats_ >= std::chrono::seconds(1)) PublishStats(last_stamp_ns_);
+    if (now - last_stats_ >= std::chrono::seconds(1))
+      Guarded("stats", [&] { PublishStats(last_stamp_ns_); });
     if (now - last_frame_time_ >= options_.stale_after) {
       // No frame for a while: let the pipeline hold and report it.
-      PublishResult(pipeline_->Tick(SteadyNs()));
+      Guarded("tick", [&] { PublishResult(pipeline_->Tick(SteadyNs())); });
       last_frame_time_ = now;
     }
     if (Paced() && now < next_due_) continue;
-    if (!source_) {
-      std::unique_lock lock(mutex_);
-      wake_.wait_for(lock, std::chrono::milliseconds(20),
-                     [this] { return stop_ || !commands_.empty(); });
-      continue;
+    vision::FrameStatus status = vision::FrameStatus::kNotReady;
+    if (source_) {
+      try {
+        status = source_->Next(frame_);
+      } catch (const std::exception& e) {
+        status = vision::FrameStatus::kFailed;
+        source_error_ = std::string("the source threw: ") + e.what();
+      }
     }
-    const vision::FrameStatus status = source_->Next(frame_);
     if (status == vision::FrameStatus::kFrame) {
-      failures = 0;
       if (Paced())
         next_due_ = std::max(
             next_due_ + std::chrono::nanoseconds(static_cast<int64_t>(1e9 / source_->fps())),
             now - std::chrono::milliseconds(100));
-      OnFrame(frame_);
-    } else if (status == vision::FrameStatus::kFailed) {
-      source_error_ = source_->last_error();
-      if (++failures % 50 == 1)
-        std::cerr << "serve: " << source_->Describe() << ": " << source_error_ << "\n";
-      std::unique_lock lock(mutex_);
-      wake_.wait_for(lock, std::chrono::milliseconds(20),
-                     [this] { return stop_ || !commands_.empty(); });
-    } else {
-      std::unique_lock lock(mutex_);
-      wake_.wait_for(lock, std::chrono::milliseconds(status == vision::FrameStatus::kEnd ? 20 : 1),
-                     [this] { return stop_ || !commands_.empty(); });
+      Guarded("frame", [&] { OnFrame(frame_); });
+      continue;
     }
+    if (status == vision::FrameStatus::kFailed || status == vision::FrameStatus::kEnd)
+      OnSourceTrouble(status);
+    std::unique_lock lock(mutex_);
+    wake_.wait_for(
+        lock,
+        std::chrono::milliseconds(status == vision::FrameStatus::kNotReady && source_ ? 1 : 20),
+        [this] { return stop_ || !commands_.empty(); });
   }
 }
 
-void TeleopSystem::OnFrame(const vision::StereoFrame& frame) {
+void TeleopSystem::OnFrame(vision::StereoFrame& frame) {
+  if (source_state_ != "ok") {
+    if (source_state_ != "starting")
+      std::cerr << "serve: " << source_->Describe() << ": frames again\n";
+    source_state_ = "ok";
+    source_failures_ = 0;
+    reopen_backoff_ = std::chrono::milliseconds(0);
+  }
+  RebaseStamp(frame);
   have_frame_ = true;
   last_frame_time_ = Clock::now();
   if (init_pending_ && pipeline_->calibrated()) {
@@ -165,8 +185,11 @@ void TeleopSystem::OnFrame(const vision::StereoFrame& frame) {
   const FrameResult result = pipeline_->Process(frame);
   ++frames_;
   ++fps_frames_;
+  if (!result.vision_error.empty()) ++vision_errors_;
+  if (options_.frame_hook) options_.frame_hook(frame);
   if (recorder_.recording() && !recorder_.Write(frame, TrackLine(result))) {
     std::cerr << "serve: recording stopped: " << recorder_.last_error() << "\n";
+    StopRecording();
   }
   if (robot_) robot_->Send(CommandFrom(result));
   last_timings_ = TimingsJson(result.timings);
@@ -198,6 +221,7 @@ void TeleopSystem::PublishResult(const FrameResult& result) {
   last_stamp_ns_ = stamp;
   last_joint_state_ = JointStatesMsg(result);
   last_status_ = StatusMsg(result);
+  last_status_["source"] = SourceJson();
   hub_.Publish("/hand/joint_states", last_joint_state_, stamp);
   hub_.Publish("/status", last_status_, stamp);
   hub_.Publish("/scene", SceneMsg(result.mapping.scene), stamp);
@@ -206,6 +230,10 @@ void TeleopSystem::PublishResult(const FrameResult& result) {
 }
 
 void TeleopSystem::PublishCameras(const vision::StereoFrame& frame) {
+  // Live board detection for the calibration wizard, on its own worker thread; one per
+  // pipeline thread, so it is joined when this loop's thread ends (Stop()).
+  thread_local BoardPreview board_preview;
+  board_preview.Offer(frame, calibrator_.board(), hub_);
   const auto now = Clock::now();
   if (options_.camera_rate_hz <= 0 ||
       now - last_camera_ < std::chrono::duration<double>(1.0 / options_.camera_rate_hz)) {
@@ -252,6 +280,12 @@ nlohmann::json TeleopSystem::StatsJson() const {
                           {"frames", frames_.load()},
                           {"source_fps", source_ ? source_->fps() : 0.0},
                           {"timings_us", last_timings_},
+                          {"frame_errors", frame_errors_.load()},
+                          {"last_frame_error", last_frame_error_},
+                          {"vision_errors", vision_errors_},
+                          {"source_state", source_state_},
+                          {"source_failures", source_failures_},
+                          {"source_reopens", source_reopens_},
                           {"recording", recorder_.recording()},
                           {"recorded_frames", recorder_.frames()}};
   if (robot_) stats["robot"] = {{"sent", robot_->sent()}, {"errors", robot_->errors()}};

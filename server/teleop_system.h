@@ -3,6 +3,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -35,6 +36,13 @@ struct SystemOptions {
   std::chrono::milliseconds stale_after{100};      ///< no frame this long: Pipeline::Tick
   double camera_rate_hz = 10.0;  ///< JPEG camera frames per second (subscribers only)
   int camera_width_px = 640;     ///< JPEG width
+  /// A source failing this long is reopened; the wait doubles after each failed reopen
+  /// up to max_reopen_backoff and resets once frames flow again.
+  std::chrono::milliseconds reopen_backoff{500};
+  std::chrono::milliseconds max_reopen_backoff{5000};
+  /// Test seam: runs inside each frame's processing (after the pipeline, before
+  /// publishing); an exception from it is counted as a frame error like any other.
+  std::function<void(const vision::StereoFrame&)> frame_hook;
 };
 
 /// Owns the pipeline thread, the frame source, the calibrator, the recorder and the
@@ -59,6 +67,8 @@ class TeleopSystem : public Controller {
   std::string RobotUrdfPath() const override { return options_.urdf_path; }
   /// Frames processed so far (any thread).
   int64_t frames() const { return frames_.load(); }
+  /// Frames whose processing threw (logged, counted, skipped), any thread.
+  int64_t frame_errors() const { return frame_errors_.load(); }
 
  private:
   struct Command {
@@ -72,7 +82,22 @@ class TeleopSystem : public Controller {
   ServiceResult Execute(const std::string& name, const nlohmann::json& args);
   ServiceResult ExecuteCalibration(const std::string& name, const nlohmann::json& args);
   ServiceResult SetSource(const nlohmann::json& args);
-  void OnFrame(const vision::StereoFrame& frame);
+  /// config.save {"path"?}: the config in force as JSON, written atomically.
+  ServiceResult SaveConfig(const nlohmann::json& args);
+  void OnFrame(vision::StereoFrame& frame);
+  /// Runs `step` (one frame's work, a tick, stats); an exception is logged and counted.
+  template <class Step>
+  void Guarded(const char* what, Step&& step);
+  /// Reacts to a source that failed or ended: status, log, reopen with backoff.
+  void OnSourceTrouble(vision::FrameStatus status);
+  void TryReopenSource();
+  /// Keeps capture stamps increasing across a source reopen or change.
+  void RebaseStamp(vision::StereoFrame& frame);
+  /// Starts the recorder and its replay log (the journal so far). Throws std::runtime_error.
+  void StartRecording(const std::string& dir);
+  void StopRecording();
+  /// The /status "source" object: {"spec","state","error","reopens","frame_errors"}.
+  nlohmann::json SourceJson() const;
   /// Adds this frame's fingertip errors against `frame.truth` (when the source knows it).
   void AccumulateTruthError(const vision::StereoFrame& frame, const FrameResult& result);
   void PublishResult(const FrameResult& result);
@@ -110,6 +135,16 @@ class TeleopSystem : public Controller {
   double truth_error_sum_m_ = 0.0, truth_error_max_m_ = 0.0;
   int64_t truth_error_samples_ = 0;
   std::string source_error_;
+  std::string source_state_ = "starting";  ///< "starting", "ok", "failed" or "ended"
+  std::chrono::steady_clock::time_point next_reopen_;
+  std::chrono::milliseconds reopen_backoff_{0};
+  int64_t source_failures_ = 0, source_reopens_ = 0;
+  int64_t stamp_offset_ns_ = 0, last_source_stamp_ns_ = 0;
+  bool have_source_stamp_ = false;
+  std::string last_frame_error_;
+  std::string reopen_error_;  ///< why the last reopen failed, empty once one succeeded
+  int64_t vision_errors_ = 0;
+  std::atomic<int64_t> frame_errors_{0};
 
   std::atomic<int64_t> frames_{0};
   std::mutex mutex_;

@@ -2,15 +2,21 @@
 
 #include "server/config.h"
 #include "server/teleop_system.h"
+#include "vision/stereo_calibration.h"
 
 namespace teleop::server {
 
 namespace {
 
-ServiceResult BadRequest(const std::exception& e) { return ServiceResult::Error(400, "bad_request", e.what()); }
+ServiceResult BadRequest(const std::exception& e) {
+  return ServiceResult::Error(400, "bad_request", e.what());
+}
 
 nlohmann::json CoverageJson(const vision::CalibrationCoverage& coverage) {
-  return {{"x", coverage.x}, {"y", coverage.y}, {"size", coverage.size}, {"skew", coverage.skew},
+  return {{"x", coverage.x},
+          {"y", coverage.y},
+          {"size", coverage.size},
+          {"skew", coverage.skew},
           {"good_enough", coverage.good_enough}};
 }
 
@@ -23,18 +29,23 @@ ServiceResult TeleopSystem::Execute(const std::string& name, const nlohmann::jso
   if (name == "mapping.get") return ServiceResult::Ok(pipeline_->GetMapping());
   if (name == "config.put" || name == "mapping.put") {
     try {
-      if (name == "config.put") pipeline_->SetConfig(args);
-      else pipeline_->SetMapping(args);
+      if (name == "config.put")
+        pipeline_->SetConfig(args);
+      else
+        pipeline_->SetMapping(args);
     } catch (const std::invalid_argument& e) {
       return BadRequest(e);
     }
-    return ServiceResult::Ok(name == "config.put" ? pipeline_->GetConfig() : pipeline_->GetMapping());
+    return ServiceResult::Ok(name == "config.put" ? pipeline_->GetConfig()
+                                                  : pipeline_->GetMapping());
   }
   if (name == "init") {
     if (!pipeline_->calibrated()) {
-      return ServiceResult::Error(409, "not_calibrated", "initialization needs a stereo calibration first");
+      return ServiceResult::Error(409, "not_calibrated",
+                                  "initialization needs a stereo calibration first");
     }
-    if (!have_frame_) return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
+    if (!have_frame_)
+      return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
     pipeline_->StartInitialization();
     init_pending_ = false;
     return ServiceResult::Ok({{"started", true}});
@@ -58,16 +69,17 @@ ServiceResult TeleopSystem::Execute(const std::string& name, const nlohmann::jso
     if (!args.contains("dir") || !args["dir"].is_string()) {
       return ServiceResult::Error(400, "bad_request", "record.start needs {\"dir\": FOLDER}");
     }
-    if (recorder_.recording()) return ServiceResult::Error(409, "recording", "already recording into " + recorder_.dir());
+    if (recorder_.recording())
+      return ServiceResult::Error(409, "recording", "already recording into " + recorder_.dir());
     try {
-      recorder_.Start(args["dir"].get<std::string>());
+      StartRecording(args["dir"].get<std::string>());
     } catch (const std::runtime_error& e) {
       return ServiceResult::Error(400, "bad_request", e.what());
     }
     return ServiceResult::Ok(recorder_.Json());
   }
   if (name == "record.stop") {
-    recorder_.Stop();
+    StopRecording();
     return ServiceResult::Ok(recorder_.Json());
   }
   if (name == "source.get") {
@@ -76,6 +88,7 @@ ServiceResult TeleopSystem::Execute(const std::string& name, const nlohmann::jso
                               {"fps", source_ ? source_->fps() : 0.0}});
   }
   if (name == "source.put") return SetSource(args);
+  if (name == "config.save") return SaveConfig(args);
   if (name.starts_with("calibration.")) return ExecuteCalibration(name, args);
   return ServiceResult::Error(404, "unknown_service", "no service '" + name + "'");
 }
@@ -94,25 +107,49 @@ ServiceResult TeleopSystem::SetSource(const nlohmann::json& args) {
   source_ = std::move(source);
   source_spec_ = spec;
   source_error_.clear();
+  source_state_ = "starting";
+  reopen_error_.clear();
+  source_failures_ = 0;
+  reopen_backoff_ = std::chrono::milliseconds(0);
   have_frame_ = false;
   next_due_ = std::chrono::steady_clock::now();
-  if (calibration_origin_ != "file" && calibration_origin_ != "uploaded" && calibration_origin_ != "solved") {
+  if (calibration_origin_ != "file" && calibration_origin_ != "uploaded" &&
+      calibration_origin_ != "solved") {
     if (auto known = source_->known_calibration()) {
       calibration_ = known;
       calibration_origin_ = "source";
       pipeline_->SetCalibration(*known);
     }
   }
-  return ServiceResult::Ok({{"source", source_spec_}, {"describe", source_->Describe()}, {"fps", source_->fps()}});
+  return ServiceResult::Ok(
+      {{"source", source_spec_}, {"describe", source_->Describe()}, {"fps", source_->fps()}});
+}
+
+ServiceResult TeleopSystem::SaveConfig(const nlohmann::json& args) {
+  std::string path = options_.config_path;
+  if (args.is_object() && args.contains("path")) {
+    if (!args["path"].is_string())
+      return ServiceResult::Error(400, "bad_request", "'path' must be a string");
+    path = args["path"];
+  }
+  if (path.empty())
+    return ServiceResult::Error(400, "bad_request", "no --config path: give {\"path\": FILE}");
+  try {
+    vision::WriteFileAtomically(path, pipeline_->GetConfig().dump(2) + "\n");
+  } catch (const std::exception& e) {
+    return ServiceResult::Error(500, "save_failed", e.what());
+  }
+  return ServiceResult::Ok({{"saved", path}});
 }
 
 nlohmann::json TeleopSystem::CalibrationJson() const {
   nlohmann::json out = {{"calibrated", calibration_.has_value()},
                         {"origin", calibration_origin_},
                         {"path", options_.calibration_path},
-                        {"capture", {{"pairs", calibrator_.pairs().size()},
-                                     {"min_pairs", vision::kMinCalibrationPairs},
-                                     {"coverage", CoverageJson(calibrator_.Coverage())}}}};
+                        {"capture",
+                         {{"pairs", calibrator_.pairs().size()},
+                          {"min_pairs", vision::kMinCalibrationPairs},
+                          {"coverage", CoverageJson(calibrator_.Coverage())}}}};
   if (calibration_) {
     out["image_width"] = calibration_->image_size.width;
     out["image_height"] = calibration_->image_size.height;
@@ -125,7 +162,8 @@ nlohmann::json TeleopSystem::CalibrationJson() const {
   return out;
 }
 
-ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name, const nlohmann::json& args) {
+ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name,
+                                               const nlohmann::json& args) {
   if (name == "calibration.get") return ServiceResult::Ok(CalibrationJson());
   if (name == "calibration.put") {
     if (!args.contains("yaml") || !args["yaml"].is_string()) {
@@ -143,7 +181,8 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name, const nl
     return ServiceResult::Ok(CalibrationJson());
   }
   if (name == "calibration.capture") {
-    if (!have_frame_) return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
+    if (!have_frame_)
+      return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
     const vision::PairResult pair = calibrator_.AddPair(frame_.left, frame_.right);
     return ServiceResult::Ok({{"added", pair.added()},
                               {"reason", pair.reason},
@@ -152,9 +191,10 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name, const nl
   }
   if (name == "calibration.solve") {
     if (static_cast<int>(calibrator_.pairs().size()) < vision::kMinCalibrationPairs) {
-      return ServiceResult::Error(409, "too_few_pairs",
-                                  "solve needs at least " + std::to_string(vision::kMinCalibrationPairs) +
-                                      " board pairs, have " + std::to_string(calibrator_.pairs().size()));
+      return ServiceResult::Error(
+          409, "too_few_pairs",
+          "solve needs at least " + std::to_string(vision::kMinCalibrationPairs) +
+              " board pairs, have " + std::to_string(calibrator_.pairs().size()));
     }
     try {
       calibration_ = calibrator_.Solve();
@@ -169,13 +209,17 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name, const nl
                               {"pairs_used", calibration_->pairs_used}});
   }
   if (name == "calibration.save") {
-    if (!calibration_) return ServiceResult::Error(409, "not_calibrated", "there is no calibration to save");
+    if (!calibration_)
+      return ServiceResult::Error(409, "not_calibrated", "there is no calibration to save");
     std::string path = options_.calibration_path;
     if (args.contains("path")) {
-      if (!args["path"].is_string()) return ServiceResult::Error(400, "bad_request", "'path' must be a string");
+      if (!args["path"].is_string())
+        return ServiceResult::Error(400, "bad_request", "'path' must be a string");
       path = args["path"];
     }
-    if (path.empty()) return ServiceResult::Error(400, "bad_request", "no --calibration path: give {\"path\": FILE}");
+    if (path.empty())
+      return ServiceResult::Error(400, "bad_request",
+                                  "no --calibration path: give {\"path\": FILE}");
     try {
       vision::SaveCalibration(*calibration_, path);
     } catch (const std::exception& e) {

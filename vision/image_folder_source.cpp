@@ -5,12 +5,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
-#include <stdexcept>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
 
 namespace teleop::vision {
 
@@ -19,24 +19,29 @@ namespace fs = std::filesystem;
 namespace {
 
 bool IsImageName(const fs::path& path) {
-  static const std::set<std::string> kExtensions = {".png", ".jpg", ".jpeg", ".bmp", ".tif",
-                                                    ".tiff", ".pgm", ".ppm", ".webp"};
+  static const std::set<std::string> kExtensions = {".png",  ".jpg", ".jpeg", ".bmp", ".tif",
+                                                    ".tiff", ".pgm", ".ppm",  ".webp"};
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return kExtensions.count(ext) > 0 && path.filename().string()[0] != '.';
 }
 
 std::vector<std::string> ListImages(const fs::path& dir) {
-  if (!fs::is_directory(dir)) throw std::runtime_error("image folder " + dir.string() + " does not exist");
+  if (!fs::is_directory(dir))
+    throw std::runtime_error("image folder " + dir.string() + " does not exist");
   std::vector<std::string> names;
   for (const auto& entry : fs::directory_iterator(dir)) {
-    if (entry.is_regular_file() && IsImageName(entry.path())) names.push_back(entry.path().filename().string());
+    if (entry.is_regular_file() && IsImageName(entry.path()))
+      names.push_back(entry.path().filename().string());
   }
   std::sort(names.begin(), names.end());
   return names;
 }
 
-std::string SizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string SizeText(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 /// Reads an 8-bit grey or BGR image; empty Mat if unreadable.
 cv::Mat ReadImage(const std::string& path) {
@@ -53,43 +58,82 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
   if (!fs::is_directory(dir)) throw std::runtime_error("image folder " + dir + " does not exist");
   const fs::path root(dir);
   names_ = ListImages(root / "left");
-  const std::vector<std::string> right = ListImages(root / "right");
-  if (names_.empty()) throw std::runtime_error("image folder " + (root / "left").string() + " has no images");
-  if (right.empty()) throw std::runtime_error("image folder " + (root / "right").string() + " has no images");
+  std::vector<std::string> right = ListImages(root / "right");
+  if (names_.empty())
+    throw std::runtime_error("image folder " + (root / "left").string() + " has no images");
+  if (right.empty())
+    throw std::runtime_error("image folder " + (root / "right").string() + " has no images");
+  ReadJsonl();
+  TrimCutOffTail(right);
   if (names_.size() != right.size()) {
-    throw std::runtime_error("image folder " + dir + ": left/ has " + std::to_string(names_.size()) +
-                             " images but right/ has " + std::to_string(right.size()));
+    throw std::runtime_error("image folder " + dir + ": left/ has " +
+                             std::to_string(names_.size()) + " images but right/ has " +
+                             std::to_string(right.size()));
   }
   for (size_t i = 0; i < names_.size(); ++i) {
     if (names_[i] != right[i]) {
-      throw std::runtime_error("image folder " + dir + ": left/ and right/ names differ (left/" + names_[i] +
-                               " vs right/" + right[i] + ")");
+      throw std::runtime_error("image folder " + dir + ": left/ and right/ names differ (left/" +
+                               names_[i] + " vs right/" + right[i] + ")");
     }
-    const std::string stem = fs::path(names_[i]).stem().string();
-    const bool numeric = !stem.empty() && stem.size() < 18 &&
-                         std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); });
-    keys_.push_back(numeric ? std::stoll(stem) : static_cast<int64_t>(i));
+    keys_.push_back(KeyOf(names_[i], i));
   }
   cv::Mat left, right_image;
   const std::string error = ReadPair(0, left, right_image);
   if (!error.empty()) throw std::runtime_error(error);
   size_ = left.size();
-  ReadJsonl();
+}
+
+int64_t ImageFolderSource::KeyOf(const std::string& name, size_t position) {
+  const std::string stem = fs::path(name).stem().string();
+  const bool numeric =
+      !stem.empty() && stem.size() < 18 &&
+      std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); });
+  return numeric ? std::stoll(stem) : static_cast<int64_t>(position);
+}
+
+void ImageFolderSource::TrimCutOffTail(std::vector<std::string>& right) {
+  // A recording cut off mid-frame: a torn last line of frames.jsonl, an image on one side
+  // only, or (with DIR/replay.jsonl) images after the last line. Keep the complete frames:
+  // images on both sides whose line was written. Anything missing before that is an error.
+  const bool recording = fs::exists(fs::path(dir_) / "replay.jsonl");
+  if (last_line_frame_ < 0 || !(torn_line_ || names_ != right || recording)) return;
+  const std::set<std::string> left_set(names_.begin(), names_.end()),
+      right_set(right.begin(), right.end());
+  std::vector<std::string> kept;
+  for (size_t i = 0; i < names_.size(); ++i) {
+    const bool both = right_set.count(names_[i]) > 0;
+    if (KeyOf(names_[i], i) > last_line_frame_) continue;
+    if (both)
+      kept.push_back(names_[i]);
+    else
+      return;  // a hole inside the recording: the count check below names it
+  }
+  for (size_t i = 0; i < right.size(); ++i) {
+    if (!left_set.count(right[i]) && KeyOf(right[i], i) <= last_line_frame_) return;
+  }
+  if (kept.empty()) return;
+  names_ = kept;
+  right = kept;
 }
 
 std::string ImageFolderSource::ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const {
   const std::string left_path = (fs::path(dir_) / "left" / names_[i]).string();
   const std::string right_path = (fs::path(dir_) / "right" / names_[i]).string();
+  for (const std::string& path : {left_path, right_path}) {
+    if (!fs::exists(path)) return "cannot read image " + path + " (missing)";
+  }
   left = ReadImage(left_path);
   if (left.empty()) return "cannot read image " + left_path + " (unreadable, corrupt or not 8-bit)";
   right = ReadImage(right_path);
-  if (right.empty()) return "cannot read image " + right_path + " (unreadable, corrupt or not 8-bit)";
+  if (right.empty())
+    return "cannot read image " + right_path + " (unreadable, corrupt or not 8-bit)";
   if (left.size() != right.size()) {
-    return "left/right image sizes differ: " + left_path + " is " + SizeText(left.size()) + " but " +
-           right_path + " is " + SizeText(right.size());
+    return "left/right image sizes differ: " + left_path + " is " + SizeText(left.size()) +
+           " but " + right_path + " is " + SizeText(right.size());
   }
   if (!size_.empty() && left.size() != size_) {
-    return "image " + left_path + " is " + SizeText(left.size()) + ", the first pair was " + SizeText(size_);
+    return "image " + left_path + " is " + SizeText(left.size()) + ", the first pair was " +
+           SizeText(size_);
   }
   return {};
 }
@@ -98,17 +142,24 @@ void ImageFolderSource::ReadJsonl() {
   for (const char* name : {"frames.jsonl", "truth.jsonl"}) {
     const fs::path path = fs::path(dir_) / name;
     if (!fs::exists(path)) continue;
-    std::ifstream in(path);
+    std::ifstream in(path, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const bool frames = std::string(name) == "frames.jsonl";
+    std::istringstream lines(text);
     std::string line;
     int line_number = 0;
-    while (std::getline(in, line)) {
+    size_t consumed = 0;
+    while (std::getline(lines, line)) {
       ++line_number;
+      consumed += line.size() + 1;
+      const bool last_unterminated = consumed > text.size();
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       const std::string where = path.string() + " line " + std::to_string(line_number);
       try {
         const nlohmann::json j = nlohmann::json::parse(line);
         const int64_t frame = j.at("frame").get<int64_t>();
         if (j.contains("stamp_ns")) stamps_[frame] = j.at("stamp_ns").get<int64_t>();
+        if (frames) last_line_frame_ = std::max(last_line_frame_, frame);
         if (std::string(name) == "truth.jsonl") {
           auto& tips = truth_[frame];
           for (const auto& [finger, xyz] : j.at("fingertips").items()) {
@@ -116,6 +167,10 @@ void ImageFolderSource::ReadJsonl() {
           }
         }
       } catch (const nlohmann::json::exception& e) {
+        if (frames && last_unterminated) {  // a recording cut off mid-line: ignore the torn line
+          torn_line_ = true;
+          break;
+        }
         throw std::runtime_error("malformed " + where + ": " + e.what());
       }
     }
@@ -132,7 +187,8 @@ FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
     const int64_t first = keys_.front(), last = keys_.back();
     const auto stamp = [&](int64_t key) {
       const auto it = stamps_.find(key);
-      return it != stamps_.end() ? it->second : static_cast<int64_t>(std::llround(key * 1e9 / 30.0));
+      return it != stamps_.end() ? it->second
+                                 : static_cast<int64_t>(std::llround(key * 1e9 / 30.0));
     };
     loop_offset_ns_ += stamp(last) - stamp(first) + static_cast<int64_t>(std::llround(1e9 / fps_));
     next_ = 0;
@@ -147,8 +203,9 @@ FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
   const int64_t key = keys_[i];
   const auto stamp = stamps_.find(key);
   frame.index = loops_ * static_cast<int64_t>(names_.size()) + static_cast<int64_t>(i);
-  frame.stamp_ns = loop_offset_ns_ + (stamp != stamps_.end() ? stamp->second
-                                                           : static_cast<int64_t>(std::llround(key * 1e9 / 30.0)));
+  frame.stamp_ns = loop_offset_ns_ + (stamp != stamps_.end()
+                                          ? stamp->second
+                                          : static_cast<int64_t>(std::llround(key * 1e9 / 30.0)));
   const auto truth = truth_.find(key);
   if (truth != truth_.end()) {
     frame.truth = truth->second;

@@ -16,7 +16,9 @@ namespace teleop::vision {
 /// recording or `track` output) gives the stamps and DIR/truth.jsonl (lines
 /// {"frame":N,"fingertips":{"thumb":[x,y,z],...}}) the truth; a line belongs to the image
 /// whose numeric name is N (or, for non-numeric names, to the N-th pair). Without
-/// stamps, frame i is at i / 30 s. Images are read as 8-bit grey or BGR.
+/// stamps, frame i is at i / 30 s. Images are read as 8-bit grey or BGR. A recording cut
+/// off mid-frame (frames.jsonl's last line torn, the last image on one side only, or with
+/// DIR/replay.jsonl images past the last line) plays up to its last complete frame.
 class ImageFolderSource : public FrameSource {
  public:
   /// Opens and checks the folder: refuses a missing folder, an empty one, left/right
@@ -36,6 +38,10 @@ class ImageFolderSource : public FrameSource {
 
  private:
   void ReadJsonl();
+  /// Drops a cut-off recording's incomplete last frames (see the class comment).
+  void TrimCutOffTail(std::vector<std::string>& right);
+  /// Frame number of an image name: its numeric stem, else its position.
+  static int64_t KeyOf(const std::string& name, size_t position);
   /// Reads pair `i`; returns an error message, empty on success.
   std::string ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const;
 
@@ -51,6 +57,8 @@ class ImageFolderSource : public FrameSource {
   int64_t loops_ = 0;
   int64_t loop_offset_ns_ = 0;
   std::string last_error_;
+  int64_t last_line_frame_ = -1;  ///< largest "frame" of a complete frames.jsonl line
+  bool torn_line_ = false;        ///< frames.jsonl ended in a torn line
 };
 
 }  // namespace teleop::vision

@@ -6,10 +6,13 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 namespace teleop::vision {
@@ -26,9 +29,18 @@ struct MatrixKey {
 };
 
 constexpr std::array<MatrixKey, 13> kMatrixKeys = {{
-    {"M1", &SC::M1, 3, 3}, {"D1", &SC::D1, 1, 0}, {"M2", &SC::M2, 3, 3}, {"D2", &SC::D2, 1, 0},
-    {"R", &SC::R, 3, 3},   {"T", &SC::T, 3, 1},   {"E", &SC::E, 3, 3},   {"F", &SC::F, 3, 3},
-    {"R1", &SC::R1, 3, 3}, {"R2", &SC::R2, 3, 3}, {"P1", &SC::P1, 3, 4}, {"P2", &SC::P2, 3, 4},
+    {"M1", &SC::M1, 3, 3},
+    {"D1", &SC::D1, 1, 0},
+    {"M2", &SC::M2, 3, 3},
+    {"D2", &SC::D2, 1, 0},
+    {"R", &SC::R, 3, 3},
+    {"T", &SC::T, 3, 1},
+    {"E", &SC::E, 3, 3},
+    {"F", &SC::F, 3, 3},
+    {"R1", &SC::R1, 3, 3},
+    {"R2", &SC::R2, 3, 3},
+    {"P1", &SC::P1, 3, 4},
+    {"P2", &SC::P2, 3, 4},
     {"Q", &SC::Q, 4, 4},
 }};
 
@@ -38,7 +50,9 @@ constexpr std::array<int, 5> kDistortionSizes = {4, 5, 8, 12, 14};
   throw std::runtime_error(where + ": key '" + key + "' " + what);
 }
 
-std::string Shape(const cv::Mat& m) { return std::to_string(m.rows) + "x" + std::to_string(m.cols); }
+std::string Shape(const cv::Mat& m) {
+  return std::to_string(m.rows) + "x" + std::to_string(m.cols);
+}
 
 void CheckMatrix(const cv::Mat& m, const MatrixKey& spec, const std::string& where) {
   if (m.empty()) Fail(where, spec.key, "is empty");
@@ -46,11 +60,13 @@ void CheckMatrix(const cv::Mat& m, const MatrixKey& spec, const std::string& whe
   if (spec.cols == 0) {
     const int n = static_cast<int>(m.total());
     const bool vector = m.rows == 1 || m.cols == 1;
-    if (!vector || std::find(kDistortionSizes.begin(), kDistortionSizes.end(), n) == kDistortionSizes.end())
+    if (!vector ||
+        std::find(kDistortionSizes.begin(), kDistortionSizes.end(), n) == kDistortionSizes.end())
       Fail(where, spec.key, "must be 1xN or Nx1 with N in {4,5,8,12,14}, got " + Shape(m));
   } else if (m.rows != spec.rows || m.cols != spec.cols) {
     Fail(where, spec.key,
-         "must be " + std::to_string(spec.rows) + "x" + std::to_string(spec.cols) + ", got " + Shape(m));
+         "must be " + std::to_string(spec.rows) + "x" + std::to_string(spec.cols) + ", got " +
+             Shape(m));
   }
   if (!cv::checkRange(m, true)) Fail(where, spec.key, "has a non-finite value");
 }
@@ -74,7 +90,8 @@ void CheckScalars(const SC& c, const std::string& where) {
   if (c.pairs_used < 0) Fail(where, "pairs_used", "must not be negative");
   if (!std::isfinite(c.square_size) || c.square_size <= 0.0)
     Fail(where, "square_size", "must be a positive finite number");
-  if (!std::isfinite(c.rms) || c.rms < 0.0) Fail(where, "rms", "must be a non-negative finite number");
+  if (!std::isfinite(c.rms) || c.rms < 0.0)
+    Fail(where, "rms", "must be a non-negative finite number");
   if (!std::isfinite(c.epipolar_error) || c.epipolar_error < 0.0)
     Fail(where, "epipolar_error", "must be a non-negative finite number");
 }
@@ -87,7 +104,8 @@ cv::Mat ReadMatrix(const cv::FileNode& node, const MatrixKey& spec, const std::s
     Fail(where, spec.key, "must be a matrix (opencv-matrix with rows, cols, dt, data)");
   const size_t count = static_cast<size_t>(static_cast<int>(node["rows"])) *
                        static_cast<size_t>(std::max(0, static_cast<int>(node["cols"])));
-  if (node["data"].size() != count) Fail(where, spec.key, "has a data length that does not match rows x cols");
+  if (node["data"].size() != count)
+    Fail(where, spec.key, "has a data length that does not match rows x cols");
   cv::Mat m;
   try {
     cv::read(node, m);
@@ -115,11 +133,13 @@ double ReadReal(const cv::FileNode& node, const char* key, const std::string& wh
 
 SC ReadAll(const cv::FileStorage& fs, const std::string& where) {
   const cv::FileNode root = fs.root();
-  if (!root.isMap()) throw std::runtime_error(where + ": not a calibration file (the top level is not a map)");
+  if (!root.isMap())
+    throw std::runtime_error(where + ": not a calibration file (the top level is not a map)");
   SC c;
   c.image_size.width = ReadInt(root["image_width"], "image_width", where);
   c.image_size.height = ReadInt(root["image_height"], "image_height", where);
-  for (const MatrixKey& spec : kMatrixKeys) c.*spec.member = ReadMatrix(root[spec.key], spec, where);
+  for (const MatrixKey& spec : kMatrixKeys)
+    c.*spec.member = ReadMatrix(root[spec.key], spec, where);
   c.rms = ReadReal(root["rms"], "rms", where);
   c.epipolar_error = ReadReal(root["epipolar_error"], "epipolar_error", where);
   c.pairs_used = ReadInt(root["pairs_used"], "pairs_used", where);
@@ -132,37 +152,57 @@ SC ReadAll(const cv::FileStorage& fs, const std::string& where) {
 
 std::string Serialize(const SC& c, const std::string& format, const std::string& where) {
   int flags = cv::FileStorage::WRITE | cv::FileStorage::MEMORY;
-  if (format == "yaml") flags |= cv::FileStorage::FORMAT_YAML;
-  else if (format == "xml") flags |= cv::FileStorage::FORMAT_XML;
-  else if (format == "json") flags |= cv::FileStorage::FORMAT_JSON;
-  else throw std::invalid_argument("unknown calibration format '" + format + "' (use yaml, xml or json)");
+  if (format == "yaml")
+    flags |= cv::FileStorage::FORMAT_YAML;
+  else if (format == "xml")
+    flags |= cv::FileStorage::FORMAT_XML;
+  else if (format == "json")
+    flags |= cv::FileStorage::FORMAT_JSON;
+  else
+    throw std::invalid_argument("unknown calibration format '" + format +
+                                "' (use yaml, xml or json)");
   ValidateCalibration(c, where);
   cv::FileStorage fs(".yml", flags);
   fs << "image_width" << c.image_size.width << "image_height" << c.image_size.height;
   for (const MatrixKey& spec : kMatrixKeys) fs << spec.key << c.*spec.member;
   fs << "rms" << c.rms << "epipolar_error" << c.epipolar_error << "pairs_used" << c.pairs_used;
-  fs << "board_cols" << c.board_cols << "board_rows" << c.board_rows << "square_size" << c.square_size;
+  fs << "board_cols" << c.board_cols << "board_rows" << c.board_rows << "square_size"
+     << c.square_size;
   return fs.releaseAndGetString();
 }
 
 std::string FormatForPath(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char ch) { return std::tolower(ch); });
   if (ext == ".yml" || ext == ".yaml") return "yaml";
   if (ext == ".xml") return "xml";
   if (ext == ".json") return "json";
-  throw std::runtime_error(path + ": unknown calibration file extension (use .yml, .yaml, .xml or .json)");
+  throw std::runtime_error(path +
+                           ": unknown calibration file extension (use .yml, .yaml, .xml or .json)");
 }
 
-[[noreturn]] void FailErrno(const std::string& what) { throw std::runtime_error(what + ": " + std::strerror(errno)); }
+[[noreturn]] void FailErrno(const std::string& what) {
+  throw std::runtime_error(what + ": " + std::strerror(errno));
+}
+
+std::atomic<long long> fault_after_bytes{-1};
+std::atomic<bool> fault_at_rename{false};
 
 void WriteAll(int fd, const std::string& text, const std::string& tmp) {
+  size_t limit = text.size();
+  const long long fault = fault_after_bytes.load();
+  if (fault >= 0) limit = std::min(limit, static_cast<size_t>(fault));
   size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+  while (done < limit) {
+    const ssize_t n = ::write(fd, text.data() + done, limit - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) FailErrno("cannot write " + tmp);
     done += static_cast<size_t>(n);
+  }
+  if (done < text.size()) {
+    errno = EIO;
+    FailErrno("cannot write " + tmp + " (injected fault after " + std::to_string(done) + " bytes)");
   }
   if (::fsync(fd) != 0) FailErrno("cannot sync " + tmp);
 }
@@ -186,13 +226,18 @@ std::string CalibrationToString(const StereoCalibration& calibration, const std:
   return Serialize(calibration, format, "calibration");
 }
 
-void SaveCalibration(const StereoCalibration& calibration, const std::string& path) {
-  const std::string text = Serialize(calibration, FormatForPath(path), "cannot save " + path);
+void SetAtomicWriteFaultForTesting(long long fail_after_bytes, bool fail_at_rename) {
+  fault_after_bytes = fail_after_bytes;
+  fault_at_rename = fail_at_rename;
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
   const std::filesystem::path target(path);
   const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
   std::string tmp = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
   const int fd = ::mkstemp(tmp.data());
-  if (fd < 0) FailErrno("cannot save " + path + ": cannot create a temporary file in '" + dir.string() + "'");
+  if (fd < 0)
+    FailErrno("cannot save " + path + ": cannot create a temporary file in '" + dir.string() + "'");
   try {
     WriteAll(fd, text, tmp);
     ::fchmod(fd, 0644);
@@ -202,8 +247,8 @@ void SaveCalibration(const StereoCalibration& calibration, const std::string& pa
     ::unlink(tmp.c_str());
     throw;
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int saved = errno;
+  if (fault_at_rename.load() || ::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int saved = fault_at_rename.load() ? EIO : errno;
     ::unlink(tmp.c_str());
     errno = saved;
     FailErrno("cannot save " + path + ": rename failed");
@@ -215,33 +260,64 @@ void SaveCalibration(const StereoCalibration& calibration, const std::string& pa
   }
 }
 
+void SaveCalibration(const StereoCalibration& calibration, const std::string& path) {
+  WriteFileAtomically(path, Serialize(calibration, FormatForPath(path), "cannot save " + path));
+}
+
+namespace {
+
+/// OpenCV 4.6's XML parser reads through a null pointer when the text (up to a NUL byte,
+/// where OpenCV stops) ends right after an attribute's '=' (found by tests/fuzz
+/// calibration_fuzz): refuse such text before it gets there.
+void CheckNotTruncatedXml(const std::string& text, const std::string& where) {
+  const std::string_view seen(text.data(), std::min(text.size(), text.find('\0')));
+  const size_t first = seen.find_first_not_of(" \t\r\n");
+  const bool ends_in_equals = first != std::string_view::npos && (seen.back() == '=' || text.back() == '=');
+  if (ends_in_equals && seen[first] == '<')
+    throw std::runtime_error(where + ": cannot parse calibration: truncated XML (ends with '=')");
+}
+
+}  // namespace
+
 StereoCalibration LoadCalibration(const std::string& path) {
   if (!std::filesystem::is_regular_file(path))
     throw std::runtime_error(path + ": calibration file not found or not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  CheckNotTruncatedXml(std::string(std::istreambuf_iterator<char>(in), {}), path);
   cv::FileStorage fs;
   try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw std::runtime_error(path + ": cannot open calibration file");
+    if (!fs.open(path, cv::FileStorage::READ))
+      throw std::runtime_error(path + ": cannot open calibration file");
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": cannot parse calibration file: " + e.err);
+  } catch (const std::logic_error& e) {
+    // OpenCV's parser throws e.g. length_error on some corrupt files
+    throw std::runtime_error(path + ": cannot parse calibration file: " + e.what());
   }
   return ReadAll(fs, path);
 }
 
 StereoCalibration LoadCalibrationFromString(const std::string& text, const std::string& name) {
   if (text.empty()) throw std::runtime_error(name + ": empty calibration");
+  CheckNotTruncatedXml(text, name);
   cv::FileStorage fs;
   try {
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       throw std::runtime_error(name + ": cannot read calibration");
   } catch (const cv::Exception& e) {
     throw std::runtime_error(name + ": cannot parse calibration: " + e.err);
+  } catch (const std::logic_error& e) {
+    // OpenCV's parser throws e.g. length_error on some corrupt text
+    throw std::runtime_error(name + ": cannot parse calibration: " + e.what());
   }
   return ReadAll(fs, name);
 }
 
 void CheckImageSize(const StereoCalibration& calibration, cv::Size image_size) {
   if (calibration.image_size == image_size) return;
-  const auto text = [](cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); };
+  const auto text = [](cv::Size s) {
+    return std::to_string(s.width) + "x" + std::to_string(s.height);
+  };
   throw std::runtime_error("the calibration was made for " + text(calibration.image_size) +
                            " images but the images are " + text(image_size) +
                            " (calibrate this camera at this resolution)");

@@ -8,11 +8,11 @@ namespace teleop::vision {
 /// A calibrated stereo rig, as in OpenCV's stereo_calib sample (DESIGN.md §6).
 /// Camera frame: the left camera's optical frame (x right, y down, z forward), metres.
 struct StereoCalibration {
-  cv::Size image_size;  ///< size of each camera image, pixels
-  cv::Mat M1, D1, M2, D2;  ///< intrinsics (3x3 CV_64F) and distortion (1xN CV_64F)
-  cv::Mat R, T;            ///< right_from_left rotation (3x3) and translation (3x1, m)
-  cv::Mat E, F;            ///< essential and fundamental matrices (3x3)
-  cv::Mat R1, R2, P1, P2, Q;  ///< rectification (3x3, 3x4, 3x4, 4x4)
+  cv::Size image_size;          ///< size of each camera image, pixels
+  cv::Mat M1, D1, M2, D2;       ///< intrinsics (3x3 CV_64F) and distortion (1xN CV_64F)
+  cv::Mat R, T;                 ///< right_from_left rotation (3x3) and translation (3x1, m)
+  cv::Mat E, F;                 ///< essential and fundamental matrices (3x3)
+  cv::Mat R1, R2, P1, P2, Q;    ///< rectification (3x3, 3x4, 3x4, 4x4)
   double rms = 0.0;             ///< stereo RMS reprojection error, px
   double epipolar_error = 0.0;  ///< mean epipolar error of the board corners, px
   int pairs_used = 0;
@@ -26,6 +26,16 @@ struct StereoCalibration {
 /// Writes `calibration` to `path` (FileStorage, YAML or XML by extension), atomically:
 /// a temp file in the same folder, then rename. Throws std::runtime_error on failure.
 void SaveCalibration(const StereoCalibration& calibration, const std::string& path);
+
+/// Writes `text` to `path` atomically: a temp file in the same folder, fsync, rename over
+/// `path`, fsync of the folder. On any failure the previous file is left intact and no temp
+/// file remains. Throws std::runtime_error naming `path`.
+void WriteFileAtomically(const std::string& path, const std::string& text);
+
+/// Fault injection for tests of the atomic writer: the next atomic writes fail after
+/// `fail_after_bytes` bytes of the temp file (or, with `fail_at_rename`, just before the
+/// rename), as a crash or a full disk would. Negative / false: off (the default).
+void SetAtomicWriteFaultForTesting(long long fail_after_bytes, bool fail_at_rename = false);
 
 /// Reads and validates a calibration file: every key present with the right type and
 /// shape. Throws std::runtime_error naming the file and the offending key.

@@ -1,15 +1,18 @@
 #include "server/recorder.h"
 
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <thread>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "server/config.h"
 #include "server/pipeline.h"
 #include "server/teleop_system.h"
+#include "vision/stereo_calibration.h"
 
 namespace teleop::server {
 namespace {
@@ -63,11 +66,13 @@ TEST(Recorder, ServeRecordingReplaysToTheSameTrack) {
   SystemOptions options;
   options.source = "synthetic:pinch";
   options.record_dir = dir.string();
-  options.stale_after = std::chrono::seconds(30);  // no Tick between frames: replay sees the same history
+  options.stale_after =
+      std::chrono::seconds(30);  // no Tick between frames: replay sees the same history
   {
     TeleopSystem system(options, *hub);
     system.Start();
-    for (int i = 0; i < 3000 && system.frames() < 12; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int i = 0; i < 3000 && system.frames() < 12; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     system.Stop();
   }
   const auto recorded = ReadLines(dir / "frames.jsonl");
@@ -98,14 +103,152 @@ TEST(Recorder, ServeRecordingReplaysToTheSameTrack) {
     }
     EXPECT_EQ(replay["joint_state"]["name"], want["joint_state"]["name"]);
     for (size_t j = 0; j < want["joint_state"]["position"].size(); ++j) {
-      EXPECT_NEAR(replay["joint_state"]["position"][j].get<double>(), want["joint_state"]["position"][j].get<double>(),
-                  1e-9);
+      EXPECT_NEAR(replay["joint_state"]["position"][j].get<double>(),
+                  want["joint_state"]["position"][j].get<double>(), 1e-9);
     }
     ++index;
   }
   EXPECT_EQ(index, recorded.size());
   EXPECT_GT(detected, 0);
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace teleop::server
+
+namespace teleop::server {
+namespace {
+
+/// Runs the real `bh4-teleop track` on a recording; returns its lines (empty on failure).
+std::vector<nlohmann::json> TrackReplay(const fs::path& dir, const fs::path& calibration,
+                                        const std::string& name) {
+  const fs::path out =
+      fs::temp_directory_path() / ("teleop_replay_" + name + "_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(TELEOP_BINARY) + " track --source images:" + dir.string() +
+                          " --calibration " + calibration.string() + " --output " + out.string() +
+                          " 2>/dev/null";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto lines = ReadLines(out);
+  fs::remove(out);
+  return lines;
+}
+
+/// Largest difference between two track outputs' joint positions; checks fingertips to 1e-9 m.
+double CompareTracks(const std::vector<nlohmann::json>& replay,
+                     const std::vector<nlohmann::json>& recorded) {
+  double worst = 0.0;
+  EXPECT_EQ(replay.size(), recorded.size());
+  for (size_t i = 0; i < std::min(replay.size(), recorded.size()); ++i) {
+    const auto& a = replay[i];
+    const auto& b = recorded[i];
+    EXPECT_EQ(a["stamp_ns"], b["stamp_ns"]) << i;
+    for (size_t f = 0; f < b["fingertips"].size(); ++f) {
+      EXPECT_EQ(a["fingertips"][f]["detected"], b["fingertips"][f]["detected"]) << i;
+      if (!b["fingertips"][f]["detected"].get<bool>()) continue;
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(a["fingertips"][f]["position_m"][k].get<double>(),
+                    b["fingertips"][f]["position_m"][k].get<double>(), 1e-9);
+    }
+    EXPECT_EQ(a["joint_state"]["name"], b["joint_state"]["name"]);
+    for (size_t j = 0; j < b["joint_state"]["position"].size(); ++j) {
+      worst = std::max(worst, std::abs(a["joint_state"]["position"][j].get<double>() -
+                                       b["joint_state"]["position"][j].get<double>()));
+    }
+  }
+  return worst;
+}
+
+void WaitFrames(const TeleopSystem& system, int64_t count) {
+  const int64_t target = system.frames() + count;
+  for (int i = 0; i < 4000 && system.frames() < target; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_GE(system.frames(), target);
+}
+
+TEST(Recorder, RecordingStartedMidRunReplaysToTheSameJointStates) {
+  const fs::path dir = TempDir("teleop_recorder_midrun");
+  const fs::path calibration = TempDir("teleop_recorder_midrun_calib").string() + ".yml";
+  auto hub = std::make_shared<Hub>();
+  SystemOptions options;
+  options.source = "synthetic:pinch@640x480";
+  {
+    TeleopSystem system(options, *hub);
+    system.Start();
+    for (int i = 0;
+         i < 2000 && !system.Call("state.get", {}).body["status"].value("initialized", false); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    WaitFrames(system, 20);  // well into the session: anchored, filtered, moving
+    ASSERT_EQ(system.Call("record.start", {{"dir", dir.string()}}).status, 200);
+    WaitFrames(system, 10);
+    ASSERT_EQ(system.Call("mapping.put", {{"fingers", {{"index", {{"k", 1.3}}}}}}).status,
+              200);  // live edit
+    WaitFrames(system, 8);
+    ASSERT_EQ(system.Call("clutch", {{"engaged", true}}).status, 200);
+    WaitFrames(system, 5);
+    ASSERT_EQ(system.Call("clutch", {{"engaged", false}}).status, 200);
+    WaitFrames(system, 10);
+    ASSERT_EQ(system.Call("record.stop", {}).status, 200);
+    system.Stop();
+  }
+  vision::SaveCalibration(*vision::OpenSource(options.source, false)->known_calibration(),
+                          calibration.string());
+  const auto recorded = ReadLines(dir / "frames.jsonl");
+  ASSERT_GE(recorded.size(), 30u);
+  ASSERT_TRUE(recorded[0]["status"]["initialized"].get<bool>());  // started mid-run, not at frame 0
+  ASSERT_GT(ReadLines(dir / "replay.jsonl").size(), 20u);         // header + the session before it
+
+  const double worst = CompareTracks(TrackReplay(dir, calibration, "midrun"), recorded);
+  EXPECT_LT(worst, 1e-9) << "joint states differ by up to " << worst << " rad";
+
+  // Without the replay log the replay initializes at frame 0 and the joint states differ:
+  // the log is what makes the replay identical.
+  fs::rename(dir / "replay.jsonl", dir / "replay.off");
+  const auto plain = TrackReplay(dir, calibration, "midrun_plain");
+  double plain_worst = 0.0;
+  for (size_t i = 0; i < std::min(plain.size(), recorded.size()); ++i)
+    for (size_t j = 0; j < recorded[i]["joint_state"]["position"].size(); ++j)
+      plain_worst =
+          std::max(plain_worst, std::abs(plain[i]["joint_state"]["position"][j].get<double>() -
+                                         recorded[i]["joint_state"]["position"][j].get<double>()));
+  EXPECT_GT(plain_worst, 1e-6);
+  fs::remove_all(dir);
+  fs::remove(calibration);
+}
+
+TEST(Recorder, RecordingCutOffMidFrameReplaysUpToItsLastCompleteFrame) {
+  const fs::path dir = TempDir("teleop_recorder_cutoff");
+  const fs::path calibration = TempDir("teleop_recorder_cutoff_calib").string() + ".yml";
+  auto hub = std::make_shared<Hub>();
+  SystemOptions options;
+  options.source = "synthetic:pinch@640x480";
+  options.record_dir = dir.string();
+  {
+    TeleopSystem system(options, *hub);
+    system.Start();
+    WaitFrames(system, 24);
+    system.Stop();
+  }
+  vision::SaveCalibration(*vision::OpenSource(options.source, false)->known_calibration(),
+                          calibration.string());
+  auto recorded = ReadLines(dir / "frames.jsonl");
+  ASSERT_GE(recorded.size(), 24u);
+  // Cut it off as a crash would: the last line torn mid-way, the last right image missing.
+  const std::string text = [&] {
+    std::ifstream in(dir / "frames.jsonl", std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }();
+  const size_t last_start = text.rfind('\n', text.size() - 2) + 1;
+  fs::resize_file(dir / "frames.jsonl", last_start + (text.size() - last_start) / 2);
+  char name[32];
+  std::snprintf(name, sizeof name, "%06zu.png", recorded.size() - 1);
+  ASSERT_TRUE(fs::remove(dir / "right" / name));
+  recorded.pop_back();
+
+  const auto replay = TrackReplay(dir, calibration, "cutoff");
+  ASSERT_EQ(replay.size(), recorded.size());  // every complete frame, nothing of the torn one
+  EXPECT_LT(CompareTracks(replay, recorded), 1e-9);
+  fs::remove_all(dir);
+  fs::remove(calibration);
 }
 
 }  // namespace

@@ -1,12 +1,11 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <stdexcept>
-#include <unistd.h>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <stdexcept>
 
 #include "vision/image_folder_source.h"
 #include "vision/stereo_frame.h"
@@ -61,9 +60,11 @@ TEST_F(SourceFolder, ImagesRoundTrip) {
   const std::vector<StereoFrame> written = WritePairs(3);
   {
     std::ofstream truth(dir_ / "truth.jsonl");
-    truth << R"({"frame":1,"fingertips":{"index":[0.01,0.02,0.5],"thumb":[-0.01,0.03,0.51]}})" << "\n";
+    truth << R"({"frame":1,"fingertips":{"index":[0.01,0.02,0.5],"thumb":[-0.01,0.03,0.51]}})"
+          << "\n";
     std::ofstream stamps(dir_ / "frames.jsonl");
-    for (int i = 0; i < 3; ++i) stamps << "{\"frame\":" << i << ",\"stamp_ns\":" << (1000 + 50000000LL * i) << "}\n";
+    for (int i = 0; i < 3; ++i)
+      stamps << "{\"frame\":" << i << ",\"stamp_ns\":" << (1000 + 50000000LL * i) << "}\n";
   }
   auto source = OpenSource("images:" + dir_.string(), false);
   EXPECT_EQ(source->Describe(), "images:" + dir_.string());
@@ -91,7 +92,8 @@ TEST_F(SourceFolder, ImagesLoopKeepsCounting) {
 }
 
 TEST_F(SourceFolder, RefusesMissingAndEmptyFolders) {
-  EXPECT_NE(ErrorOf("images:" + (dir_ / "nope").string()).find("does not exist"), std::string::npos);
+  EXPECT_NE(ErrorOf("images:" + (dir_ / "nope").string()).find("does not exist"),
+            std::string::npos);
   EXPECT_NE(ErrorOf("images:" + dir_.string()).find("has no images"), std::string::npos);
   fs::remove_all(dir_ / "right");
   WritePairs(1);  // right/ is gone: only left/ gets an image
@@ -179,7 +181,8 @@ TEST_F(SourceFolder, VideoRoundTripMjpg) {
 }
 
 TEST_F(SourceFolder, VideoMissingOrCorruptFile) {
-  const std::string missing = ErrorOf("video:" + (dir_ / "a.avi").string() + "," + (dir_ / "b.avi").string());
+  const std::string missing =
+      ErrorOf("video:" + (dir_ / "a.avi").string() + "," + (dir_ / "b.avi").string());
   EXPECT_NE(missing.find("cannot open video"), std::string::npos) << missing;
   std::ofstream(dir_ / "bad.avi") << "not a video";
   const std::string bad = (dir_ / "bad.avi").string();
@@ -191,20 +194,22 @@ TEST(SourceCameras, MissingDeviceIsAClearError) {
     OpenSource("cameras:/dev/video99,/dev/video98", false);
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot open camera /dev/video99"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot open camera /dev/video99"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(OpenSource("sbs:/dev/video97@1280x480@30", false), std::runtime_error);
 }
 
 TEST(SourceSpec, BadSpecsListTheValidForms) {
-  for (const std::string spec : {"", "foo", "images", "images:", "video:a.avi", "video:a,b,c", "cameras:0",
-                                 "cameras:0,1@12x", "cameras:0,1@640x480@fast", "sbs:", "sbs:0,1",
-                                 "synthetic:", "synthetic:idle@big", "cameras:,1"}) {
+  for (const std::string spec : {"", "foo", "images", "images:", "video:a.avi", "video:a,b,c",
+                                 "cameras:0", "cameras:0,1@12x", "cameras:0,1@640x480@fast", "sbs:",
+                                 "sbs:0,1", "synthetic:", "synthetic:idle@big", "cameras:,1"}) {
     try {
       OpenSource(spec, false);
       ADD_FAILURE() << "accepted '" << spec << "'";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("valid sources: synthetic"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("valid sources: synthetic"), std::string::npos)
+          << e.what();
     }
   }
 }
@@ -215,7 +220,8 @@ TEST(SourceSpec, SyntheticSpecs) {
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("scenarios: idle, button-press, pinch, calibration, demo"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
   auto demo = OpenSource("synthetic", true);
   EXPECT_EQ(demo->Describe(), "synthetic:demo");
@@ -225,6 +231,59 @@ TEST(SourceSpec, SyntheticSpecs) {
   ASSERT_EQ(small->Next(frame), FrameStatus::kFrame);
   EXPECT_EQ(frame.left.size(), cv::Size(640, 480));
   EXPECT_EQ(small->known_calibration()->image_size, cv::Size(640, 480));
+}
+
+}  // namespace
+}  // namespace teleop::vision
+
+namespace teleop::vision {
+namespace {
+
+class SourceCutOff : public SourceFolder {
+ protected:
+  /// frames.jsonl with `count` complete lines (stamps 1000 + i) and, if `torn`, half a line more.
+  void WriteLines(int count, bool torn) {
+    std::ofstream out(dir_ / "frames.jsonl", std::ios::binary);
+    for (int i = 0; i < count; ++i)
+      out << "{\"frame\":" << i << ",\"stamp_ns\":" << 1000 + i << "}\n";
+    if (torn) out << "{\"frame\":" << count << ",\"stamp_";
+  }
+  std::vector<int64_t> Stamps() {
+    auto source = OpenSource("images:" + dir_.string(), false);
+    std::vector<int64_t> stamps;
+    StereoFrame frame;
+    for (FrameStatus s; (s = source->Next(frame)) != FrameStatus::kEnd;) {
+      EXPECT_EQ(s, FrameStatus::kFrame);
+      if (s != FrameStatus::kFrame || stamps.size() > 10) break;
+      stamps.push_back(frame.stamp_ns);
+    }
+    return stamps;
+  }
+};
+
+TEST_F(SourceCutOff, RecordingCutOffMidFramePlaysUpToItsLastCompleteFrame) {
+  WritePairs(5);
+  WriteLines(4, true);                        // frame 4's line torn mid-write
+  fs::remove(dir_ / "right" / "000004.png");  // and its right image never written
+  EXPECT_EQ(Stamps(), (std::vector<int64_t>{1000, 1001, 1002, 1003}));
+  // Torn line alone (both images of frame 4 there): frame 4 is still incomplete.
+  WritePairs(5);
+  EXPECT_EQ(Stamps(), (std::vector<int64_t>{1000, 1001, 1002, 1003}));
+}
+
+TEST_F(SourceCutOff, HolesInsideARecordingAreStillRefused) {
+  WritePairs(5);
+  WriteLines(5, false);
+  fs::remove(dir_ / "right" / "000001.png");  // not a cut-off tail: a missing frame inside
+  EXPECT_NE(ErrorOf("images:" + dir_.string()).find("right/ has 4"), std::string::npos)
+      << ErrorOf("images:" + dir_.string());
+  WritePairs(5);
+  {
+    std::ofstream out(dir_ / "frames.jsonl", std::ios::binary);
+    out << "{\"frame\":0,\"stamp_ns\":1000}\n{\"frame\":1,\"sta\n{\"frame\":2,\"stamp_ns\":1002}\n";
+  }
+  EXPECT_NE(ErrorOf("images:" + dir_.string()).find("line 2"),
+            std::string::npos);  // torn inside: malformed
 }
 
 }  // namespace

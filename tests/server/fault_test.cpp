@@ -1,0 +1,217 @@
+// Faults (issue 7): a source that disappears and returns, an exception inside one
+// frame, saves interrupted at any point, a recording cut off mid-frame. Real parts: the
+// real TeleopSystem and HTTP server, real image folders, the real bh4-teleop binary.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+
+#include "server/config.h"
+#include "server/http_server.h"
+#include "server/teleop_system.h"
+#include "tests/server/http_client_test.h"
+#include "vision/stereo_calibration.h"
+#include "vision/synthetic_source.h"
+
+namespace teleop::server {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Verb = testing::http::verb;
+
+constexpr const char* kToken = "0123456789abcdef0123456789abcdef";
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("teleop_fault_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// Renders `count` frames of a synthetic scenario (640x480) into DIR/left, DIR/right and
+/// saves the rig's exact calibration as `calibration`.
+void RenderFolder(const fs::path& dir, const std::string& scenario, int count,
+                  const fs::path& calibration) {
+  vision::SyntheticSource source(scenario, false, {640, 480});
+  fs::create_directories(dir / "left");
+  fs::create_directories(dir / "right");
+  vision::StereoFrame frame;
+  for (int i = 0; i < count && source.Next(frame) == vision::FrameStatus::kFrame; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d.png", i);
+    ASSERT_TRUE(cv::imwrite((dir / "left" / name).string(), frame.left));
+    ASSERT_TRUE(cv::imwrite((dir / "right" / name).string(), frame.right));
+  }
+  vision::SaveCalibration(*source.known_calibration(), calibration.string());
+}
+
+std::string FileText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+/// Polls `probe` every 20 ms for up to `seconds`; true once it held.
+template <class Probe>
+bool WaitFor(Probe probe, double seconds = 10.0) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (probe()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return probe();
+}
+
+/// The real TeleopSystem behind the real HTTP server.
+class Faults : public ::testing::Test {
+ protected:
+  void Launch(SystemOptions options) {
+    hub_ = std::make_shared<Hub>();
+    system_ = std::make_unique<TeleopSystem>(std::move(options), *hub_);
+    ServerOptions server_options;
+    server_options.port = 0;
+    server_options.token = kToken;
+    server_ = std::make_unique<HttpServer>(server_options, *system_, hub_);
+    server_->Start();
+    system_->Start();
+  }
+  void TearDown() override {
+    if (server_) server_->Stop();
+    if (system_) system_->Stop();
+    vision::SetAtomicWriteFaultForTesting(-1, false);
+    for (const auto& dir : dirs_) fs::remove_all(dir);
+  }
+  fs::path Dir(const std::string& name) { return dirs_.emplace_back(FreshDir(name)); }
+  testing::Reply Get(const std::string& path) {
+    return testing::Request(server_->port(), Verb::get, path);
+  }
+  json State() { return system_->Call("state.get", json::object()).body; }
+  json Stats() { return system_->Call("stats.get", json::object()).body; }
+
+  std::vector<fs::path> dirs_;
+  std::shared_ptr<Hub> hub_;
+  std::unique_ptr<TeleopSystem> system_;
+  std::unique_ptr<HttpServer> server_;
+};
+
+TEST_F(Faults, SourceThatDisappearsHoldsTheHandReportsWhyAndIsPickedUpAgain) {
+  const fs::path root = Dir("source");
+  RenderFolder(root / "images", "pinch", 40, root / "stereo.yml");
+  SystemOptions options;
+  options.source = "images:" + (root / "images").string();
+  options.calibration_path = (root / "stereo.yml").string();
+  options.reopen_backoff = std::chrono::milliseconds(100);
+  options.max_reopen_backoff = std::chrono::milliseconds(400);
+  Launch(options);
+  ASSERT_TRUE(WaitFor([&] { return State()["status"].value("initialized", false); }))
+      << State().dump();
+  ASSERT_TRUE(WaitFor([&] { return State()["status"]["source"]["state"] == "ok"; }));
+
+  // The "camera" disappears mid-run: its folder is gone.
+  fs::rename(root / "images", root / "gone");
+  ASSERT_TRUE(WaitFor([&] { return State()["status"]["source"]["state"] == "failed"; }))
+      << State().dump();
+  ASSERT_TRUE(WaitFor([&] { return State()["status"].value("stale", false); })) << State().dump();
+  const json held = State();
+  const auto& source = held["status"]["source"];
+  ASSERT_TRUE(source["error"].is_string()) << held.dump();
+  EXPECT_NE(source["error"].get<std::string>().find((root / "images").string()), std::string::npos)
+      << held.dump();
+  EXPECT_FALSE(held["status"]["hold_reason"].is_null()) << held.dump();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const json later = State();
+  EXPECT_EQ(later["joint_state"]["position"],
+            held["joint_state"]["position"]);  // the hand holds, exactly
+  EXPECT_EQ(later["frames"], held["frames"]);
+  EXPECT_EQ(Get("/healthz").status, 200);  // the server stays up
+  ASSERT_TRUE(WaitFor([&] { return Stats().value("source_reopens", 0) >= 2; })) << Stats().dump();
+  EXPECT_NE(State()["status"]["source"]["error"].get<std::string>().find("reopen failed"),
+            std::string::npos);
+  EXPECT_NE(Get("/metrics").body.find("teleop_source_reopens "), std::string::npos);
+
+  // It comes back: reopened (with backoff), frames flow again, no jump.
+  fs::rename(root / "gone", root / "images");
+  const int64_t frames_before = system_->frames();
+  ASSERT_TRUE(WaitFor([&] { return system_->frames() > frames_before; })) << State().dump();
+  const json back = State();
+  double jump = 0.0;
+  for (size_t j = 0; j < held["joint_state"]["position"].size(); ++j) {
+    jump = std::max(jump, std::abs(back["joint_state"]["position"][j].get<double>() -
+                                   held["joint_state"]["position"][j].get<double>()));
+  }
+  EXPECT_LT(jump, 0.05) << "first joint state after the source returned moved by " << jump
+                        << " rad";
+  ASSERT_TRUE(WaitFor([&] { return State()["status"]["source"]["state"] == "ok"; }));
+  EXPECT_TRUE(State()["status"]["source"]["error"].is_null());
+  EXPECT_GT(State()["stamp_ns"].get<int64_t>(),
+            held["stamp_ns"].get<int64_t>());  // stamps keep increasing
+}
+
+TEST_F(Faults, ExceptionInOneFrameIsLoggedCountedAndTheNextFrameGoesOn) {
+  SystemOptions options;
+  options.source = "synthetic:pinch";
+  options.frame_hook = [](const vision::StereoFrame& frame) {
+    if (frame.index % 4 == 1)
+      throw std::runtime_error("injected fault in frame " + std::to_string(frame.index));
+  };
+  Launch(options);
+  ASSERT_TRUE(WaitFor([&] { return system_->frames() >= 24; }));
+  const json stats = Stats();
+  EXPECT_GE(stats["frame_errors"].get<int64_t>(), 5) << stats.dump();
+  EXPECT_LE(stats["frame_errors"].get<int64_t>(), (system_->frames() + 3) / 4) << stats.dump();
+  EXPECT_NE(stats["last_frame_error"].get<std::string>().find("injected fault in frame"),
+            std::string::npos);
+  // The frames after an error were processed and published: the pipeline goes on.
+  const int64_t frames = system_->frames();
+  ASSERT_TRUE(WaitFor([&] { return system_->frames() >= frames + 8; }));
+  EXPECT_EQ(State()["status"]["source"]["state"], "ok");
+  const testing::Reply metrics = Get("/metrics");
+  EXPECT_EQ(metrics.status, 200);
+  EXPECT_NE(metrics.body.find("teleop_frame_errors "), std::string::npos) << metrics.body;
+  const json rest = Get("/api/v1/stats").Json();
+  EXPECT_GE(rest.value("frame_errors", 0), 5) << rest.dump();
+  EXPECT_EQ(Get("/healthz").status, 200);
+}
+
+TEST_F(Faults, ConfigSaveInterruptedAtAnyPointKeepsThePreviousFile) {
+  const fs::path dir = Dir("config");
+  const std::string path = (dir / "config.json").string();
+  std::ofstream(path) << R"({"filter":{"beta":10}})";
+  SystemOptions options;
+  options.source = "synthetic:pinch";
+  options.config_path = path;
+  Launch(options);
+  ASSERT_EQ(system_->Call("config.put", {{"filter", {{"beta", 33.0}}}}).status, 200);
+  const std::string before = FileText(path);
+  const size_t size = system_->Call("config.get", json::object()).body.dump(2).size();
+  for (const long long cut :
+       {0LL, 1LL, 100LL, static_cast<long long>(size / 2), static_cast<long long>(size)}) {
+    vision::SetAtomicWriteFaultForTesting(cut);
+    const ServiceResult result = system_->Call("config.save", json::object());
+    EXPECT_EQ(result.status, 500) << cut << " " << result.body.dump();
+    EXPECT_EQ(FileText(path), before) << "cut after " << cut << " bytes";
+    EXPECT_DOUBLE_EQ(LoadConfigFile(path).filter.beta, 10.0);
+  }
+  vision::SetAtomicWriteFaultForTesting(-1, true);
+  EXPECT_EQ(system_->Call("config.save", json::object()).status, 500);
+  EXPECT_EQ(FileText(path), before);
+  vision::SetAtomicWriteFaultForTesting(-1, false);
+  size_t entries = 0;
+  for (const auto& entry : fs::directory_iterator(dir))
+    entries += entry.path().filename() != "config.json";
+  EXPECT_EQ(entries, 0u);  // no temp file left
+  const ServiceResult saved = system_->Call("config.save", json::object());
+  ASSERT_EQ(saved.status, 200) << saved.body.dump();
+  EXPECT_DOUBLE_EQ(LoadConfigFile(path).filter.beta, 33.0);  // and it round-trips through --config
+  EXPECT_EQ(system_->Call("config.save", {{"path", (dir / "no/such/dir.json").string()}}).status,
+            500);
+}
+
+}  // namespace
+}  // namespace teleop::server
