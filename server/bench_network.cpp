@@ -1,5 +1,11 @@
+#include "server/bench_network.h"
+
 #include <algorithm>
 #include <atomic>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -7,11 +13,6 @@
 #include <mutex>
 #include <thread>
 #include <vector>
-
-#include <boost/asio/io_context.hpp>
-#include <boost/asio/ip/tcp.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/websocket.hpp>
 
 #include "server/bench.h"
 #include "server/http_server.h"
@@ -26,7 +27,7 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
-int64_t NowNs() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
+int64_t NowNs() { return SteadyNowNs(); }
 
 /// Answers nothing: the benchmark measures the network side only.
 class NullController : public Controller {
@@ -64,19 +65,22 @@ struct Observer {
 double Percentile(std::vector<double> values, double fraction) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
-  const size_t index = std::min(values.size() - 1, static_cast<size_t>(fraction * static_cast<double>(values.size())));
+  const size_t index = std::min(values.size() - 1,
+                                static_cast<size_t>(fraction * static_cast<double>(values.size())));
   return values[index];
 }
 
 void Connect(websocket::stream<tcp::socket>& ws, unsigned short port, int receive_buffer = 0) {
   ws.next_layer().open(tcp::v4());
-  if (receive_buffer > 0) ws.next_layer().set_option(net::socket_base::receive_buffer_size(receive_buffer));
+  if (receive_buffer > 0)
+    ws.next_layer().set_option(net::socket_base::receive_buffer_size(receive_buffer));
   ws.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
   ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
 }
 
-/// One run: `observers` readers (+ a never-reading client if `slow`), 60 Hz for `seconds`.
-nlohmann::json RunOnce(int observers, bool slow, double seconds) {
+/// One run: `observers` readers (+ a never-reading client if `slow`), 60 Hz for
+/// `seconds`; the readers run in this process or (`child`) in a client process.
+nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   NullController controller;
   auto hub = std::make_shared<Hub>();
   ServerOptions options;
@@ -88,10 +92,15 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds) {
   net::io_context io;
   std::atomic<bool> recording{false};
   std::vector<std::unique_ptr<Observer>> clients;
-  for (int i = 0; i < observers; ++i) {
-    clients.push_back(std::make_unique<Observer>(io));
-    clients.back()->recording = &recording;
-    Connect(clients.back()->ws, server.port());
+  std::unique_ptr<BenchClientProcess> process;
+  if (child) {
+    process = std::make_unique<BenchClientProcess>(server.port(), observers);
+  } else {
+    for (int i = 0; i < observers; ++i) {
+      clients.push_back(std::make_unique<Observer>(io));
+      clients.back()->recording = &recording;
+      Connect(clients.back()->ws, server.port());
+    }
   }
   net::io_context slow_io;
   websocket::stream<tcp::socket> slow_ws(slow_io);
@@ -100,7 +109,8 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds) {
     slow_ws.write(net::buffer(std::string(R"({"op":"subscribe","topic":"/camera/left"})")));
   }
   const size_t expected = static_cast<size_t>(observers + (slow ? 1 : 0));
-  for (int i = 0; i < 1000 && hub->ClientCount() < expected; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  for (int i = 0; i < 1000 && hub->ClientCount() < expected; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   for (auto& client : clients) client->ReadLoop();
   std::thread reader([&io] { io.run(); });
 
@@ -112,13 +122,11 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds) {
   auto next = Clock::now();
   for (int frame = 0; frame < warmup + frames; ++frame) {
     recording = frame >= warmup;
+    hub->ProbeWriteLatency(frame >= warmup);
     const int64_t stamp = NowNs();
-    hub->Publish("/hand/joint_states",
-                 {{"header", {{"stamp", {{"sec", stamp / 1000000000}, {"nanosec", stamp % 1000000000}}}}},
-                  {"name", {"j0", "j1", "j2", "j3", "j4", "j5", "j6", "j7", "j8", "j9", "j10", "j11"}},
-                  {"position", std::vector<double>(12, 0.1 * frame)},
-                  {"publish_ns", NowNs()}},
-                 stamp);
+    nlohmann::json joints = BenchJointStates(frame);
+    if (frame < warmup) joints.erase("publish_ns");
+    hub->Publish("/hand/joint_states", joints, stamp);
     hub->Publish("/status", {{"frame", frame}, {"estop", false}}, stamp);
     hub->Publish("/scene", {{"button", {{"pressed", false}}}}, stamp);
     if (frame % 6 == 0) hub->PublishImage("left", jpeg, stamp);
@@ -126,8 +134,12 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds) {
     next += std::chrono::microseconds(16667);
     std::this_thread::sleep_until(next);
   }
+  hub->ProbeWriteLatency(false);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   recording = false;
+  hub->Publish("/scene", {{"bench_end", true}}, NowNs());
+  nlohmann::json remote;
+  if (process) remote = process->Finish();
   const nlohmann::json stats = hub->Stats();
   uint64_t slow_drops = 0;
   for (const auto& one : stats["per_client"]) {
@@ -139,16 +151,30 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds) {
   reader.join();
   server.Stop();
 
+  LatencyHistogram written;
+  for (const int64_t ns : hub->TakeWriteLatencies()) written.Add(ns);
+  nlohmann::json out = {{"frames", frames},
+                        {"slow_drops", slow_drops},
+                        {"max_queue", max_queue},
+                        {"total_drops", stats["drops"]},
+                        {"write_p50", written.QuantileMs(0.5)},
+                        {"write_p99", written.QuantileMs(0.99)}};
+  if (process) {
+    out["p50"] = remote.value("p50_ms", 0.0);
+    out["p99"] = remote.value("p99_ms", 0.0);
+    out["min_received"] = remote.value("min_received", 0);
+    return out;
+  }
   std::vector<double> all;
   size_t received_min = SIZE_MAX;
   for (const auto& client : clients) {
     all.insert(all.end(), client->latencies_ms.begin(), client->latencies_ms.end());
     received_min = std::min(received_min, client->latencies_ms.size());
   }
-  return {{"p50", Percentile(all, 0.50)}, {"p99", Percentile(all, 0.99)},
-          {"samples", all.size()},        {"frames", frames},
-          {"min_received", received_min}, {"slow_drops", slow_drops},
-          {"max_queue", max_queue},       {"total_drops", stats["drops"]}};
+  out["p50"] = Percentile(all, 0.50);
+  out["p99"] = Percentile(all, 0.99);
+  out["min_received"] = received_min;
+  return out;
 }
 
 }  // namespace
@@ -157,23 +183,30 @@ nlohmann::json BenchNetwork() {
   nlohmann::json out;
   for (const int observers : {1, 100, 200}) {
     const bool slow = observers == 200;
-    std::cerr << "bench: network, " << observers << " observers" << (slow ? " + 1 never-reading client" : "")
-              << " at 60 Hz...\n";
-    try {
-      const nlohmann::json run = RunOnce(observers, slow, 3.0);
-      const std::string suffix = "_observers_" + std::to_string(observers);
-      out["ws_latency_ms_p50" + suffix] = run["p50"];
-      out["ws_latency_ms_p99" + suffix] = run["p99"];
-      out["ws_min_received_frames" + suffix] = run["min_received"];
-      out["ws_published_frames" + suffix] = run["frames"];
-      if (slow) {
-        out["ws_never_reading_client_drops_observers_200"] = run["slow_drops"];
-        out["ws_max_client_queue_observers_200"] = run["max_queue"];
+    const std::string suffix = "_observers_" + std::to_string(observers);
+    for (const bool child : {true, false}) {
+      std::cerr << "bench: network, " << observers << " observers"
+                << (slow ? " + 1 never-reading client" : "") << " at 60 Hz, clients in "
+                << (child ? "a separate process" : "this process") << "...\n";
+      const std::string where = child ? "" : "_clients_in_process";
+      try {
+        const nlohmann::json run = RunOnce(observers, slow, 3.0, child);
+        out["ws_latency_ms_p50" + suffix + where] = run["p50"];
+        out["ws_latency_ms_p99" + suffix + where] = run["p99"];
+        out["ws_write_latency_ms_p50" + suffix + where] = run["write_p50"];
+        out["ws_write_latency_ms_p99" + suffix + where] = run["write_p99"];
+        out["ws_min_received_frames" + suffix + where] = run["min_received"];
+        out["ws_published_frames" + suffix + where] = run["frames"];
+        if (slow) {
+          out["ws_never_reading_client_drops" + suffix + where] = run["slow_drops"];
+          out["ws_max_client_queue" + suffix + where] = run["max_queue"];
+        }
+      } catch (const std::exception& e) {
+        std::cerr << "bench: network with " << observers << " observers failed: " << e.what()
+                  << "\n";
+        out["ws_latency_ms_p50" + suffix + where] = nullptr;
+        out["ws_latency_ms_p99" + suffix + where] = nullptr;
       }
-    } catch (const std::exception& e) {
-      std::cerr << "bench: network with " << observers << " observers failed: " << e.what() << "\n";
-      out["ws_latency_ms_p50_observers_" + std::to_string(observers)] = nullptr;
-      out["ws_latency_ms_p99_observers_" + std::to_string(observers)] = nullptr;
     }
   }
   return out;

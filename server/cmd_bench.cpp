@@ -6,6 +6,7 @@
 
 #include "server/args.h"
 #include "server/bench.h"
+#include "server/bench_network.h"
 #include "server/commands.h"
 
 namespace teleop::server {
@@ -37,10 +38,15 @@ void PrintTable(const nlohmann::json& figures) {
 }  // namespace
 
 int RunBench(const std::vector<std::string>& words) {
-  const Args args(words, {}, {"json", "accuracy"});
+  const Args args(words, {"soak", "observers", "ws-clients", "port"}, {"json", "accuracy"});
+  if (args.Has("ws-clients"))
+    return RunBenchClients(static_cast<unsigned short>(args.GetInt("port", 0)),
+                           args.GetInt("ws-clients", 1));
   nlohmann::json figures;
   figures["machine"] = {{"cpu", CpuModel()}, {"cores", std::thread::hardware_concurrency()}};
-  if (args.Has("accuracy")) {
+  if (args.Has("soak")) {
+    figures.update(RunSoak(args.GetDouble("soak", 600.0), args.GetInt("observers", 200)));
+  } else if (args.Has("accuracy")) {
     figures.update(BenchAccuracy());
   } else {
     figures.update(BenchIk());

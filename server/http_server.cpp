@@ -1,8 +1,8 @@
 #include "server/http_server.h"
 
-#include <stdexcept>
-
+#include <algorithm>
 #include <boost/asio/ip/address.hpp>
+#include <stdexcept>
 
 #include "server/listener.h"
 
@@ -19,13 +19,29 @@ HttpServer::~HttpServer() { Stop(); }
 void HttpServer::Start() {
   boost::system::error_code ec;
   const auto address = net::ip::make_address(context_->options.bind, ec);
-  if (ec) throw std::invalid_argument("--bind: not an IP address: '" + context_->options.bind + "'");
-  listener_ = std::make_shared<Listener>(*io_, net::ip::tcp::endpoint(address, context_->options.port), context_);
+  if (ec)
+    throw std::invalid_argument("--bind: not an IP address: '" + context_->options.bind + "'");
+  listener_ = std::make_shared<Listener>(
+      *io_, net::ip::tcp::endpoint(address, context_->options.port), context_);
   port_ = listener_->port();
+  address_ = listener_->address();
   listener_->Run();
+  sweep_ = std::make_unique<net::steady_timer>(*io_);
+  Sweep();
   for (int i = 0; i < std::max(1, context_->options.io_threads); ++i) {
     threads_.emplace_back([io = io_.get()] { io->run(); });
   }
+}
+
+void HttpServer::Sweep() {
+  const auto limit = context_->options.write_timeout;
+  sweep_->expires_after(
+      std::clamp(limit / 4, std::chrono::milliseconds(10), std::chrono::milliseconds(1000)));
+  sweep_->async_wait([this, limit](boost::system::error_code ec) {
+    if (ec) return;
+    context_->hub->CloseStalledWriters(limit);
+    Sweep();
+  });
 }
 
 void HttpServer::Stop() {
@@ -39,6 +55,7 @@ void HttpServer::Stop() {
   context_->workers.join();
   // Destroying the io_context destroys pending handlers, hence the sessions they hold.
   listener_.reset();
+  sweep_.reset();
   io_.reset();
 }
 

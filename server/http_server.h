@@ -1,10 +1,11 @@
 #pragma once
 
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
-
-#include <boost/asio/io_context.hpp>
 
 #include "server/controller.h"
 #include "server/http_context.h"
@@ -31,6 +32,8 @@ class HttpServer {
   void Stop();
   /// The bound port (after Start; the real one when options.port was 0).
   unsigned short port() const { return port_; }
+  /// The bound address (after Start), e.g. "127.0.0.1".
+  std::string address() const { return address_; }
   /// State shared by the sessions (hub, metrics, options).
   const std::shared_ptr<ServerContext>& context() const { return context_; }
 
@@ -38,8 +41,12 @@ class HttpServer {
   std::shared_ptr<ServerContext> context_;
   std::unique_ptr<boost::asio::io_context> io_;
   std::shared_ptr<Listener> listener_;
+  std::unique_ptr<boost::asio::steady_timer> sweep_;  // closes WebSockets whose writes stall
   std::vector<std::thread> threads_;
+  void Sweep();
+
   unsigned short port_ = 0;
+  std::string address_;
   bool stopped_ = false;
 };
 

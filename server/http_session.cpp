@@ -1,11 +1,10 @@
 #include "server/http_session.h"
 
-#include <chrono>
-#include <iostream>
-
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <iostream>
 
 #include "server/auth.h"
 #include "server/rest_routes.h"
@@ -19,7 +18,6 @@ namespace net = boost::asio;
 
 namespace {
 
-constexpr auto kRequestTimeout = std::chrono::seconds(30);
 constexpr size_t kMaxDrainBytes = 16 * 1024 * 1024;
 
 std::string_view PathOf(std::string_view target) { return target.substr(0, target.find('?')); }
@@ -32,18 +30,25 @@ std::string_view QueryOf(std::string_view target) {
 }  // namespace
 
 HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerContext> context)
-    : stream_(std::move(socket)), context_(std::move(context)) {}
+    : stream_(std::move(socket)), context_(std::move(context)) {
+  context_->metrics.HttpConnectionOpened();
+}
+
+HttpSession::~HttpSession() { context_->metrics.HttpConnectionClosed(); }
 
 void HttpSession::Run() {
-  net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::DoRead, shared_from_this()));
+  net::dispatch(stream_.get_executor(),
+                beast::bind_front_handler(&HttpSession::DoRead, shared_from_this()));
 }
 
 void HttpSession::DoRead() {
   parser_.emplace();
   parser_->header_limit(static_cast<std::uint32_t>(context_->options.header_limit));
   parser_->body_limit(context_->options.body_limit);
-  stream_.expires_after(kRequestTimeout);
-  http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
+  // One deadline for the whole request, not per read: trickled bytes do not extend it.
+  stream_.expires_after(context_->options.request_timeout);
+  http::async_read(stream_, buffer_, *parser_,
+                   beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
 }
 
 void HttpSession::OnRead(beast::error_code ec, size_t) {
@@ -52,10 +57,10 @@ void HttpSession::OnRead(beast::error_code ec, size_t) {
     Request request;
     request.version(11);
     request.keep_alive(false);
-    auto response = ErrorResponse(request, body ? 413 : 431, body ? "too_large" : "headers_too_large",
-                                  body ? "request body larger than " + std::to_string(context_->options.body_limit) +
-                                             " bytes"
-                                       : "request line and headers too large");
+    auto response = ErrorResponse(
+        request, body ? 413 : 431, body ? "too_large" : "headers_too_large",
+        body ? "request body larger than " + std::to_string(context_->options.body_limit) + " bytes"
+             : "request line and headers too large");
     response.keep_alive(false);
     return Send(std::move(response));
   }
@@ -76,16 +81,19 @@ void HttpSession::Handle(Request request) {
         response = HandleApi(*shared_request, *self->context_);
       } else {
         nlohmann::json system_stats;
-        const ServiceResult stats = self->context_->controller.Call("stats.get", nlohmann::json::object());
+        const ServiceResult stats =
+            self->context_->controller.Call("stats.get", nlohmann::json::object());
         if (stats.status == 200) system_stats = stats.body;
         response = JsonResponse(*shared_request, 200, nlohmann::json::object());
         response.set(http::field::content_type, "text/plain; version=0.0.4; charset=utf-8");
-        response.body() = self->context_->metrics.Render(self->context_->hub->Stats(), system_stats);
+        response.body() =
+            self->context_->metrics.Render(self->context_->hub->Stats(), system_stats);
         response.prepare_payload();
       }
       if (shared_request->method() == http::verb::head) response.body().clear();
-      net::post(self->stream_.get_executor(),
-                [self, response = std::move(response)]() mutable { self->Send(std::move(response)); });
+      net::post(self->stream_.get_executor(), [self, response = std::move(response)]() mutable {
+        self->Send(std::move(response));
+      });
     });
     return;
   }
@@ -98,21 +106,25 @@ void HttpSession::Handle(Request request) {
 
 void HttpSession::HandleUpgrade(Request request) {
   const std::string_view target = request.target();
-  if (PathOf(target) != "/ws") return Send(ErrorResponse(request, 404, "not_found", "WebSocket endpoint is /ws"));
+  if (PathOf(target) != "/ws")
+    return Send(ErrorResponse(request, 404, "not_found", "WebSocket endpoint is /ws"));
   const std::string token = QueryValue(QueryOf(target), "token");
   bool control = false;
   if (!token.empty()) {
     if (!TokensEqual(token, context_->options.token)) {
       return Send(ErrorResponse(request, 403, "forbidden", "wrong token"));
     }
-    if (!OriginAllowed(request[http::field::origin], request[http::field::host], context_->options.allowed_origins)) {
-      return Send(ErrorResponse(request, 403, "forbidden_origin",
-                                "control WebSocket refused from Origin " + std::string(request[http::field::origin])));
+    if (!OriginAllowed(request[http::field::origin], request[http::field::host],
+                       context_->options.allowed_origins)) {
+      return Send(ErrorResponse(
+          request, 403, "forbidden_origin",
+          "control WebSocket refused from Origin " + std::string(request[http::field::origin])));
     }
     control = true;
   }
   context_->metrics.CountResponse(101);
-  std::make_shared<WebsocketSession>(stream_.release_socket(), context_, control)->Run(std::move(request));
+  std::make_shared<WebsocketSession>(stream_.release_socket(), context_, control)
+      ->Run(std::move(request));
 }
 
 void HttpSession::ServeStatic(const Request& request, std::string_view path) {
@@ -128,7 +140,8 @@ void HttpSession::ServeStatic(const Request& request, std::string_view path) {
   body.open(file->c_str(), beast::file_mode::scan, ec);
   if (ec) return Send(ErrorResponse(request, 404, "not_found", "cannot open " + std::string(path)));
   const auto size = body.size();
-  http::response<http::file_body> response{std::piecewise_construct, std::make_tuple(std::move(body)),
+  http::response<http::file_body> response{std::piecewise_construct,
+                                           std::make_tuple(std::move(body)),
                                            std::make_tuple(http::status::ok, request.version())};
   response.set(http::field::server, "bh4-teleop");
   response.set(http::field::content_type, MimeType(file->string()));
@@ -149,8 +162,10 @@ void HttpSession::Send(http::response<Body>&& response) {
   context_->metrics.CountResponse(response.result_int());
   auto shared = std::make_shared<http::response<Body>>(std::move(response));
   response_ = shared;
-  http::async_write(stream_, *shared,
-                    beast::bind_front_handler(&HttpSession::OnWrite, shared_from_this(), shared->keep_alive()));
+  stream_.expires_after(context_->options.write_timeout);
+  http::async_write(
+      stream_, *shared,
+      beast::bind_front_handler(&HttpSession::OnWrite, shared_from_this(), shared->keep_alive()));
 }
 
 void HttpSession::OnWrite(bool keep_alive, beast::error_code ec, size_t) {
@@ -172,10 +187,11 @@ void HttpSession::Close() {
 
 void HttpSession::Drain() {
   if (!drain_) drain_ = std::make_unique<std::array<char, 8192>>();
-  stream_.async_read_some(net::buffer(*drain_), [self = shared_from_this()](beast::error_code ec, size_t bytes) {
-    self->drained_ += bytes;
-    if (!ec && self->drained_ < kMaxDrainBytes) self->Drain();
-  });
+  stream_.async_read_some(net::buffer(*drain_),
+                          [self = shared_from_this()](beast::error_code ec, size_t bytes) {
+                            self->drained_ += bytes;
+                            if (!ec && self->drained_ < kMaxDrainBytes) self->Drain();
+                          });
 }
 
 }  // namespace teleop::server

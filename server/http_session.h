@@ -1,12 +1,11 @@
 #pragma once
 
 #include <array>
-#include <memory>
-#include <optional>
-
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <memory>
+#include <optional>
 
 #include "server/http_context.h"
 
@@ -20,6 +19,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
   /// Takes an accepted socket (on its own strand).
   HttpSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerContext> context);
+  ~HttpSession();
   /// Starts reading the first request.
   void Run();
 

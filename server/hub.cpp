@@ -1,22 +1,36 @@
 #include "server/hub.h"
 
 #include <algorithm>
+#include <utility>
 
 #include "server/websocket_session.h"
 
 namespace teleop::server {
 
 const std::vector<std::string>& Hub::Topics() {
-  static const std::vector<std::string> kTopics = {"/hand/joint_states", "/vision/markers", "/status",
-                                                   "/scene",             "/stats",          "/camera/left",
-                                                   "/camera/right",      "/calibration/board"};
+  static const std::vector<std::string> kTopics = {
+      "/hand/joint_states", "/vision/markers", "/status",           "/scene", "/stats",
+      "/camera/left",       "/camera/right",   "/calibration/board"};
   return kTopics;
 }
 
-bool Hub::IsTopic(const std::string& topic) {
+bool Hub::IsTopic(const std::string& topic) { return TopicIndex(topic) >= 0; }
+
+int Hub::TopicIndex(const std::string& topic) {
   const auto& topics = Topics();
-  return std::find(topics.begin(), topics.end(), topic) != topics.end();
+  const auto it = std::find(topics.begin(), topics.end(), topic);
+  return it == topics.end() ? -1 : static_cast<int>(it - topics.begin());
 }
+
+namespace {
+
+int64_t SteadyNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
 
 const std::vector<std::string>& Hub::DefaultTopics() {
   static const std::vector<std::string> kDefault(Topics().begin(), Topics().begin() + 5);
@@ -24,6 +38,7 @@ const std::vector<std::string>& Hub::DefaultTopics() {
 }
 
 void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) {
+  const int64_t published_ns = SteadyNs();
   std::string text = R"({"op":"publish","topic":)";
   text += nlohmann::json(topic).dump();
   text += R"(,"stamp_ns":)";
@@ -31,22 +46,52 @@ void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t s
   text += R"(,"msg":)";
   text += msg.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   text += '}';
-  PublishBuffer(topic, std::make_shared<const std::string>(std::move(text)), false);
+  PublishBuffer(topic, std::make_shared<const std::string>(std::move(text)), false, published_ns);
 }
 
 void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) {
   const std::string topic = "/camera/" + camera;
   if (!HasSubscribers(topic)) return;
-  std::string frame = nlohmann::json{{"topic", topic}, {"camera", camera}, {"stamp_ns", stamp_ns}, {"format", "jpeg"}}
-                          .dump();
+  std::string frame = nlohmann::json{
+      {"topic", topic},
+      {"camera", camera},
+      {"stamp_ns", stamp_ns},
+      {"format", "jpeg"}}.dump();
   frame += '\n';
   frame += jpeg;
   PublishBuffer(topic, std::make_shared<const std::string>(std::move(frame)), true);
 }
 
-void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer, bool binary) {
+void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,
+                        bool binary, int64_t published_ns) {
   published_total_.fetch_add(1, std::memory_order_relaxed);
-  for (const auto& session : Sessions()) session->Enqueue(topic, buffer, binary);
+  const int index = TopicIndex(topic);
+  if (index < 0) return;
+  if (published_ns == 0) published_ns = SteadyNs();
+  for (const auto& session : Sessions())
+    session->Enqueue(static_cast<size_t>(index), buffer, binary, published_ns);
+}
+
+size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {
+  const int64_t now = SteadyNs();
+  size_t closed = 0;
+  for (const auto& session : Sessions())
+    closed += session->CloseIfStalled(now, limit.count()) ? 1 : 0;
+  return closed;
+}
+
+void Hub::ProbeWriteLatency(bool on) { probing_.store(on); }
+
+void Hub::RecordWriteLatency(size_t topic, int64_t published_ns) {
+  if (topic != 0 || !probing_.load(std::memory_order_relaxed)) return;
+  const int64_t latency = SteadyNs() - published_ns;
+  std::lock_guard lock(probe_mutex_);
+  write_latencies_ns_.push_back(latency);
+}
+
+std::vector<int64_t> Hub::TakeWriteLatencies() {
+  std::lock_guard lock(probe_mutex_);
+  return std::exchange(write_latencies_ns_, {});
 }
 
 void Hub::Join(const std::shared_ptr<WebsocketSession>& session) {
@@ -93,6 +138,7 @@ nlohmann::json Hub::Stats() const {
           {"published", published_total_.load()},
           {"sent", sent_total_.load()},
           {"drops", drops_total_.load()},
+          {"write_timeouts", write_timeouts_total_.load()},
           {"max_queue", max_queue},
           {"per_client", std::move(clients)}};
 }

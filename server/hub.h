@@ -1,13 +1,13 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "server/controller.h"
 
@@ -33,13 +33,17 @@ class Hub : public Publisher {
   static const std::vector<std::string>& Topics();
   /// Whether `topic` is one of Topics().
   static bool IsTopic(const std::string& topic);
+  /// The index of `topic` in Topics(), or -1.
+  static int TopicIndex(const std::string& topic);
   /// Topics a new session starts subscribed to (the JSON ones, not the cameras).
   static const std::vector<std::string>& DefaultTopics();
 
   void Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) override;
   void PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) override;
-  /// Fans an already serialized buffer out on `topic` (text unless `binary`).
-  void PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer, bool binary);
+  /// Fans an already serialized buffer out on `topic` (text unless `binary`);
+  /// `published_ns` (steady clock ns, 0: now) is when the message reached the hub.
+  void PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,
+                     bool binary, int64_t published_ns = 0);
 
   /// Registers a session (after its WebSocket handshake).
   void Join(const std::shared_ptr<WebsocketSession>& session);
@@ -58,6 +62,20 @@ class Hub : public Publisher {
   /// Number of sessions joined.
   size_t ClientCount() const;
 
+  /// Closes every session whose write in flight has waited longer than `limit`
+  /// (a client that stopped reading); returns how many it closed.
+  size_t CloseStalledWriters(std::chrono::nanoseconds limit);
+  /// Counts one session closed for a stalled write.
+  void CountWriteTimeout() { write_timeouts_total_.fetch_add(1, std::memory_order_relaxed); }
+
+  /// Starts (or stops) recording, for Topics()[0] (/hand/joint_states), the time from
+  /// PublishBuffer to each session's completed socket write (bench figures).
+  void ProbeWriteLatency(bool on);
+  /// Records one write of topic `topic` published at `published_ns` (called by sessions).
+  void RecordWriteLatency(size_t topic, int64_t published_ns);
+  /// The recorded write latencies (ns), clearing them.
+  std::vector<int64_t> TakeWriteLatencies();
+
  private:
   std::vector<std::shared_ptr<WebsocketSession>> Sessions() const;
 
@@ -66,6 +84,10 @@ class Hub : public Publisher {
   std::atomic<uint64_t> published_total_{0};
   std::atomic<uint64_t> sent_total_{0};
   std::atomic<uint64_t> drops_total_{0};
+  std::atomic<uint64_t> write_timeouts_total_{0};
+  std::atomic<bool> probing_{false};
+  std::mutex probe_mutex_;
+  std::vector<int64_t> write_latencies_ns_;
 };
 
 }  // namespace teleop::server

@@ -1,10 +1,9 @@
 #include "server/listener.h"
 
-#include <iostream>
-#include <stdexcept>
-
 #include <boost/asio/post.hpp>
 #include <boost/asio/strand.hpp>
+#include <iostream>
+#include <stdexcept>
 
 #include "server/http_session.h"
 
@@ -14,7 +13,8 @@ namespace beast = boost::beast;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
-Listener::Listener(net::io_context& io, const tcp::endpoint& endpoint, std::shared_ptr<ServerContext> context)
+Listener::Listener(net::io_context& io, const tcp::endpoint& endpoint,
+                   std::shared_ptr<ServerContext> context)
     : io_(io), acceptor_(net::make_strand(io)), context_(std::move(context)) {
   const auto where = endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
   beast::error_code ec;
@@ -32,6 +32,11 @@ unsigned short Listener::port() const {
   return acceptor_.local_endpoint(ec).port();
 }
 
+std::string Listener::address() const {
+  beast::error_code ec;
+  return acceptor_.local_endpoint(ec).address().to_string();
+}
+
 void Listener::Stop() {
   net::post(acceptor_.get_executor(), [self = shared_from_this()] {
     beast::error_code ec;
@@ -40,7 +45,8 @@ void Listener::Stop() {
 }
 
 void Listener::DoAccept() {
-  acceptor_.async_accept(net::make_strand(io_), beast::bind_front_handler(&Listener::OnAccept, shared_from_this()));
+  acceptor_.async_accept(net::make_strand(io_),
+                         beast::bind_front_handler(&Listener::OnAccept, shared_from_this()));
 }
 
 void Listener::OnAccept(beast::error_code ec, tcp::socket socket) {

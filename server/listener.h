@@ -1,10 +1,10 @@
 #pragma once
 
-#include <memory>
-
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
+#include <memory>
+#include <string>
 
 #include "server/http_context.h"
 
@@ -21,6 +21,8 @@ class Listener : public std::enable_shared_from_this<Listener> {
   void Run();
   /// The bound port (the real one when asked for port 0).
   unsigned short port() const;
+  /// The bound address, e.g. "127.0.0.1".
+  std::string address() const;
   /// Stops accepting (from any thread).
   void Stop();
 

@@ -1,5 +1,7 @@
 #include "server/rest_routes.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -101,12 +103,20 @@ std::variant<nlohmann::json, HttpResponse> BodyArgs(const HttpRequest& request, 
   const std::string& body = request.body();
   if (kind == BodyKind::kYaml) {
     if (request[http::field::content_type].starts_with("application/json")) {
+      if (JsonNestingDepth(body) > kMaxJsonDepth) {
+        return ErrorResponse(request, 400, "too_deep",
+                             "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      }
       const auto parsed = nlohmann::json::parse(body, nullptr, false);
       if (parsed.is_object() && parsed.contains("yaml")) return parsed;
     }
     return nlohmann::json{{"yaml", body}};
   }
   if (body.find_first_not_of(" \t\r\n") == std::string::npos) return nlohmann::json::object();
+  if (JsonNestingDepth(body) > kMaxJsonDepth) {
+    return ErrorResponse(request, 400, "too_deep",
+                         "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  }
   auto parsed = nlohmann::json::parse(body, nullptr, false);
   if (parsed.is_discarded()) return ErrorResponse(request, 400, "bad_json", "request body is not valid JSON");
   if (!parsed.is_object()) return ErrorResponse(request, 400, "bad_request", "request body must be a JSON object");
@@ -114,6 +124,51 @@ std::variant<nlohmann::json, HttpResponse> BodyArgs(const HttpRequest& request, 
 }
 
 }  // namespace
+
+size_t JsonNestingDepth(std::string_view text) {
+  size_t depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+bool IsValidUtf8(std::string_view text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned char c = *p;
+    if (c < 0x80) {
+      ++p;
+      continue;
+    }
+    int extra = 0;
+    uint32_t code = 0, min = 0;
+    if (c >= 0xC2 && c <= 0xDF) extra = 1, code = c & 0x1F, min = 0x80;
+    else if (c >= 0xE0 && c <= 0xEF) extra = 2, code = c & 0x0F, min = 0x800;
+    else if (c >= 0xF0 && c <= 0xF4) extra = 3, code = c & 0x07, min = 0x10000;
+    else return false;
+    if (end - p <= extra) return false;
+    for (int i = 1; i <= extra; ++i) {
+      if ((p[i] & 0xC0) != 0x80) return false;
+      code = (code << 6) | (p[i] & 0x3F);
+    }
+    if (code < min || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
+    p += extra + 1;
+  }
+  return true;
+}
 
 bool IsReadOnlyService(const std::string& service) {
   return service == "state.get" || service == "config.get" || service == "mapping.get" ||

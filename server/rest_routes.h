@@ -1,9 +1,10 @@
 #pragma once
 
-#include <string>
-
 #include <boost/beast/http.hpp>
+#include <cstddef>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
 
 #include "server/http_context.h"
 
@@ -12,6 +13,18 @@ namespace teleop::server {
 /// An HTTP request and response as the server handles them.
 using HttpRequest = boost::beast::http::request<boost::beast::http::string_body>;
 using HttpResponse = boost::beast::http::response<boost::beast::http::string_body>;
+
+/// Deepest JSON nesting accepted in a REST body or a WebSocket message ("too_deep" beyond).
+inline constexpr size_t kMaxJsonDepth = 64;
+
+/// Deepest nesting of arrays/objects in JSON `text` (brackets inside strings ignored),
+/// found by a linear scan without parsing: bound it before nlohmann::json::parse, whose
+/// values copy, dump and compare recursively.
+size_t JsonNestingDepth(std::string_view text);
+
+/// Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or code points
+/// beyond U+10FFFF).
+bool IsValidUtf8(std::string_view text);
 
 /// Whether a service only reads (observers may call it): state.get, config.get,
 /// mapping.get, calibration.get, source.get, stats.get.

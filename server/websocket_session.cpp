@@ -1,9 +1,9 @@
 #include "server/websocket_session.h"
 
 #include <atomic>
-#include <iostream>
-
 #include <boost/asio/post.hpp>
+#include <chrono>
+#include <iostream>
 
 #include "server/rest_routes.h"
 
@@ -18,25 +18,107 @@ namespace {
 
 std::atomic<uint64_t> next_session_id{1};
 constexpr size_t kReadChunk = 16 * 1024;
-constexpr size_t kHardMessageLimit = 64 * 1024 * 1024;  // beyond this the protocol closes
+constexpr size_t kHardMessageLimit = 64 * 1024 * 1024;  // beyond this the protocol closes (1009)
+
+int64_t SteadyNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 }  // namespace
 
-WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerContext> context,
-                                   bool control)
-    : ws_(std::move(socket)), context_(std::move(context)), control_(control), id_(next_session_id++) {
-  for (const auto& topic : Hub::DefaultTopics()) subscribed_.insert(topic);
+void WsFrameScanner::Scan(unsigned char* data, size_t size) {
+  size_t i = 0;
+  while (i < size) {
+    switch (state_) {
+      case State::kPayload: {
+        const size_t take = static_cast<size_t>(std::min<uint64_t>(payload_left_, size - i));
+        i += take;
+        payload_left_ -= take;
+        if (payload_left_ == 0) state_ = State::kFirst;
+        break;
+      }
+      case State::kFirst: {
+        const unsigned opcode = data[i] & 0x0Fu;
+        if (opcode == 1)
+          data[i] = static_cast<unsigned char>((data[i] & 0xF0u) | 2u);  // text -> binary
+        if (opcode == 1 || opcode == 2) was_text_.push_back(opcode == 1);
+        ++i;
+        state_ = State::kLength;
+        break;
+      }
+      case State::kLength: {
+        masked_ = (data[i] & 0x80u) != 0;
+        const unsigned length = data[i] & 0x7Fu;
+        ++i;
+        length_ = length;
+        if (length >= 126) {
+          length_ = 0;
+          left_ = length == 126 ? 2 : 8;
+          state_ = State::kExtended;
+        } else {
+          EndOfHeader();
+        }
+        break;
+      }
+      case State::kExtended:
+        length_ = (length_ << 8) | data[i++];
+        if (--left_ == 0) EndOfHeader();
+        break;
+      case State::kMask:
+        ++i;
+        if (--left_ == 0) {
+          masked_ = false;
+          EndOfHeader();
+        }
+        break;
+    }
+  }
 }
 
-WebsocketSession::~WebsocketSession() { context_->hub->Leave(this); }
+void WsFrameScanner::EndOfHeader() {
+  if (masked_) {
+    left_ = 4;
+    state_ = State::kMask;
+    return;
+  }
+  payload_left_ = length_;
+  state_ = length_ > 0 ? State::kPayload : State::kFirst;
+}
+
+bool WsFrameScanner::PopWasText() {
+  if (was_text_.empty()) return false;
+  const bool text = was_text_.front();
+  was_text_.pop_front();
+  return text;
+}
+
+WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket,
+                                   std::shared_ptr<ServerContext> context, bool control)
+    : ws_(std::move(socket)),
+      context_(std::move(context)),
+      control_(control),
+      id_(next_session_id++),
+      pending_(Hub::Topics().size()) {
+  for (const auto& topic : Hub::DefaultTopics())
+    subscribed_ |= uint64_t{1} << Hub::TopicIndex(topic);
+  context_->metrics.WsSessionOpened();
+}
+
+WebsocketSession::~WebsocketSession() {
+  context_->hub->Leave(this);
+  context_->metrics.WsSessionClosed();
+}
 
 void WebsocketSession::Fail(beast::error_code ec, const char* what) {
   {
     std::lock_guard lock(mutex_);
     closed_ = true;
   }
-  if (ec == net::error::operation_aborted || ec == websocket::error::closed || ec == net::error::eof ||
-      ec == net::error::connection_reset || ec == beast::error::timeout || ec == net::error::broken_pipe) {
+  if (ec == net::error::operation_aborted || ec == websocket::error::closed ||
+      ec == net::error::eof || ec == net::error::connection_reset || ec == beast::error::timeout ||
+      ec == net::error::broken_pipe) {
     return;
   }
   std::cerr << "ws client " << id_ << ": " << what << ": " << ec.message() << "\n";
@@ -44,11 +126,15 @@ void WebsocketSession::Fail(beast::error_code ec, const char* what) {
 
 void WebsocketSession::Run(http::request<http::string_body> request) {
   beast::get_lowest_layer(ws_).expires_never();
-  ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+  auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+  timeouts.handshake_timeout = context_->options.request_timeout;
+  timeouts.idle_timeout = context_->options.ws_idle_timeout;
+  ws_.set_option(timeouts);
   ws_.set_option(websocket::stream_base::decorator(
       [](websocket::response_type& response) { response.set(http::field::server, "bh4-teleop"); }));
   ws_.read_message_max(kHardMessageLimit);
-  ws_.async_accept(request, beast::bind_front_handler(&WebsocketSession::OnAccept, shared_from_this()));
+  ws_.async_accept(request,
+                   beast::bind_front_handler(&WebsocketSession::OnAccept, shared_from_this()));
 }
 
 void WebsocketSession::OnAccept(beast::error_code ec) {
@@ -76,15 +162,18 @@ void WebsocketSession::OnRead(beast::error_code ec, size_t) {
     read_buffer_.clear();
   }
   if (ws_.is_message_done()) {
+    const bool was_text = ws_.next_layer().scanner().PopWasText();
     if (oversized_) {
       context_->metrics.CountBadMessage();
-      ReplyError(nullptr, "too_large",
-                 "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
+      ReplyError(
+          nullptr, "too_large",
+          "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
     } else {
-      HandleMessage(beast::buffers_to_string(read_buffer_.data()), ws_.got_text());
+      HandleMessage(beast::buffers_to_string(read_buffer_.data()), was_text);
     }
     oversized_ = false;
     read_buffer_.clear();
+    if (read_buffer_.capacity() > 4 * kReadChunk) read_buffer_.shrink_to_fit();
   }
   DoRead();
 }
@@ -94,12 +183,22 @@ void WebsocketSession::HandleMessage(const std::string& text, bool was_text) {
     context_->metrics.CountBadMessage();
     return ReplyError(nullptr, "binary_not_supported", "client messages are JSON text frames");
   }
+  if (!IsValidUtf8(text)) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(nullptr, "bad_utf8", "text message is not valid UTF-8");
+  }
+  if (JsonNestingDepth(text) > kMaxJsonDepth) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(nullptr, "too_deep",
+                      "message nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  }
   const nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
   if (request.is_discarded()) {
     context_->metrics.CountBadMessage();
     return ReplyError(nullptr, "bad_json", "message is not valid JSON (UTF-8)");
   }
-  const nlohmann::json id = request.is_object() && request.contains("id") ? request["id"] : nlohmann::json();
+  const nlohmann::json id =
+      request.is_object() && request.contains("id") ? request["id"] : nlohmann::json();
   if (!request.is_object() || !request.contains("op") || !request["op"].is_string()) {
     context_->metrics.CountBadMessage();
     return ReplyError(id, "bad_request", "message must be an object with a string 'op'");
@@ -111,20 +210,26 @@ void WebsocketSession::HandleMessage(const std::string& text, bool was_text) {
       return ReplyError(id, "bad_request", "'" + op + "' needs a string 'topic'");
     }
     const std::string topic = request["topic"];
-    if (!Hub::IsTopic(topic)) {
+    const int index = Hub::TopicIndex(topic);
+    if (index < 0) {
       context_->metrics.CountBadMessage();
       return ReplyError(id, "unknown_topic", "no topic '" + topic + "'");
     }
     {
       std::lock_guard lock(mutex_);
+      const uint64_t bit = uint64_t{1} << index;
       if (op == "subscribe") {
-        subscribed_.insert(topic);
+        subscribed_ |= bit;
       } else {
-        subscribed_.erase(topic);
-        if (pending_.erase(topic) > 0) std::erase(order_, topic);
+        subscribed_ &= ~bit;
+        if (pending_[static_cast<size_t>(index)].buffer) {
+          pending_[static_cast<size_t>(index)] = {};
+          std::erase(order_, static_cast<size_t>(index));
+        }
       }
     }
-    nlohmann::json ack = {{"op", op == "subscribe" ? "subscribed" : "unsubscribed"}, {"topic", topic}};
+    nlohmann::json ack = {{"op", op == "subscribe" ? "subscribed" : "unsubscribed"},
+                          {"topic", topic}};
     if (!id.is_null()) ack["id"] = id;
     return Reply(ack);
   }
@@ -145,13 +250,14 @@ void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann:
   }
   const std::string service = request["service"];
   auto respond = [self = shared_from_this(), id, service](const ServiceResult& result) {
-    nlohmann::json response = {{"op", "service_response"}, {"id", id},
-                               {"service", service},       {"status", result.status},
+    nlohmann::json response = {{"op", "service_response"},  {"id", id},
+                               {"service", service},        {"status", result.status},
                                {"ok", result.status < 300}, {"result", result.body}};
     self->Reply(response);
   };
   if (!IsReadOnlyService(service) && !control_) {
-    return respond(ServiceResult::Error(403, "forbidden", "service '" + service + "' needs the operator role"));
+    return respond(ServiceResult::Error(403, "forbidden",
+                                        "service '" + service + "' needs the operator role"));
   }
   net::post(context_->workers, [context = context_, service, args, respond]() {
     ServiceResult result;
@@ -164,7 +270,8 @@ void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann:
   });
 }
 
-void WebsocketSession::ReplyError(const nlohmann::json& id, const std::string& code, const std::string& message) {
+void WebsocketSession::ReplyError(const nlohmann::json& id, const std::string& code,
+                                  const std::string& message) {
   nlohmann::json reply = {{"op", "error"}, {"error", {{"code", code}, {"message", message}}}};
   if (!id.is_null()) reply["id"] = id;
   Reply(reply);
@@ -184,18 +291,18 @@ void WebsocketSession::Reply(const nlohmann::json& message) {
   ScheduleWriteLocked();
 }
 
-void WebsocketSession::Enqueue(const std::string& topic, std::shared_ptr<const std::string> buffer, bool binary) {
+void WebsocketSession::Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
+                               int64_t published_ns) {
   std::lock_guard lock(mutex_);
-  if (closed_ || !subscribed_.contains(topic)) return;
-  const auto it = pending_.find(topic);
-  if (it != pending_.end()) {
-    it->second = {std::move(buffer), binary};
+  if (closed_ || topic >= pending_.size() || (subscribed_ & (uint64_t{1} << topic)) == 0) return;
+  Pending& slot = pending_[topic];
+  if (slot.buffer) {
     ++drops_;
     context_->hub->CountDrop();
   } else {
-    pending_.emplace(topic, Pending{std::move(buffer), binary});
     order_.push_back(topic);
   }
+  slot = {std::move(buffer), binary, published_ns};
   ScheduleWriteLocked();
 }
 
@@ -213,46 +320,76 @@ void WebsocketSession::WriteNext() {
       writing_ = false;
       return;
     }
+    in_flight_published_ns_ = 0;
     if (!replies_.empty()) {
       in_flight_ = std::move(replies_.front());
       replies_.pop_front();
     } else if (!order_.empty()) {
-      const auto it = pending_.find(order_.front());
+      in_flight_topic_ = order_.front();
       order_.pop_front();
-      in_flight_ = std::move(it->second.buffer);
-      binary = it->second.binary;
-      pending_.erase(it);
+      Pending& slot = pending_[in_flight_topic_];
+      in_flight_ = std::move(slot.buffer);
+      binary = slot.binary;
+      in_flight_published_ns_ = slot.published_ns;
+      slot = {};
     } else {
       writing_ = false;
       return;
     }
     ++sent_;
   }
+  write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
   ws_.binary(binary);
-  ws_.async_write(net::buffer(*in_flight_), beast::bind_front_handler(&WebsocketSession::OnWrite,
-                                                                      shared_from_this()));
+  ws_.async_write(net::buffer(*in_flight_),
+                  beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
 }
 
 void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
+  write_started_ns_.store(0, std::memory_order_relaxed);
   in_flight_.reset();
   if (ec) return Fail(ec, "write");
   context_->hub->CountSent();
+  if (in_flight_published_ns_ != 0)
+    context_->hub->RecordWriteLatency(in_flight_topic_, in_flight_published_ns_);
   WriteNext();
 }
 
+bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {
+  const int64_t started = write_started_ns_.load(std::memory_order_relaxed);
+  if (started == 0 || now_ns - started <= limit_ns) return false;
+  write_started_ns_.store(0, std::memory_order_relaxed);
+  context_->hub->CountWriteTimeout();
+  net::post(ws_.get_executor(), [self = shared_from_this()] {
+    {
+      std::lock_guard lock(self->mutex_);
+      self->closed_ = true;
+    }
+    beast::error_code ignored;
+    auto& socket = beast::get_lowest_layer(self->ws_).socket();
+    socket.shutdown(net::ip::tcp::socket::shutdown_both, ignored);
+    socket.close(ignored);
+  });
+  return true;
+}
+
 bool WebsocketSession::Subscribed(const std::string& topic) const {
+  const int index = Hub::TopicIndex(topic);
   std::lock_guard lock(mutex_);
-  return !closed_ && subscribed_.contains(topic);
+  return !closed_ && index >= 0 && (subscribed_ & (uint64_t{1} << index)) != 0;
 }
 
 nlohmann::json WebsocketSession::Stats() const {
   std::lock_guard lock(mutex_);
+  std::vector<std::string> subscribed;
+  for (size_t i = 0; i < Hub::Topics().size(); ++i) {
+    if ((subscribed_ & (uint64_t{1} << i)) != 0) subscribed.push_back(Hub::Topics()[i]);
+  }
   return {{"id", id_},
           {"role", control_ ? "operator" : "observer"},
-          {"subscribed", subscribed_},
+          {"subscribed", subscribed},
           {"sent", sent_},
           {"drops", drops_},
-          {"queued", pending_.size()},
+          {"queued", order_.size()},
           {"replies_queued", replies_.size()}};
 }
 

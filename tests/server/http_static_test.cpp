@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "server/http_server.h"
 #include "server/static_files.h"
@@ -46,7 +46,8 @@ class HttpStatic : public ::testing::Test {
     fs::remove_all(root_);
   }
   int Get(const std::string& target) {
-    return testing::RawStatus(server_->port(), "GET " + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    return testing::RawStatus(
+        server_->port(), "GET " + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   }
 
   fs::path root_, web_;
@@ -85,8 +86,9 @@ TEST_F(HttpStatic, ServesPageFilesWithTheirTypes) {
   auto js = Request(server_->port(), testing::http::verb::get, "/app.js");
   EXPECT_EQ(js.status, 200);
   EXPECT_EQ(js.headers["Content-Type"], "text/javascript; charset=utf-8");
-  EXPECT_EQ(Request(server_->port(), testing::http::verb::get, "/style.css").headers["Content-Type"],
-            "text/css; charset=utf-8");
+  EXPECT_EQ(
+      Request(server_->port(), testing::http::verb::get, "/style.css").headers["Content-Type"],
+      "text/css; charset=utf-8");
   EXPECT_EQ(Request(server_->port(), testing::http::verb::get, "/missing.js").status, 404);
   EXPECT_EQ(Request(server_->port(), testing::http::verb::post, "/app.js").status, 405);
 }
@@ -110,6 +112,13 @@ TEST_F(HttpStatic, RefusesPathTraversal) {
   EXPECT_EQ(Get("/.hidden"), 404);
   EXPECT_EQ(Get("/link.txt"), 404);  // symlink out of the web folder
   EXPECT_EQ(Get("/%252e%252e/secret.txt"), 404);
+  EXPECT_EQ(Get("/..%2fsecret.txt"), 404);
+  EXPECT_EQ(Get("/%2e./secret.txt"), 404);
+  EXPECT_EQ(Get("/.%2e/secret.txt"), 404);
+  EXPECT_EQ(Get("/node_modules/three/%2e%2e%2f%2e%2e%2f..%2fsecret.txt"), 404);
+  EXPECT_EQ(Get("/%c0%ae%c0%ae/secret.txt"), 404);  // overlong UTF-8 dots
+  EXPECT_EQ(Get("/%25%32%65%25%32%65/secret.txt"), 404);
+  EXPECT_EQ(Get("/app.js"), 200);  // the same server still serves the page
 }
 
 TEST_F(HttpStatic, HealthzAndHeadAnswer) {

@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "server/http_server.h"
 #include "tests/server/http_client_test.h"
@@ -28,7 +28,8 @@ class WsSession : public ::testing::Test {
   std::string Origin() const { return "http://127.0.0.1:" + std::to_string(port()); }
   /// Waits until `count` sessions have joined the hub.
   void WaitClients(size_t count) {
-    for (int i = 0; i < 500 && hub_->ClientCount() < count; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int i = 0; i < 500 && hub_->ClientCount() < count; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     ASSERT_GE(hub_->ClientCount(), count);
   }
 
@@ -98,7 +99,10 @@ TEST_F(WsSession, UnsubscribeStopsATopic) {
 TEST_F(WsSession, OperatorCallsTakeEffectObserverCallsAreRefused) {
   WsClient observer(port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
-  observer.SendJson({{"op", "call_service"}, {"service", "estop"}, {"args", nlohmann::json::object()}, {"id", "o1"}});
+  observer.SendJson({{"op", "call_service"},
+                     {"service", "estop"},
+                     {"args", nlohmann::json::object()},
+                     {"id", "o1"}});
   const auto refused = observer.ReadOp("service_response", "o1");
   ASSERT_TRUE(refused);
   EXPECT_EQ((*refused)["status"], 403);
@@ -115,7 +119,10 @@ TEST_F(WsSession, OperatorCallsTakeEffectObserverCallsAreRefused) {
   const auto hello = operator_client.ReadOp("hello");
   ASSERT_TRUE(hello);
   EXPECT_EQ((*hello)["role"], "operator");
-  operator_client.SendJson({{"op", "call_service"}, {"service", "estop"}, {"args", nlohmann::json::object()}, {"id", 9}});
+  operator_client.SendJson({{"op", "call_service"},
+                            {"service", "estop"},
+                            {"args", nlohmann::json::object()},
+                            {"id", 9}});
   const auto done = operator_client.ReadOp("service_response", 9);
   ASSERT_TRUE(done);
   EXPECT_EQ((*done)["status"], 200);
@@ -129,9 +136,19 @@ TEST_F(WsSession, OperatorCallsTakeEffectObserverCallsAreRefused) {
 TEST_F(WsSession, EveryControlServiceIsRefusedToObservers) {
   WsClient observer(port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
-  const std::vector<std::string> services = {"config.put", "mapping.put", "init", "estop", "resume", "clutch",
-                                             "calibration.put", "calibration.capture", "calibration.solve",
-                                             "calibration.save", "record.start", "record.stop", "source.put"};
+  const std::vector<std::string> services = {"config.put",
+                                             "mapping.put",
+                                             "init",
+                                             "estop",
+                                             "resume",
+                                             "clutch",
+                                             "calibration.put",
+                                             "calibration.capture",
+                                             "calibration.solve",
+                                             "calibration.save",
+                                             "record.start",
+                                             "record.stop",
+                                             "source.put"};
   int id = 100;
   for (const auto& service : services) {
     observer.SendJson({{"op", "call_service"}, {"service", service}, {"id", ++id}});
@@ -147,6 +164,12 @@ TEST_F(WsSession, WrongTokenOrForeignOriginIsRefusedAtUpgrade) {
   EXPECT_EQ(wrong.handshake_status, 403);
   WsClient foreign(port(), std::string("/ws?token=") + kToken, "http://evil.example");
   EXPECT_EQ(foreign.handshake_status, 403);
+  WsClient null_origin(port(), std::string("/ws?token=") + kToken, "null");
+  EXPECT_EQ(null_origin.handshake_status, 403);
+  WsClient other_port(port(), std::string("/ws?token=") + kToken, "http://127.0.0.1:1");
+  EXPECT_EQ(other_port.handshake_status, 403);
+  WsClient same_origin(port(), std::string("/ws?token=") + kToken, Origin());
+  EXPECT_EQ(same_origin.handshake_status, 101);
   WsClient no_origin(port(), std::string("/ws?token=") + kToken);
   EXPECT_EQ(no_origin.handshake_status, 101);
   WsClient foreign_observer(port(), "/ws", "http://evil.example");

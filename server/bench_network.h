@@ -1,0 +1,71 @@
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace teleop::server {
+
+/// Latencies in fixed 5 µs bins up to 500 ms (one overflow bin): cheap to fill from
+/// millions of samples.
+class LatencyHistogram {
+ public:
+  LatencyHistogram() : bins_(kBins + 1, 0) {}
+  /// Adds one latency in nanoseconds (negative counts as 0).
+  void Add(int64_t ns);
+  /// Adds every sample of `other`.
+  void Merge(const LatencyHistogram& other);
+  /// The `fraction` quantile in ms (upper edge of its bin); 0 when empty.
+  double QuantileMs(double fraction) const;
+  /// Number of samples.
+  uint64_t count() const { return count_; }
+
+ private:
+  static constexpr int64_t kBinNs = 5000;
+  static constexpr size_t kBins = 100000;
+  std::vector<uint64_t> bins_;
+  uint64_t count_ = 0;
+};
+
+/// Client mode of the network bench (`bench --ws-clients N --port P`): connects N
+/// observers to ws://127.0.0.1:P/ws, prints "ready", reads until each saw the end marker
+/// (a /scene message with "bench_end") or lost its connection, then prints one JSON
+/// line: p50_ms, p99_ms, samples, min_received, gaps (joint-state frames a client
+/// never saw, by "seq"), errors. Latency = receive time - the message's "publish_ns"
+/// (steady clock, shared by processes on one machine). Returns the exit code.
+int RunBenchClients(unsigned short port, int observers);
+
+/// A `bench --ws-clients` child process of this executable.
+class BenchClientProcess {
+ public:
+  /// Starts it and waits for its "ready"; throws std::runtime_error if it fails.
+  BenchClientProcess(unsigned short port, int observers);
+  ~BenchClientProcess();
+  BenchClientProcess(const BenchClientProcess&) = delete;
+  BenchClientProcess& operator=(const BenchClientProcess&) = delete;
+  /// Reads its result line (after the end marker was published) and waits for it.
+  nlohmann::json Finish();
+
+ private:
+  FILE* pipe_ = nullptr;
+};
+
+/// A joint-state-like message with the bench's "publish_ns" (steady ns) and "seq".
+nlohmann::json BenchJointStates(int64_t seq);
+
+/// `bench --soak SECONDS --observers N`: the server with N observers (in a child
+/// process) at 60 Hz plus one client that never reads (replaced whenever the server
+/// drops it) and one operator calling a service every 100 ms. Returns the figures:
+/// server RSS at start/end and growth, drops and gaps of the fast clients, operator
+/// joint-state latency and service round trip p50/p99.
+nlohmann::json RunSoak(double seconds, int observers);
+
+/// The resident set size of this process in bytes (from /proc/self/statm).
+uint64_t ResidentBytes();
+
+/// Steady clock now, ns.
+int64_t SteadyNowNs();
+
+}  // namespace teleop::server
