@@ -43,5 +43,27 @@ TEST(CalibrationFuzzRegression, SameTextFromStringIsRefused) {
   }
 }
 
+// calibration_fuzz: XML that ends (or stops at a NUL byte) right after an attribute's '='
+// made OpenCV 4.6's FileStorage read through a null pointer: a REST calibration upload of
+// "<?xml version=" crashed the server. Refused before OpenCV sees it.
+TEST(CalibrationFuzzRegression, XmlEndingAfterAttributeEqualsIsRefused) {
+  const std::string found =
+      ReadAll(TELEOP_TEST_DATA_DIR "/fuzz/calibration_xml_truncated_attribute.xml");
+  ASSERT_FALSE(found.empty());
+  for (const std::string& text :
+       {found, std::string("<?xml version="), std::string("<?xml a=\"1\" v="),
+        std::string("<?xml version=\"1.0\"?><opencv_storage><a b=")}) {
+    EXPECT_THROW(LoadCalibrationFromString(text, "upload"), std::runtime_error) << text;
+  }
+  const std::string path = testing::TempDir() + "/fuzz_truncated.xml";
+  std::ofstream(path, std::ios::binary) << "<?xml version=";
+  try {
+    LoadCalibration(path);
+    FAIL() << "the truncated XML loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace teleop::vision
