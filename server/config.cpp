@@ -307,7 +307,7 @@ TeleopConfig LoadConfigFile(const std::string& path) {
   json j;
   try {
     j = json::parse(text.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflow (1e999)
     throw std::runtime_error("config file '" + path + "' is not valid JSON: " + e.what());
   }
   try {
