@@ -26,6 +26,10 @@ endif()
 if(TELEOP_SANITIZE)
   target_compile_options(teleop_options INTERFACE -fsanitize=${TELEOP_SANITIZE} -fno-omit-frame-pointer)
   target_link_options(teleop_options INTERFACE -fsanitize=${TELEOP_SANITIZE})
+  if(TELEOP_SANITIZE MATCHES "undefined")
+    # Undefined behaviour fails the test that triggers it instead of printing and going on.
+    target_compile_options(teleop_options INTERFACE -fno-sanitize-recover=undefined)
+  endif()
 endif()
 
 find_package(Eigen3 REQUIRED NO_MODULE)
