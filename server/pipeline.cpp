@@ -281,6 +281,7 @@ void Pipeline::SetConfig(const json& patch) {
   s.mapper.SetSafetyOptions(options.safety);
   s.mapper.SetInitOptions(options.init);
   s.mapper.SetSceneOptions(options.scene);
+  if (next.robot_home != s.config.robot_home) s.mapper.SetHome(options.home);
   if (next.palm_from_camera && (!s.config.palm_from_camera ||
                                 !next.palm_from_camera->isApprox(*s.config.palm_from_camera))) {
     ApplyPalm(*next.palm_from_camera);

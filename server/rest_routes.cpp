@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <variant>
 
@@ -38,9 +38,11 @@ const std::map<std::string, Route>& Routes() {
       {"state", {{{V::get, {"state.get"}}}}},
       {"stats", {{{V::get, {"stats.get"}}}}},
       {"config", {{{V::get, {"config.get"}}, {V::put, {"config.put", BodyKind::kJson}}}}},
+      {"config/save", {{{V::post, {"config.save", BodyKind::kJson}}}}},
       {"mapping", {{{V::get, {"mapping.get"}}, {V::put, {"mapping.put", BodyKind::kJson}}}}},
       {"source", {{{V::get, {"source.get"}}, {V::put, {"source.put", BodyKind::kJson}}}}},
-      {"calibration", {{{V::get, {"calibration.get"}}, {V::put, {"calibration.put", BodyKind::kYaml}}}}},
+      {"calibration",
+       {{{V::get, {"calibration.get"}}, {V::put, {"calibration.put", BodyKind::kYaml}}}}},
       {"calibration/capture", {{{V::post, {"calibration.capture", BodyKind::kJson}}}}},
       {"calibration/solve", {{{V::post, {"calibration.solve", BodyKind::kJson}}}}},
       {"calibration/save", {{{V::post, {"calibration.save", BodyKind::kJson}}}}},
@@ -72,7 +74,8 @@ std::optional<std::string> ReadFile(const std::filesystem::path& path) {
   return text.str();
 }
 
-HttpResponse TextResponse(const HttpRequest& request, int status, std::string body, const std::string& type) {
+HttpResponse TextResponse(const HttpRequest& request, int status, std::string body,
+                          const std::string& type) {
   HttpResponse response{static_cast<http::status>(status), request.version()};
   response.set(http::field::server, "bh4-teleop");
   response.set(http::field::content_type, type);
@@ -83,11 +86,13 @@ HttpResponse TextResponse(const HttpRequest& request, int status, std::string bo
   return response;
 }
 
-HttpResponse ServeRobot(const HttpRequest& request, const std::string& path, ServerContext& context) {
+HttpResponse ServeRobot(const HttpRequest& request, const std::string& path,
+                        ServerContext& context) {
   const std::filesystem::path urdf = context.controller.RobotUrdfPath();
   if (path == "robot/urdf") {
     const auto text = ReadFile(urdf);
-    if (!text) return ErrorResponse(request, 404, "not_found", "robot URDF not readable: " + urdf.string());
+    if (!text)
+      return ErrorResponse(request, 404, "not_found", "robot URDF not readable: " + urdf.string());
     return TextResponse(request, 200, RewriteUrdfMeshPaths(*text), "application/xml");
   }
   const std::string relative = path.substr(kFilesPrefix.size());
@@ -104,8 +109,9 @@ std::variant<nlohmann::json, HttpResponse> BodyArgs(const HttpRequest& request, 
   if (kind == BodyKind::kYaml) {
     if (request[http::field::content_type].starts_with("application/json")) {
       if (JsonNestingDepth(body) > kMaxJsonDepth) {
-        return ErrorResponse(request, 400, "too_deep",
-                             "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+        return ErrorResponse(
+            request, 400, "too_deep",
+            "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
       }
       const auto parsed = nlohmann::json::parse(body, nullptr, false);
       if (parsed.is_object() && parsed.contains("yaml")) return parsed;
@@ -114,12 +120,15 @@ std::variant<nlohmann::json, HttpResponse> BodyArgs(const HttpRequest& request, 
   }
   if (body.find_first_not_of(" \t\r\n") == std::string::npos) return nlohmann::json::object();
   if (JsonNestingDepth(body) > kMaxJsonDepth) {
-    return ErrorResponse(request, 400, "too_deep",
-                         "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    return ErrorResponse(
+        request, 400, "too_deep",
+        "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
   }
   auto parsed = nlohmann::json::parse(body, nullptr, false);
-  if (parsed.is_discarded()) return ErrorResponse(request, 400, "bad_json", "request body is not valid JSON");
-  if (!parsed.is_object()) return ErrorResponse(request, 400, "bad_request", "request body must be a JSON object");
+  if (parsed.is_discarded())
+    return ErrorResponse(request, 400, "bad_json", "request body is not valid JSON");
+  if (!parsed.is_object())
+    return ErrorResponse(request, 400, "bad_request", "request body must be a JSON object");
   return parsed;
 }
 
@@ -130,9 +139,12 @@ size_t JsonNestingDepth(std::string_view text) {
   bool in_string = false, escaped = false;
   for (const char c : text) {
     if (in_string) {
-      if (escaped) escaped = false;
-      else if (c == '\\') escaped = true;
-      else if (c == '"') in_string = false;
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '[' || c == '{') {
@@ -155,10 +167,14 @@ bool IsValidUtf8(std::string_view text) {
     }
     int extra = 0;
     uint32_t code = 0, min = 0;
-    if (c >= 0xC2 && c <= 0xDF) extra = 1, code = c & 0x1F, min = 0x80;
-    else if (c >= 0xE0 && c <= 0xEF) extra = 2, code = c & 0x0F, min = 0x800;
-    else if (c >= 0xF0 && c <= 0xF4) extra = 3, code = c & 0x07, min = 0x10000;
-    else return false;
+    if (c >= 0xC2 && c <= 0xDF)
+      extra = 1, code = c & 0x1F, min = 0x80;
+    else if (c >= 0xE0 && c <= 0xEF)
+      extra = 2, code = c & 0x0F, min = 0x800;
+    else if (c >= 0xF0 && c <= 0xF4)
+      extra = 3, code = c & 0x07, min = 0x10000;
+    else
+      return false;
     if (end - p <= extra) return false;
     for (int i = 1; i <= extra; ++i) {
       if ((p[i] & 0xC0) != 0x80) return false;
@@ -176,7 +192,8 @@ bool IsReadOnlyService(const std::string& service) {
 }
 
 HttpResponse JsonResponse(const HttpRequest& request, int status, const nlohmann::json& body) {
-  return TextResponse(request, status, body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+  return TextResponse(request, status,
+                      body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                       "application/json");
 }
 
@@ -215,21 +232,25 @@ std::string RewriteUrdfMeshPaths(const std::string& urdf_text) {
 HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
   const std::string_view target = request.target();
   const std::string path(target.substr(kPrefix.size(), target.find('?') - kPrefix.size()));
-  const http::verb method = request.method() == http::verb::head ? http::verb::get : request.method();
+  const http::verb method =
+      request.method() == http::verb::head ? http::verb::get : request.method();
   if (path.starts_with(kFilesPrefix)) {
     if (method != http::verb::get) {
-      auto response = ErrorResponse(request, 405, "method_not_allowed", "robot files are read-only");
+      auto response =
+          ErrorResponse(request, 405, "method_not_allowed", "robot files are read-only");
       response.set(http::field::allow, "GET");
       return response;
     }
     return ServeRobot(request, path, context);
   }
   const auto route = Routes().find(path);
-  if (route == Routes().end()) return ErrorResponse(request, 404, "not_found", "no endpoint /api/v1/" + path);
+  if (route == Routes().end())
+    return ErrorResponse(request, 404, "not_found", "no endpoint /api/v1/" + path);
   const auto found = route->second.methods.find(method);
   if (found == route->second.methods.end()) {
-    auto response = ErrorResponse(request, 405, "method_not_allowed",
-                                  std::string(request.method_string()) + " not allowed on /api/v1/" + path);
+    auto response =
+        ErrorResponse(request, 405, "method_not_allowed",
+                      std::string(request.method_string()) + " not allowed on /api/v1/" + path);
     response.set(http::field::allow, AllowHeader(route->second));
     return response;
   }
@@ -237,7 +258,8 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
   if (method != http::verb::get) {
     const std::string given = BearerToken(request[http::field::authorization]);
     if (given.empty()) {
-      auto response = ErrorResponse(request, 401, "unauthorized", "this call needs 'Authorization: Bearer TOKEN'");
+      auto response = ErrorResponse(request, 401, "unauthorized",
+                                    "this call needs 'Authorization: Bearer TOKEN'");
       response.set(http::field::www_authenticate, "Bearer realm=\"bh4-teleop\"");
       return response;
     }

@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "server/http_server.h"
 #include "server/rest_routes.h"
@@ -62,6 +62,7 @@ struct Endpoint {
 const std::vector<Endpoint>& Mutating() {
   static const std::vector<Endpoint> kAll = {
       {Verb::put, "config", "config.put", R"({"filter":{}})"},
+      {Verb::post, "config/save", "config.save", R"({"path":"/tmp/c.json"})"},
       {Verb::put, "mapping", "mapping.put", R"({"k":{"index":1.2}})"},
       {Verb::put, "source", "source.put", R"({"source":"synthetic:pinch"})"},
       {Verb::put, "calibration", "calibration.put", "%YAML:1.0\n---\nrms: 0.1\n"},
@@ -79,11 +80,12 @@ const std::vector<Endpoint>& Mutating() {
 }
 
 TEST_F(HttpApi, ReadEndpointsAnswerWithoutToken) {
-  const std::vector<std::pair<std::string, std::string>> reads = {{"state", "state.get"},
-                                                                   {"config", "config.get"},
-                                                                   {"mapping", "mapping.get"},
-                                                                   {"calibration", "calibration.get"},
-                                                                   {"source", "source.get"}};
+  const std::vector<std::pair<std::string, std::string>> reads = {
+      {"state", "state.get"},
+      {"config", "config.get"},
+      {"mapping", "mapping.get"},
+      {"calibration", "calibration.get"},
+      {"source", "source.get"}};
   for (const auto& [path, service] : reads) {
     const auto reply = Call(Verb::get, path, "", "");
     EXPECT_EQ(reply.status, 200) << path;
@@ -103,7 +105,8 @@ TEST_F(HttpApi, EveryMutatingCallNeedsTheToken) {
     EXPECT_EQ(missing.status, 401) << endpoint.path;
     EXPECT_EQ(missing.Json()["error"]["code"], "unauthorized") << endpoint.path;
     EXPECT_EQ(missing.headers["WWW-Authenticate"], "Bearer realm=\"bh4-teleop\"");
-    const auto wrong = Call(endpoint.verb, endpoint.path, endpoint.body, "0123456789abcdef0123456789abcdee");
+    const auto wrong =
+        Call(endpoint.verb, endpoint.path, endpoint.body, "0123456789abcdef0123456789abcdee");
     EXPECT_EQ(wrong.status, 403) << endpoint.path;
     EXPECT_EQ(wrong.Json()["error"]["code"], "forbidden") << endpoint.path;
   }
@@ -152,8 +155,8 @@ TEST_F(HttpApi, OversizedBodyIs413AndHugeHeaderIs431) {
   EXPECT_EQ(big.status, 413);
   EXPECT_EQ(big.Json()["error"]["code"], "too_large");
   const std::string header(40 * 1024, 'a');
-  const int status = testing::RawStatus(server_->port(),
-                                        "GET /api/v1/state HTTP/1.1\r\nHost: x\r\nX-Big: " + header + "\r\n\r\n");
+  const int status = testing::RawStatus(
+      server_->port(), "GET /api/v1/state HTTP/1.1\r\nHost: x\r\nX-Big: " + header + "\r\n\r\n");
   EXPECT_EQ(status, 431);
   EXPECT_TRUE(controller_.Calls().empty());
   EXPECT_EQ(Call(Verb::get, "state").status, 200);  // the server is still up
@@ -170,7 +173,8 @@ TEST_F(HttpApi, RobotUrdfIsServedWithRewrittenMeshPaths) {
   EXPECT_EQ(mesh.headers["Content-Type"], "model/stl");
   EXPECT_EQ(mesh.body, "solid palm\nendsolid palm\n");
   EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/../secret.txt").status, 404);
-  EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/%2e%2e/secret.txt").status, 404);
+  EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/%2e%2e/secret.txt").status,
+            404);
   EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/meshes/none.stl").status, 404);
 }
 
@@ -179,7 +183,8 @@ TEST_F(HttpApi, MetricsArePrometheusText) {
   const auto metrics = Request(server_->port(), Verb::get, "/metrics");
   ASSERT_EQ(metrics.status, 200);
   EXPECT_EQ(metrics.headers["Content-Type"], "text/plain; version=0.0.4; charset=utf-8");
-  EXPECT_NE(metrics.body.find("# TYPE teleop_ws_drops_total counter\nteleop_ws_drops_total 0"), std::string::npos);
+  EXPECT_NE(metrics.body.find("# TYPE teleop_ws_drops_total counter\nteleop_ws_drops_total 0"),
+            std::string::npos);
   EXPECT_NE(metrics.body.find("teleop_http_responses_total{code=\"2xx\"} "), std::string::npos);
   EXPECT_NE(metrics.body.find("teleop_ws_clients 0"), std::string::npos);
 }
@@ -189,7 +194,8 @@ TEST(HttpRewrite, PackageAndRelativePathsOnly) {
             R"(<mesh filename="/api/v1/robot/files/meshes/a.stl"/>)");
   EXPECT_EQ(RewriteUrdfMeshPaths(R"(<mesh filename="m/b.obj" scale="1 1 1"/>)"),
             R"(<mesh filename="/api/v1/robot/files/m/b.obj" scale="1 1 1"/>)");
-  EXPECT_EQ(RewriteUrdfMeshPaths(R"(<mesh filename="/abs/c.stl"/>)"), R"(<mesh filename="/abs/c.stl"/>)");
+  EXPECT_EQ(RewriteUrdfMeshPaths(R"(<mesh filename="/abs/c.stl"/>)"),
+            R"(<mesh filename="/abs/c.stl"/>)");
 }
 
 }  // namespace

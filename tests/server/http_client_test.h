@@ -3,20 +3,19 @@
 // Test helpers for the server suites: a fake Controller and small synchronous-looking
 // Beast HTTP/WebSocket clients (async ops run with a timeout so a test never hangs).
 
-#include <chrono>
-#include <map>
-#include <mutex>
-#include <optional>
-#include <string>
-#include <vector>
-
 #include <boost/asio/connect.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "server/controller.h"
 
@@ -36,8 +35,14 @@ class FakeController : public Controller {
     calls_.push_back(name);
     last_args_[name] = args;
     if (name == "state.get") return ServiceResult::Ok({{"estop", estop_}, {"clutch", clutch_}});
-    if (name == "estop") { estop_ = true; return ServiceResult::Ok({{"estop", true}}); }
-    if (name == "resume") { estop_ = false; return ServiceResult::Ok({{"estop", false}}); }
+    if (name == "estop") {
+      estop_ = true;
+      return ServiceResult::Ok({{"estop", true}});
+    }
+    if (name == "resume") {
+      estop_ = false;
+      return ServiceResult::Ok({{"estop", false}});
+    }
     if (name == "clutch") {
       if (!args.contains("engaged") || !args["engaged"].is_boolean()) {
         return ServiceResult::Error(400, "bad_request", "'engaged' must be a boolean");
@@ -45,10 +50,22 @@ class FakeController : public Controller {
       clutch_ = args["engaged"].get<bool>();
       return ServiceResult::Ok({{"engaged", clutch_}});
     }
-    static const std::vector<std::string> kOther = {
-        "config.get", "config.put", "mapping.get", "mapping.put", "init", "calibration.get", "calibration.put",
-        "calibration.capture", "calibration.solve", "calibration.save", "record.start", "record.stop",
-        "source.get", "source.put", "stats.get"};
+    static const std::vector<std::string> kOther = {"config.get",
+                                                    "config.put",
+                                                    "mapping.get",
+                                                    "mapping.put",
+                                                    "init",
+                                                    "calibration.get",
+                                                    "calibration.put",
+                                                    "calibration.capture",
+                                                    "calibration.solve",
+                                                    "calibration.save",
+                                                    "record.start",
+                                                    "record.stop",
+                                                    "config.save",
+                                                    "source.get",
+                                                    "source.put",
+                                                    "stats.get"};
     for (const auto& other : kOther) {
       if (name == other) return ServiceResult::Ok({{"service", name}, {"args", args}});
     }
@@ -60,10 +77,14 @@ class FakeController : public Controller {
   std::vector<std::string> Calls() const {
     std::lock_guard lock(mutex_);
     std::vector<std::string> out;
-    for (const auto& call : calls_) if (call != "stats.get") out.push_back(call);
+    for (const auto& call : calls_)
+      if (call != "stats.get") out.push_back(call);
     return out;
   }
-  bool estop() const { std::lock_guard lock(mutex_); return estop_; }
+  bool estop() const {
+    std::lock_guard lock(mutex_);
+    return estop_;
+  }
   nlohmann::json LastArgs(const std::string& name) const {
     std::lock_guard lock(mutex_);
     const auto it = last_args_.find(name);
@@ -89,7 +110,8 @@ struct Reply {
 };
 
 /// Sends one HTTP/1.1 request to 127.0.0.1:port and reads the reply.
-inline Reply Request(unsigned short port, http::verb method, const std::string& target, const std::string& body = "",
+inline Reply Request(unsigned short port, http::verb method, const std::string& target,
+                     const std::string& body = "",
                      const std::map<std::string, std::string>& headers = {}) {
   net::io_context io;
   beast::tcp_stream stream(io);
@@ -112,7 +134,8 @@ inline Reply Request(unsigned short port, http::verb method, const std::string& 
   const auto& response = parser.get();
   reply.status = response.result_int();
   reply.body = response.body();
-  for (const auto& field : response) reply.headers[std::string(field.name_string())] = std::string(field.value());
+  for (const auto& field : response)
+    reply.headers[std::string(field.name_string())] = std::string(field.value());
   return reply;
 }
 
@@ -139,7 +162,8 @@ class WsClient {
       : ws_(io_) {
     auto& socket = ws_.next_layer();
     socket.open(tcp::v4());
-    if (receive_buffer_bytes > 0) socket.set_option(net::socket_base::receive_buffer_size(receive_buffer_bytes));
+    if (receive_buffer_bytes > 0)
+      socket.set_option(net::socket_base::receive_buffer_size(receive_buffer_bytes));
     socket.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
     ws_.set_option(websocket::stream_base::decorator([origin](websocket::request_type& request) {
       if (!origin.empty()) request.set(http::field::origin, origin);
@@ -165,7 +189,10 @@ class WsClient {
     beast::flat_buffer buffer;
     bool done = false;
     beast::error_code result;
-    ws_.async_read(buffer, [&](beast::error_code ec, size_t) { done = true; result = ec; });
+    ws_.async_read(buffer, [&](beast::error_code ec, size_t) {
+      done = true;
+      result = ec;
+    });
     io_.restart();
     io_.run_for(timeout);
     if (!done) {
@@ -185,11 +212,13 @@ class WsClient {
 
   /// Reads messages until one satisfies `want` (JSON text) or the timeout passes.
   template <class Predicate>
-  std::optional<nlohmann::json> ReadUntil(Predicate want, std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+  std::optional<nlohmann::json> ReadUntil(
+      Predicate want, std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (open_ && std::chrono::steady_clock::now() < end) {
       bool binary = false;
-      const auto text = Read(std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now()),
+      const auto text = Read(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                 end - std::chrono::steady_clock::now()),
                              &binary);
       if (!text) return std::nullopt;
       if (binary) continue;
