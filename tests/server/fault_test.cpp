@@ -145,8 +145,13 @@ TEST_F(Faults, SourceThatDisappearsHoldsTheHandReportsWhyAndIsPickedUpAgain) {
     jump = std::max(jump, std::abs(back["joint_state"]["position"][j].get<double>() -
                                    held["joint_state"]["position"][j].get<double>()));
   }
-  EXPECT_LT(jump, 0.05) << "first joint state after the source returned moved by " << jump
-                        << " rad";
+  // Polling can land a few frames after the return: bound the step per elapsed frame. Without
+  // re-anchoring, the hand would head for the new pose at up to the velocity limit (0.17
+  // rad/frame); the pinch moves it ~0.01 rad/frame (measured).
+  const int64_t elapsed = std::max<int64_t>(1, back["frames"].get<int64_t>() - frames_before);
+  EXPECT_LT(jump / static_cast<double>(elapsed), 0.05)
+      << "joint state after the source returned moved by " << jump << " rad in " << elapsed
+      << " frames";
   ASSERT_TRUE(WaitFor([&] { return State()["status"]["source"]["state"] == "ok"; }));
   EXPECT_TRUE(State()["status"]["source"]["error"].is_null());
   EXPECT_GT(State()["stamp_ns"].get<int64_t>(),
