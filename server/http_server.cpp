@@ -53,6 +53,8 @@ void HttpServer::Stop() {
   threads_.clear();
   context_->workers.stop();
   context_->workers.join();
+  // No publisher may hold a session past this point: the pipeline thread may still publish.
+  context_->hub->DetachAll();
   // Destroying the io_context destroys pending handlers, hence the sessions they hold.
   listener_.reset();
   sweep_.reset();

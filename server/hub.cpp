@@ -64,6 +64,7 @@ void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64
 
 void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,
                         bool binary, int64_t published_ns) {
+  std::shared_lock fanout(fanout_mutex_);
   published_total_.fetch_add(1, std::memory_order_relaxed);
   const int index = TopicIndex(topic);
   if (index < 0) return;
@@ -73,6 +74,7 @@ void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::str
 }
 
 size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {
+  std::shared_lock fanout(fanout_mutex_);
   const int64_t now = SteadyNs();
   size_t closed = 0;
   for (const auto& session : Sessions())
@@ -99,6 +101,12 @@ void Hub::Join(const std::shared_ptr<WebsocketSession>& session) {
   sessions_.push_back(session);
 }
 
+void Hub::DetachAll() {
+  std::unique_lock fanout(fanout_mutex_);
+  std::lock_guard lock(mutex_);
+  sessions_.clear();
+}
+
 void Hub::Leave(const WebsocketSession* session) {
   std::lock_guard lock(mutex_);
   std::erase_if(sessions_, [session](const std::weak_ptr<WebsocketSession>& weak) {
@@ -118,15 +126,20 @@ std::vector<std::shared_ptr<WebsocketSession>> Hub::Sessions() const {
 }
 
 bool Hub::HasSubscribers(const std::string& topic) const {
+  std::shared_lock fanout(fanout_mutex_);
   for (const auto& session : Sessions()) {
     if (session->Subscribed(topic)) return true;
   }
   return false;
 }
 
-size_t Hub::ClientCount() const { return Sessions().size(); }
+size_t Hub::ClientCount() const {
+  std::shared_lock fanout(fanout_mutex_);
+  return Sessions().size();
+}
 
 nlohmann::json Hub::Stats() const {
+  std::shared_lock fanout(fanout_mutex_);
   nlohmann::json clients = nlohmann::json::array();
   size_t max_queue = 0;
   for (const auto& session : Sessions()) {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <shared_mutex>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,9 @@ class Hub : public Publisher {
   void Join(const std::shared_ptr<WebsocketSession>& session);
   /// Removes a session (from its destructor).
   void Leave(const WebsocketSession* session);
+  /// Forgets every session and waits until no fan-out holds one, so the server can destroy
+  /// its io_context while the pipeline thread still publishes (the sessions must die first).
+  void DetachAll();
   /// Whether any session is subscribed to `topic` (e.g. to skip JPEG encoding).
   bool HasSubscribers(const std::string& topic) const;
 
@@ -81,6 +85,7 @@ class Hub : public Publisher {
 
   mutable std::mutex mutex_;
   std::vector<std::weak_ptr<WebsocketSession>> sessions_;
+  mutable std::shared_mutex fanout_mutex_;  ///< shared while a fan-out holds sessions
   std::atomic<uint64_t> published_total_{0};
   std::atomic<uint64_t> sent_total_{0};
   std::atomic<uint64_t> drops_total_{0};

@@ -1,7 +1,7 @@
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "server/http_server.h"
 #include "tests/server/http_client_test.h"
@@ -24,7 +24,8 @@ struct CountingClient {
       if (ec) return;
       const std::string text = beast::buffers_to_string(buffer.data());
       buffer.consume(buffer.size());
-      if (text.find(R"("op":"publish","topic":"/hand/joint_states")") != std::string::npos) ++joint_states;
+      if (text.find(R"("op":"publish","topic":"/hand/joint_states")") != std::string::npos)
+        ++joint_states;
       if (text.find(R"("op":"publish","topic":"/vision/markers")") != std::string::npos) ++markers;
       ReadLoop();
     });
@@ -54,7 +55,8 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
     clients.push_back(std::make_unique<CountingClient>(io));
     clients.back()->Connect(server.port());
   }
-  for (int i = 0; i < 500 && hub->ClientCount() < 101; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int i = 0; i < 500 && hub->ClientCount() < 101; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(hub->ClientCount(), 101u);
   for (auto& client : clients) client->ReadLoop();
   std::thread reader([&io] { io.run(); });
@@ -83,14 +85,17 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   uint64_t slow_drops = 0, others_max_queue = 0;
   for (const auto& one : stats["per_client"]) {
     EXPECT_LE(one["queued"].get<size_t>(), Hub::Topics().size());
-    if (one["subscribed"].size() == 5) slow_drops = std::max<uint64_t>(slow_drops, one["drops"].get<uint64_t>());
-    else others_max_queue = std::max<uint64_t>(others_max_queue, one["queued"].get<uint64_t>());
+    if (one["subscribed"].size() == 5)
+      slow_drops = std::max<uint64_t>(slow_drops, one["drops"].get<uint64_t>());
+    else
+      others_max_queue = std::max<uint64_t>(others_max_queue, one["queued"].get<uint64_t>());
   }
   EXPECT_GT(slow_drops, 0u) << stats.dump().substr(0, 500);
   EXPECT_GE(stats["drops"].get<uint64_t>(), slow_drops);
   const auto metrics = Request(server.port(), http::verb::get, "/metrics");
-  EXPECT_NE(metrics.body.find("teleop_ws_drops_total " + std::to_string(stats["drops"].get<uint64_t>())),
-            std::string::npos);
+  EXPECT_NE(
+      metrics.body.find("teleop_ws_drops_total " + std::to_string(stats["drops"].get<uint64_t>())),
+      std::string::npos);
 
   for (auto& client : clients) {
     beast::error_code ec;
@@ -99,6 +104,43 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   io.stop();
   reader.join();
   server.Stop();
+}
+
+TEST(WsLoad, ServerStopsWhileThePipelineKeepsPublishing) {
+  // The pipeline thread may publish while the server stops and after it is gone; the
+  // sessions must not outlive the io_context (this crashed SystemServe's teardown).
+  FakeController controller;
+  auto hub = std::make_shared<Hub>();
+  ServerOptions options;
+  options.port = 0;
+  options.token = "t";
+  auto server = std::make_unique<HttpServer>(options, controller, hub);
+  server->Start();
+  std::vector<std::unique_ptr<WsClient>> clients;
+  for (int i = 0; i < 8; ++i) clients.push_back(std::make_unique<WsClient>(server->port(), "/ws"));
+  for (int i = 0; i < 500 && hub->ClientCount() < 8; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(hub->ClientCount(), 8u);
+  std::atomic<bool> stop{false};
+  std::atomic<int> published{0};
+  std::thread publisher([&] {
+    const nlohmann::json msg = {{"name", {"a"}}, {"position", {0.1}}};
+    while (!stop.load()) {
+      hub->Publish("/hand/joint_states", msg, 1);
+      hub->Stats();
+      published.fetch_add(1);
+    }
+  });
+  while (published.load() < 1000) std::this_thread::yield();
+  server->Stop();
+  EXPECT_EQ(hub->ClientCount(), 0u);
+  server.reset();
+  const int after = published.load();
+  while (published.load() < after + 1000) std::this_thread::yield();
+  stop = true;
+  publisher.join();
+  clients.clear();
+  EXPECT_EQ(hub->ClientCount(), 0u);
 }
 
 }  // namespace
