@@ -21,7 +21,8 @@ void CheckKeys(const json& j, const std::string& where, const std::set<std::stri
   if (!j.is_object()) Fail(where.empty() ? "top level" : where, "must be an object");
   for (const auto& [key, value] : j.items()) {
     if (!allowed.count(key)) {
-      throw std::invalid_argument("config: unknown key '" + (where.empty() ? key : where + "." + key) + "'");
+      throw std::invalid_argument("config: unknown key '" +
+                                  (where.empty() ? key : where + "." + key) + "'");
     }
   }
 }
@@ -64,7 +65,8 @@ json VectorJson(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.
 Eigen::Matrix3d MatrixRows(const json& j, const std::string& where) {
   if (!j.is_array() || j.size() != 3) Fail(where, "must be 3 rows of 3 numbers");
   Eigen::Matrix3d m;
-  for (int r = 0; r < 3; ++r) m.row(r) = Vector3(j[r], where + "[" + std::to_string(r) + "]").transpose();
+  for (int r = 0; r < 3; ++r)
+    m.row(r) = Vector3(j[r], where + "[" + std::to_string(r) + "]").transpose();
   try {
     mapping::CheckRotation(m, "x");
   } catch (const std::invalid_argument&) {
@@ -86,7 +88,8 @@ void ApplyFinger(FingerConfig& f, const json& j, const std::string& where) {
     f.marker_edges = Integer(j["marker_edges"], where + ".marker_edges");
     if (f.marker_edges < 3 || f.marker_edges > 8) Fail(where + ".marker_edges", "must be 3..8");
   }
-  if (j.contains("human_length_m")) f.human_length_m = Positive(j["human_length_m"], where + ".human_length_m");
+  if (j.contains("human_length_m"))
+    f.human_length_m = Positive(j["human_length_m"], where + ".human_length_m");
   if (j.contains("k")) {
     if (j["k"].is_null()) {
       f.k.reset();
@@ -124,15 +127,17 @@ void ApplyPalm(TeleopConfig& c, const json& j) {
   if (j.contains("palm_from_camera") && j.contains("camera_from_palm"))
     Fail("palm", "takes palm_from_camera or camera_from_palm, not both");
   if (j.contains("palm_from_camera")) {
-    c.palm_from_camera = j["palm_from_camera"].is_null()
-                             ? std::nullopt
-                             : std::optional(TransformFromJson(j["palm_from_camera"], "palm.palm_from_camera"));
+    c.palm_from_camera =
+        j["palm_from_camera"].is_null()
+            ? std::nullopt
+            : std::optional(TransformFromJson(j["palm_from_camera"], "palm.palm_from_camera"));
   }
   if (j.contains("camera_from_palm")) {
     if (j["camera_from_palm"].is_null()) {
       c.palm_from_camera.reset();
     } else {
-      c.palm_from_camera = TransformFromJson(j["camera_from_palm"], "palm.camera_from_palm").inverse();
+      c.palm_from_camera =
+          TransformFromJson(j["camera_from_palm"], "palm.camera_from_palm").inverse();
     }
   }
   if (j.contains("R_RH")) c.robot_from_human = RotationFromJson(j["R_RH"], "palm.R_RH");
@@ -150,7 +155,8 @@ void ApplyInit(mapping::InitOptions& o, const json& j) {
 void ApplyFilter(mapping::FilterOptions& o, const json& j) {
   CheckKeys(j, "filter", {"enabled", "min_cutoff_hz", "beta", "d_cutoff_hz"});
   if (j.contains("enabled")) o.enabled = Boolean(j["enabled"], "filter.enabled");
-  if (j.contains("min_cutoff_hz")) o.min_cutoff_hz = Positive(j["min_cutoff_hz"], "filter.min_cutoff_hz");
+  if (j.contains("min_cutoff_hz"))
+    o.min_cutoff_hz = Positive(j["min_cutoff_hz"], "filter.min_cutoff_hz");
   if (j.contains("beta")) {
     o.beta = Number(j["beta"], "filter.beta");
     if (o.beta < 0) Fail("filter.beta", "must be >= 0");
@@ -159,27 +165,35 @@ void ApplyFilter(mapping::FilterOptions& o, const json& j) {
 }
 
 void ApplySafety(mapping::SafetyOptions& o, const json& j) {
-  CheckKeys(j, "safety", {"lost_timeout_s", "stale_timeout_s", "max_dt_s", "velocity_scale", "default_velocity",
-                          "workspace_tolerance_m"});
+  CheckKeys(j, "safety",
+            {"lost_timeout_s", "stale_timeout_s", "max_dt_s", "velocity_scale", "default_velocity",
+             "workspace_tolerance_m"});
   if (j.contains("workspace_tolerance_m")) {
     o.workspace_tolerance_m = Number(j["workspace_tolerance_m"], "safety.workspace_tolerance_m");
     if (o.workspace_tolerance_m < 0) Fail("safety.workspace_tolerance_m", "must be >= 0");
   }
-  if (j.contains("lost_timeout_s")) o.lost_timeout_s = Positive(j["lost_timeout_s"], "safety.lost_timeout_s");
-  if (j.contains("stale_timeout_s")) o.stale_timeout_s = Positive(j["stale_timeout_s"], "safety.stale_timeout_s");
+  if (j.contains("lost_timeout_s"))
+    o.lost_timeout_s = Positive(j["lost_timeout_s"], "safety.lost_timeout_s");
+  if (j.contains("stale_timeout_s"))
+    o.stale_timeout_s = Positive(j["stale_timeout_s"], "safety.stale_timeout_s");
   if (j.contains("max_dt_s")) o.max_dt_s = Positive(j["max_dt_s"], "safety.max_dt_s");
   if (j.contains("velocity_scale")) {
     o.velocity_scale = Positive(j["velocity_scale"], "safety.velocity_scale");
     if (o.velocity_scale > 1.0) Fail("safety.velocity_scale", "must be in (0, 1]");
   }
-  if (j.contains("default_velocity")) o.default_velocity = Positive(j["default_velocity"], "safety.default_velocity");
+  if (j.contains("default_velocity"))
+    o.default_velocity = Positive(j["default_velocity"], "safety.default_velocity");
 }
 
 void ApplyButton(mapping::ButtonOptions& b, const json& j) {
   const std::string w = "scene.button";
-  CheckKeys(j, w, {"top_center_m", "push_axis", "finger", "offset_m", "half_width_m", "travel_m", "threshold_m"});
+  CheckKeys(j, w,
+            {"top_center_m", "push_axis", "finger", "offset_m", "half_width_m", "travel_m",
+             "threshold_m"});
   if (j.contains("top_center_m"))
-    b.top_center_m = j["top_center_m"].is_null() ? std::nullopt : std::optional(Vector3(j["top_center_m"], w + ".top_center_m"));
+    b.top_center_m = j["top_center_m"].is_null()
+                         ? std::nullopt
+                         : std::optional(Vector3(j["top_center_m"], w + ".top_center_m"));
   if (j.contains("push_axis")) {
     if (j["push_axis"].is_null()) {
       b.push_axis.reset();
@@ -209,7 +223,8 @@ void ApplyScene(mapping::SceneOptions& o, const json& j) {
       o.pinch.finger_a = String(p["fingers"][0], "scene.pinch.fingers[0]");
       o.pinch.finger_b = String(p["fingers"][1], "scene.pinch.fingers[1]");
     }
-    if (p.contains("threshold_m")) o.pinch.threshold_m = Positive(p["threshold_m"], "scene.pinch.threshold_m");
+    if (p.contains("threshold_m"))
+      o.pinch.threshold_m = Positive(p["threshold_m"], "scene.pinch.threshold_m");
   }
 }
 
@@ -255,7 +270,8 @@ Eigen::Isometry3d TransformFromJson(const nlohmann::json& j, const std::string& 
   CheckKeys(j, where, {"translation_m", "rotation", "rpy"});
   if (j.contains("rotation") && j.contains("rpy")) Fail(where, "takes rotation or rpy, not both");
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  if (j.contains("translation_m")) t.translation() = Vector3(j["translation_m"], where + ".translation_m");
+  if (j.contains("translation_m"))
+    t.translation() = Vector3(j["translation_m"], where + ".translation_m");
   if (j.contains("rotation")) t.linear() = MatrixRows(j["rotation"], where + ".rotation");
   if (j.contains("rpy")) {
     const Eigen::Vector3d rpy = Vector3(j["rpy"], where + ".rpy");
@@ -281,7 +297,8 @@ Eigen::Matrix3d RotationFromJson(const nlohmann::json& j, const std::string& whe
 TeleopConfig DefaultConfig() {
   TeleopConfig c;
   for (const auto& m : vision::DefaultFingerMarkers()) {
-    c.fingers.push_back({m.finger, m.finger + "_tip", m.edges, mapping::DefaultHumanLength(m.finger), std::nullopt});
+    c.fingers.push_back({m.finger, m.finger + "_tip", m.edges,
+                         mapping::DefaultHumanLength(m.finger), std::nullopt});
   }
   return c;
 }
@@ -307,7 +324,8 @@ TeleopConfig LoadConfigFile(const std::string& path) {
   json j;
   try {
     j = json::parse(text.str());
-  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflow (1e999)
+  } catch (
+      const json::exception& e) {  // parse_error, or out_of_range for a number overflow (1e999)
     throw std::runtime_error("config file '" + path + "' is not valid JSON: " + e.what());
   }
   try {
@@ -325,25 +343,37 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
                        {"human_length_m", f.human_length_m},
                        {"k", f.k ? json(*f.k) : json(nullptr)}};
   }
-  json palm = {{"palm_from_camera", c.palm_from_camera ? TransformToJson(*c.palm_from_camera) : json(nullptr)},
+  json palm = {{"palm_from_camera",
+                c.palm_from_camera ? TransformToJson(*c.palm_from_camera) : json(nullptr)},
                {"R_RH", MatrixJson(c.robot_from_human)}};
   const auto& b = c.scene.button;
   json button = {{"top_center_m", b.top_center_m ? VectorJson(*b.top_center_m) : json(nullptr)},
                  {"push_axis", b.push_axis ? VectorJson(*b.push_axis) : json(nullptr)},
-                 {"finger", b.finger}, {"offset_m", b.offset_m}, {"half_width_m", b.half_width_m},
-                 {"travel_m", b.travel_m}, {"threshold_m", b.threshold_m}};
+                 {"finger", b.finger},
+                 {"offset_m", b.offset_m},
+                 {"half_width_m", b.half_width_m},
+                 {"travel_m", b.travel_m},
+                 {"threshold_m", b.threshold_m}};
   return {{"fingers", fingers},
           {"palm", palm},
           {"init", {{"frames", c.init.frames}, {"max_spread_m", c.init.max_spread_m}}},
-          {"filter", {{"enabled", c.filter.enabled}, {"min_cutoff_hz", c.filter.min_cutoff_hz},
-                      {"beta", c.filter.beta}, {"d_cutoff_hz", c.filter.d_cutoff_hz}}},
-          {"safety", {{"lost_timeout_s", c.safety.lost_timeout_s}, {"stale_timeout_s", c.safety.stale_timeout_s},
-                      {"max_dt_s", c.safety.max_dt_s}, {"velocity_scale", c.safety.velocity_scale},
-                      {"default_velocity", c.safety.default_velocity},
-                      {"workspace_tolerance_m", c.safety.workspace_tolerance_m}}},
-          {"scene", {{"button", button},
-                     {"pinch", {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
-                                {"threshold_m", c.scene.pinch.threshold_m}}}}},
+          {"filter",
+           {{"enabled", c.filter.enabled},
+            {"min_cutoff_hz", c.filter.min_cutoff_hz},
+            {"beta", c.filter.beta},
+            {"d_cutoff_hz", c.filter.d_cutoff_hz}}},
+          {"safety",
+           {{"lost_timeout_s", c.safety.lost_timeout_s},
+            {"stale_timeout_s", c.safety.stale_timeout_s},
+            {"max_dt_s", c.safety.max_dt_s},
+            {"velocity_scale", c.safety.velocity_scale},
+            {"default_velocity", c.safety.default_velocity},
+            {"workspace_tolerance_m", c.safety.workspace_tolerance_m}}},
+          {"scene",
+           {{"button", button},
+            {"pinch",
+             {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
+              {"threshold_m", c.scene.pinch.threshold_m}}}}},
           {"robot", {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)}}}};
 }
 

@@ -15,11 +15,11 @@ namespace teleop::server {
 
 /// One row of the finger table: finger <-> marker <-> URDF tip link, and its mapping.
 struct FingerConfig {
-  std::string name;          ///< "thumb", "index", ...
-  std::string tip_link;      ///< URDF link of the fingertip
-  int marker_edges = 0;      ///< edge count of its marker (3..8)
+  std::string name;      ///< "thumb", "index", ...
+  std::string tip_link;  ///< URDF link of the fingertip
+  int marker_edges = 0;  ///< edge count of its marker (3..8)
   double human_length_m = 0.075;
-  std::optional<double> k;   ///< unset (null): robot length / human length
+  std::optional<double> k;  ///< unset (null): robot length / human length
 };
 
 /// The --config file of DESIGN.md §6, resolved. Every key is optional:

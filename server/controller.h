@@ -1,9 +1,8 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace teleop::server {
 
@@ -13,7 +12,9 @@ struct ServiceResult {
   int status = 200;
   nlohmann::json body = nlohmann::json::object();
 
-  static ServiceResult Ok(nlohmann::json body = nlohmann::json::object()) { return {200, std::move(body)}; }
+  static ServiceResult Ok(nlohmann::json body = nlohmann::json::object()) {
+    return {200, std::move(body)};
+  }
   static ServiceResult Error(int status, const std::string& code, const std::string& message) {
     return {status, {{"error", {{"code", code}, {"message", message}}}}};
   }
@@ -46,7 +47,8 @@ class Publisher {
   /// Publishes `msg` on `topic` (e.g. "/hand/joint_states"); stamp_ns is the capture stamp.
   virtual void Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) = 0;
   /// Publishes a binary frame (JPEG of camera `camera`, "left" or "right") to subscribers.
-  virtual void PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) = 0;
+  virtual void PublishImage(const std::string& camera, const std::string& jpeg,
+                            int64_t stamp_ns) = 0;
 };
 
 }  // namespace teleop::server

@@ -272,7 +272,8 @@ namespace {
 void CheckNotTruncatedXml(const std::string& text, const std::string& where) {
   const std::string_view seen(text.data(), std::min(text.size(), text.find('\0')));
   const size_t first = seen.find_first_not_of(" \t\r\n");
-  const bool ends_in_equals = first != std::string_view::npos && (seen.back() == '=' || text.back() == '=');
+  const bool ends_in_equals =
+      first != std::string_view::npos && (seen.back() == '=' || text.back() == '=');
   if (ends_in_equals && seen[first] == '<')
     throw std::runtime_error(where + ": cannot parse calibration: truncated XML (ends with '=')");
 }
