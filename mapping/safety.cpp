@@ -13,7 +13,8 @@ void ValidateSafetyOptions(const SafetyOptions& o) {
   if (!(o.velocity_scale > 0) || o.velocity_scale > 1.0)
     throw std::invalid_argument("safety.velocity_scale must be in (0, 1]");
   if (!(o.default_velocity > 0)) throw std::invalid_argument("safety.default_velocity must be > 0");
-  if (!(o.workspace_tolerance_m >= 0)) throw std::invalid_argument("safety.workspace_tolerance_m must be >= 0");
+  if (!(o.workspace_tolerance_m >= 0))
+    throw std::invalid_argument("safety.workspace_tolerance_m must be >= 0");
 }
 
 JointLimiter::JointLimiter(const urdf::HandModel& model, const SafetyOptions& options)

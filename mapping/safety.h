@@ -9,11 +9,11 @@ namespace teleop::mapping {
 
 /// Safety options (DESIGN.md §8).
 struct SafetyOptions {
-  double lost_timeout_s = 0.5;     ///< a finger unseen this long is reported lost (it holds before)
-  double stale_timeout_s = 0.1;    ///< no frame this long: the whole hand holds
-  double max_dt_s = 0.1;           ///< dt used for the velocity limit is capped at this (s)
-  double velocity_scale = 1.0;     ///< fraction of the URDF velocity limits actually allowed
-  double default_velocity = 1.0;   ///< rad/s (or m/s) for joints whose URDF gives no velocity
+  double lost_timeout_s = 0.5;    ///< a finger unseen this long is reported lost (it holds before)
+  double stale_timeout_s = 0.1;   ///< no frame this long: the whole hand holds
+  double max_dt_s = 0.1;          ///< dt used for the velocity limit is capped at this (s)
+  double velocity_scale = 1.0;    ///< fraction of the URDF velocity limits actually allowed
+  double default_velocity = 1.0;  ///< rad/s (or m/s) for joints whose URDF gives no velocity
   /// A clamped IK target is flagged out of workspace only when the reached tip is farther
   /// than this from it (m): a straight finger at its reach limit is not flagged for noise.
   double workspace_tolerance_m = 0.002;

@@ -10,7 +10,8 @@ namespace {
 namespace tv = teleop::vision;
 
 /// The figures of one tracking run under `suffix` ("" or "_known_calibration").
-void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures, const std::string& suffix) {
+void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures,
+                 const std::string& suffix) {
   out["accuracy_mean_mm" + suffix] = figures.mean_mm;
   out["accuracy_p95_mm" + suffix] = figures.p95_mm;
   out["accuracy_max_mm" + suffix] = figures.max_mm;
@@ -19,8 +20,10 @@ void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures, const 
   out["false_detections" + suffix] = figures.false_detections;
   nlohmann::json fingers = nlohmann::json::object();
   for (const auto& [name, finger] : figures.fingers) {
-    fingers[name] = {{"visible", finger.visible},   {"detected", finger.detected},
-                     {"mean_mm", finger.mean_mm},   {"max_mm", finger.max_mm},
+    fingers[name] = {{"visible", finger.visible},
+                     {"detected", finger.detected},
+                     {"mean_mm", finger.mean_mm},
+                     {"max_mm", finger.max_mm},
                      {"worst_frame", finger.worst_frame}};
   }
   out["accuracy_per_finger" + suffix] = fingers;
@@ -35,7 +38,8 @@ nlohmann::json BenchAccuracy() {
   std::string scenarios;
   for (const std::string& s : options.scenarios) scenarios += (scenarios.empty() ? "" : ",") + s;
   out["accuracy_scenarios"] = scenarios;
-  out["accuracy_image_size"] = std::to_string(options.image_size.width) + "x" + std::to_string(options.image_size.height);
+  out["accuracy_image_size"] =
+      std::to_string(options.image_size.width) + "x" + std::to_string(options.image_size.height);
   out["frames"] = report.estimated.frames;
   out["markers_visible"] = report.estimated.markers_visible;
   out["distance_m"] = report.estimated.mean_depth_m;

@@ -1,6 +1,7 @@
+#include <pthread.h>
+
 #include <csignal>
 #include <iostream>
-#include <pthread.h>
 
 #include "server/args.h"
 #include "server/auth.h"
@@ -11,8 +12,8 @@
 namespace teleop::server {
 
 int RunServe(const std::vector<std::string>& words) {
-  const Args args(words, {"source", "calibration", "hand", "config", "bind", "port", "token", "record", "robot",
-                          "allow-origin", "web"});
+  const Args args(words, {"source", "calibration", "hand", "config", "bind", "port", "token",
+                          "record", "robot", "allow-origin", "web"});
   const int port = args.GetInt("port", 8080);
   if (port < 0 || port > 65535) throw std::invalid_argument("--port must be 0..65535");
 
@@ -47,14 +48,17 @@ int RunServe(const std::vector<std::string>& words) {
 
   const std::string host = server_options.bind == "0.0.0.0" ? "127.0.0.1" : server_options.bind;
   const std::string base = "http://" + host + ":" + std::to_string(server.port()) + "/";
-  std::cout << "bh4-teleop serve: " << system_options.source << " on " << server_options.bind << ":" << server.port()
-            << "\n  observer: " << base << "\n  operator: " << base << "?token=" << server_options.token
-            << "\n  token:    " << server_options.token << std::endl;
-  if (!system_options.record_dir.empty()) std::cout << "  recording into " << system_options.record_dir << std::endl;
+  std::cout << "bh4-teleop serve: " << system_options.source << " on " << server_options.bind << ":"
+            << server.port() << "\n  observer: " << base << "\n  operator: " << base
+            << "?token=" << server_options.token << "\n  token:    " << server_options.token
+            << std::endl;
+  if (!system_options.record_dir.empty())
+    std::cout << "  recording into " << system_options.record_dir << std::endl;
 
   int received = 0;
   sigwait(&signals, &received);
-  std::cout << "bh4-teleop serve: stopping (" << (received == SIGINT ? "SIGINT" : "SIGTERM") << ")" << std::endl;
+  std::cout << "bh4-teleop serve: stopping (" << (received == SIGINT ? "SIGINT" : "SIGTERM") << ")"
+            << std::endl;
   server.Stop();
   system.Stop();
   return 0;

@@ -1,6 +1,7 @@
+#include "vision/accuracy.h"
+
 #include <gtest/gtest.h>
 
-#include "vision/accuracy.h"
 #include "vision/synthetic_rig.h"
 
 namespace teleop::vision {
