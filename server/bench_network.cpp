@@ -126,9 +126,12 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
     const int64_t stamp = NowNs();
     nlohmann::json joints = BenchJointStates(frame);
     if (frame < warmup) joints.erase("publish_ns");
-    hub->Publish("/hand/joint_states", joints, stamp);
-    hub->Publish("/status", {{"frame", frame}, {"estop", false}}, stamp);
-    hub->Publish("/scene", {{"button", {{"pressed", false}}}}, stamp);
+    {
+      const Hub::FrameBatch batch(*hub);  // as TeleopSystem publishes a frame
+      hub->Publish("/hand/joint_states", joints, stamp);
+      hub->Publish("/status", {{"frame", frame}, {"estop", false}}, stamp);
+      hub->Publish("/scene", {{"button", {{"pressed", false}}}}, stamp);
+    }
     if (frame % 6 == 0) hub->PublishImage("left", jpeg, stamp);
     if (frame % 30 == 0) max_queue = std::max(max_queue, hub->Stats()["max_queue"].get<size_t>());
     next += std::chrono::microseconds(16667);
@@ -190,7 +193,7 @@ nlohmann::json BenchNetwork() {
                 << (child ? "a separate process" : "this process") << "...\n";
       const std::string where = child ? "" : "_clients_in_process";
       try {
-        const nlohmann::json run = RunOnce(observers, slow, 3.0, child);
+        const nlohmann::json run = RunOnce(observers, slow, 10.0, child);
         out["ws_latency_ms_p50" + suffix + where] = run["p50"];
         out["ws_latency_ms_p99" + suffix + where] = run["p99"];
         out["ws_write_latency_ms_p50" + suffix + where] = run["write_p50"];

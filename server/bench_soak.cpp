@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "server/bench_network.h"
@@ -126,6 +127,7 @@ std::unique_ptr<websocket::stream<tcp::socket>> NeverReader(net::io_context& io,
 
 void PublishFrame(Hub& hub, int64_t frame, const std::string& jpeg) {
   const int64_t stamp = SteadyNowNs();
+  std::optional<Hub::FrameBatch> batch(std::in_place, hub);  // as TeleopSystem publishes a frame
   hub.Publish("/hand/joint_states", BenchJointStates(frame), stamp);
   nlohmann::json markers = nlohmann::json::array();
   for (int finger = 0; finger < 5; ++finger) {
@@ -138,6 +140,7 @@ void PublishFrame(Hub& hub, int64_t frame, const std::string& jpeg) {
   hub.Publish("/status", {{"frame", frame}, {"estop", false}, {"calibrated", true}}, stamp);
   hub.Publish("/scene", {{"button", {{"pressed", frame % 120 < 60}}}}, stamp);
   if (frame % 60 == 0) hub.Publish("/stats", {{"fps", 60}, {"clients", hub.ClientCount()}}, stamp);
+  batch.reset();
   if (frame % 6 == 0) hub.PublishImage("left", jpeg, stamp);
 }
 

@@ -38,7 +38,8 @@ void PrintTable(const nlohmann::json& figures) {
 }  // namespace
 
 int RunBench(const std::vector<std::string>& words) {
-  const Args args(words, {"soak", "observers", "ws-clients", "port"}, {"json", "accuracy"});
+  const Args args(words, {"soak", "observers", "ws-clients", "port"},
+                  {"json", "accuracy", "network"});
   if (args.Has("ws-clients"))
     return RunBenchClients(static_cast<unsigned short>(args.GetInt("port", 0)),
                            args.GetInt("ws-clients", 1));
@@ -48,6 +49,8 @@ int RunBench(const std::vector<std::string>& words) {
     figures.update(RunSoak(args.GetDouble("soak", 600.0), args.GetInt("observers", 200)));
   } else if (args.Has("accuracy")) {
     figures.update(BenchAccuracy());
+  } else if (args.Has("network")) {
+    figures.update(BenchNetwork());
   } else {
     figures.update(BenchIk());
     figures.update(BenchVision());

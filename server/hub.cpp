@@ -30,7 +30,19 @@ int64_t SteadyNs() {
       .count();
 }
 
+// The hub whose publishes this thread holds back (Hub::FrameBatch), if any.
+thread_local const Hub* batching_hub = nullptr;
+
 }  // namespace
+
+Hub::FrameBatch::FrameBatch(Hub& hub) : hub_(hub), outer_(batching_hub) { batching_hub = &hub; }
+
+Hub::FrameBatch::~FrameBatch() {
+  batching_hub = outer_;
+  if (outer_ == &hub_) return;
+  std::shared_lock fanout(hub_.fanout_mutex_);
+  for (const auto& session : hub_.Sessions()) session->Wake();
+}
 
 const std::vector<std::string>& Hub::DefaultTopics() {
   static const std::vector<std::string> kDefault(Topics().begin(), Topics().begin() + 5);
@@ -69,8 +81,9 @@ void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::str
   const int index = TopicIndex(topic);
   if (index < 0) return;
   if (published_ns == 0) published_ns = SteadyNs();
+  const bool wake = batching_hub != this;
   for (const auto& session : Sessions())
-    session->Enqueue(static_cast<size_t>(index), buffer, binary, published_ns);
+    session->Enqueue(static_cast<size_t>(index), buffer, binary, published_ns, wake);
 }
 
 size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {

@@ -39,6 +39,23 @@ class Hub : public Publisher {
   /// Topics a new session starts subscribed to (the JSON ones, not the cameras).
   static const std::vector<std::string>& DefaultTopics();
 
+  /// While one lives on a thread, that thread's publishes to this hub queue without
+  /// waking the sessions; when the outermost one ends each session is woken once, so a
+  /// frame's messages reach a client in one write (one system call) instead of one each.
+  class FrameBatch {
+   public:
+    /// Starts holding this thread's publishes to `hub`.
+    explicit FrameBatch(Hub& hub);
+    /// Wakes every session with something queued (if outermost).
+    ~FrameBatch();
+    FrameBatch(const FrameBatch&) = delete;
+    FrameBatch& operator=(const FrameBatch&) = delete;
+
+   private:
+    Hub& hub_;
+    const Hub* outer_;
+  };
+
   void Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) override;
   void PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) override;
   /// Fans an already serialized buffer out on `topic` (text unless `binary`);

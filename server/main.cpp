@@ -15,10 +15,11 @@ constexpr const char* kUsage =
     "  serve      [--source SRC] [--calibration FILE] [--hand URDF] [--config FILE]\n"
     "             [--bind 127.0.0.1] [--port 8080] [--token TOKEN] [--record DIR]\n"
     "  calibrate  --left GLOB --right GLOB --board COLSxROWS --square METRES --output FILE\n"
-    "  track      --source SRC [--calibration FILE] [--hand URDF] [--config FILE] [--output FILE.jsonl]\n"
+    "  track      --source SRC [--calibration FILE] [--hand URDF] [--config FILE] [--output "
+    "FILE.jsonl]\n"
     "  render     --scenario NAME [--frames N] [--size WxH] --output DIR\n"
     "  markers    --output FILE\n"
-    "  bench      [--json] [--accuracy]\n";
+    "  bench      [--json] [--accuracy | --network]\n";
 
 }  // namespace
 

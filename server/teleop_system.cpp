@@ -222,6 +222,7 @@ void TeleopSystem::PublishResult(const FrameResult& result) {
   last_joint_state_ = JointStatesMsg(result);
   last_status_ = StatusMsg(result);
   last_status_["source"] = SourceJson();
+  const Hub::FrameBatch batch(hub_);  // the frame's messages go to each client in one write
   hub_.Publish("/hand/joint_states", last_joint_state_, stamp);
   hub_.Publish("/status", last_status_, stamp);
   hub_.Publish("/scene", SceneMsg(result.mapping.scene), stamp);

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <boost/asio/post.hpp>
+#include <boost/asio/write.hpp>
 #include <chrono>
 #include <iostream>
 
@@ -18,7 +19,6 @@ namespace {
 
 std::atomic<uint64_t> next_session_id{1};
 constexpr size_t kReadChunk = 16 * 1024;
-constexpr size_t kHardMessageLimit = 64 * 1024 * 1024;  // beyond this the protocol closes (1009)
 
 int64_t SteadyNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -87,6 +87,23 @@ void WsFrameScanner::EndOfHeader() {
   state_ = length_ > 0 ? State::kPayload : State::kFirst;
 }
 
+size_t EncodeFrameHeader(bool binary, uint64_t length, unsigned char* out) {
+  out[0] = static_cast<unsigned char>(0x80u | (binary ? 0x2u : 0x1u));  // FIN + opcode
+  if (length < 126) {
+    out[1] = static_cast<unsigned char>(length);
+    return 2;
+  }
+  if (length <= 0xFFFF) {
+    out[1] = 126;
+    out[2] = static_cast<unsigned char>(length >> 8);
+    out[3] = static_cast<unsigned char>(length & 0xFFu);
+    return 4;
+  }
+  out[1] = 127;
+  for (int i = 0; i < 8; ++i) out[2 + i] = static_cast<unsigned char>(length >> (56 - 8 * i));
+  return kMaxFrameHeader;
+}
+
 bool WsFrameScanner::PopWasText() {
   if (was_text_.empty()) return false;
   const bool text = was_text_.front();
@@ -129,10 +146,15 @@ void WebsocketSession::Run(http::request<http::string_body> request) {
   auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
   timeouts.handshake_timeout = context_->options.request_timeout;
   timeouts.idle_timeout = context_->options.ws_idle_timeout;
+  // A quiet observer is kept: Beast pings at half the idle timeout and closes only a peer
+  // that answers nothing (browsers answer pings by themselves).
+  timeouts.keep_alive_pings = true;
   ws_.set_option(timeouts);
   ws_.set_option(websocket::stream_base::decorator(
       [](websocket::response_type& response) { response.set(http::field::server, "bh4-teleop"); }));
-  ws_.read_message_max(kHardMessageLimit);
+  // No protocol limit (Beast would close with 1009): OnRead discards an oversized message
+  // chunk by chunk as it arrives and answers it with a JSON error.
+  ws_.read_message_max(0);
   ws_.async_accept(request,
                    beast::bind_front_handler(&WebsocketSession::OnAccept, shared_from_this()));
 }
@@ -292,7 +314,7 @@ void WebsocketSession::Reply(const nlohmann::json& message) {
 }
 
 void WebsocketSession::Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
-                               int64_t published_ns) {
+                               int64_t published_ns, bool wake) {
   std::lock_guard lock(mutex_);
   if (closed_ || topic >= pending_.size() || (subscribed_ & (uint64_t{1} << topic)) == 0) return;
   Pending& slot = pending_[topic];
@@ -303,7 +325,12 @@ void WebsocketSession::Enqueue(size_t topic, std::shared_ptr<const std::string> 
     order_.push_back(topic);
   }
   slot = {std::move(buffer), binary, published_ns};
-  ScheduleWriteLocked();
+  if (wake) ScheduleWriteLocked();
+}
+
+void WebsocketSession::Wake() {
+  std::lock_guard lock(mutex_);
+  if (!closed_ && (!order_.empty() || !replies_.empty())) ScheduleWriteLocked();
 }
 
 void WebsocketSession::ScheduleWriteLocked() {
@@ -313,44 +340,57 @@ void WebsocketSession::ScheduleWriteLocked() {
 }
 
 void WebsocketSession::WriteNext() {
-  bool binary = false;
+  if (ws_.next_layer().BeastBusy()) {  // a pong, ping or close frame goes first
+    return ws_.next_layer().WaitForBeast(
+        [self = shared_from_this()](beast::error_code) { self->WriteNext(); });
+  }
   {
     std::lock_guard lock(mutex_);
     if (closed_) {
       writing_ = false;
       return;
     }
-    in_flight_published_ns_ = 0;
-    if (!replies_.empty()) {
-      in_flight_ = std::move(replies_.front());
-      replies_.pop_front();
-    } else if (!order_.empty()) {
-      in_flight_topic_ = order_.front();
-      order_.pop_front();
-      Pending& slot = pending_[in_flight_topic_];
-      in_flight_ = std::move(slot.buffer);
-      binary = slot.binary;
-      in_flight_published_ns_ = slot.published_ns;
+    batch_.clear();
+    for (auto& reply : replies_) batch_.push_back({std::move(reply)});
+    replies_.clear();
+    for (const size_t topic : order_) {
+      Pending& slot = pending_[topic];
+      batch_.push_back({std::move(slot.buffer), slot.binary, topic, slot.published_ns});
       slot = {};
-    } else {
+    }
+    order_.clear();
+    if (batch_.empty()) {
       writing_ = false;
       return;
     }
-    ++sent_;
+    sent_ += batch_.size();
+  }
+  batch_buffers_.clear();
+  for (auto& message : batch_) {
+    const size_t header =
+        EncodeFrameHeader(message.binary, message.buffer->size(), message.header.data());
+    batch_buffers_.emplace_back(message.header.data(), header);
+    batch_buffers_.emplace_back(message.buffer->data(), message.buffer->size());
   }
   write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
-  ws_.binary(binary);
-  ws_.async_write(net::buffer(*in_flight_),
-                  beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
+  ws_.next_layer().BeginBatch();
+  net::async_write(ws_.next_layer().next_layer(), batch_buffers_,
+                   beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
 }
 
 void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
   write_started_ns_.store(0, std::memory_order_relaxed);
-  in_flight_.reset();
-  if (ec) return Fail(ec, "write");
-  context_->hub->CountSent();
-  if (in_flight_published_ns_ != 0)
-    context_->hub->RecordWriteLatency(in_flight_topic_, in_flight_published_ns_);
+  ws_.next_layer().EndBatch();
+  if (ec) {
+    batch_.clear();
+    return Fail(ec, "write");
+  }
+  for (const auto& message : batch_) {
+    context_->hub->CountSent();
+    if (message.published_ns != 0)
+      context_->hub->RecordWriteLatency(message.topic, message.published_ns);
+  }
+  batch_.clear();
   WriteNext();
 }
 

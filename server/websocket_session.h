@@ -1,12 +1,15 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <boost/asio/compose.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -49,7 +52,10 @@ class WsScanningStream {
   using executor_type = boost::beast::tcp_stream::executor_type;
 
   /// Takes the connected socket.
-  explicit WsScanningStream(boost::asio::ip::tcp::socket&& socket) : next_(std::move(socket)) {}
+  explicit WsScanningStream(boost::asio::ip::tcp::socket&& socket)
+      : next_(std::move(socket)),
+        beast_wait_(next_.get_executor()),
+        batch_wait_(next_.get_executor()) {}
   /// The executor (the connection's strand).
   executor_type get_executor() noexcept { return next_.get_executor(); }
   /// The TCP stream below.
@@ -63,10 +69,30 @@ class WsScanningStream {
     return boost::asio::async_compose<Token, void(boost::beast::error_code, size_t)>(
         ReadOp<MutableBuffers>{*this, buffers}, token, next_);
   }
-  /// Writes some bytes unchanged.
+  /// Writes some bytes of Beast's own frames (the upgrade response, pong, ping, close)
+  /// unchanged; while the session's batch write is on the wire it waits for it, so
+  /// frames never interleave.
   template <class ConstBuffers, class Token>
   auto async_write_some(const ConstBuffers& buffers, Token&& token) {
-    return next_.async_write_some(buffers, std::forward<Token>(token));
+    return boost::asio::async_compose<Token, void(boost::beast::error_code, size_t)>(
+        WriteOp<ConstBuffers>{*this, buffers}, token, next_);
+  }
+
+  /// Whether one of Beast's frames waits, is being written or is only partly written: the
+  /// session must not start a batch then, but WaitForBeast().
+  bool BeastBusy() const { return beast_waiting_ || beast_writing_ || beast_frame_open_; }
+  /// Calls `handler(error_code)` once Beast's frame is out (the strand, 10 ms at most).
+  template <class Handler>
+  void WaitForBeast(Handler&& handler) {
+    batch_wait_.expires_after(std::chrono::milliseconds(10));
+    batch_wait_.async_wait(std::forward<Handler>(handler));
+  }
+  /// Marks the session's batch as on the wire.
+  void BeginBatch() { batch_writing_ = true; }
+  /// Marks the batch as written; a Beast frame waiting for it goes now.
+  void EndBatch() {
+    batch_writing_ = false;
+    if (beast_waiting_) beast_wait_.cancel();
   }
 
  private:
@@ -93,8 +119,41 @@ class WsScanningStream {
     }
   };
 
+  template <class ConstBuffers>
+  struct WriteOp {
+    WsScanningStream& stream;
+    ConstBuffers buffers;
+    bool started = false;
+    template <class Self>
+    void operator()(Self& self, boost::beast::error_code ec = {}, size_t bytes = 0) {
+      if (!started) {  // here `ec` can only be the wake-up (cancel) of beast_wait_
+        if (stream.batch_writing_) {
+          stream.beast_waiting_ = true;
+          stream.beast_wait_.expires_after(std::chrono::milliseconds(10));
+          return stream.beast_wait_.async_wait(std::move(self));
+        }
+        stream.beast_waiting_ = false;
+        started = true;
+        stream.beast_writing_ = true;
+        return stream.next_.async_write_some(buffers, std::move(self));
+      }
+      stream.beast_writing_ = false;
+      // After a short write Beast goes on with the rest of its frame, before anything else.
+      stream.beast_frame_open_ = !ec && bytes < boost::asio::buffer_size(buffers);
+      if (!stream.beast_frame_open_) stream.batch_wait_.cancel();  // wakes a waiting batch
+      self.complete(ec, bytes);
+    }
+  };
+
   boost::beast::tcp_stream next_;
   WsFrameScanner scanner_;
+  // The write gate between Beast's frames and the session's batches (strand only).
+  boost::asio::steady_timer beast_wait_;  // a Beast frame waiting for a batch
+  boost::asio::steady_timer batch_wait_;  // a batch waiting for a Beast frame
+  bool beast_waiting_ = false;
+  bool beast_writing_ = false;
+  bool beast_frame_open_ = false;
+  bool batch_writing_ = false;
 };
 
 /// WebSocket teardown of a WsScanningStream: that of its TCP stream.
@@ -108,9 +167,19 @@ inline void teardown(boost::beast::role_type role, WsScanningStream& stream,
   boost::beast::teardown(role, stream.next_layer(), ec);
 }
 
-/// One WebSocket client at /ws (DESIGN.md §7). Writes go one at a time on the
-/// session's strand; its queue holds at most the newest message per topic (an older
-/// unsent one is dropped and counted) plus up to kMaxReplies service replies.
+/// Longest header of an unmasked (server to client) WebSocket frame.
+inline constexpr size_t kMaxFrameHeader = 10;
+
+/// Writes the header of one unmasked, final WebSocket frame (RFC 6455 §5.2) of `length`
+/// payload bytes, text or `binary`, into `out`; returns its size (2, 4 or 10 bytes).
+size_t EncodeFrameHeader(bool binary, uint64_t length, unsigned char* out);
+
+/// One WebSocket client at /ws (DESIGN.md §7). Its queue holds at most the newest
+/// message per topic (an older unsent one is dropped and counted) plus up to
+/// kMaxReplies service replies. Everything queued goes out together: the session frames
+/// each message itself and writes the batch with one gather write on its strand, so a
+/// frame's messages cost one system call per client, not one per message (Beast still
+/// reads, and writes its own control frames, never interleaved with a batch).
 ///
 /// Client ops (JSON text): {"op":"subscribe","topic":T}, {"op":"unsubscribe","topic":T},
 /// {"op":"call_service","service":S,"args":{...},"id":X} -> {"op":"service_response",
@@ -129,10 +198,12 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   void Run(boost::beast::http::request<boost::beast::http::string_body> request);
   /// Queues `buffer` for topic number `topic` (an index into Hub::Topics()) if
   /// subscribed, replacing (and counting as a drop) an unsent older one of the same
-  /// topic. `published_ns` (steady clock) is when the hub got it. Thread-safe, never
-  /// blocks on the socket.
+  /// topic. `published_ns` (steady clock) is when the hub got it; without `wake` it waits
+  /// for the next Wake() (or write). Thread-safe, never blocks on the socket.
   void Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
-               int64_t published_ns);
+               int64_t published_ns, bool wake = true);
+  /// Starts a write if anything is queued and none is in flight. Thread-safe.
+  void Wake();
   /// Queues a JSON reply (service response or error). Thread-safe.
   void Reply(const nlohmann::json& message);
   /// Whether this client receives `topic`. Thread-safe.
@@ -155,6 +226,13 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
     bool binary = false;
     int64_t published_ns = 0;
   };
+  struct Outgoing {  // one message of a batch, with its frame header
+    std::shared_ptr<const std::string> buffer;
+    bool binary = false;
+    size_t topic = SIZE_MAX;  // index into Hub::Topics(); SIZE_MAX for a reply
+    int64_t published_ns = 0;
+    std::array<unsigned char, kMaxFrameHeader> header{};
+  };
 
   void OnAccept(boost::beast::error_code ec);
   void DoRead();
@@ -172,9 +250,8 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   const uint64_t id_;
   boost::beast::flat_buffer read_buffer_;
   bool oversized_ = false;
-  std::shared_ptr<const std::string> in_flight_;
-  int64_t in_flight_published_ns_ = 0;  // of a topic message in flight, else 0
-  size_t in_flight_topic_ = 0;
+  std::vector<Outgoing> batch_;  // the messages of the write in flight (strand only)
+  std::vector<boost::asio::const_buffer> batch_buffers_;
   std::atomic<int64_t> write_started_ns_{0};  // steady ns of the write in flight, 0 if none
 
   mutable std::mutex mutex_;      // guards everything below

@@ -169,6 +169,9 @@ class WsClient {
       if (!origin.empty()) request.set(http::field::origin, origin);
     }));
     ws_.read_message_max(64 * 1024 * 1024);
+    ws_.control_callback([this](websocket::frame_type kind, beast::string_view) {
+      if (kind == websocket::frame_type::pong) ++pongs_;
+    });
     websocket::response_type response;
     beast::error_code ec;
     ws_.handshake(response, "127.0.0.1:" + std::to_string(port), target, ec);
@@ -182,6 +185,10 @@ class WsClient {
     ws_.write(net::buffer(text));
   }
   void SendJson(const nlohmann::json& message) { Send(message.dump()); }
+  /// Sends a ping; its pong is counted by pongs() while reading.
+  void Ping() { ws_.ping({}); }
+  /// Pongs received so far.
+  int pongs() const { return pongs_; }
 
   /// Reads one message; nullopt on timeout or close. `binary` tells its kind.
   std::optional<std::string> Read(std::chrono::milliseconds timeout = std::chrono::seconds(5),
@@ -242,6 +249,7 @@ class WsClient {
   net::io_context io_;
   websocket::stream<tcp::socket> ws_;
   bool open_ = true;
+  int pongs_ = 0;
 };
 
 }  // namespace teleop::server::testing

@@ -194,6 +194,11 @@ TEST_F(NetFault, OversizedMessagesAreRefusedAndTheConnectionStays) {
   error = client.ReadOp("error");
   ASSERT_TRUE(error);
   EXPECT_EQ((*error)["error"]["code"], "too_large");
+  // Past Beast's own limits too: 70 MiB is discarded as it arrives, not closed with 1009.
+  client.Send(std::string(70 * 1024 * 1024, 'y'));
+  error = client.ReadOp("error");
+  ASSERT_TRUE(error);
+  EXPECT_EQ((*error)["error"]["code"], "too_large");
   client.SendJson({{"op", "subscribe"}, {"topic", "/status"}, {"id", 7}});
   EXPECT_TRUE(client.ReadOp("subscribed", 7));
 }
