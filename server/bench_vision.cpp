@@ -1,18 +1,16 @@
-#include "server/bench.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <iostream>
 #include <numbers>
-#include <vector>
-
 #include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
+#include "server/bench.h"
 #include "vision/marker_drawing.h"
 #include "vision/stereo_frame.h"
 #include "vision/stereo_matcher.h"
@@ -36,7 +34,8 @@ Timing Time(int runs, Fn&& fn) {
   for (int i = 0; i < runs; ++i) {
     const auto start = std::chrono::steady_clock::now();
     fn(i);
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                     .count());
   }
   std::sort(ms.begin(), ms.end());
   return {ms[ms.size() / 2], ms[std::min(ms.size() - 1, ms.size() * 99 / 100)]};
@@ -47,7 +46,8 @@ tv::StereoCalibration BenchRig(cv::Size size) {
   const double s = size.width / 1280.0;
   tv::StereoCalibration c;
   c.image_size = size;
-  c.M1 = (cv::Mat_<double>(3, 3) << 1000 * s, 0, size.width / 2.0, 0, 1000 * s, size.height / 2.0, 0, 0, 1);
+  c.M1 = (cv::Mat_<double>(3, 3) << 1000 * s, 0, size.width / 2.0, 0, 1000 * s, size.height / 2.0,
+          0, 0, 1);
   c.M2 = c.M1.clone();
   c.D1 = (cv::Mat_<double>(1, 5) << -0.1, 0.02, 0.0, 0.0, 0.0);
   c.D2 = c.D1.clone();
@@ -62,17 +62,22 @@ cv::Mat Background(cv::Size size) {
   cv::Mat image(size, CV_8UC1);
   for (int y = 0; y < size.height; ++y) {
     for (int x = 0; x < size.width; ++x) {
-      image.at<uint8_t>(y, x) = static_cast<uint8_t>(90 + 60.0 * x / size.width + 20.0 * y / size.height);
+      image.at<uint8_t>(y, x) =
+          static_cast<uint8_t>(90 + 60.0 * x / size.width + 20.0 * y / size.height);
     }
   }
   const double s = size.width / 1280.0;
-  auto r = [s](double x, double y, double w, double h) { return cv::Rect2d(x * s, y * s, w * s, h * s); };
+  auto r = [s](double x, double y, double w, double h) {
+    return cv::Rect2d(x * s, y * s, w * s, h * s);
+  };
   cv::rectangle(image, r(0, 80, 160, 260), cv::Scalar(18), cv::FILLED);
   cv::rectangle(image, r(420, 640, 500, 80), cv::Scalar(22), cv::FILLED);
-  cv::circle(image, cv::Point(static_cast<int>(300 * s), static_cast<int>(560 * s)), static_cast<int>(18 * s), cv::Scalar(30), cv::FILLED);
+  cv::circle(image, cv::Point(static_cast<int>(300 * s), static_cast<int>(560 * s)),
+             static_cast<int>(18 * s), cv::Scalar(30), cv::FILLED);
   cv::rectangle(image, r(1050, 100, 120, 60), cv::Scalar(40), cv::FILLED);
   cv::rectangle(image, r(1000, 450, 120, 120), cv::Scalar(225), cv::FILLED);
-  cv::circle(image, cv::Point(static_cast<int>(1120 * s), static_cast<int>(500 * s)), static_cast<int>(20 * s), cv::Scalar(25), cv::FILLED);
+  cv::circle(image, cv::Point(static_cast<int>(1120 * s), static_cast<int>(500 * s)),
+             static_cast<int>(20 * s), cv::Scalar(25), cv::FILLED);
   return image;
 }
 
@@ -87,17 +92,23 @@ void AddBlurAndNoise(cv::Mat& image, uint64_t seed) {
 
 // Four fingertip markers (15 mm polygons on 22 mm patches) at ~0.5 m, both cameras.
 void DrawFingertips(const tv::StereoCalibration& rig, cv::Mat& left, cv::Mat& right) {
-  const std::vector<std::pair<int, cv::Vec3d>> markers = {
-      {3, {-0.06, 0.02, 0.49}}, {4, {-0.01, -0.04, 0.50}}, {5, {0.03, -0.045, 0.51}}, {6, {0.07, -0.03, 0.50}}};
+  const std::vector<std::pair<int, cv::Vec3d>> markers = {{3, {-0.06, 0.02, 0.49}},
+                                                          {4, {-0.01, -0.04, 0.50}},
+                                                          {5, {0.03, -0.045, 0.51}},
+                                                          {6, {0.07, -0.03, 0.50}}};
   cv::Mat right_rvec;
   cv::Rodrigues(rig.R, right_rvec);
   const cv::Mat zero = cv::Mat::zeros(3, 1, CV_64F);
-  for (const auto& [edges, centre] : markers) {
+  for (const auto& marker : markers) {
+    const int edges = marker.first;
+    const cv::Vec3d centre =
+        marker.second;  // a plain variable: clang-14 lambdas cannot capture bindings
     auto ring = [&](double radius, int count, double phase) {
       std::vector<cv::Point3d> points;
       for (int i = 0; i < count; ++i) {
         const double a = phase + 2.0 * std::numbers::pi * i / count;
-        points.emplace_back(centre[0] + radius * std::cos(a), centre[1] + radius * std::sin(a), centre[2]);
+        points.emplace_back(centre[0] + radius * std::cos(a), centre[1] + radius * std::sin(a),
+                            centre[2]);
       }
       return points;
     };
@@ -124,8 +135,8 @@ void BenchOurs(cv::Size size, const std::string& key, nlohmann::json& figures) {
   int detected = 0;
   for (const auto& obs : tracker.Process(left, right)) detected += obs.detected ? 1 : 0;
   const Timing t = Time(kRuns, [&](int) { tracker.Process(left, right); });
-  std::cerr << "  vision " << key << ": " << detected << "/4 fingertips, median " << t.median_ms << " ms, p99 "
-            << t.p99_ms << " ms\n";
+  std::cerr << "  vision " << key << ": " << detected << "/4 fingertips, median " << t.median_ms
+            << " ms, p99 " << t.p99_ms << " ms\n";
   figures[key + "_ms_median"] = t.median_ms;
   figures[key + "_ms_p99"] = t.p99_ms;
   figures[key + "_fingertips_detected"] = detected;
@@ -141,8 +152,11 @@ double BenchAruco(cv::Size size, int* found) {
     for (int id = 0; id < 4; ++id) {
       cv::Mat marker;
       cv::aruco::drawMarker(dictionary, id, side, marker, 1);
-      const int x = size.width * (35 + 8 * id) / 100 - camera * side, y = size.height * (40 + 5 * (id % 2)) / 100;
-      cv::rectangle(images[camera], cv::Rect(x - side / 4, y - side / 4, side * 3 / 2, side * 3 / 2), cv::Scalar(230), cv::FILLED);
+      const int x = size.width * (35 + 8 * id) / 100 - camera * side,
+                y = size.height * (40 + 5 * (id % 2)) / 100;
+      cv::rectangle(images[camera],
+                    cv::Rect(x - side / 4, y - side / 4, side * 3 / 2, side * 3 / 2),
+                    cv::Scalar(230), cv::FILLED);
       marker.copyTo(images[camera](cv::Rect(x, y, side, side)));
     }
     AddBlurAndNoise(images[camera], 3 + camera);
@@ -154,9 +168,12 @@ double BenchAruco(cv::Size size, int* found) {
     cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
     *found += static_cast<int>(ids.size());
   }
-  return Time(kArucoRuns, [&](int) {
-           for (const cv::Mat& image : images) cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
-         }).median_ms;
+  return Time(kArucoRuns,
+              [&](int) {
+                for (const cv::Mat& image : images)
+                  cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
+              })
+      .median_ms;
 }
 
 // Ours on frames of the project's synthetic source (its renderer and exact rig).
@@ -179,7 +196,8 @@ void BenchSynthetic(nlohmann::json& figures) {
       tracker.Process(f.left, f.right);
     });
     figures["stereo_synthetic_1280x720_ms_median"] = t.median_ms;
-    std::cerr << "  vision synthetic:demo (" << frames.size() << " frames): median " << t.median_ms << " ms\n";
+    std::cerr << "  vision synthetic:demo (" << frames.size() << " frames): median " << t.median_ms
+              << " ms\n";
   } catch (const std::exception& e) {
     std::cerr << "  vision synthetic source unavailable: " << e.what() << "\n";
   }
@@ -195,7 +213,8 @@ nlohmann::json BenchVision() {
   BenchOurs({1280, 720}, "stereo_1280x720", figures);
   int found = 0;
   const double aruco = BenchAruco({1280, 720}, &found);
-  std::cerr << "  vision aruco 1280x720 pair: " << found << "/8 markers, median " << aruco << " ms\n";
+  std::cerr << "  vision aruco 1280x720 pair: " << found << "/8 markers, median " << aruco
+            << " ms\n";
   figures["aruco_1280x720_ms_median"] = aruco;
   figures["aruco_1280x720_markers_found"] = found;
   figures["speedup_vs_aruco_1280x720"] = aruco / figures["stereo_1280x720_ms_median"].get<double>();

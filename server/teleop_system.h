@@ -95,6 +95,8 @@ class TeleopSystem : public Controller {
   void RebaseStamp(vision::StereoFrame& frame);
   /// Starts the recorder and its replay log (the journal so far). Throws std::runtime_error.
   void StartRecording(const std::string& dir);
+  /// Saves the calibration in use as the recording's DIR/stereo.yml (so it replays alone).
+  void RecordCalibration();
   void StopRecording();
   /// The /status "source" object: {"spec","state","error","reopens","frame_errors"}.
   nlohmann::json SourceJson() const;

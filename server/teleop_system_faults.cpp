@@ -1,3 +1,4 @@
+#include <filesystem>
 #include <iostream>
 
 #include "server/teleop_system.h"
@@ -61,11 +62,22 @@ void TeleopSystem::RebaseStamp(vision::StereoFrame& frame) {
 
 void TeleopSystem::StartRecording(const std::string& dir) {
   recorder_.Start(dir);
+  RecordCalibration();
   if (!recorder_.StartReplayLog(pipeline_->journal().Header(), pipeline_->journal().lines())) {
     std::cerr << "serve: recording without a replay log: " << recorder_.last_error() << "\n";
   }
   pipeline_->journal().set_sink(
       [this](const nlohmann::json& entry) { recorder_.AppendReplay(entry); });
+}
+
+void TeleopSystem::RecordCalibration() {
+  if (!recorder_.recording() || !calibration_) return;
+  const std::string path = (std::filesystem::path(recorder_.dir()) / "stereo.yml").string();
+  try {
+    vision::SaveCalibration(*calibration_, path);
+  } catch (const std::exception& e) {
+    std::cerr << "serve: recording without its calibration: " << e.what() << "\n";
+  }
 }
 
 void TeleopSystem::StopRecording() {

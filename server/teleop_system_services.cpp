@@ -119,6 +119,7 @@ ServiceResult TeleopSystem::SetSource(const nlohmann::json& args) {
       calibration_ = known;
       calibration_origin_ = "source";
       pipeline_->SetCalibration(*known);
+      RecordCalibration();
     }
   }
   return ServiceResult::Ok(
@@ -175,6 +176,7 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name,
       pipeline_->SetCalibration(calibration);
       calibration_ = std::move(calibration);
       calibration_origin_ = "uploaded";
+      RecordCalibration();
     } catch (const std::exception& e) {
       return ServiceResult::Error(400, "bad_calibration", e.what());
     }
@@ -203,6 +205,7 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name,
     }
     calibration_origin_ = "solved";
     pipeline_->SetCalibration(*calibration_);
+    RecordCalibration();
     return ServiceResult::Ok({{"rms", calibration_->rms},
                               {"epipolar_error", calibration_->epipolar_error},
                               {"baseline_m", calibration_->BaselineM()},

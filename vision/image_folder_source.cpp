@@ -81,6 +81,11 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
   const std::string error = ReadPair(0, left, right_image);
   if (!error.empty()) throw std::runtime_error(error);
   size_ = left.size();
+  const fs::path calibration = root / "stereo.yml";
+  if (fs::exists(calibration)) {
+    calibration_ = LoadCalibration(calibration.string());
+    CheckImageSize(*calibration_, size_);
+  }
 }
 
 int64_t ImageFolderSource::KeyOf(const std::string& name, size_t position) {

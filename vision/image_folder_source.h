@@ -3,9 +3,11 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "vision/stereo_calibration.h"
 #include "vision/stereo_frame.h"
 
 namespace teleop::vision {
@@ -19,6 +21,7 @@ namespace teleop::vision {
 /// stamps, frame i is at i / 30 s. Images are read as 8-bit grey or BGR. A recording cut
 /// off mid-frame (frames.jsonl's last line torn, the last image on one side only, or with
 /// DIR/replay.jsonl images past the last line) plays up to its last complete frame.
+/// DIR/stereo.yml, if present, is the folder's calibration.
 class ImageFolderSource : public FrameSource {
  public:
   /// Opens and checks the folder: refuses a missing folder, an empty one, left/right
@@ -32,6 +35,9 @@ class ImageFolderSource : public FrameSource {
   std::string Describe() const override { return "images:" + dir_; }
   std::string last_error() const override { return last_error_; }
   double fps() const override { return fps_; }
+  /// DIR/stereo.yml if there is one (a recording or `render` output keeps its calibration
+  /// there; the constructor refuses a broken one).
+  std::optional<StereoCalibration> known_calibration() const override { return calibration_; }
 
   /// Number of image pairs.
   size_t size() const { return names_.size(); }
@@ -47,6 +53,7 @@ class ImageFolderSource : public FrameSource {
 
   std::string dir_;
   bool loop_;
+  std::optional<StereoCalibration> calibration_;
   std::vector<std::string> names_;
   std::vector<int64_t> keys_;  ///< frame number of each pair (numeric name or position)
   std::map<int64_t, int64_t> stamps_;

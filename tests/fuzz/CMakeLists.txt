@@ -9,12 +9,6 @@ endif()
 set(teleop_fuzz_sanitizers address,undefined)
 set(teleop_fuzz_flags -fsanitize=fuzzer-no-link,${teleop_fuzz_sanitizers} -fno-sanitize-recover=all
     -fno-omit-frame-pointer -gline-tables-only)
-# The command-line front ends (cmd_*.cpp, bench_*.cpp) are not fuzzed and clang-14 cannot
-# compile all of their C++20 (lambdas capturing structured bindings): leave them out here.
-get_target_property(teleop_server_all_sources teleop_server SOURCES)
-list(FILTER teleop_server_all_sources EXCLUDE REGEX "/(cmd|bench)_[a-z_]+\\.cpp$")
-set_property(TARGET teleop_server PROPERTY SOURCES ${teleop_server_all_sources})
-
 foreach(lib teleop_urdf teleop_vision teleop_mapping teleop_server)
   target_compile_options(${lib} PRIVATE ${teleop_fuzz_flags})
 endforeach()

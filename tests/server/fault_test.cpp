@@ -15,6 +15,7 @@
 #include "server/http_server.h"
 #include "server/teleop_system.h"
 #include "tests/server/http_client_test.h"
+#include "tests/server/served_system_test.h"
 #include "vision/stereo_calibration.h"
 #include "vision/synthetic_source.h"
 
@@ -72,18 +73,12 @@ bool WaitFor(Probe probe, double seconds = 10.0) {
 class Faults : public ::testing::Test {
  protected:
   void Launch(SystemOptions options) {
-    hub_ = std::make_shared<Hub>();
-    system_ = std::make_unique<TeleopSystem>(std::move(options), *hub_);
-    ServerOptions server_options;
-    server_options.port = 0;
-    server_options.token = kToken;
-    server_ = std::make_unique<HttpServer>(server_options, *system_, hub_);
-    server_->Start();
-    system_->Start();
+    served_ = std::make_unique<testing::ServedSystem>(std::move(options), kToken);
+    system_ = &served_->system();
+    server_ = &served_->server();
   }
   void TearDown() override {
-    if (server_) server_->Stop();
-    if (system_) system_->Stop();
+    served_.reset();
     vision::SetAtomicWriteFaultForTesting(-1, false);
     for (const auto& dir : dirs_) fs::remove_all(dir);
   }
@@ -95,9 +90,9 @@ class Faults : public ::testing::Test {
   json Stats() { return system_->Call("stats.get", json::object()).body; }
 
   std::vector<fs::path> dirs_;
-  std::shared_ptr<Hub> hub_;
-  std::unique_ptr<TeleopSystem> system_;
-  std::unique_ptr<HttpServer> server_;
+  std::unique_ptr<testing::ServedSystem> served_;
+  TeleopSystem* system_ = nullptr;  // of served_
+  HttpServer* server_ = nullptr;
 };
 
 TEST_F(Faults, SourceThatDisappearsHoldsTheHandReportsWhyAndIsPickedUpAgain) {

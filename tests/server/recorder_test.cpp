@@ -119,14 +119,16 @@ TEST(Recorder, ServeRecordingReplaysToTheSameTrack) {
 namespace teleop::server {
 namespace {
 
-/// Runs the real `bh4-teleop track` on a recording; returns its lines (empty on failure).
+/// Runs the real `bh4-teleop track` on a recording (with `calibration`, if not empty);
+/// returns its lines (empty on failure).
 std::vector<nlohmann::json> TrackReplay(const fs::path& dir, const fs::path& calibration,
                                         const std::string& name) {
   const fs::path out =
       fs::temp_directory_path() / ("teleop_replay_" + name + "_" + std::to_string(::getpid()));
+  const std::string with =
+      calibration.empty() ? std::string() : " --calibration " + calibration.string();
   const std::string cmd = std::string(TELEOP_BINARY) + " track --source images:" + dir.string() +
-                          " --calibration " + calibration.string() + " --output " + out.string() +
-                          " 2>/dev/null";
+                          with + " --output " + out.string() + " 2>/dev/null";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   auto lines = ReadLines(out);
   fs::remove(out);
@@ -199,6 +201,10 @@ TEST(Recorder, RecordingStartedMidRunReplaysToTheSameJointStates) {
 
   const double worst = CompareTracks(TrackReplay(dir, calibration, "midrun"), recorded);
   EXPECT_LT(worst, 1e-9) << "joint states differ by up to " << worst << " rad";
+  // The recording keeps its calibration: it replays the same without --calibration.
+  ASSERT_TRUE(fs::exists(dir / "stereo.yml"));
+  const double alone = CompareTracks(TrackReplay(dir, "", "midrun_alone"), recorded);
+  EXPECT_LT(alone, 1e-9) << "joint states differ by up to " << alone << " rad";
 
   // Without the replay log the replay initializes at frame 0 and the joint states differ:
   // the log is what makes the replay identical.

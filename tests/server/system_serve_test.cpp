@@ -7,6 +7,7 @@
 #include "server/http_server.h"
 #include "server/teleop_system.h"
 #include "tests/server/http_client_test.h"
+#include "tests/server/served_system_test.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::server {
@@ -30,18 +31,12 @@ class SystemServe : public ::testing::Test {
     options.source = source;
     options.calibration_path = (tmp_ / "stereo.yml").string();
     options.record_dir = record_dir;
-    hub_ = std::make_shared<Hub>();
-    system_ = std::make_unique<TeleopSystem>(options, *hub_);
-    ServerOptions server_options;
-    server_options.port = 0;
-    server_options.token = kToken;
-    server_ = std::make_unique<HttpServer>(server_options, *system_, hub_);
-    server_->Start();
-    system_->Start();
+    served_ = std::make_unique<testing::ServedSystem>(options, kToken);
+    system_ = &served_->system();
+    server_ = &served_->server();
   }
   void TearDown() override {
-    if (server_) server_->Stop();
-    if (system_) system_->Stop();
+    served_.reset();
     fs::remove_all(tmp_);
   }
   testing::Reply Api(Verb verb, const std::string& path, const std::string& body = "",
@@ -58,9 +53,9 @@ class SystemServe : public ::testing::Test {
   }
 
   fs::path tmp_;
-  std::shared_ptr<Hub> hub_;
-  std::unique_ptr<TeleopSystem> system_;
-  std::unique_ptr<HttpServer> server_;
+  std::unique_ptr<testing::ServedSystem> served_;
+  TeleopSystem* system_ = nullptr;  // of served_
+  HttpServer* server_ = nullptr;
 };
 
 TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {

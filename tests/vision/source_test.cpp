@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "vision/image_folder_source.h"
+#include "vision/stereo_calibration.h"
 #include "vision/stereo_frame.h"
 #include "vision/synthetic_source.h"
 #include "vision/video_source.h"
@@ -147,6 +148,27 @@ TEST_F(SourceFolder, RefusesMalformedTruth) {
   std::ofstream(dir_ / "truth.jsonl") << "{\"frame\":0,\"fingertips\":{\"index\":[1,2]}}\n";
   const std::string error = ErrorOf("images:" + dir_.string());
   EXPECT_NE(error.find("truth.jsonl line 1"), std::string::npos) << error;
+}
+
+TEST_F(SourceFolder, KeepsItsOwnCalibrationAndRefusesABrokenOne) {
+  WritePairs(1);
+  auto plain = OpenSource("images:" + dir_.string(), false);
+  EXPECT_FALSE(plain->known_calibration().has_value());
+  // The synthetic rig's calibration at the images' size, as a recording saves it.
+  const StereoCalibration rig = *SyntheticSource("idle", false, {320, 240}).known_calibration();
+  SaveCalibration(rig, (dir_ / "stereo.yml").string());
+  const auto known = OpenSource("images:" + dir_.string(), false)->known_calibration();
+  ASSERT_TRUE(known.has_value());
+  EXPECT_EQ(known->image_size, rig.image_size);
+  EXPECT_LT(cv::norm(known->T, rig.T, cv::NORM_INF), 1e-12);
+  // One made for other images, and a torn file: refused, naming the file.
+  SaveCalibration(*SyntheticSource("idle", false, {640, 480}).known_calibration(),
+                  (dir_ / "stereo.yml").string());
+  EXPECT_NE(ErrorOf("images:" + dir_.string()), "");
+  std::ofstream(dir_ / "stereo.yml", std::ios::trunc)
+      << "%YAML:1.0\nM1: !!opencv-matrix\n  rows: 3";
+  const std::string error = ErrorOf("images:" + dir_.string());
+  EXPECT_NE(error.find("stereo.yml"), std::string::npos) << error;
 }
 
 TEST_F(SourceFolder, VideoRoundTripMjpg) {
