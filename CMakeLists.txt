@@ -26,6 +26,11 @@ endif()
 if(TELEOP_SANITIZE)
   target_compile_options(teleop_options INTERFACE -fsanitize=${TELEOP_SANITIZE} -fno-omit-frame-pointer)
   target_link_options(teleop_options INTERFACE -fsanitize=${TELEOP_SANITIZE})
+  if(TELEOP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # Asio's fenced blocks use std::atomic_thread_fence, which TSan does not model; GCC
+    # warns about each use (-Wtsan). Asio's own locking is what TSan checks.
+    target_compile_options(teleop_options INTERFACE -Wno-tsan)
+  endif()
   if(TELEOP_SANITIZE MATCHES "undefined")
     # Undefined behaviour fails the test that triggers it instead of printing and going on.
     target_compile_options(teleop_options INTERFACE -fno-sanitize-recover=undefined)

@@ -40,9 +40,9 @@ VideoPairSource::VideoPairSource(const std::string& left_path, const std::string
 }
 
 void VideoPairSource::Open() {
-  left_.open(left_path_, cv::CAP_ANY);
+  left_.open(left_path_, cv::CAP_FFMPEG);
   if (!left_.isOpened()) throw std::runtime_error("cannot open video " + left_path_ + " (unreadable or unknown format)");
-  right_.open(right_path_, cv::CAP_ANY);
+  right_.open(right_path_, cv::CAP_FFMPEG);
   if (!right_.isOpened()) throw std::runtime_error("cannot open video " + right_path_ + " (unreadable or unknown format)");
 }
 

@@ -216,7 +216,9 @@ TEST(IkUnreachable, ClampsToNearestReachablePoint) {
         const FingerIkResult near = ik.SolveFinger(f, outside, q_outside);
         ExpectWithinLimits(model, q_outside);
         EXPECT_EQ(near.status, IkStatus::kClamped) << model.name() << " finger " << f;
-        EXPECT_GT(near.error_m, 0.003 - 1e-6) << model.name() << " finger " << f;
+        // Within 10 µm: the solver stops within a few µm of the true nearest point, and
+        // where exactly depends on the compiler's floating point (GCC -O3, clang -O1 ASan).
+        EXPECT_GT(near.error_m, 0.003 - 1e-5) << model.name() << " finger " << f;
         EXPECT_LT(near.error_m, 0.003 + 1e-4) << model.name() << " finger " << f;
         EXPECT_LE(near.error_m, SampledNearest(outside, samples) + kNearestSlack);
       }
