@@ -266,16 +266,28 @@ void SaveCalibration(const StereoCalibration& calibration, const std::string& pa
 
 namespace {
 
-/// OpenCV 4.6's XML parser reads through a null pointer when the text (up to a NUL byte,
-/// where OpenCV stops) ends right after an attribute's '=' (found by tests/fuzz
-/// calibration_fuzz): refuse such text before it gets there.
-void CheckNotTruncatedXml(const std::string& text, const std::string& where) {
+/// The text OpenCV's FileStorage gets: cut at a NUL byte (where OpenCV stops reading
+/// anyway) and with CR LF and lone CR turned into LF (as XML itself normalizes line ends).
+/// OpenCV 4.6's XML parser reads through a null pointer when a tag is cut off: when the
+/// text ends inside a tag (e.g. right after an attribute's '='), or when a lone CR inside
+/// a tag makes it look for a next line that is not there (both found by tests/fuzz
+/// calibration_fuzz). So XML that does not end with '>' is refused here, naming `where`.
+std::string TextForOpenCv(const std::string& text, const std::string& where) {
   const std::string_view seen(text.data(), std::min(text.size(), text.find('\0')));
-  const size_t first = seen.find_first_not_of(" \t\r\n");
-  const bool ends_in_equals =
-      first != std::string_view::npos && (seen.back() == '=' || text.back() == '=');
-  if (ends_in_equals && seen[first] == '<')
-    throw std::runtime_error(where + ": cannot parse calibration: truncated XML (ends with '=')");
+  std::string out;
+  out.reserve(seen.size());
+  for (size_t i = 0; i < seen.size(); ++i) {
+    if (seen[i] != '\r') {
+      out += seen[i];
+    } else if (i + 1 == seen.size() || seen[i + 1] != '\n') {
+      out += '\n';
+    }
+  }
+  const size_t first = out.find_first_not_of(" \t\n");
+  if (first != std::string::npos && out[first] == '<' && out[out.find_last_not_of(" \t\n")] != '>')
+    throw std::runtime_error(where +
+                             ": cannot parse calibration: truncated XML (does not end with '>')");
+  return out;
 }
 
 }  // namespace
@@ -284,10 +296,11 @@ StereoCalibration LoadCalibration(const std::string& path) {
   if (!std::filesystem::is_regular_file(path))
     throw std::runtime_error(path + ": calibration file not found or not a regular file");
   std::ifstream in(path, std::ios::binary);
-  CheckNotTruncatedXml(std::string(std::istreambuf_iterator<char>(in), {}), path);
+  const std::string text = TextForOpenCv(std::string(std::istreambuf_iterator<char>(in), {}), path);
+  if (text.empty()) throw std::runtime_error(path + ": empty calibration file");
   cv::FileStorage fs;
   try {
-    if (!fs.open(path, cv::FileStorage::READ))
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       throw std::runtime_error(path + ": cannot open calibration file");
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": cannot parse calibration file: " + e.err);
@@ -299,11 +312,11 @@ StereoCalibration LoadCalibration(const std::string& path) {
 }
 
 StereoCalibration LoadCalibrationFromString(const std::string& text, const std::string& name) {
-  if (text.empty()) throw std::runtime_error(name + ": empty calibration");
-  CheckNotTruncatedXml(text, name);
+  const std::string clean = TextForOpenCv(text, name);
+  if (clean.empty()) throw std::runtime_error(name + ": empty calibration");
   cv::FileStorage fs;
   try {
-    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY))
+    if (!fs.open(clean, cv::FileStorage::READ | cv::FileStorage::MEMORY))
       throw std::runtime_error(name + ": cannot read calibration");
   } catch (const cv::Exception& e) {
     throw std::runtime_error(name + ": cannot parse calibration: " + e.err);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "vision/stereo_calibration.h"
+#include "vision/synthetic_source.h"
 
 namespace teleop::vision {
 namespace {
@@ -62,6 +63,44 @@ TEST(CalibrationFuzzRegression, XmlEndingAfterAttributeEqualsIsRefused) {
     FAIL() << "the truncated XML loaded";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+// calibration_fuzz: a lone CR inside a tag ("<?xml vzersion=\r\r...") made OpenCV 4.6's XML
+// parser look for a next line that is not there and read through a null pointer; so did
+// XML cut off inside a tag after whitespace. Refused (or parsed as line ends) instead.
+TEST(CalibrationFuzzRegression, LoneCarriageReturnsAndTagsCutOffAreRefused) {
+  const std::string found = ReadAll(TELEOP_TEST_DATA_DIR "/fuzz/calibration_xml_lone_cr.xml");
+  ASSERT_FALSE(found.empty());
+  for (const std::string& text :
+       {found, std::string("<?xml version=\r"), std::string("<?xml version=  \n "),
+        std::string("<?xml version=\r\r x\">"), std::string("<opencv_storage attr"),
+        std::string("<?xml version=\"1.0\"?>\r<opencv_storage>\r<M1 type_id=\r")}) {
+    EXPECT_THROW(LoadCalibrationFromString(text, "upload"), std::runtime_error) << text;
+    const std::string path = testing::TempDir() + "/fuzz_lone_cr.xml";
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+    EXPECT_THROW(LoadCalibration(path), std::runtime_error) << text;
+  }
+}
+
+// The line-end normalization keeps good files good: a calibration saved with CR LF (or
+// old Mac CR) line ends loads the same, from a file and from text.
+TEST(CalibrationFuzzRegression, CrLfCalibrationsStillLoad) {
+  const StereoCalibration calibration =
+      *SyntheticSource("idle", false, {640, 480}).known_calibration();
+  for (const std::string ext : {".yml", ".xml"}) {
+    const std::string path = testing::TempDir() + "/crlf_calibration" + ext;
+    SaveCalibration(calibration, path);
+    const std::string unix_text = ReadAll(path);
+    for (const std::string ending : {"\r\n", "\r"}) {
+      std::string text;
+      for (const char c : unix_text) text += c == '\n' ? ending : std::string(1, c);
+      const StereoCalibration loaded = LoadCalibrationFromString(text, "crlf");
+      EXPECT_EQ(loaded.image_size, calibration.image_size) << ext;
+      EXPECT_LT(cv::norm(loaded.T, calibration.T, cv::NORM_INF), 1e-12) << ext;
+      std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
+      EXPECT_LT(cv::norm(LoadCalibration(path).M1, calibration.M1, cv::NORM_INF), 1e-12) << ext;
+    }
   }
 }
 

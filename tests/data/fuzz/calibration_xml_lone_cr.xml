@@ -1,0 +1,1 @@
+<?xml vzersion= 0-matrix"><rows>3</rwos>|cols>3<s><dt>d<odt><
