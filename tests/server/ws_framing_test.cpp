@@ -2,6 +2,8 @@
 // client): frame headers at every length boundary, Beast's control frames (pong, keep-
 // alive ping) never interleaved with a batch, and a quiet observer kept alive by pings.
 // Real server on an ephemeral loopback port, real Beast clients.
+#include "server/ws_framing.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
