@@ -80,31 +80,34 @@ TEST_F(WsFramingServer, EveryPayloadLengthArrivesIntact) {
 
 TEST_F(WsFramingServer, PongsNeverInterleaveWithBatches) {
   Start();
-  WsClient client(port(), "/ws");
+  WsClient client(port(), "/ws", "", 4096);  // a small window: every batch goes out in pieces
   ASSERT_TRUE(client.ReadOp("hello"));
   ASSERT_TRUE(WaitClients(1));
-  // Three topics at 2 kHz, one of them 40 KB, while the client pings between reads: any
-  // pong written into the middle of a batch would break the client's frame parser.
+  // Three topics, one of them 1 MiB, every 2 ms, while the client pings between reads: a
+  // pong written between two pieces of a batch would break the client's frame parser.
   std::atomic<bool> stop{false};
   std::thread publisher([&] {
-    const auto big = std::make_shared<const std::string>(40 * 1024, 'j');
+    const auto big = std::make_shared<const std::string>(1 << 20, 'j');
     for (int64_t i = 0; !stop; ++i) {
-      hub_->Publish("/status", {{"frame", i}}, i);
-      hub_->PublishBuffer("/scene", big, false);
-      hub_->Publish("/stats", {{"n", i}}, i);
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      {
+        const Hub::FrameBatch batch(*hub_);
+        hub_->Publish("/status", {{"frame", i}}, i);
+        hub_->PublishBuffer("/scene", big, false);
+        hub_->Publish("/stats", {{"n", i}}, i);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   });
   int messages = 0;
-  for (int ping = 0; ping < 200 && client.open(); ++ping) {
+  for (int ping = 0; ping < 40 && client.open(); ++ping) {
     client.Ping();
     for (int i = 0; i < 5 && client.Read(std::chrono::seconds(5)); ++i) ++messages;
   }
   stop = true;
   publisher.join();
   EXPECT_TRUE(client.open());
-  EXPECT_EQ(messages, 1000);
-  EXPECT_GE(client.pongs(), 190);  // the last few pongs may still be on the way
+  EXPECT_EQ(messages, 200);
+  EXPECT_GE(client.pongs(), 35);  // the last few pongs may still be on the way
   EXPECT_EQ(hub_->ClientCount(), 1u);
 }
 
