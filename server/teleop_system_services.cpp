@@ -132,6 +132,10 @@ ServiceResult TeleopSystem::SaveConfig(const nlohmann::json& args) {
     if (!args["path"].is_string())
       return ServiceResult::Error(400, "bad_request", "'path' must be a string");
     path = args["path"];
+    // An operator's path must name a JSON file: the token holder cannot overwrite e.g. a
+    // dot-file or a key file of the server's user with the configuration.
+    if (std::filesystem::path(path).extension() != ".json")
+      return ServiceResult::Error(400, "bad_path", "'path' must name a .json file");
   }
   if (path.empty())
     return ServiceResult::Error(400, "bad_request", "no --config path: give {\"path\": FILE}");

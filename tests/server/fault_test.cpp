@@ -211,6 +211,13 @@ TEST_F(Faults, ConfigSaveInterruptedAtAnyPointKeepsThePreviousFile) {
   EXPECT_DOUBLE_EQ(LoadConfigFile(path).filter.beta, 33.0);  // and it round-trips through --config
   EXPECT_EQ(system_->Call("config.save", {{"path", (dir / "no/such/dir.json").string()}}).status,
             500);
+  // An operator's path must name a .json file; nothing is written otherwise.
+  for (const char* name : {".bashrc", "authorized_keys", "config.json.bak", "config"}) {
+    const ServiceResult refused = system_->Call("config.save", {{"path", (dir / name).string()}});
+    EXPECT_EQ(refused.status, 400) << name;
+    EXPECT_EQ(refused.body["error"]["code"], "bad_path") << name;
+    EXPECT_FALSE(fs::exists(dir / name)) << name;
+  }
 }
 
 }  // namespace
