@@ -80,6 +80,12 @@ server::ServiceResult GuardedController::Call(const std::string& name, const nlo
     forwarded["path"] =
         (ScratchDir() / ("saved" + (ext.size() <= 6 ? ext : std::string()))).string();
   }
+  if (name == "config.save" && args.is_object() && args.contains("path") &&
+      args["path"].is_string()) {
+    const std::string ext = fs::path(args["path"].get<std::string>()).extension().string();
+    forwarded["path"] =
+        (ScratchDir() / ("config" + (ext.size() <= 6 ? ext : std::string()))).string();
+  }
   if (name == "source.put" && args.is_object() && args.contains("source") &&
       args["source"].is_string()) {
     const std::string spec = args["source"];
