@@ -162,8 +162,15 @@ void ImageFolderSource::ReadJsonl() {
       const std::string where = path.string() + " line " + std::to_string(line_number);
       try {
         const nlohmann::json j = nlohmann::json::parse(line);
-        const int64_t frame = j.at("frame").get<int64_t>();
-        if (j.contains("stamp_ns")) stamps_[frame] = j.at("stamp_ns").get<int64_t>();
+        // get<int64_t>() of a float like 3e95 is undefined behaviour (found by image_folder_fuzz).
+        const auto integer = [&](const char* key) {
+          const nlohmann::json& value = j.at(key);
+          if (!value.is_number_integer())
+            throw std::runtime_error("malformed " + where + ": '" + key + "' must be an integer");
+          return value.get<int64_t>();
+        };
+        const int64_t frame = integer("frame");
+        if (j.contains("stamp_ns")) stamps_[frame] = integer("stamp_ns");
         if (frames) last_line_frame_ = std::max(last_line_frame_, frame);
         if (std::string(name) == "truth.jsonl") {
           auto& tips = truth_[frame];

@@ -2,11 +2,14 @@
 // each feeds a crashing input through the same function and expects a clear error.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "vision/image_folder_source.h"
 #include "vision/stereo_calibration.h"
 #include "vision/synthetic_source.h"
 
@@ -102,6 +105,29 @@ TEST(CalibrationFuzzRegression, CrLfCalibrationsStillLoad) {
       EXPECT_LT(cv::norm(LoadCalibration(path).M1, calibration.M1, cv::NORM_INF), 1e-12) << ext;
     }
   }
+}
+
+// image_folder_fuzz: a frames.jsonl "frame" (or "stamp_ns") too large for int64, like
+// 3.3e95, was converted with get<int64_t>(): undefined behaviour (UBSan). Refused by name.
+TEST(ImageFolderFuzzRegression, HugeFrameNumbersAreRefusedNamingTheLine) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "fuzz_huge_frame";
+  std::filesystem::remove_all(dir);
+  for (const char* side : {"left", "right"}) {
+    std::filesystem::create_directories(dir / side);
+    cv::imwrite((dir / side / "000000.png").string(), cv::Mat(12, 16, CV_8UC1, cv::Scalar(200)));
+  }
+  for (const std::string& line : {std::string(R"({"frame":3.33e95,"stamp_ns":0})"),
+                                  std::string(R"({"frame":0,"stamp_ns":1e300})"),
+                                  std::string(R"({"frame":"0","stamp_ns":0})")}) {
+    std::ofstream(dir / "frames.jsonl", std::ios::trunc) << line << "\n";
+    try {
+      ImageFolderSource source(dir.string(), false);
+      ADD_FAILURE() << "accepted " << line;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("frames.jsonl line 1"), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
