@@ -10,7 +10,8 @@ namespace {
 std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 bool IsIndex(const std::string& device) {
-  return !device.empty() && device.size() < 4 && device.find_first_not_of("0123456789") == std::string::npos;
+  return !device.empty() && device.size() < 4 &&
+         device.find_first_not_of("0123456789") == std::string::npos;
 }
 
 int64_t SteadyNowNs() {
@@ -21,10 +22,12 @@ int64_t SteadyNowNs() {
 
 }  // namespace
 
-VideoPairSource::VideoPairSource(const std::string& left_path, const std::string& right_path, bool loop)
+VideoPairSource::VideoPairSource(const std::string& left_path, const std::string& right_path,
+                                 bool loop)
     : left_path_(left_path), right_path_(right_path), loop_(loop) {
   for (const std::string& path : {left_path_, right_path_}) {
-    if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("cannot open video " + path + ": no such file");
+    if (!std::filesystem::is_regular_file(path))
+      throw std::runtime_error("cannot open video " + path + ": no such file");
   }
   Open();
   const int lw = static_cast<int>(left_.get(cv::CAP_PROP_FRAME_WIDTH));
@@ -32,8 +35,8 @@ VideoPairSource::VideoPairSource(const std::string& left_path, const std::string
   const int rw = static_cast<int>(right_.get(cv::CAP_PROP_FRAME_WIDTH));
   const int rh = static_cast<int>(right_.get(cv::CAP_PROP_FRAME_HEIGHT));
   if (lw != rw || lh != rh) {
-    throw std::runtime_error("video sizes differ: " + left_path_ + " is " + SizeText(lw, lh) + " but " +
-                             right_path_ + " is " + SizeText(rw, rh));
+    throw std::runtime_error("video sizes differ: " + left_path_ + " is " + SizeText(lw, lh) +
+                             " but " + right_path_ + " is " + SizeText(rw, rh));
   }
   const double fps = left_.get(cv::CAP_PROP_FPS);
   if (fps > 0 && fps < 1000) fps_ = fps;
@@ -41,9 +44,12 @@ VideoPairSource::VideoPairSource(const std::string& left_path, const std::string
 
 void VideoPairSource::Open() {
   left_.open(left_path_, cv::CAP_FFMPEG);
-  if (!left_.isOpened()) throw std::runtime_error("cannot open video " + left_path_ + " (unreadable or unknown format)");
+  if (!left_.isOpened())
+    throw std::runtime_error("cannot open video " + left_path_ + " (unreadable or unknown format)");
   right_.open(right_path_, cv::CAP_FFMPEG);
-  if (!right_.isOpened()) throw std::runtime_error("cannot open video " + right_path_ + " (unreadable or unknown format)");
+  if (!right_.isOpened())
+    throw std::runtime_error("cannot open video " + right_path_ +
+                             " (unreadable or unknown format)");
 }
 
 FrameStatus VideoPairSource::Next(StereoFrame& frame) {
@@ -67,7 +73,8 @@ CameraSource::CameraSource(const std::vector<std::string>& devices, bool side_by
                            const CaptureOptions& options)
     : devices_(devices), side_by_side_(side_by_side), options_(options) {
   if (devices_.size() != (side_by_side_ ? 1u : 2u)) {
-    throw std::invalid_argument(side_by_side_ ? "sbs: needs one device" : "cameras: needs two devices");
+    throw std::invalid_argument(side_by_side_ ? "sbs: needs one device"
+                                              : "cameras: needs two devices");
   }
   const std::string error = OpenAll();
   if (!error.empty()) throw std::runtime_error(error);
@@ -102,7 +109,8 @@ FrameStatus CameraSource::Fail(const std::string& message) {
 
 FrameStatus CameraSource::Next(StereoFrame& frame) {
   if (failed_) {
-    if (std::chrono::steady_clock::now() - last_attempt_ < std::chrono::seconds(1)) return FrameStatus::kFailed;
+    if (std::chrono::steady_clock::now() - last_attempt_ < std::chrono::seconds(1))
+      return FrameStatus::kFailed;
     const std::string error = OpenAll();
     if (!error.empty()) return Fail(error + " (reopen failed)");
     failed_ = false;
@@ -124,8 +132,8 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
     frame.right = images[0](cv::Rect(half, 0, half, images[0].rows)).clone();
   } else {
     if (images[0].size() != images[1].size()) {
-      return Fail("cameras deliver different sizes: " + SizeText(images[0].cols, images[0].rows) + " and " +
-                  SizeText(images[1].cols, images[1].rows));
+      return Fail("cameras deliver different sizes: " + SizeText(images[0].cols, images[0].rows) +
+                  " and " + SizeText(images[1].cols, images[1].rows));
     }
     frame.left = images[0];
     frame.right = images[1];
@@ -138,7 +146,8 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
 }
 
 std::string CameraSource::Describe() const {
-  std::string text = side_by_side_ ? "sbs:" + devices_[0] : "cameras:" + devices_[0] + "," + devices_[1];
+  std::string text =
+      side_by_side_ ? "sbs:" + devices_[0] : "cameras:" + devices_[0] + "," + devices_[1];
   if (options_.width > 0) text += "@" + SizeText(options_.width, options_.height);
   if (options_.fps > 0) text += "@" + std::to_string(static_cast<int>(options_.fps));
   return text;

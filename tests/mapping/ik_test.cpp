@@ -1,3 +1,5 @@
+#include "mapping/ik.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "mapping/ik.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::mapping {
@@ -17,7 +18,9 @@ namespace {
 constexpr double kRoundTripTolerance = 1e-4;  // 0.1 mm
 constexpr double kNearestSlack = 5e-4;        // 0.5 mm above the best sampled point
 
-std::string DataPath(const std::string& name) { return std::string(TELEOP_TEST_DATA_DIR) + "/" + name; }
+std::string DataPath(const std::string& name) {
+  return std::string(TELEOP_TEST_DATA_DIR) + "/" + name;
+}
 
 urdf::HandModel Bh4() {
   return urdf::HandModel::FromFile(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf",
@@ -38,7 +41,8 @@ std::vector<urdf::HandModel> Hands() {
       DataPath("redundant_hand.urdf"),
       {{"thumb", "thumb_tip"}, {"index", "index_tip"}, {"middle", "middle_tip"}}));
   if (std::filesystem::exists(DataPath("allegro_hand_right.urdf"))) {
-    hands.push_back(urdf::HandModel::FromFile(DataPath("allegro_hand_right.urdf"), AllegroFingers()));
+    hands.push_back(
+        urdf::HandModel::FromFile(DataPath("allegro_hand_right.urdf"), AllegroFingers()));
   }
   return hands;
 }
@@ -250,8 +254,8 @@ TEST(IkUnreachable, MovingOutOfReachTargetTracksNearestPoint) {
     for (int frame = 0; frame < 300; ++frame) {
       // 4 cm beyond the home tip, circling with a 3 cm radius: 0.6 mm a frame.
       const double angle = 0.02 * frame;
-      const Eigen::Vector3d target = home_tip * 1.4 +
-                                     0.03 * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
+      const Eigen::Vector3d target =
+          home_tip * 1.4 + 0.03 * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
       const FingerIkResult warm = tracking.SolveFinger(0, target, q);
       ExpectWithinLimits(model, q);
       Eigen::VectorXd cold = model.HomePositions();
@@ -269,7 +273,7 @@ TEST(IkInvalidTarget, NanAndInfinityKeepJointsAndReportClamped) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   for (const Eigen::Vector3d& target : {Eigen::Vector3d(nan, 0, 0.1), Eigen::Vector3d(0, inf, 0),
-                                       Eigen::Vector3d(-inf, nan, nan)}) {
+                                        Eigen::Vector3d(-inf, nan, nan)}) {
     const Eigen::VectorXd start = RandomWithinLimits(model, rng);
     Eigen::VectorXd q = start;
     const std::vector<FingerIkResult> results =
@@ -406,14 +410,17 @@ TEST(IkPreconditions, MisuseThrowsInvalidArgument) {
     change(options);
     return options;
   };
-  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.max_iterations = 0; })), std::invalid_argument);
+  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.max_iterations = 0; })),
+               std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.tolerance_m = 0; })), std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.damping = -1; })), std::invalid_argument);
-  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.max_step_rad = 0; })), std::invalid_argument);
+  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.max_step_rad = 0; })),
+               std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.stall_m = -1; })), std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.restarts = -1; })), std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.restarts = 65; })), std::invalid_argument);
-  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.seed_samples = -1; })), std::invalid_argument);
+  EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.seed_samples = -1; })),
+               std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.restart_skip_m = -1; })),
                std::invalid_argument);
   EXPECT_THROW(HandIk(model, with([](IkOptions& o) { o.residual_damping = -1; })),
