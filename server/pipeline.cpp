@@ -267,7 +267,11 @@ void Pipeline::SetConfig(const json& patch) {
     throw std::invalid_argument(
         "config: the finger table (names, tip_link, marker_edges) cannot change while running");
   const mapping::MapperOptions options = MapperOptionsFor(next, s.model);
-  mapping::TeleopMapper probe(s.model, options);  // validates everything before any change
+  // Validates everything before any change. The IK is not configurable here, so the
+  // probe skips building its seed table (4 x 1024 forward kinematics), the costly part.
+  mapping::MapperOptions probe_options = options;
+  probe_options.ik.seed_samples = 0;
+  const mapping::TeleopMapper probe(s.model, probe_options);
   const mapping::MapperOptions& now = s.mapper.options();
   for (size_t i = 0; i < options.fingers.size(); ++i) {
     if (options.fingers[i].human_length_m != now.fingers[i].human_length_m)

@@ -49,7 +49,6 @@ const fs::path& ScratchDir() {
     const char* tmp = std::getenv("TMPDIR");
     std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/bh4-fuzz-XXXXXX";
     if (!mkdtemp(pattern.data())) throw std::runtime_error("cannot create a scratch folder");
-    fs::current_path(pattern);
     return fs::path(pattern);
   }();
   return dir;
@@ -92,6 +91,7 @@ server::ServiceResult GuardedController::Call(const std::string& name, const nlo
     if (!spec.starts_with("images:") || !SafeRelative(spec.substr(7))) {
       return server::ServiceResult::Error(400, "fuzz_not_forwarded", "source kind not fuzzed");
     }
+    forwarded["source"] = "images:" + (ScratchDir() / spec.substr(7)).string();
   }
   if (IsMutating(name)) dirty_ = true;
   server::ServiceResult result = system_.Call(name, forwarded);
@@ -117,7 +117,7 @@ FuzzServer::FuzzServer() {
   WriteQuietImages(ScratchDir() / "quiet");
   hub = std::make_shared<server::Hub>();
   server::SystemOptions options;
-  options.source = "images:quiet";
+  options.source = "images:" + (ScratchDir() / "quiet").string();
   options.auto_init = false;
   options.call_timeout = std::chrono::seconds(30);
   options.solve_timeout = std::chrono::seconds(60);

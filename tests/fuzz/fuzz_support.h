@@ -19,8 +19,9 @@ namespace teleop::fuzz {
 /// The operator token of the in-process server.
 inline constexpr const char* kToken = "fuzz-token";
 
-/// A scratch folder of this process (under $TMPDIR), made the working directory so that
-/// anything a target writes lands there. Created on first use.
+/// A scratch folder of this process (under $TMPDIR) where everything a target writes or
+/// reads from a fuzzed path goes. Created on first use. The working directory is left
+/// alone: libFuzzer reads the corpus and writes crash inputs relative to it.
 const std::filesystem::path& ScratchDir();
 
 /// Writes `bytes` to `name` under ScratchDir() and returns the path.
@@ -29,7 +30,8 @@ std::string WriteScratchFile(const std::string& name, std::string_view bytes);
 /// A Controller in front of a real, running TeleopSystem that keeps fuzzed arguments off
 /// the real filesystem: record.start and calibration.save get a fixed path in the scratch
 /// folder (same type checks: a non-string still goes through unchanged), source.put only
-/// reaches the system for "images:" specs of a relative path without ".." (others are
+/// reaches the system for "images:" specs of a relative path without "..", resolved in the
+/// scratch folder (others are
 /// answered here with 400 "fuzz_not_forwarded": synthetic/camera/video sources would
 /// render, open devices or read arbitrary files). After a call that may have changed the
 /// system, Reset() puts config, mapping, estop, clutch and source back.
