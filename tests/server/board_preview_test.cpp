@@ -82,16 +82,11 @@ TEST(BoardPreview, ReportsNoBoardInAHandScenarioOrForAnotherBoardSize) {
 }
 
 TEST(BoardPreview, PublishesOnlyWhileAClientSubscribes) {
-  testing::FakeController controller;
-  auto hub = std::make_shared<Hub>();
-  ServerOptions options;
-  options.port = 0;
-  options.token = "0123456789abcdef0123456789abcdef";
-  HttpServer server(options, controller, hub);
-  server.Start();
+  testing::FakeServed served(testing::WithToken("0123456789abcdef0123456789abcdef"));
+  Hub* const hub = &served.hub();
   const vision::StereoFrame frame = Rendered("calibration", vision::SyntheticBoardFrame(5));
   BoardPreview preview({20.0, 640});
-  testing::WsClient client(server.port(), "/ws");
+  testing::WsClient client(served.port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
   for (int i = 0; i < 500 && hub->ClientCount() < 1; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

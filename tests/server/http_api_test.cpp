@@ -29,27 +29,19 @@ class HttpApi : public ::testing::Test {
     std::ofstream(robot_ / "hand/hand.urdf")
         << R"(<robot name="h"><link name="palm"><visual><geometry><mesh filename="package://hand_description/meshes/palm.stl"/></geometry></visual>)"
         << R"(<visual><geometry><mesh filename="meshes/palm.stl"/></geometry></visual></link></robot>)";
-    controller_.urdf_path = (robot_ / "hand/hand.urdf").string();
-    ServerOptions options;
-    options.port = 0;
-    options.token = kToken;
-    server_ = std::make_unique<HttpServer>(options, controller_, std::make_shared<Hub>());
-    server_->Start();
+    served_.controller().urdf_path = (robot_ / "hand/hand.urdf").string();
   }
-  void TearDown() override {
-    server_.reset();
-    fs::remove_all(robot_);
-  }
+  void TearDown() override { fs::remove_all(robot_); }
   testing::Reply Call(Verb verb, const std::string& path, const std::string& body = "",
                       const std::string& token = kToken) {
     std::map<std::string, std::string> headers = {{"Content-Type", "application/json"}};
     if (!token.empty()) headers["Authorization"] = "Bearer " + token;
-    return Request(server_->port(), verb, "/api/v1/" + path, body, headers);
+    return Request(served_.port(), verb, "/api/v1/" + path, body, headers);
   }
 
   fs::path robot_;
-  FakeController controller_;
-  std::unique_ptr<HttpServer> server_;
+  testing::FakeServed served_{testing::WithToken(kToken)};
+  FakeController& controller_ = served_.controller();
 };
 
 struct Endpoint {
@@ -156,7 +148,7 @@ TEST_F(HttpApi, OversizedBodyIs413AndHugeHeaderIs431) {
   EXPECT_EQ(big.Json()["error"]["code"], "too_large");
   const std::string header(40 * 1024, 'a');
   const int status = testing::RawStatus(
-      server_->port(), "GET /api/v1/state HTTP/1.1\r\nHost: x\r\nX-Big: " + header + "\r\n\r\n");
+      served_.port(), "GET /api/v1/state HTTP/1.1\r\nHost: x\r\nX-Big: " + header + "\r\n\r\n");
   EXPECT_EQ(status, 431);
   EXPECT_TRUE(controller_.Calls().empty());
   EXPECT_EQ(Call(Verb::get, "state").status, 200);  // the server is still up
@@ -168,19 +160,19 @@ TEST_F(HttpApi, RobotUrdfIsServedWithRewrittenMeshPaths) {
   EXPECT_EQ(urdf.headers["Content-Type"], "application/xml");
   EXPECT_EQ(urdf.body.find("package://"), std::string::npos);
   EXPECT_NE(urdf.body.find(R"(filename="/api/v1/robot/files/meshes/palm.stl")"), std::string::npos);
-  const auto mesh = Request(server_->port(), Verb::get, "/api/v1/robot/files/meshes/palm.stl");
+  const auto mesh = Request(served_.port(), Verb::get, "/api/v1/robot/files/meshes/palm.stl");
   EXPECT_EQ(mesh.status, 200);
   EXPECT_EQ(mesh.headers["Content-Type"], "model/stl");
   EXPECT_EQ(mesh.body, "solid palm\nendsolid palm\n");
-  EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/../secret.txt").status, 404);
-  EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/%2e%2e/secret.txt").status,
+  EXPECT_EQ(Request(served_.port(), Verb::get, "/api/v1/robot/files/../secret.txt").status, 404);
+  EXPECT_EQ(Request(served_.port(), Verb::get, "/api/v1/robot/files/%2e%2e/secret.txt").status,
             404);
-  EXPECT_EQ(Request(server_->port(), Verb::get, "/api/v1/robot/files/meshes/none.stl").status, 404);
+  EXPECT_EQ(Request(served_.port(), Verb::get, "/api/v1/robot/files/meshes/none.stl").status, 404);
 }
 
 TEST_F(HttpApi, MetricsArePrometheusText) {
   Call(Verb::get, "state", "", "");
-  const auto metrics = Request(server_->port(), Verb::get, "/metrics");
+  const auto metrics = Request(served_.port(), Verb::get, "/metrics");
   ASSERT_EQ(metrics.status, 200);
   EXPECT_EQ(metrics.headers["Content-Type"], "text/plain; version=0.0.4; charset=utf-8");
   EXPECT_NE(metrics.body.find("# TYPE teleop_ws_drops_total counter\nteleop_ws_drops_total 0"),

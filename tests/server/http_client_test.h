@@ -11,13 +11,17 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "server/controller.h"
+#include "server/http_server.h"
 
 namespace teleop::server::testing {
 
@@ -100,6 +104,42 @@ class FakeController : public Controller {
   bool estop_ = false;
   bool clutch_ = false;
 };
+
+/// A FakeController behind the real HTTP server on an ephemeral loopback port: the server
+/// of the network suites. `options` are the test's, with the port replaced by 0.
+class FakeServed {
+ public:
+  explicit FakeServed(ServerOptions options) : hub_(std::make_shared<Hub>()) {
+    options.port = 0;
+    server_ = std::make_unique<HttpServer>(options, controller_, hub_);
+    server_->Start();
+  }
+  FakeServed(const FakeServed&) = delete;
+  FakeServed& operator=(const FakeServed&) = delete;
+
+  /// Waits (up to 5 s) until exactly `count` WebSocket sessions are in the hub.
+  bool WaitClients(size_t count) const {
+    for (int i = 0; i < 1000 && hub_->ClientCount() != count; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return hub_->ClientCount() == count;
+  }
+  unsigned short port() const { return server_->port(); }
+  FakeController& controller() { return controller_; }
+  Hub& hub() { return *hub_; }
+  HttpServer& server() { return *server_; }
+
+ private:
+  FakeController controller_;
+  std::shared_ptr<Hub> hub_;
+  std::unique_ptr<HttpServer> server_;  // declared last: stops first
+};
+
+/// ServerOptions with `token` for control (and everything else the defaults).
+inline ServerOptions WithToken(std::string token) {
+  ServerOptions options;
+  options.token = std::move(token);
+  return options;
+}
 
 /// One HTTP reply as seen by the test.
 struct Reply {

@@ -11,7 +11,6 @@ namespace teleop::server {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::FakeController;
 using testing::Request;
 
 void WriteFile(const fs::path& path, const std::string& text) {
@@ -34,25 +33,21 @@ class HttpStatic : public ::testing::Test {
     WriteFile(web_ / ".hidden", "hidden");
     WriteFile(root_ / "secret.txt", "top secret");
     fs::create_symlink(root_ / "secret.txt", web_ / "link.txt");
-    ServerOptions options;
-    options.port = 0;
-    options.token = "operator-token";
+    ServerOptions options = testing::WithToken("operator-token");
     options.web_dir = web_;
-    server_ = std::make_unique<HttpServer>(options, controller_, std::make_shared<Hub>());
-    server_->Start();
+    served_ = std::make_unique<testing::FakeServed>(options);
   }
   void TearDown() override {
-    server_.reset();
+    served_.reset();
     fs::remove_all(root_);
   }
   int Get(const std::string& target) {
     return testing::RawStatus(
-        server_->port(), "GET " + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+        served_->port(), "GET " + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   }
 
   fs::path root_, web_;
-  FakeController controller_;
-  std::unique_ptr<HttpServer> server_;
+  std::unique_ptr<testing::FakeServed> served_;
 };
 
 TEST(HttpMime, TypesByExtension) {
@@ -79,18 +74,18 @@ TEST(HttpMime, PercentDecodeRefusesBadEscapesAndNul) {
 }
 
 TEST_F(HttpStatic, ServesPageFilesWithTheirTypes) {
-  auto page = Request(server_->port(), testing::http::verb::get, "/");
+  auto page = Request(served_->port(), testing::http::verb::get, "/");
   EXPECT_EQ(page.status, 200);
   EXPECT_EQ(page.body, "<html>page</html>");
   EXPECT_EQ(page.headers["Content-Type"], "text/html; charset=utf-8");
-  auto js = Request(server_->port(), testing::http::verb::get, "/app.js");
+  auto js = Request(served_->port(), testing::http::verb::get, "/app.js");
   EXPECT_EQ(js.status, 200);
   EXPECT_EQ(js.headers["Content-Type"], "text/javascript; charset=utf-8");
   EXPECT_EQ(
-      Request(server_->port(), testing::http::verb::get, "/style.css").headers["Content-Type"],
+      Request(served_->port(), testing::http::verb::get, "/style.css").headers["Content-Type"],
       "text/css; charset=utf-8");
-  EXPECT_EQ(Request(server_->port(), testing::http::verb::get, "/missing.js").status, 404);
-  EXPECT_EQ(Request(server_->port(), testing::http::verb::post, "/app.js").status, 405);
+  EXPECT_EQ(Request(served_->port(), testing::http::verb::get, "/missing.js").status, 404);
+  EXPECT_EQ(Request(served_->port(), testing::http::verb::post, "/app.js").status, 405);
 }
 
 TEST_F(HttpStatic, ServesOnlyThePackagesThePageImports) {
@@ -122,8 +117,8 @@ TEST_F(HttpStatic, RefusesPathTraversal) {
 }
 
 TEST_F(HttpStatic, HealthzAndHeadAnswer) {
-  EXPECT_EQ(Request(server_->port(), testing::http::verb::get, "/healthz").status, 200);
-  auto head = Request(server_->port(), testing::http::verb::head, "/app.js");
+  EXPECT_EQ(Request(served_->port(), testing::http::verb::get, "/healthz").status, 200);
+  auto head = Request(served_->port(), testing::http::verb::head, "/app.js");
   EXPECT_EQ(head.status, 200);
 }
 

@@ -45,22 +45,20 @@ class NetFault : public ::testing::Test {
     fs::create_directories(web_);
     std::ofstream(web_ / "index.html") << "<html>page</html>";
     std::ofstream(web_ / "big.bin", std::ios::binary) << std::string(kBigFile, 'b');
-    ServerOptions options;
-    options.port = 0;
-    options.token = kToken;
+    ServerOptions options = WithToken(kToken);
     options.web_dir = web_;
     options.request_timeout = std::chrono::milliseconds(600);
     options.write_timeout = std::chrono::milliseconds(400);
-    hub_ = std::make_shared<Hub>();
-    server_ = std::make_unique<HttpServer>(options, controller_, hub_);
-    server_->Start();
+    served_ = std::make_unique<FakeServed>(options);
+    hub_ = &served_->hub();
+    controller_ = &served_->controller();
   }
   void TearDown() override {
-    server_.reset();
+    served_.reset();
     fs::remove_all(web_);
   }
-  unsigned short port() const { return server_->port(); }
-  const Metrics& metrics() const { return server_->context()->metrics; }
+  unsigned short port() const { return served_->port(); }
+  const Metrics& metrics() const { return served_->server().context()->metrics; }
   bool Healthy() { return Request(port(), http::verb::get, "/healthz").status == 200; }
   /// A raw TCP connection to the server, optionally with a small receive buffer.
   tcp::socket Connect(net::io_context& io, int receive_buffer = 0) {
@@ -74,9 +72,9 @@ class NetFault : public ::testing::Test {
 
   static constexpr size_t kBigFile = 8 * 1024 * 1024;
   fs::path web_;
-  FakeController controller_;
-  std::shared_ptr<Hub> hub_;
-  std::unique_ptr<HttpServer> server_;
+  std::unique_ptr<FakeServed> served_;
+  Hub* hub_ = nullptr;
+  FakeController* controller_ = nullptr;
 };
 
 /// Closes `socket` with a reset (SO_LINGER 0), as a crashing client would.
@@ -172,7 +170,7 @@ TEST_F(NetFault, HugeNestingIsRefusedBeforeParsing) {
   const auto unknown = client.ReadOp("error");
   ASSERT_TRUE(unknown);
   EXPECT_EQ((*unknown)["error"]["code"], "unknown_op");
-  EXPECT_FALSE(controller_.estop());
+  EXPECT_FALSE(controller_->estop());
   // REST bodies too.
   const std::map<std::string, std::string> headers = {
       {"Authorization", std::string("Bearer ") + kToken}, {"Content-Type", "application/json"}};
@@ -180,7 +178,7 @@ TEST_F(NetFault, HugeNestingIsRefusedBeforeParsing) {
       Request(port(), http::verb::put, "/api/v1/config", std::string(100000, '['), headers);
   EXPECT_EQ(rest.status, 400);
   EXPECT_EQ(rest.Json()["error"]["code"], "too_deep");
-  EXPECT_TRUE(controller_.Calls().empty());
+  EXPECT_TRUE(controller_->Calls().empty());
 }
 
 TEST_F(NetFault, OversizedMessagesAreRefusedAndTheConnectionStays) {
@@ -366,7 +364,7 @@ TEST_F(NetFault, LongRequestLineIs431AndNothingIsCalled) {
   for (int i = 0; i < 2000; ++i) many_headers += "X-H" + std::to_string(i) + ": v\r\n";
   EXPECT_EQ(RawStatus(port(), "GET /api/v1/state HTTP/1.1\r\nHost: x\r\n" + many_headers + "\r\n"),
             431);
-  EXPECT_TRUE(controller_.Calls().empty());
+  EXPECT_TRUE(controller_->Calls().empty());
   EXPECT_TRUE(Healthy());
 }
 

@@ -16,7 +16,8 @@
 namespace teleop::server {
 namespace {
 
-using testing::FakeController;
+using testing::FakeServed;
+using testing::WithToken;
 using testing::WsClient;
 
 std::vector<unsigned char> Header(bool binary, uint64_t length) {
@@ -38,24 +39,16 @@ TEST(WsFraming, HeadersAtEachLengthBoundary) {
 class WsFramingServer : public ::testing::Test {
  protected:
   void Start(std::chrono::milliseconds idle_timeout = std::chrono::seconds(300)) {
-    ServerOptions options;
-    options.port = 0;
-    options.token = "0123456789abcdef0123456789abcdef";
+    ServerOptions options = WithToken("0123456789abcdef0123456789abcdef");
     options.ws_idle_timeout = idle_timeout;
-    hub_ = std::make_shared<Hub>();
-    server_ = std::make_unique<HttpServer>(options, controller_, hub_);
-    server_->Start();
+    served_ = std::make_unique<FakeServed>(options);
+    hub_ = &served_->hub();
   }
-  bool WaitClients(size_t count) {
-    for (int i = 0; i < 1000 && hub_->ClientCount() != count; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    return hub_->ClientCount() == count;
-  }
-  unsigned short port() const { return server_->port(); }
+  bool WaitClients(size_t count) { return served_->WaitClients(count); }
+  unsigned short port() const { return served_->port(); }
 
-  FakeController controller_;
-  std::shared_ptr<Hub> hub_;
-  std::unique_ptr<HttpServer> server_;
+  std::unique_ptr<FakeServed> served_;
+  Hub* hub_ = nullptr;
 };
 
 TEST_F(WsFramingServer, EveryPayloadLengthArrivesIntact) {

@@ -37,23 +37,18 @@ struct CountingClient {
 };
 
 TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
-  FakeController controller;
-  auto hub = std::make_shared<Hub>();
-  ServerOptions options;
-  options.port = 0;
-  options.token = "t";
-  HttpServer server(options, controller, hub);
-  server.Start();
+  FakeServed served(WithToken("t"));
+  Hub* const hub = &served.hub();
 
   // The slow client: tiny receive buffer, never reads, subscribed to the big topic.
-  WsClient slow(server.port(), "/ws", "", 4096);
+  WsClient slow(served.port(), "/ws", "", 4096);
   ASSERT_EQ(slow.handshake_status, 101);
 
   net::io_context io;
   std::vector<std::unique_ptr<CountingClient>> clients;
   for (int i = 0; i < 100; ++i) {
     clients.push_back(std::make_unique<CountingClient>(io));
-    clients.back()->Connect(server.port());
+    clients.back()->Connect(served.port());
   }
   for (int i = 0; i < 500 && hub->ClientCount() < 101; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -92,7 +87,7 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   }
   EXPECT_GT(slow_drops, 0u) << stats.dump().substr(0, 500);
   EXPECT_GE(stats["drops"].get<uint64_t>(), slow_drops);
-  const auto metrics = Request(server.port(), http::verb::get, "/metrics");
+  const auto metrics = Request(served.port(), http::verb::get, "/metrics");
   EXPECT_NE(
       metrics.body.find("teleop_ws_drops_total " + std::to_string(stats["drops"].get<uint64_t>())),
       std::string::npos);
@@ -103,7 +98,6 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   }
   io.stop();
   reader.join();
-  server.Stop();
 }
 
 TEST(WsLoad, ServerStopsWhileThePipelineKeepsPublishing) {

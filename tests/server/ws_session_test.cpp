@@ -10,32 +10,21 @@ namespace teleop::server {
 namespace {
 
 using testing::FakeController;
+using testing::FakeServed;
+using testing::WithToken;
 using testing::WsClient;
 
 constexpr const char* kToken = "fedcba9876543210fedcba9876543210";
 
 class WsSession : public ::testing::Test {
  protected:
-  void SetUp() override {
-    ServerOptions options;
-    options.port = 0;
-    options.token = kToken;
-    hub_ = std::make_shared<Hub>();
-    server_ = std::make_unique<HttpServer>(options, controller_, hub_);
-    server_->Start();
-  }
-  unsigned short port() const { return server_->port(); }
+  unsigned short port() const { return served_.port(); }
   std::string Origin() const { return "http://127.0.0.1:" + std::to_string(port()); }
-  /// Waits until `count` sessions have joined the hub.
-  void WaitClients(size_t count) {
-    for (int i = 0; i < 500 && hub_->ClientCount() < count; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    ASSERT_GE(hub_->ClientCount(), count);
-  }
+  void WaitClients(size_t count) { ASSERT_TRUE(served_.WaitClients(count)); }
 
-  FakeController controller_;
-  std::shared_ptr<Hub> hub_;
-  std::unique_ptr<HttpServer> server_;
+  FakeServed served_{WithToken(kToken)};
+  FakeController& controller_ = served_.controller();
+  Hub* const hub_ = &served_.hub();
 };
 
 TEST_F(WsSession, ObserverReceivesPublishedTopicsWithStamps) {
