@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
@@ -48,12 +49,21 @@ void TeleopSystem::TryReopenSource() {
 }
 
 void TeleopSystem::RebaseStamp(vision::StereoFrame& frame) {
-  int64_t stamp = frame.stamp_ns + stamp_offset_ns_;
-  if (have_source_stamp_ && stamp <= last_source_stamp_ns_) {
-    // A reopened or changed source starts its clock again: continue after the last stamp.
+  int64_t stamp = 0;
+  bool overflow = __builtin_add_overflow(frame.stamp_ns, stamp_offset_ns_, &stamp);
+  if (!overflow && have_source_stamp_ && stamp <= last_source_stamp_ns_) {
+    // A reopened or changed source starts its clock again: continue after the last stamp,
+    // one frame period later (at most 1 s).
     const double fps = source_ && source_->fps() > 0 ? source_->fps() : 30.0;
-    stamp_offset_ns_ = last_source_stamp_ns_ + static_cast<int64_t>(1e9 / fps) - frame.stamp_ns;
-    stamp = frame.stamp_ns + stamp_offset_ns_;
+    const auto period = static_cast<int64_t>(1e9 / std::max(fps, 1.0));
+    overflow = __builtin_add_overflow(last_source_stamp_ns_, period, &stamp) ||
+               __builtin_sub_overflow(stamp, frame.stamp_ns, &stamp_offset_ns_);
+  }
+  if (overflow) {
+    // Only after ~292 years of stamps, or a source's absurd ones: start again at its own.
+    std::cerr << "serve: frame stamps overflow; they start again at the source's\n";
+    stamp_offset_ns_ = 0;
+    stamp = frame.stamp_ns;
   }
   frame.stamp_ns = stamp;
   last_source_stamp_ns_ = stamp;

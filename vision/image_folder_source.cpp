@@ -76,6 +76,12 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
                                names_[i] + " vs right/" + right[i] + ")");
     }
     keys_.push_back(KeyOf(names_[i], i));
+    if (!stamps_.count(keys_.back()) && keys_.back() > kMaxStampNs / 33333334) {
+      throw std::runtime_error("image folder " + dir + ": frame number " +
+                               std::to_string(keys_.back()) + " (" + names_[i] +
+                               ") is too large to give it a stamp; list its stamp_ns in "
+                               "frames.jsonl");
+    }
   }
   cv::Mat left, right_image;
   const std::string error = ReadPair(0, left, right_image);
@@ -86,6 +92,12 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
     calibration_ = LoadCalibration(calibration.string());
     CheckImageSize(*calibration_, size_);
   }
+}
+
+int64_t ImageFolderSource::StampOf(int64_t key) const {
+  const auto it = stamps_.find(key);
+  // 30 fps without a stamp; the constructor keeps this within [0, kMaxStampNs].
+  return it != stamps_.end() ? it->second : static_cast<int64_t>(std::llround(key * 1e9 / 30.0));
 }
 
 int64_t ImageFolderSource::KeyOf(const std::string& name, size_t position) {
@@ -170,7 +182,13 @@ void ImageFolderSource::ReadJsonl() {
           return value.get<int64_t>();
         };
         const int64_t frame = integer("frame");
-        if (j.contains("stamp_ns")) stamps_[frame] = integer("stamp_ns");
+        if (j.contains("stamp_ns")) {
+          const int64_t stamp = integer("stamp_ns");
+          if (stamp < 0 || stamp > kMaxStampNs)
+            throw std::runtime_error("malformed " + where + ": 'stamp_ns' must be in [0, " +
+                                     std::to_string(kMaxStampNs) + "]");
+          stamps_[frame] = stamp;
+        }
         if (frames) last_line_frame_ = std::max(last_line_frame_, frame);
         if (std::string(name) == "truth.jsonl") {
           auto& tips = truth_[frame];
@@ -193,16 +211,23 @@ void ImageFolderSource::ReadJsonl() {
   }
 }
 
+FrameStatus ImageFolderSource::EndOverflowed() {
+  last_error_ = "image folder " + dir_ + ": the stamps of its loops overflow";
+  loop_ = false;
+  next_ = names_.size();
+  return FrameStatus::kEnd;
+}
+
 FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
   if (next_ >= names_.size()) {
     if (!loop_) return FrameStatus::kEnd;
-    const int64_t first = keys_.front(), last = keys_.back();
-    const auto stamp = [&](int64_t key) {
-      const auto it = stamps_.find(key);
-      return it != stamps_.end() ? it->second
-                                 : static_cast<int64_t>(std::llround(key * 1e9 / 30.0));
-    };
-    loop_offset_ns_ += stamp(last) - stamp(first) + static_cast<int64_t>(std::llround(1e9 / fps_));
+    // Stamps are in [0, kMaxStampNs], so the span cannot overflow; the sum of loops can.
+    const int64_t period = static_cast<int64_t>(std::llround(1e9 / std::max(fps_, 1e-3)));
+    int64_t offset = 0;
+    if (__builtin_add_overflow(loop_offset_ns_,
+                               StampOf(keys_.back()) - StampOf(keys_.front()) + period, &offset))
+      return EndOverflowed();
+    loop_offset_ns_ = offset;
     next_ = 0;
     ++loops_;
   }
@@ -213,11 +238,9 @@ FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
     return FrameStatus::kFailed;
   }
   const int64_t key = keys_[i];
-  const auto stamp = stamps_.find(key);
   frame.index = loops_ * static_cast<int64_t>(names_.size()) + static_cast<int64_t>(i);
-  frame.stamp_ns = loop_offset_ns_ + (stamp != stamps_.end()
-                                          ? stamp->second
-                                          : static_cast<int64_t>(std::llround(key * 1e9 / 30.0)));
+  if (__builtin_add_overflow(loop_offset_ns_, StampOf(key), &frame.stamp_ns))
+    return EndOverflowed();
   const auto truth = truth_.find(key);
   if (truth != truth_.end()) {
     frame.truth = truth->second;

@@ -26,7 +26,9 @@ class ImageFolderSource : public FrameSource {
  public:
   /// Opens and checks the folder: refuses a missing folder, an empty one, left/right
   /// counts or names that differ, an unreadable or corrupt first pair, left/right
-  /// sizes that differ, malformed JSONL. Throws std::runtime_error naming the file.
+  /// sizes that differ, malformed JSONL (also a stamp_ns outside [0, kMaxStampNs]), a
+  /// frame number too large to get a stamp at 30 fps. Throws std::runtime_error naming
+  /// the file.
   ImageFolderSource(const std::string& dir, bool loop);
 
   /// A pair that cannot be read later (corrupt, sizes differ from the first pair)
@@ -41,6 +43,9 @@ class ImageFolderSource : public FrameSource {
 
   /// Number of image pairs.
   size_t size() const { return names_.size(); }
+  /// The largest stamp_ns a frames.jsonl line may give (~31.7 years); larger or negative
+  /// ones are refused naming the line, so stamp arithmetic cannot overflow.
+  static constexpr int64_t kMaxStampNs = 1'000'000'000'000'000'000;
 
  private:
   void ReadJsonl();
@@ -48,6 +53,10 @@ class ImageFolderSource : public FrameSource {
   void TrimCutOffTail(std::vector<std::string>& right);
   /// Frame number of an image name: its numeric stem, else its position.
   static int64_t KeyOf(const std::string& name, size_t position);
+  /// Stamp of frame number `key`: its stamp_ns from frames.jsonl, else the key at 30 fps.
+  int64_t StampOf(int64_t key) const;
+  /// Ends the source for good (a loop whose stamps would overflow int64).
+  FrameStatus EndOverflowed();
   /// Reads pair `i`; returns an error message, empty on success.
   std::string ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const;
 

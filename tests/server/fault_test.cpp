@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
@@ -151,6 +152,44 @@ TEST_F(Faults, SourceThatDisappearsHoldsTheHandReportsWhyAndIsPickedUpAgain) {
   EXPECT_TRUE(State()["status"]["source"]["error"].is_null());
   EXPECT_GT(State()["stamp_ns"].get<int64_t>(),
             held["stamp_ns"].get<int64_t>());  // stamps keep increasing
+}
+
+// ws_message_fuzz: each source.put of a folder whose two stamps are 1e15 ns apart moved
+// the stamps on by one "frame period" of 1e15 ns, until they overflowed int64 (UBSan).
+// A reopened source now continues at most 1 s after the last stamp.
+TEST_F(Faults, AReopenedSourceOfSparseStampsContinuesAtMostOneSecondLater) {
+  const fs::path dir = Dir("sparse");
+  for (const char* side : {"left", "right"}) {
+    fs::create_directories(dir / side);
+    for (const char* name : {"000000.png", "000001.png"})
+      ASSERT_TRUE(cv::imwrite((dir / side / name).string(), cv::Mat(120, 160, CV_8UC1, 200)));
+  }
+  std::ofstream(dir / "frames.jsonl") << "{\"frame\":0,\"stamp_ns\":0}\n"
+                                      << "{\"frame\":1,\"stamp_ns\":1000000000000000}\n";
+  std::mutex mutex;
+  std::vector<int64_t> stamps;
+  SystemOptions options;
+  options.source = "images:" + dir.string();
+  options.auto_init = false;
+  options.frame_hook = [&](const vision::StereoFrame& frame) {
+    std::lock_guard lock(mutex);
+    stamps.push_back(frame.stamp_ns);
+  };
+  Launch(options);
+  const auto count = [&] {
+    std::lock_guard lock(mutex);
+    return stamps.size();
+  };
+  ASSERT_TRUE(WaitFor([&] { return count() == 1; }));  // frame 1 is due 1e6 s later
+  for (size_t put = 1; put <= 3; ++put) {
+    ASSERT_EQ(system_->Call("source.put", {{"source", "images:" + dir.string()}}).status, 200);
+    ASSERT_TRUE(WaitFor([&] { return count() == put + 1; }));
+  }
+  std::lock_guard lock(mutex);
+  for (size_t i = 1; i < stamps.size(); ++i) {
+    EXPECT_GT(stamps[i], stamps[i - 1]);
+    EXPECT_LE(stamps[i] - stamps[i - 1], 1'000'000'000) << "reopen " << i;
+  }
 }
 
 TEST_F(Faults, ExceptionInOneFrameIsLoggedCountedAndTheNextFrameGoesOn) {

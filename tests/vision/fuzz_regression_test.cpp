@@ -130,5 +130,65 @@ TEST(ImageFolderFuzzRegression, HugeFrameNumbersAreRefusedNamingTheLine) {
   std::filesystem::remove_all(dir);
 }
 
+// image_folder_fuzz: a stamp_ns of INT64_MIN made the fps span and the loop offset overflow
+// (signed overflow, UBSan), and so did the 30 fps stamp of a 17-digit frame name. Stamps
+// must be in [0, kMaxStampNs]; a frame number too large for a stamp needs its stamp_ns.
+TEST(ImageFolderFuzzRegression, StampsOutOfRangeAreRefusedAndLoopsCannotOverflow) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "fuzz_stamps";
+  std::filesystem::remove_all(dir);
+  const auto write_pair = [&](const std::string& name) {
+    for (const char* side : {"left", "right"}) {
+      std::filesystem::create_directories(dir / side);
+      cv::imwrite((dir / side / name).string(), cv::Mat(12, 16, CV_8UC1, cv::Scalar(200)));
+    }
+  };
+  write_pair("000000.png");
+  write_pair("000001.png");
+  for (const std::string& stamp : {std::string("-9223372036854775808"), std::string("-1"),
+                                   std::to_string(ImageFolderSource::kMaxStampNs + 1)}) {
+    std::ofstream(dir / "frames.jsonl", std::ios::trunc)
+        << R"({"frame":0,"stamp_ns":0})"
+        << "\n"
+        << R"({"frame":1,"stamp_ns":)" << stamp << "}\n";
+    try {
+      ImageFolderSource source(dir.string(), true);
+      ADD_FAILURE() << "accepted stamp_ns " << stamp;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("frames.jsonl line 2"), std::string::npos) << e.what();
+    }
+  }
+  // The largest stamps allowed: looping ends with an error once the offset would overflow.
+  std::ofstream(dir / "frames.jsonl", std::ios::trunc)
+      << R"({"frame":0,"stamp_ns":0})"
+      << "\n"
+      << R"({"frame":1,"stamp_ns":)" << ImageFolderSource::kMaxStampNs << "}\n";
+  ImageFolderSource looping(dir.string(), true);
+  StereoFrame frame;
+  int64_t last = -1;
+  int frames = 0;
+  while (looping.Next(frame) == FrameStatus::kFrame && frames < 100) {
+    EXPECT_GT(frame.stamp_ns, last);
+    last = frame.stamp_ns;
+    ++frames;
+  }
+  EXPECT_LT(frames, 100);
+  EXPECT_NE(looping.last_error().find("overflow"), std::string::npos) << looping.last_error();
+  // A 17-digit frame number has no 30 fps stamp in int64: refused unless frames.jsonl gives one.
+  std::filesystem::remove_all(dir);
+  write_pair("11111111111111111.png");
+  try {
+    ImageFolderSource source(dir.string(), false);
+    ADD_FAILURE() << "accepted a frame number too large for a stamp";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "frames.jsonl") << R"({"frame":11111111111111111,"stamp_ns":5})"
+                                      << "\n";
+  ImageFolderSource stamped(dir.string(), false);
+  ASSERT_EQ(stamped.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.stamp_ns, 5);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace teleop::vision
