@@ -95,6 +95,9 @@ class TeleopSystem : public Controller {
   void RebaseStamp(vision::StereoFrame& frame);
   /// Starts the recorder and its replay log (the journal so far). Throws std::runtime_error.
   void StartRecording(const std::string& dir);
+  /// Makes `calibration` the one in use (pipeline first: if it refuses, nothing changes),
+  /// from `origin` ("source", "uploaded", "solved"), and records it if recording.
+  void UseCalibration(vision::StereoCalibration calibration, std::string origin);
   /// Saves the calibration in use as the recording's DIR/stereo.yml (so it replays alone).
   void RecordCalibration();
   void StopRecording();

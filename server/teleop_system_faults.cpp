@@ -80,6 +80,13 @@ void TeleopSystem::StartRecording(const std::string& dir) {
       [this](const nlohmann::json& entry) { recorder_.AppendReplay(entry); });
 }
 
+void TeleopSystem::UseCalibration(vision::StereoCalibration calibration, std::string origin) {
+  pipeline_->SetCalibration(calibration);
+  calibration_ = std::move(calibration);
+  calibration_origin_ = std::move(origin);
+  RecordCalibration();
+}
+
 void TeleopSystem::RecordCalibration() {
   if (!recorder_.recording() || !calibration_) return;
   const std::string path = (std::filesystem::path(recorder_.dir()) / "stereo.yml").string();

@@ -1,4 +1,5 @@
 #include <filesystem>
+#include <optional>
 
 #include "server/config.h"
 #include "server/teleop_system.h"
@@ -115,12 +116,7 @@ ServiceResult TeleopSystem::SetSource(const nlohmann::json& args) {
   next_due_ = std::chrono::steady_clock::now();
   if (calibration_origin_ != "file" && calibration_origin_ != "uploaded" &&
       calibration_origin_ != "solved") {
-    if (auto known = source_->known_calibration()) {
-      calibration_ = known;
-      calibration_origin_ = "source";
-      pipeline_->SetCalibration(*known);
-      RecordCalibration();
-    }
+    if (auto known = source_->known_calibration()) UseCalibration(std::move(*known), "source");
   }
   return ServiceResult::Ok(
       {{"source", source_spec_}, {"describe", source_->Describe()}, {"fps", source_->fps()}});
@@ -177,10 +173,7 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name,
     try {
       auto calibration = vision::LoadCalibrationFromString(args["yaml"].get<std::string>());
       if (have_frame_) vision::CheckImageSize(calibration, frame_.left.size());
-      pipeline_->SetCalibration(calibration);
-      calibration_ = std::move(calibration);
-      calibration_origin_ = "uploaded";
-      RecordCalibration();
+      UseCalibration(std::move(calibration), "uploaded");
     } catch (const std::exception& e) {
       return ServiceResult::Error(400, "bad_calibration", e.what());
     }
@@ -202,14 +195,13 @@ ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name,
           "solve needs at least " + std::to_string(vision::kMinCalibrationPairs) +
               " board pairs, have " + std::to_string(calibrator_.pairs().size()));
     }
+    std::optional<vision::StereoCalibration> solved;
     try {
-      calibration_ = calibrator_.Solve();
+      solved = calibrator_.Solve();
     } catch (const std::exception& e) {
       return ServiceResult::Error(422, "solve_failed", e.what());
     }
-    calibration_origin_ = "solved";
-    pipeline_->SetCalibration(*calibration_);
-    RecordCalibration();
+    UseCalibration(std::move(*solved), "solved");
     return ServiceResult::Ok({{"rms", calibration_->rms},
                               {"epipolar_error", calibration_->epipolar_error},
                               {"baseline_m", calibration_->BaselineM()},
