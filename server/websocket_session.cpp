@@ -78,6 +78,9 @@ void WebsocketSession::Run(http::request<http::string_body> request) {
 
 void WebsocketSession::OnAccept(beast::error_code ec) {
   if (ec) return Fail(ec, "accept");
+  // WriteNext's direct writes must not block (Asio's own operations never do).
+  beast::get_lowest_layer(ws_).socket().non_blocking(true, ec);
+  if (ec) return Fail(ec, "accept");
   context_->metrics.CountUpgrade(control_);
   context_->hub->Join(shared_from_this());
   Reply({{"op", "hello"},
@@ -257,15 +260,41 @@ void WebsocketSession::ScheduleWriteLocked() {
 }
 
 void WebsocketSession::WriteNext() {
-  if (ws_.next_layer().BeastBusy()) {  // a pong, ping or close frame goes first
-    return ws_.next_layer().WaitForBeast(
-        [self = shared_from_this()](beast::error_code) { self->WriteNext(); });
+  // Most batches fit the socket's send buffer and are written here at once, with no
+  // asynchronous operation and completion handler; a batch that does not fit goes on as
+  // an async_write. After kMaxInlineBatches in a row the loop yields to other sessions.
+  for (int inline_batches = 0;; ++inline_batches) {
+    if (ws_.next_layer().BeastBusy()) {  // a pong, ping or close frame goes first
+      return ws_.next_layer().WaitForBeast(
+          [self = shared_from_this()](beast::error_code) { self->WriteNext(); });
+    }
+    if (inline_batches == kMaxInlineBatches) {
+      return net::post(ws_.get_executor(), [self = shared_from_this()] { self->WriteNext(); });
+    }
+    if (!TakeBatch()) return;
+    write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
+    ws_.next_layer().BeginBatch();
+    auto& socket = ws_.next_layer().next_layer().socket();
+    beast::error_code ec;
+    const size_t written = socket.write_some(batch_buffers_, ec);  // non-blocking socket
+    if (ec == net::error::would_block || ec == net::error::try_again) ec = {};
+    if (!ec && written < net::buffer_size(batch_buffers_)) {
+      batch_rest_.emplace(batch_buffers_);
+      batch_rest_->consume(written);
+      return net::async_write(
+          ws_.next_layer().next_layer(), *batch_rest_,
+          beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
+    }
+    if (!FinishBatch(ec)) return;
   }
+}
+
+bool WebsocketSession::TakeBatch() {
   {
     std::lock_guard lock(mutex_);
     if (closed_) {
       writing_ = false;
-      return;
+      return false;
     }
     batch_.clear();
     for (auto& reply : replies_) batch_.push_back({std::move(reply)});
@@ -278,7 +307,7 @@ void WebsocketSession::WriteNext() {
     order_.clear();
     if (batch_.empty()) {
       writing_ = false;
-      return;
+      return false;
     }
     sent_ += batch_.size();
   }
@@ -289,18 +318,17 @@ void WebsocketSession::WriteNext() {
     batch_buffers_.emplace_back(message.header.data(), header);
     batch_buffers_.emplace_back(message.buffer->data(), message.buffer->size());
   }
-  write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
-  ws_.next_layer().BeginBatch();
-  net::async_write(ws_.next_layer().next_layer(), batch_buffers_,
-                   beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
+  return true;
 }
 
-void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
+bool WebsocketSession::FinishBatch(beast::error_code ec) {
   write_started_ns_.store(0, std::memory_order_relaxed);
   ws_.next_layer().EndBatch();
+  batch_rest_.reset();
   if (ec) {
     batch_.clear();
-    return Fail(ec, "write");
+    Fail(ec, "write");
+    return false;
   }
   for (const auto& message : batch_) {
     context_->hub->CountSent();
@@ -308,7 +336,11 @@ void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
       context_->hub->RecordWriteLatency(message.topic, message.published_ns);
   }
   batch_.clear();
-  WriteNext();
+  return true;
+}
+
+void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
+  if (FinishBatch(ec)) WriteNext();
 }
 
 bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {
