@@ -78,9 +78,6 @@ void WebsocketSession::Run(http::request<http::string_body> request) {
 
 void WebsocketSession::OnAccept(beast::error_code ec) {
   if (ec) return Fail(ec, "accept");
-  // WriteNext's direct writes must not block (Asio's own operations never do).
-  beast::get_lowest_layer(ws_).socket().non_blocking(true, ec);
-  if (ec) return Fail(ec, "accept");
   context_->metrics.CountUpgrade(control_);
   context_->hub->Join(shared_from_this());
   Reply({{"op", "hello"},
@@ -260,41 +257,15 @@ void WebsocketSession::ScheduleWriteLocked() {
 }
 
 void WebsocketSession::WriteNext() {
-  // Most batches fit the socket's send buffer and are written here at once, with no
-  // asynchronous operation and completion handler; a batch that does not fit goes on as
-  // an async_write. After kMaxInlineBatches in a row the loop yields to other sessions.
-  for (int inline_batches = 0;; ++inline_batches) {
-    if (ws_.next_layer().BeastBusy()) {  // a pong, ping or close frame goes first
-      return ws_.next_layer().WaitForBeast(
-          [self = shared_from_this()](beast::error_code) { self->WriteNext(); });
-    }
-    if (inline_batches == kMaxInlineBatches) {
-      return net::post(ws_.get_executor(), [self = shared_from_this()] { self->WriteNext(); });
-    }
-    if (!TakeBatch()) return;
-    write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
-    ws_.next_layer().BeginBatch();
-    auto& socket = ws_.next_layer().next_layer().socket();
-    beast::error_code ec;
-    const size_t written = socket.write_some(batch_buffers_, ec);  // non-blocking socket
-    if (ec == net::error::would_block || ec == net::error::try_again) ec = {};
-    if (!ec && written < net::buffer_size(batch_buffers_)) {
-      batch_rest_.emplace(batch_buffers_);
-      batch_rest_->consume(written);
-      return net::async_write(
-          ws_.next_layer().next_layer(), *batch_rest_,
-          beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
-    }
-    if (!FinishBatch(ec)) return;
+  if (ws_.next_layer().BeastBusy()) {  // a pong, ping or close frame goes first
+    return ws_.next_layer().WaitForBeast(
+        [self = shared_from_this()](beast::error_code) { self->WriteNext(); });
   }
-}
-
-bool WebsocketSession::TakeBatch() {
   {
     std::lock_guard lock(mutex_);
     if (closed_) {
       writing_ = false;
-      return false;
+      return;
     }
     batch_.clear();
     for (auto& reply : replies_) batch_.push_back({std::move(reply)});
@@ -307,7 +278,7 @@ bool WebsocketSession::TakeBatch() {
     order_.clear();
     if (batch_.empty()) {
       writing_ = false;
-      return false;
+      return;
     }
     sent_ += batch_.size();
   }
@@ -318,17 +289,18 @@ bool WebsocketSession::TakeBatch() {
     batch_buffers_.emplace_back(message.header.data(), header);
     batch_buffers_.emplace_back(message.buffer->data(), message.buffer->size());
   }
-  return true;
+  write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
+  ws_.next_layer().BeginBatch();
+  net::async_write(ws_.next_layer().next_layer(), batch_buffers_,
+                   beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
 }
 
-bool WebsocketSession::FinishBatch(beast::error_code ec) {
+void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
   write_started_ns_.store(0, std::memory_order_relaxed);
   ws_.next_layer().EndBatch();
-  batch_rest_.reset();
   if (ec) {
     batch_.clear();
-    Fail(ec, "write");
-    return false;
+    return Fail(ec, "write");
   }
   for (const auto& message : batch_) {
     context_->hub->CountSent();
@@ -336,11 +308,7 @@ bool WebsocketSession::FinishBatch(beast::error_code ec) {
       context_->hub->RecordWriteLatency(message.topic, message.published_ns);
   }
   batch_.clear();
-  return true;
-}
-
-void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
-  if (FinishBatch(ec)) WriteNext();
+  WriteNext();
 }
 
 bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {

@@ -15,7 +15,6 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -91,11 +90,6 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   void ReplyError(const nlohmann::json& id, const std::string& code, const std::string& message);
   void ScheduleWriteLocked();
   void WriteNext();
-  /// Moves the queued replies and messages into batch_ and frames them; false (and
-  /// writing_ cleared) if there is nothing to write or the session is closed.
-  bool TakeBatch();
-  /// Ends the batch on the wire: counts it, or fails the session on `ec` (returns false).
-  bool FinishBatch(boost::beast::error_code ec);
   void OnWrite(boost::beast::error_code ec, size_t bytes);
   void Fail(boost::beast::error_code ec, const char* what);
 
@@ -107,9 +101,6 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   bool oversized_ = false;
   std::vector<Outgoing> batch_;  // the messages of the write in flight (strand only)
   std::vector<boost::asio::const_buffer> batch_buffers_;
-  // What the direct write left of batch_buffers_, for the async_write (strand only).
-  std::optional<boost::beast::buffers_suffix<std::vector<boost::asio::const_buffer>>> batch_rest_;
-  static constexpr int kMaxInlineBatches = 8;
   std::atomic<int64_t> write_started_ns_{0};  // steady ns of the write in flight, 0 if none
 
   mutable std::mutex mutex_;      // guards everything below
