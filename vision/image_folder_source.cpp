@@ -76,7 +76,7 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
                                names_[i] + " vs right/" + right[i] + ")");
     }
     keys_.push_back(KeyOf(names_[i], i));
-    if (!stamps_.count(keys_.back()) && keys_.back() > kMaxStampNs / 33333334) {
+    if (!stamps_.count(keys_.back()) && keys_.back() > kMaxStampNs / 1'000'000'000 * kDefaultFps) {
       throw std::runtime_error("image folder " + dir + ": frame number " +
                                std::to_string(keys_.back()) + " (" + names_[i] +
                                ") is too large to give it a stamp; list its stamp_ns in "
@@ -97,7 +97,8 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
 int64_t ImageFolderSource::StampOf(int64_t key) const {
   const auto it = stamps_.find(key);
   // 30 fps without a stamp; the constructor keeps this within [0, kMaxStampNs].
-  return it != stamps_.end() ? it->second : static_cast<int64_t>(std::llround(key * 1e9 / 30.0));
+  return it != stamps_.end() ? it->second
+                             : static_cast<int64_t>(std::llround(key * 1e9 / kDefaultFps));
 }
 
 int64_t ImageFolderSource::KeyOf(const std::string& name, size_t position) {

@@ -46,6 +46,8 @@ class ImageFolderSource : public FrameSource {
   /// The largest stamp_ns a frames.jsonl line may give (~31.7 years); larger or negative
   /// ones are refused naming the line, so stamp arithmetic cannot overflow.
   static constexpr int64_t kMaxStampNs = 1'000'000'000'000'000'000;
+  /// The rate of a folder without stamps: frame number N is at N / kDefaultFps seconds.
+  static constexpr int64_t kDefaultFps = 30;
 
  private:
   void ReadJsonl();
@@ -68,7 +70,7 @@ class ImageFolderSource : public FrameSource {
   std::map<int64_t, int64_t> stamps_;
   std::map<int64_t, std::map<std::string, std::array<double, 3>>> truth_;
   cv::Size size_;
-  double fps_ = 30.0;
+  double fps_ = kDefaultFps;
   size_t next_ = 0;
   int64_t loops_ = 0;
   int64_t loop_offset_ns_ = 0;

@@ -73,17 +73,12 @@ server::ServiceResult GuardedController::Call(const std::string& name, const nlo
     forwarded["dir"] = (ScratchDir() / "recording").string();
     fs::remove_all(ScratchDir() / "recording");
   }
-  if (name == "calibration.save" && args.is_object() && args.contains("path") &&
-      args["path"].is_string()) {
+  if ((name == "calibration.save" || name == "config.save") && args.is_object() &&
+      args.contains("path") && args["path"].is_string()) {
+    // A fixed file in the scratch folder, with the given extension (which the service checks).
     const std::string ext = fs::path(args["path"].get<std::string>()).extension().string();
-    forwarded["path"] =
-        (ScratchDir() / ("saved" + (ext.size() <= 6 ? ext : std::string()))).string();
-  }
-  if (name == "config.save" && args.is_object() && args.contains("path") &&
-      args["path"].is_string()) {
-    const std::string ext = fs::path(args["path"].get<std::string>()).extension().string();
-    forwarded["path"] =
-        (ScratchDir() / ("config" + (ext.size() <= 6 ? ext : std::string()))).string();
+    const std::string stem = name == "config.save" ? "config" : "saved";
+    forwarded["path"] = (ScratchDir() / (stem + (ext.size() <= 6 ? ext : std::string()))).string();
   }
   if (name == "source.put" && args.is_object() && args.contains("source") &&
       args["source"].is_string()) {
