@@ -111,7 +111,7 @@ std::vector<int64_t> Hub::TakeWriteLatencies() {
 
 void Hub::Join(const std::shared_ptr<WebsocketSession>& session) {
   std::lock_guard lock(mutex_);
-  sessions_.push_back(session);
+  sessions_.push_back({session.get(), session});
 }
 
 void Hub::DetachAll() {
@@ -122,9 +122,8 @@ void Hub::DetachAll() {
 
 void Hub::Leave(const WebsocketSession* session) {
   std::lock_guard lock(mutex_);
-  std::erase_if(sessions_, [session](const std::weak_ptr<WebsocketSession>& weak) {
-    const auto strong = weak.lock();
-    return !strong || strong.get() == session;
+  std::erase_if(sessions_, [session](const Joined& joined) {
+    return joined.session == session || joined.weak.expired();
   });
 }
 
@@ -132,8 +131,8 @@ std::vector<std::shared_ptr<WebsocketSession>> Hub::Sessions() const {
   std::vector<std::shared_ptr<WebsocketSession>> out;
   std::lock_guard lock(mutex_);
   out.reserve(sessions_.size());
-  for (const auto& weak : sessions_) {
-    if (auto strong = weak.lock()) out.push_back(std::move(strong));
+  for (const auto& joined : sessions_) {
+    if (auto strong = joined.weak.lock()) out.push_back(std::move(strong));
   }
   return out;
 }

@@ -65,7 +65,8 @@ class Hub : public Publisher {
 
   /// Registers a session (after its WebSocket handshake).
   void Join(const std::shared_ptr<WebsocketSession>& session);
-  /// Removes a session (from its destructor).
+  /// Removes a session (from its destructor; it may run on any thread, during another
+  /// session's Leave too).
   void Leave(const WebsocketSession* session);
   /// Forgets every session and waits until no fan-out holds one, so the server can destroy
   /// its io_context while the pipeline thread still publishes (the sessions must die first).
@@ -100,8 +101,15 @@ class Hub : public Publisher {
  private:
   std::vector<std::shared_ptr<WebsocketSession>> Sessions() const;
 
+  struct Joined {
+    const WebsocketSession* session;  // identifies the entry without locking `weak`
+    std::weak_ptr<WebsocketSession> weak;
+  };
   mutable std::mutex mutex_;
-  std::vector<std::weak_ptr<WebsocketSession>> sessions_;
+  // Under mutex_ no reference to a session may be dropped that could be its last (its
+  // destructor calls Leave, which locks mutex_): Leave never locks a weak_ptr, and
+  // Sessions() moves every one it locks out to its caller.
+  std::vector<Joined> sessions_;
   mutable std::shared_mutex fanout_mutex_;  ///< shared while a fan-out holds sessions
   std::atomic<uint64_t> published_total_{0};
   std::atomic<uint64_t> sent_total_{0};
