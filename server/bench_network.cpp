@@ -119,6 +119,9 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   const int frames = static_cast<int>(seconds * 60.0);
   const int warmup = 20;
   size_t max_queue = 0;
+  // How late the publisher wakes for each frame: the machine's own scheduling delay under
+  // this load, which no write path can beat (a floor under the p99 figures).
+  LatencyHistogram wake_late;
   auto next = Clock::now();
   for (int frame = 0; frame < warmup + frames; ++frame) {
     recording = frame >= warmup;
@@ -136,6 +139,9 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
     if (frame % 30 == 0) max_queue = std::max(max_queue, hub->Stats()["max_queue"].get<size_t>());
     next += std::chrono::microseconds(16667);
     std::this_thread::sleep_until(next);
+    if (frame >= warmup)
+      wake_late.Add(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - next).count());
   }
   hub->ProbeWriteLatency(false);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -161,7 +167,9 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
                         {"max_queue", max_queue},
                         {"total_drops", stats["drops"]},
                         {"write_p50", written.QuantileMs(0.5)},
-                        {"write_p99", written.QuantileMs(0.99)}};
+                        {"write_p99", written.QuantileMs(0.99)},
+                        {"wake_late_p50", wake_late.QuantileMs(0.5)},
+                        {"wake_late_p99", wake_late.QuantileMs(0.99)}};
   if (process) {
     out["p50"] = remote.value("p50_ms", 0.0);
     out["p99"] = remote.value("p99_ms", 0.0);
@@ -199,6 +207,8 @@ nlohmann::json BenchNetwork() {
         out["ws_write_latency_ms_p50" + suffix + where] = run["write_p50"];
         out["ws_write_latency_ms_p99" + suffix + where] = run["write_p99"];
         out["ws_min_received_frames" + suffix + where] = run["min_received"];
+        out["ws_publisher_wake_late_ms_p50" + suffix + where] = run["wake_late_p50"];
+        out["ws_publisher_wake_late_ms_p99" + suffix + where] = run["wake_late_p99"];
         out["ws_published_frames" + suffix + where] = run["frames"];
         if (slow) {
           out["ws_never_reading_client_drops" + suffix + where] = run["slow_drops"];
