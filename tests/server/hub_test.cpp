@@ -17,11 +17,11 @@ namespace {
 
 using testing::FakeServed;
 
-// A session leaving the hub looks at every other session's weak reference. If another
-// thread drops its last-but-one reference to such a session meanwhile, the leaving
-// thread's look is what remains of it, and that session's own leave must not lock the
-// hub again on the same thread (it used to: a self-deadlock of both the io thread and
-// every caller of the hub).
+// Sessions die on two threads at once, each thread holding references to the other's.
+// Hub::Leave used to lock every other session's weak reference; when the other thread
+// dropped its reference meanwhile, Leave's was the last, that session's destructor ran
+// inside Leave and locked the hub's mutex again on the same thread: a deadlock of the
+// io thread and of every caller of the hub.
 TEST(HubSessions, SessionsDestroyedOnTwoThreadsAtOnceNeverDeadlock) {
   FakeServed served{ServerOptions{}};
   Hub& hub = served.hub();
