@@ -65,8 +65,7 @@ class Hub : public Publisher {
 
   /// Registers a session (after its WebSocket handshake).
   void Join(const std::shared_ptr<WebsocketSession>& session);
-  /// Removes a session (from its destructor; it may run on any thread, during another
-  /// session's Leave too).
+  /// Removes a session (from its destructor, on any thread).
   void Leave(const WebsocketSession* session);
   /// Forgets every session and waits until no fan-out holds one, so the server can destroy
   /// its io_context while the pipeline thread still publishes (the sessions must die first).
