@@ -1,3 +1,6 @@
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <exception>
 #include <functional>
 #include <iostream>
@@ -21,10 +24,23 @@ constexpr const char* kUsage =
     "  markers    --output FILE\n"
     "  bench      [--json] [--accuracy | --network]\n";
 
+/// Raises the soft limit of open descriptors towards the hard one (at most 65536): every
+/// WebSocket client holds two of the server's (its socket and the copy that sends off the
+/// strand), and Debian's soft default of 1024 would cap the server near 500 clients.
+void RaiseOpenFileLimit() {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  const rlim_t want = std::min<rlim_t>(limit.rlim_max, 65536);
+  if (limit.rlim_cur >= want) return;
+  limit.rlim_cur = want;
+  ::setrlimit(RLIMIT_NOFILE, &limit);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   namespace ts = teleop::server;
+  RaiseOpenFileLimit();
   const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands = {
       {"serve", ts::RunServe},   {"calibrate", ts::RunCalibrate}, {"track", ts::RunTrack},
       {"render", ts::RunRender}, {"markers", ts::RunMarkers},     {"bench", ts::RunBench},

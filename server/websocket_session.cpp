@@ -1,9 +1,11 @@
 #include "server/websocket_session.h"
 
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <boost/asio/post.hpp>
-#include <boost/asio/write.hpp>
-#include <chrono>
 #include <iostream>
 
 #include "server/rest_routes.h"
@@ -20,12 +22,6 @@ namespace {
 std::atomic<uint64_t> next_session_id{1};
 constexpr size_t kReadChunk = 16 * 1024;
 
-int64_t SteadyNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 }  // namespace
 
 WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket,
@@ -35,6 +31,7 @@ WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket,
       control_(control),
       id_(next_session_id++),
       pending_(Hub::Topics().size()) {
+  direct_fd_ = ::fcntl(beast::get_lowest_layer(ws_).socket().native_handle(), F_DUPFD_CLOEXEC, 0);
   for (const auto& topic : Hub::DefaultTopics())
     subscribed_ |= uint64_t{1} << Hub::TopicIndex(topic);
   context_->metrics.WsSessionOpened();
@@ -42,6 +39,7 @@ WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket,
 
 WebsocketSession::~WebsocketSession() {
   context_->hub->Leave(this);
+  if (direct_fd_ >= 0) ::close(direct_fd_);
   context_->metrics.WsSessionClosed();
 }
 
@@ -50,6 +48,8 @@ void WebsocketSession::Fail(beast::error_code ec, const char* what) {
     std::lock_guard lock(mutex_);
     closed_ = true;
   }
+  // The peer sees the end now, not only when the last reference to this session goes.
+  if (direct_fd_ >= 0) ::shutdown(direct_fd_, SHUT_RDWR);
   if (ec == net::error::operation_aborted || ec == websocket::error::closed ||
       ec == net::error::eof || ec == net::error::connection_reset || ec == beast::error::timeout ||
       ec == net::error::broken_pipe) {
@@ -228,105 +228,6 @@ void WebsocketSession::Reply(const nlohmann::json& message) {
   }
   replies_.push_back(std::move(buffer));
   ScheduleWriteLocked();
-}
-
-void WebsocketSession::Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
-                               int64_t published_ns, bool wake) {
-  std::lock_guard lock(mutex_);
-  if (closed_ || topic >= pending_.size() || (subscribed_ & (uint64_t{1} << topic)) == 0) return;
-  Pending& slot = pending_[topic];
-  if (slot.buffer) {
-    ++drops_;
-    context_->hub->CountDrop();
-  } else {
-    order_.push_back(topic);
-  }
-  slot = {std::move(buffer), binary, published_ns};
-  if (wake) ScheduleWriteLocked();
-}
-
-void WebsocketSession::Wake() {
-  std::lock_guard lock(mutex_);
-  if (!closed_ && (!order_.empty() || !replies_.empty())) ScheduleWriteLocked();
-}
-
-void WebsocketSession::ScheduleWriteLocked() {
-  if (writing_) return;
-  writing_ = true;
-  net::post(ws_.get_executor(), [self = shared_from_this()] { self->WriteNext(); });
-}
-
-void WebsocketSession::WriteNext() {
-  if (ws_.next_layer().BeastBusy()) {  // a pong, ping or close frame goes first
-    return ws_.next_layer().WaitForBeast(
-        [self = shared_from_this()](beast::error_code) { self->WriteNext(); });
-  }
-  {
-    std::lock_guard lock(mutex_);
-    if (closed_) {
-      writing_ = false;
-      return;
-    }
-    batch_.clear();
-    for (auto& reply : replies_) batch_.push_back({std::move(reply)});
-    replies_.clear();
-    for (const size_t topic : order_) {
-      Pending& slot = pending_[topic];
-      batch_.push_back({std::move(slot.buffer), slot.binary, topic, slot.published_ns});
-      slot = {};
-    }
-    order_.clear();
-    if (batch_.empty()) {
-      writing_ = false;
-      return;
-    }
-    sent_ += batch_.size();
-  }
-  batch_buffers_.clear();
-  for (auto& message : batch_) {
-    const size_t header =
-        EncodeFrameHeader(message.binary, message.buffer->size(), message.header.data());
-    batch_buffers_.emplace_back(message.header.data(), header);
-    batch_buffers_.emplace_back(message.buffer->data(), message.buffer->size());
-  }
-  write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
-  ws_.next_layer().BeginBatch();
-  net::async_write(ws_.next_layer().next_layer(), batch_buffers_,
-                   beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
-}
-
-void WebsocketSession::OnWrite(beast::error_code ec, size_t) {
-  write_started_ns_.store(0, std::memory_order_relaxed);
-  ws_.next_layer().EndBatch();
-  if (ec) {
-    batch_.clear();
-    return Fail(ec, "write");
-  }
-  for (const auto& message : batch_) {
-    context_->hub->CountSent();
-    if (message.published_ns != 0)
-      context_->hub->RecordWriteLatency(message.topic, message.published_ns);
-  }
-  batch_.clear();
-  WriteNext();
-}
-
-bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {
-  const int64_t started = write_started_ns_.load(std::memory_order_relaxed);
-  if (started == 0 || now_ns - started <= limit_ns) return false;
-  write_started_ns_.store(0, std::memory_order_relaxed);
-  context_->hub->CountWriteTimeout();
-  net::post(ws_.get_executor(), [self = shared_from_this()] {
-    {
-      std::lock_guard lock(self->mutex_);
-      self->closed_ = true;
-    }
-    beast::error_code ignored;
-    auto& socket = beast::get_lowest_layer(self->ws_).socket();
-    socket.shutdown(net::ip::tcp::socket::shutdown_both, ignored);
-    socket.close(ignored);
-  });
-  return true;
 }
 
 bool WebsocketSession::Subscribed(const std::string& topic) const {

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <sys/uio.h>
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -26,9 +28,11 @@ namespace teleop::server {
 /// One WebSocket client at /ws (DESIGN.md §7). Its queue holds at most the newest
 /// message per topic (an older unsent one is dropped and counted) plus up to
 /// kMaxReplies service replies. Everything queued goes out together: the session frames
-/// each message itself and writes the batch with one gather write on its strand, so a
-/// frame's messages cost one system call per client, not one per message (Beast still
-/// reads, and writes its own control frames, never interleaved with a batch).
+/// each message itself and writes the batch with one gather write, so a frame's messages
+/// cost one system call per client, not one per message (Beast still reads, and writes
+/// its own control frames, never interleaved with a batch). A publisher's wake sends the
+/// batch at once from its own thread (non-blocking: no post and no completion handler per
+/// client); only what the socket does not take goes on as an async_write on the strand.
 ///
 /// Client ops (JSON text): {"op":"subscribe","topic":T}, {"op":"unsubscribe","topic":T},
 /// {"op":"call_service","service":S,"args":{...},"id":X} -> {"op":"service_response",
@@ -47,11 +51,14 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   void Run(boost::beast::http::request<boost::beast::http::string_body> request);
   /// Queues `buffer` for topic number `topic` (an index into Hub::Topics()) if
   /// subscribed, replacing (and counting as a drop) an unsent older one of the same
-  /// topic. `published_ns` (steady clock) is when the hub got it; without `wake` it waits
-  /// for the next Wake() (or write). Thread-safe, never blocks on the socket.
+  /// topic. `published_ns` (steady clock) is when the hub got it; with `wake` it is sent
+  /// as by Wake(), else it waits for the next Wake() (or write). Thread-safe, never
+  /// blocks on the socket.
   void Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
                int64_t published_ns, bool wake = true);
-  /// Starts a write if anything is queued and none is in flight. Thread-safe.
+  /// If anything is queued and no write is in flight, sends it now from the calling
+  /// thread without blocking (the rest, if the socket is full, from the strand).
+  /// Thread-safe.
   void Wake();
   /// Queues a JSON reply (service response or error). Thread-safe.
   void Reply(const nlohmann::json& message);
@@ -88,8 +95,17 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   void OnRead(boost::beast::error_code ec, size_t bytes);
   void HandleCall(const nlohmann::json& request, const nlohmann::json& id);
   void ReplyError(const nlohmann::json& id, const std::string& code, const std::string& message);
-  void ScheduleWriteLocked();
-  void WriteNext();
+  // The write path. Whoever sets `writing_` owns the write (batch_, batch_buffers_,
+  // iovecs_) until it clears it; a post to the strand hands it over.
+  void ScheduleWriteLocked();                               // the write starts on the strand
+  void WriteNowLocked(std::unique_lock<std::mutex>& lock);  // it starts on this thread
+  bool TakeBatchLocked();  // moves everything queued into batch_; false if nothing was
+  size_t FrameMessages();  // batch_ -> batch_buffers_ with frame headers; the byte count
+  void SendNow();          // one non-blocking sendmsg, the rest from the strand
+  void FinishSend();       // after a SendNow() that wrote everything
+  void CountBatch();
+  void WriteNext();   // strand: takes and writes the next batch, if any
+  void WriteBatch();  // strand: async_write of batch_ once Beast's frame is out
   void OnWrite(boost::beast::error_code ec, size_t bytes);
   void Fail(boost::beast::error_code ec, const char* what);
 
@@ -99,8 +115,15 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   const uint64_t id_;
   boost::beast::flat_buffer read_buffer_;
   bool oversized_ = false;
-  std::vector<Outgoing> batch_;  // the messages of the write in flight (strand only)
+  // A second descriptor of the socket for sends off the strand: Beast may close its own
+  // at any time on the strand, and this one stays valid (never reused) until the
+  // destructor. -1 if it could not be made: every write then goes through the strand.
+  int direct_fd_ = -1;
+  // The write in flight (whoever holds `writing_`: the thread that started it, then the
+  // strand).
+  std::vector<Outgoing> batch_;
   std::vector<boost::asio::const_buffer> batch_buffers_;
+  std::vector<iovec> iovecs_;
   std::atomic<int64_t> write_started_ns_{0};  // steady ns of the write in flight, 0 if none
 
   mutable std::mutex mutex_;      // guards everything below

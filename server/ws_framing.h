@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <mutex>
 
 namespace teleop::server {
 
@@ -72,22 +73,31 @@ class WsScanningStream {
         WriteOp<ConstBuffers>{*this, buffers}, token, next_);
   }
 
-  /// Whether one of Beast's frames waits, is being written or is only partly written: the
-  /// session must not start a batch then, but WaitForBeast().
-  bool BeastBusy() const { return beast_waiting_ || beast_writing_ || beast_frame_open_; }
+  /// Claims the socket for one of the session's batches unless one of Beast's frames
+  /// waits, is being written or is only partly written (then WaitForBeast()).
+  /// Thread-safe: a batch may be sent from any thread that holds the session's write.
+  bool TryBeginBatch() {
+    std::lock_guard lock(gate_mutex_);
+    if (beast_waiting_ || beast_writing_ || beast_frame_open_) return false;
+    batch_writing_ = true;
+    return true;
+  }
   /// Calls `handler(error_code)` once Beast's frame is out (the strand, 10 ms at most).
   template <class Handler>
   void WaitForBeast(Handler&& handler) {
     batch_wait_.expires_after(std::chrono::milliseconds(10));
     batch_wait_.async_wait(std::forward<Handler>(handler));
   }
-  /// Marks the session's batch as on the wire.
-  void BeginBatch() { batch_writing_ = true; }
-  /// Marks the batch as written; a Beast frame waiting for it goes now.
-  void EndBatch() {
+  /// Releases the socket after a batch; returns whether a Beast frame waits for it, which
+  /// WakeBeast() on the strand then lets go at once (else it goes within 10 ms).
+  /// Thread-safe.
+  bool EndBatch() {
+    std::lock_guard lock(gate_mutex_);
     batch_writing_ = false;
-    if (beast_waiting_) beast_wait_.cancel();
+    return beast_waiting_;
   }
+  /// Wakes a Beast frame waiting for a batch (strand only).
+  void WakeBeast() { beast_wait_.cancel(); }
 
  private:
   template <class MutableBuffers>
@@ -121,29 +131,38 @@ class WsScanningStream {
     template <class Self>
     void operator()(Self& self, boost::beast::error_code ec = {}, size_t bytes = 0) {
       if (!started) {  // here `ec` can only be the wake-up (cancel) of beast_wait_
+        std::unique_lock lock(stream.gate_mutex_);
         if (stream.batch_writing_) {
           stream.beast_waiting_ = true;
+          lock.unlock();
           stream.beast_wait_.expires_after(std::chrono::milliseconds(10));
           return stream.beast_wait_.async_wait(std::move(self));
         }
         stream.beast_waiting_ = false;
-        started = true;
         stream.beast_writing_ = true;
+        lock.unlock();
+        started = true;
         return stream.next_.async_write_some(buffers, std::move(self));
       }
-      stream.beast_writing_ = false;
-      // After a short write Beast goes on with the rest of its frame, before anything else.
-      stream.beast_frame_open_ = !ec && bytes < boost::asio::buffer_size(buffers);
-      if (!stream.beast_frame_open_) stream.batch_wait_.cancel();  // wakes a waiting batch
+      bool frame_open = false;
+      {
+        std::lock_guard lock(stream.gate_mutex_);
+        stream.beast_writing_ = false;
+        // After a short write Beast goes on with the rest of its frame, before anything else.
+        frame_open = stream.beast_frame_open_ = !ec && bytes < boost::asio::buffer_size(buffers);
+      }
+      if (!frame_open) stream.batch_wait_.cancel();  // wakes a waiting batch
       self.complete(ec, bytes);
     }
   };
 
   boost::beast::tcp_stream next_;
   WsFrameScanner scanner_;
-  // The write gate between Beast's frames and the session's batches (strand only).
+  // The write gate between Beast's frames and the session's batches. The timers are the
+  // strand's; the flags are guarded by gate_mutex_, as a batch may start on any thread.
   boost::asio::steady_timer beast_wait_;  // a Beast frame waiting for a batch
   boost::asio::steady_timer batch_wait_;  // a batch waiting for a Beast frame
+  std::mutex gate_mutex_;
   bool beast_waiting_ = false;
   bool beast_writing_ = false;
   bool beast_frame_open_ = false;

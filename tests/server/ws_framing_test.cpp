@@ -123,6 +123,12 @@ TEST_F(WsFramingServer, QuietObserverIsKeptAliveAndADeadPeerIsClosed) {
   EXPECT_EQ(received, 30);
   EXPECT_TRUE(quiet.open());
   EXPECT_TRUE(WaitClients(1));  // the dead peer was closed by the idle timeout
+  // and its connection is closed, not only out of the hub: reading it ends right after
+  // what was sent before (the session's second descriptor does not keep it open).
+  const auto start = std::chrono::steady_clock::now();
+  while (dead.Read(std::chrono::seconds(3))) {
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
 }
 
 }  // namespace
