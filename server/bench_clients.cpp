@@ -1,3 +1,4 @@
+#include <sys/epoll.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -78,82 +80,128 @@ int64_t NumberAfter(std::string_view text, std::string_view key) {
   return std::strtoll(text.data() + at + key.size(), nullptr, 10);
 }
 
-/// One observer of the client process.
-struct BenchObserver {
-  explicit BenchObserver(net::io_context& io) : ws(io) {}
-  void ReadLoop() {
-    ws.async_read(buffer, [this](beast::error_code ec, size_t) {
-      if (ec) {
-        done = true;
-        if (ec != websocket::error::closed && ec != net::error::eof) ++errors;
-        return;
-      }
-      const int64_t now = SteadyNowNs();
-      const std::string_view text(static_cast<const char*>(buffer.data().data()), buffer.size());
-      if (text.find(R"("topic":"/hand/joint_states")") != std::string_view::npos) {
-        const int64_t published = NumberAfter(text, "\"publish_ns\":");
-        const int64_t seq = NumberAfter(text, "\"seq\":");
-        if (published > 0) {
-          latencies.Add(now - published);
-          ++received;
-          if (last_seq >= 0 && seq > last_seq + 1)
-            gaps += static_cast<uint64_t>(seq - last_seq - 1);
-          last_seq = seq;
-        }
-      } else if (text.find("\"bench_end\"") != std::string_view::npos) {
-        done = true;
-        return;
-      }
-      buffer.consume(buffer.size());
-      ReadLoop();
-    });
-  }
-  websocket::stream<tcp::socket> ws;
-  beast::flat_buffer buffer;
-  LatencyHistogram latencies;
+/// One observer of the client process. After Beast's handshake it reads the server's
+/// frames itself (unmasked and final, as the server writes them), one read per readiness:
+/// the instrument's own cost stays small beside the server's on a shared machine.
+struct RawObserver {
+  int fd = -1;
+  std::string in;  // bytes read, not yet a whole frame
   uint64_t received = 0, gaps = 0, errors = 0;
   int64_t last_seq = -1;
   bool done = false;
 };
 
+/// Handles one whole frame of `client` received at `now`; pings are answered.
+void OnFrame(RawObserver& client, unsigned opcode, std::string_view payload, int64_t now,
+             LatencyHistogram& latencies) {
+  if (opcode == 0x9) {  // ping -> pong, masked (a client's frames are), with a zero key
+    std::string pong = {static_cast<char>(0x8a), static_cast<char>(0x80 | payload.size())};
+    pong.append(4, '\0');
+    pong.append(payload);
+    if (::write(client.fd, pong.data(), pong.size()) != static_cast<ssize_t>(pong.size()))
+      ++client.errors;
+    return;
+  }
+  if (opcode == 0x8) {  // close
+    client.done = true;
+    return;
+  }
+  if (payload.find(R"("topic":"/hand/joint_states")") != std::string_view::npos) {
+    const int64_t published = NumberAfter(payload, "\"publish_ns\":");
+    const int64_t seq = NumberAfter(payload, "\"seq\":");
+    if (published <= 0) return;
+    latencies.Add(now - published);
+    ++client.received;
+    if (client.last_seq >= 0 && seq > client.last_seq + 1)
+      client.gaps += static_cast<uint64_t>(seq - client.last_seq - 1);
+    client.last_seq = seq;
+  } else if (payload.find("\"bench_end\"") != std::string_view::npos) {
+    client.done = true;
+  }
+}
+
+/// Handles every whole frame in `client.in` and keeps the rest.
+void OnBytes(RawObserver& client, int64_t now, LatencyHistogram& latencies) {
+  size_t at = 0;
+  while (client.in.size() - at >= 2) {
+    const auto* head = reinterpret_cast<const unsigned char*>(client.in.data() + at);
+    const size_t available = client.in.size() - at;
+    uint64_t length = head[1] & 0x7f;
+    size_t header = 2;
+    if (length >= 126) {
+      header = length == 126 ? 4 : 10;
+      if (available < header) break;
+      length = 0;
+      for (size_t b = 2; b < header; ++b) length = (length << 8) | head[b];
+    }
+    if (available - header < length) break;
+    OnFrame(client, head[0] & 0x0f, std::string_view(client.in.data() + at + header, length), now,
+            latencies);
+    at += header + length;
+  }
+  client.in.erase(0, at);
+}
+
 }  // namespace
 
 int RunBenchClients(unsigned short port, int observers) {
   net::io_context io;
-  std::vector<std::unique_ptr<BenchObserver>> clients;
-  for (int i = 0; i < observers; ++i) {
-    clients.push_back(std::make_unique<BenchObserver>(io));
-    auto& ws = clients.back()->ws;
+  std::vector<websocket::stream<tcp::socket>> streams;
+  std::vector<RawObserver> clients(static_cast<size_t>(observers));
+  const int poll = ::epoll_create1(EPOLL_CLOEXEC);
+  streams.reserve(clients.size());
+  for (size_t i = 0; i < clients.size(); ++i) {
+    auto& ws = streams.emplace_back(io);
     ws.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
     ws.next_layer().set_option(tcp::no_delay(true));
     ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+    ws.next_layer().non_blocking(true);
+    clients[i].fd = ws.next_layer().native_handle();
+    epoll_event event{};
+    event.events = EPOLLIN;
+    event.data.u64 = i;
+    ::epoll_ctl(poll, EPOLL_CTL_ADD, clients[i].fd, &event);
   }
-  for (auto& client : clients) client->ReadLoop();
   std::cout << "ready" << std::endl;
   // Until every client saw the end marker (or lost its connection); at most 3 s after
   // the first one did, so a client stuck for good cannot hold up the bench.
+  LatencyHistogram latencies;
+  std::vector<char> chunk(64 * 1024);
+  std::array<epoll_event, 256> events{};
   std::optional<std::chrono::steady_clock::time_point> first_done;
-  while (true) {
-    io.run_for(std::chrono::milliseconds(100));
-    if (io.stopped()) io.restart();
-    const auto done =
-        std::count_if(clients.begin(), clients.end(), [](const auto& c) { return c->done; });
-    if (done == static_cast<long>(clients.size())) break;
+  size_t done = 0;
+  while (done < clients.size()) {
+    const int ready = ::epoll_wait(poll, events.data(), static_cast<int>(events.size()), 100);
+    for (int e = 0; e < ready; ++e) {
+      RawObserver& client = clients[events[static_cast<size_t>(e)].data.u64];
+      const ssize_t got = ::read(client.fd, chunk.data(), chunk.size());
+      if (got < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+      if (got > 0) {
+        client.in.append(chunk.data(), static_cast<size_t>(got));
+        OnBytes(client, SteadyNowNs(), latencies);
+      } else {
+        if (got < 0) ++client.errors;
+        client.done = true;
+      }
+      if (client.done) {
+        ::epoll_ctl(poll, EPOLL_CTL_DEL, client.fd, nullptr);
+        ++done;
+      }
+    }
     if (done > 0 && !first_done) first_done = std::chrono::steady_clock::now();
     if (first_done && std::chrono::steady_clock::now() - *first_done > std::chrono::seconds(3))
       break;
   }
-  LatencyHistogram all;
+  ::close(poll);
   uint64_t min_received = UINT64_MAX, gaps = 0, errors = 0;
   for (const auto& client : clients) {
-    all.Merge(client->latencies);
-    min_received = std::min(min_received, client->received);
-    gaps += client->gaps;
-    errors += client->errors;
+    min_received = std::min(min_received, client.received);
+    gaps += client.gaps;
+    errors += client.errors;
   }
-  std::cout << nlohmann::json{{"p50_ms", all.QuantileMs(0.5)},
-                              {"p99_ms", all.QuantileMs(0.99)},
-                              {"samples", all.count()},
+  std::cout << nlohmann::json{{"p50_ms", latencies.QuantileMs(0.5)},
+                              {"p99_ms", latencies.QuantileMs(0.99)},
+                              {"samples", latencies.count()},
                               {"min_received", min_received},
                               {"gaps", gaps},
                               {"errors", errors}}

@@ -30,7 +30,9 @@ class LatencyHistogram {
 };
 
 /// Client mode of the network bench (`bench --ws-clients N --port P`): connects N
-/// observers to ws://127.0.0.1:P/ws, prints "ready", reads until each saw the end marker
+/// observers to ws://127.0.0.1:P/ws (Beast's handshake, then the process's own frame
+/// reader: one epoll, one read per ready socket, pings answered), prints "ready", reads
+/// until each saw the end marker
 /// (a /scene message with "bench_end") or lost its connection, then prints one JSON
 /// line: p50_ms, p99_ms, samples, min_received, gaps (joint-state frames a client
 /// never saw, by "seq"), errors. Latency = receive time - the message's "publish_ns"
