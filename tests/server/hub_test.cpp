@@ -56,7 +56,9 @@ TEST(HubSessions, SessionsDestroyedOnTwoThreadsAtOnceNeverDeadlock) {
       std::thread two(drop, std::ref(second), first);
       one.join();
       two.join();
-      if (hub.ClientCount() != 0) return false;
+      // The server's stall sweep (every second) may hold the last reference of a session
+      // for a moment: wait for it to let go.
+      if (!served.WaitClients(0)) return false;
     }
     return true;
   });
