@@ -47,11 +47,6 @@ void LatencyHistogram::Add(int64_t ns) {
   ++count_;
 }
 
-void LatencyHistogram::Merge(const LatencyHistogram& other) {
-  for (size_t i = 0; i < bins_.size(); ++i) bins_[i] += other.bins_[i];
-  count_ += other.count_;
-}
-
 double LatencyHistogram::QuantileMs(double fraction) const {
   if (count_ == 0) return 0.0;
   const auto want = static_cast<uint64_t>(fraction * static_cast<double>(count_));

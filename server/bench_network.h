@@ -15,8 +15,6 @@ class LatencyHistogram {
   LatencyHistogram() : bins_(kBins + 1, 0) {}
   /// Adds one latency in nanoseconds (negative counts as 0).
   void Add(int64_t ns);
-  /// Adds every sample of `other`.
-  void Merge(const LatencyHistogram& other);
   /// The `fraction` quantile in ms (upper edge of its bin); 0 when empty.
   double QuantileMs(double fraction) const;
   /// Number of samples.

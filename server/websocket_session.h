@@ -106,6 +106,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   void CountBatch();
   void WriteNext();   // strand: takes and writes the next batch, if any
   void WriteBatch();  // strand: async_write of batch_ once Beast's frame is out
+  void WriteOut();    // strand: async_write of what batch_buffers_ still holds
   void OnWrite(boost::beast::error_code ec, size_t bytes);
   void Fail(boost::beast::error_code ec, const char* what);
 

@@ -114,10 +114,7 @@ void WebsocketSession::SendNow() {
   while (done > 0 && batch_buffers_[whole].size() <= done) done -= batch_buffers_[whole++].size();
   batch_buffers_.erase(batch_buffers_.begin(), batch_buffers_.begin() + static_cast<long>(whole));
   if (done > 0) batch_buffers_.front() += done;
-  net::post(ws_.get_executor(), [self = shared_from_this()] {
-    net::async_write(self->ws_.next_layer().next_layer(), self->batch_buffers_,
-                     beast::bind_front_handler(&WebsocketSession::OnWrite, self));
-  });
+  net::post(ws_.get_executor(), [self = shared_from_this()] { self->WriteOut(); });
 }
 
 void WebsocketSession::FinishSend() {
@@ -158,6 +155,10 @@ void WebsocketSession::WriteBatch() {
   }
   FrameMessages();
   write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
+  WriteOut();
+}
+
+void WebsocketSession::WriteOut() {
   net::async_write(ws_.next_layer().next_layer(), batch_buffers_,
                    beast::bind_front_handler(&WebsocketSession::OnWrite, shared_from_this()));
 }
