@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "server/commands.h"
+#include "vision/opencv_threads.h"
 
 namespace {
 
@@ -41,6 +42,7 @@ void RaiseOpenFileLimit() {
 int main(int argc, char** argv) {
   namespace ts = teleop::server;
   RaiseOpenFileLimit();
+  teleop::vision::ApplyOpenCvThreadsFromEnvironment();
   const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands = {
       {"serve", ts::RunServe},   {"calibrate", ts::RunCalibrate}, {"track", ts::RunTrack},
       {"render", ts::RunRender}, {"markers", ts::RunMarkers},     {"bench", ts::RunBench},
