@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "server/steady_clock.h"
 #include "server/websocket_session.h"
 
 namespace teleop::server {
@@ -24,12 +25,6 @@ int Hub::TopicIndex(const std::string& topic) {
 
 namespace {
 
-int64_t SteadyNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 // The hub whose publishes this thread holds back (Hub::FrameBatch), if any.
 thread_local const Hub* batching_hub = nullptr;
 
@@ -50,7 +45,7 @@ const std::vector<std::string>& Hub::DefaultTopics() {
 }
 
 void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) {
-  const int64_t published_ns = SteadyNs();
+  const int64_t published_ns = SteadyNowNs();
   std::string text = R"({"op":"publish","topic":)";
   text += nlohmann::json(topic).dump();
   text += R"(,"stamp_ns":)";
@@ -80,7 +75,7 @@ void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::str
   published_total_.fetch_add(1, std::memory_order_relaxed);
   const int index = TopicIndex(topic);
   if (index < 0) return;
-  if (published_ns == 0) published_ns = SteadyNs();
+  if (published_ns == 0) published_ns = SteadyNowNs();
   const bool wake = batching_hub != this;
   for (const auto& session : Sessions())
     session->Enqueue(static_cast<size_t>(index), buffer, binary, published_ns, wake);
@@ -88,7 +83,7 @@ void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::str
 
 size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {
   std::shared_lock fanout(fanout_mutex_);
-  const int64_t now = SteadyNs();
+  const int64_t now = SteadyNowNs();
   size_t closed = 0;
   for (const auto& session : Sessions())
     closed += session->CloseIfStalled(now, limit.count()) ? 1 : 0;
@@ -99,7 +94,7 @@ void Hub::ProbeWriteLatency(bool on) { probing_.store(on); }
 
 void Hub::RecordWriteLatency(size_t topic, int64_t published_ns) {
   if (topic != 0 || !probing_.load(std::memory_order_relaxed)) return;
-  const int64_t latency = SteadyNs() - published_ns;
+  const int64_t latency = SteadyNowNs() - published_ns;
   std::lock_guard lock(probe_mutex_);
   write_latencies_ns_.push_back(latency);
 }

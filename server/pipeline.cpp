@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "mapping/palm_frame.h"
+#include "server/steady_clock.h"
 #include "vision/marker_detector.h"
 #include "vision/stereo_matcher.h"
 #include "vision/synthetic_world.h"
@@ -17,11 +18,6 @@ using Clock = std::chrono::steady_clock;
 
 double MicrosSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-}
-
-int64_t SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-      .count();
 }
 
 bool SameFingerTable(const TeleopConfig& a, const TeleopConfig& b) {

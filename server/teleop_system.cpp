@@ -7,17 +7,13 @@
 
 #include "server/board_preview.h"
 #include "server/config.h"
+#include "server/steady_clock.h"
 
 namespace teleop::server {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-int64_t SteadyNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-      .count();
-}
 
 }  // namespace
 
@@ -136,7 +132,7 @@ void TeleopSystem::Loop() {
       Guarded("stats", [&] { PublishStats(last_stamp_ns_); });
     if (now - last_frame_time_ >= options_.stale_after) {
       // No frame for a while: let the pipeline hold and report it.
-      Guarded("tick", [&] { PublishResult(pipeline_->Tick(SteadyNs())); });
+      Guarded("tick", [&] { PublishResult(pipeline_->Tick(SteadyNowNs())); });
       last_frame_time_ = now;
     }
     if (Paced() && now < next_due_) continue;

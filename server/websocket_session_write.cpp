@@ -8,22 +8,13 @@
 #include <chrono>
 
 #include "server/hub.h"
+#include "server/steady_clock.h"
 #include "server/websocket_session.h"
 
 namespace teleop::server {
 
 namespace beast = boost::beast;
 namespace net = boost::asio;
-
-namespace {
-
-int64_t SteadyNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-}  // namespace
 
 void WebsocketSession::Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
                                int64_t published_ns, bool wake) {
@@ -95,7 +86,7 @@ void WebsocketSession::SendNow() {
     return net::post(ws_.get_executor(), [self = shared_from_this()] { self->WriteBatch(); });
   }
   const size_t total = FrameMessages();
-  write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
+  write_started_ns_.store(SteadyNowNs(), std::memory_order_relaxed);
   iovecs_.clear();
   for (const auto& piece : batch_buffers_)
     iovecs_.push_back({const_cast<void*>(piece.data()), piece.size()});
@@ -154,7 +145,7 @@ void WebsocketSession::WriteBatch() {
         [self = shared_from_this()](beast::error_code) { self->WriteBatch(); });
   }
   FrameMessages();
-  write_started_ns_.store(SteadyNs(), std::memory_order_relaxed);
+  write_started_ns_.store(SteadyNowNs(), std::memory_order_relaxed);
   WriteOut();
 }
 
