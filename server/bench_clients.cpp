@@ -1,4 +1,5 @@
 #include <sys/epoll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +12,8 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -19,6 +22,7 @@
 #include <thread>
 
 #include "server/bench_network.h"
+#include "server/steady_clock.h"
 
 namespace teleop::server {
 
@@ -26,12 +30,6 @@ namespace beast = boost::beast;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
-
-int64_t SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 uint64_t ResidentBytes() {
   std::ifstream statm("/proc/self/statm");
@@ -86,9 +84,21 @@ struct RawObserver {
   bool done = false;
 };
 
-/// Handles one whole frame of `client` received at `now`; pings are answered.
-void OnFrame(RawObserver& client, unsigned opcode, std::string_view payload, int64_t now,
-             LatencyHistogram& latencies) {
+/// The two latencies the reader keeps for every joint state: from "publish_ns" to the
+/// read that returned it, and to the kernel's receive stamp of that read (SO_TIMESTAMPNS:
+/// when the bytes reached this socket, however late this process got to read them).
+struct Latencies {
+  LatencyHistogram read, arrival;
+};
+
+/// When one read happened and when its last bytes arrived (steady ns; 0 if no stamp).
+struct ReadTimes {
+  int64_t now = 0, arrived = 0;
+};
+
+/// Handles one whole frame of `client` received at `times`; pings are answered.
+void OnFrame(RawObserver& client, unsigned opcode, std::string_view payload, ReadTimes times,
+             Latencies& latencies) {
   if (opcode == 0x9) {  // ping -> pong, masked (a client's frames are), with a zero key
     std::string pong = {static_cast<char>(0x8a), static_cast<char>(0x80 | payload.size())};
     pong.append(4, '\0');
@@ -105,7 +115,8 @@ void OnFrame(RawObserver& client, unsigned opcode, std::string_view payload, int
     const int64_t published = NumberAfter(payload, "\"publish_ns\":");
     const int64_t seq = NumberAfter(payload, "\"seq\":");
     if (published <= 0) return;
-    latencies.Add(now - published);
+    latencies.read.Add(times.now - published);
+    if (times.arrived > 0) latencies.arrival.Add(times.arrived - published);
     ++client.received;
     if (client.last_seq >= 0 && seq > client.last_seq + 1)
       client.gaps += static_cast<uint64_t>(seq - client.last_seq - 1);
@@ -116,7 +127,7 @@ void OnFrame(RawObserver& client, unsigned opcode, std::string_view payload, int
 }
 
 /// Handles every whole frame in `client.in` and keeps the rest.
-void OnBytes(RawObserver& client, int64_t now, LatencyHistogram& latencies) {
+void OnBytes(RawObserver& client, ReadTimes times, Latencies& latencies) {
   size_t at = 0;
   while (client.in.size() - at >= 2) {
     const auto* head = reinterpret_cast<const unsigned char*>(client.in.data() + at);
@@ -130,11 +141,38 @@ void OnBytes(RawObserver& client, int64_t now, LatencyHistogram& latencies) {
       for (size_t b = 2; b < header; ++b) length = (length << 8) | head[b];
     }
     if (available - header < length) break;
-    OnFrame(client, head[0] & 0x0f, std::string_view(client.in.data() + at + header, length), now,
+    OnFrame(client, head[0] & 0x0f, std::string_view(client.in.data() + at + header, length), times,
             latencies);
     at += header + length;
   }
   client.in.erase(0, at);
+}
+
+/// Reads what `fd` has into `chunk` with the kernel's receive stamp of the last bytes read;
+/// `times` gets both clocks in steady ns. Returns what read() would.
+ssize_t ReadStamped(int fd, std::vector<char>& chunk, ReadTimes& times) {
+  iovec part{chunk.data(), chunk.size()};
+  alignas(cmsghdr) std::array<char, CMSG_SPACE(sizeof(timespec))> control{};
+  msghdr message{};
+  message.msg_iov = &part;
+  message.msg_iovlen = 1;
+  message.msg_control = control.data();
+  message.msg_controllen = control.size();
+  const ssize_t got = ::recvmsg(fd, &message, 0);
+  times.now = SteadyNowNs();
+  times.arrived = 0;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&message); got > 0 && c != nullptr;
+       c = CMSG_NXTHDR(&message, c)) {
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+    timespec stamp{}, wall{};
+    std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+    ::clock_gettime(CLOCK_REALTIME, &wall);
+    // The stamp is wall-clock time: moved onto the steady clock by the two clocks' offset now.
+    const int64_t wall_ns = static_cast<int64_t>(wall.tv_sec) * 1000000000 + wall.tv_nsec;
+    const int64_t stamp_ns = static_cast<int64_t>(stamp.tv_sec) * 1000000000 + stamp.tv_nsec;
+    times.arrived = SteadyNowNs() - (wall_ns - stamp_ns);
+  }
+  return got;
 }
 
 }  // namespace
@@ -152,6 +190,8 @@ int RunBenchClients(unsigned short port, int observers) {
     ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
     ws.next_layer().non_blocking(true);
     clients[i].fd = ws.next_layer().native_handle();
+    const int on = 1;
+    ::setsockopt(clients[i].fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
     epoll_event event{};
     event.events = EPOLLIN;
     event.data.u64 = i;
@@ -160,7 +200,8 @@ int RunBenchClients(unsigned short port, int observers) {
   std::cout << "ready" << std::endl;
   // Until every client saw the end marker (or lost its connection); at most 3 s after
   // the first one did, so a client stuck for good cannot hold up the bench.
-  LatencyHistogram latencies;
+  Latencies latencies;
+  ReadTimes times;
   std::vector<char> chunk(64 * 1024);
   std::array<epoll_event, 256> events{};
   std::optional<std::chrono::steady_clock::time_point> first_done;
@@ -169,11 +210,11 @@ int RunBenchClients(unsigned short port, int observers) {
     const int ready = ::epoll_wait(poll, events.data(), static_cast<int>(events.size()), 100);
     for (int e = 0; e < ready; ++e) {
       RawObserver& client = clients[events[static_cast<size_t>(e)].data.u64];
-      const ssize_t got = ::read(client.fd, chunk.data(), chunk.size());
+      const ssize_t got = ReadStamped(client.fd, chunk, times);
       if (got < 0 && (errno == EAGAIN || errno == EINTR)) continue;
       if (got > 0) {
         client.in.append(chunk.data(), static_cast<size_t>(got));
-        OnBytes(client, SteadyNowNs(), latencies);
+        OnBytes(client, times, latencies);
       } else {
         if (got < 0) ++client.errors;
         client.done = true;
@@ -194,9 +235,12 @@ int RunBenchClients(unsigned short port, int observers) {
     gaps += client.gaps;
     errors += client.errors;
   }
-  std::cout << nlohmann::json{{"p50_ms", latencies.QuantileMs(0.5)},
-                              {"p99_ms", latencies.QuantileMs(0.99)},
-                              {"samples", latencies.count()},
+  std::cout << nlohmann::json{{"p50_ms", latencies.read.QuantileMs(0.5)},
+                              {"p99_ms", latencies.read.QuantileMs(0.99)},
+                              {"samples", latencies.read.count()},
+                              {"arrival_p50_ms", latencies.arrival.QuantileMs(0.5)},
+                              {"arrival_p99_ms", latencies.arrival.QuantileMs(0.99)},
+                              {"arrival_samples", latencies.arrival.count()},
                               {"min_received", min_received},
                               {"gaps", gaps},
                               {"errors", errors}}

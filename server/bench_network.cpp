@@ -173,6 +173,8 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   if (process) {
     out["p50"] = remote.value("p50_ms", 0.0);
     out["p99"] = remote.value("p99_ms", 0.0);
+    out["arrival_p50"] = remote.value("arrival_p50_ms", 0.0);
+    out["arrival_p99"] = remote.value("arrival_p99_ms", 0.0);
     out["min_received"] = remote.value("min_received", 0);
     return out;
   }
@@ -204,6 +206,10 @@ nlohmann::json BenchNetwork() {
         const nlohmann::json run = RunOnce(observers, slow, 10.0, child);
         out["ws_latency_ms_p50" + suffix + where] = run["p50"];
         out["ws_latency_ms_p99" + suffix + where] = run["p99"];
+        if (child) {
+          out["ws_arrival_latency_ms_p50" + suffix] = run["arrival_p50"];
+          out["ws_arrival_latency_ms_p99" + suffix] = run["arrival_p99"];
+        }
         out["ws_write_latency_ms_p50" + suffix + where] = run["write_p50"];
         out["ws_write_latency_ms_p99" + suffix + where] = run["write_p99"];
         out["ws_min_received_frames" + suffix + where] = run["min_received"];

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "server/steady_clock.h"
+
 namespace teleop::server {
 
 /// Latencies in fixed 5 µs bins up to 500 ms (one overflow bin): cheap to fill from
@@ -32,9 +34,13 @@ class LatencyHistogram {
 /// reader: one epoll, one read per ready socket, pings answered), prints "ready", reads
 /// until each saw the end marker
 /// (a /scene message with "bench_end") or lost its connection, then prints one JSON
-/// line: p50_ms, p99_ms, samples, min_received, gaps (joint-state frames a client
-/// never saw, by "seq"), errors. Latency = receive time - the message's "publish_ns"
-/// (steady clock, shared by processes on one machine). Returns the exit code.
+/// line: p50_ms, p99_ms, samples, arrival_p50_ms, arrival_p99_ms, arrival_samples,
+/// min_received, gaps (joint-state frames a client never saw, by "seq"), errors.
+/// Latency = the read's time - the message's "publish_ns" (steady clock, shared by the
+/// processes of one machine); arrival latency = the kernel's receive stamp of that read
+/// (SO_TIMESTAMPNS, of its last bytes: later, never earlier, for the frames before them)
+/// - "publish_ns": frame out of the server onto the client's socket, without this
+/// process's own delay in getting to the read. Returns the exit code.
 int RunBenchClients(unsigned short port, int observers);
 
 /// A `bench --ws-clients` child process of this executable.
@@ -64,8 +70,5 @@ nlohmann::json RunSoak(double seconds, int observers);
 
 /// The resident set size of this process in bytes (from /proc/self/statm).
 uint64_t ResidentBytes();
-
-/// Steady clock now, ns.
-int64_t SteadyNowNs();
 
 }  // namespace teleop::server

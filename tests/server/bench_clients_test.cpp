@@ -56,6 +56,11 @@ TEST(BenchClients, ReaderCountsEveryFrameOfEveryLengthAndAnswersPings) {
   EXPECT_EQ(result["gaps"], 0);
   EXPECT_EQ(result["errors"], 0);
   EXPECT_GT(result["p99_ms"].get<double>(), 0.0);
+  // Every read carried the kernel's receive stamp; bytes arrive before they are read.
+  EXPECT_EQ(result["arrival_samples"], 3 * kFrames);
+  EXPECT_GT(result["arrival_p50_ms"].get<double>(), 0.0);
+  EXPECT_LE(result["arrival_p50_ms"].get<double>(), result["p50_ms"].get<double>());
+  EXPECT_LE(result["arrival_p99_ms"].get<double>(), result["p99_ms"].get<double>());
   EXPECT_TRUE(served.WaitClients(0));  // they left when they were done
 }
 
