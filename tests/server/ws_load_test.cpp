@@ -53,6 +53,17 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   for (int i = 0; i < 500 && hub->ClientCount() < 101; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(hub->ClientCount(), 101u);
+  // Until the server has read every client's unsubscribe (the handshake alone does not
+  // wait for it; on a busy machine the first markers went out before it, 9 of 20 runs).
+  const auto unsubscribed = [hub] {
+    const nlohmann::json stats = hub->Stats();
+    int count = 0;
+    for (const auto& one : stats["per_client"]) count += one["subscribed"].size() == 4;
+    return count;
+  };
+  for (int i = 0; i < 500 && unsubscribed() < 100; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(unsubscribed(), 100);
   for (auto& client : clients) client->ReadLoop();
   std::thread reader([&io] { io.run(); });
 
