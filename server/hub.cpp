@@ -25,18 +25,22 @@ int Hub::TopicIndex(const std::string& topic) {
 
 namespace {
 
-// The hub whose publishes this thread holds back (Hub::FrameBatch), if any.
-thread_local const Hub* batching_hub = nullptr;
+// This thread's innermost Hub::FrameBatch, if any.
+thread_local Hub::FrameBatch* batching = nullptr;
 
 }  // namespace
 
-Hub::FrameBatch::FrameBatch(Hub& hub) : hub_(hub), outer_(batching_hub) { batching_hub = &hub; }
+Hub::FrameBatch::FrameBatch(Hub& hub) : hub_(hub), outer_(batching) { batching = this; }
 
 Hub::FrameBatch::~FrameBatch() {
-  batching_hub = outer_;
-  if (outer_ == &hub_) return;
+  batching = outer_;
+  if (outer_ != nullptr && &outer_->hub_ == &hub_) {  // the outer one sends them
+    outer_->held_.insert(outer_->held_.end(), std::make_move_iterator(held_.begin()),
+                         std::make_move_iterator(held_.end()));
+    return;
+  }
   std::shared_lock fanout(hub_.fanout_mutex_);
-  for (const auto& session : hub_.Sessions()) session->Wake();
+  for (const auto& session : hub_.Sessions()) session->Deliver(held_);
 }
 
 const std::vector<std::string>& Hub::DefaultTopics() {
@@ -71,14 +75,17 @@ void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64
 
 void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,
                         bool binary, int64_t published_ns) {
-  std::shared_lock fanout(fanout_mutex_);
   published_total_.fetch_add(1, std::memory_order_relaxed);
   const int index = TopicIndex(topic);
   if (index < 0) return;
-  if (published_ns == 0) published_ns = SteadyNowNs();
-  const bool wake = batching_hub != this;
-  for (const auto& session : Sessions())
-    session->Enqueue(static_cast<size_t>(index), buffer, binary, published_ns, wake);
+  PublishedMessage message{static_cast<size_t>(index), std::move(buffer), binary,
+                           published_ns != 0 ? published_ns : SteadyNowNs()};
+  if (batching != nullptr && &batching->hub_ == this) {
+    batching->held_.push_back(std::move(message));
+    return;
+  }
+  std::shared_lock fanout(fanout_mutex_);
+  for (const auto& session : Sessions()) session->Deliver({&message, 1});
 }
 
 size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {

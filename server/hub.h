@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "server/controller.h"
+#include "server/published_message.h"
 
 namespace teleop::server {
 
@@ -39,21 +40,23 @@ class Hub : public Publisher {
   /// Topics a new session starts subscribed to (the JSON ones, not the cameras).
   static const std::vector<std::string>& DefaultTopics();
 
-  /// While one lives on a thread, that thread's publishes to this hub queue without
-  /// waking the sessions; when the outermost one ends each session is woken once, so a
-  /// frame's messages reach a client in one write (one system call) instead of one each.
+  /// While one lives on a thread, that thread's publishes to this hub are held; when the
+  /// outermost one ends, each session gets all of them at once (one lock, one write: one
+  /// system call per client for a frame's messages instead of one per message).
   class FrameBatch {
    public:
     /// Starts holding this thread's publishes to `hub`.
     explicit FrameBatch(Hub& hub);
-    /// Wakes every session with something queued (if outermost).
+    /// Hands the held messages to every session (if outermost; else to the outer batch).
     ~FrameBatch();
     FrameBatch(const FrameBatch&) = delete;
     FrameBatch& operator=(const FrameBatch&) = delete;
 
    private:
+    friend class Hub;
     Hub& hub_;
-    const Hub* outer_;
+    FrameBatch* const outer_;
+    std::vector<PublishedMessage> held_;  // in publish order
   };
 
   void Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) override;

@@ -17,10 +17,12 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "server/http_context.h"
+#include "server/published_message.h"
 #include "server/ws_framing.h"
 
 namespace teleop::server {
@@ -30,7 +32,7 @@ namespace teleop::server {
 /// kMaxReplies service replies. Everything queued goes out together: the session frames
 /// each message itself and writes the batch with one gather write, so a frame's messages
 /// cost one system call per client, not one per message (Beast still reads, and writes
-/// its own control frames, never interleaved with a batch). A publisher's wake sends the
+/// its own control frames, never interleaved with a batch). A publisher's Deliver() sends the
 /// batch at once from its own thread (non-blocking: no post and no completion handler per
 /// client); only what the socket does not take goes on as an async_write on the strand.
 ///
@@ -49,17 +51,11 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
 
   /// Accepts the upgrade `request` and starts reading.
   void Run(boost::beast::http::request<boost::beast::http::string_body> request);
-  /// Queues `buffer` for topic number `topic` (an index into Hub::Topics()) if
-  /// subscribed, replacing (and counting as a drop) an unsent older one of the same
-  /// topic. `published_ns` (steady clock) is when the hub got it; with `wake` it is sent
-  /// as by Wake(), else it waits for the next Wake() (or write). Thread-safe, never
-  /// blocks on the socket.
-  void Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
-               int64_t published_ns, bool wake = true);
-  /// If anything is queued and no write is in flight, sends it now from the calling
-  /// thread without blocking (the rest, if the socket is full, from the strand).
-  /// Thread-safe.
-  void Wake();
+  /// Queues each of `messages` whose topic this client is subscribed to, replacing (and
+  /// counting as a drop) an unsent older one of the same topic, then, if no write is in
+  /// flight, sends everything queued from the calling thread without blocking (the rest,
+  /// if the socket is full, from the strand). Thread-safe, never blocks on the socket.
+  void Deliver(std::span<const PublishedMessage> messages);
   /// Queues a JSON reply (service response or error). Thread-safe.
   void Reply(const nlohmann::json& message);
   /// Whether this client receives `topic`. Thread-safe.

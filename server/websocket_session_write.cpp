@@ -16,24 +16,22 @@ namespace teleop::server {
 namespace beast = boost::beast;
 namespace net = boost::asio;
 
-void WebsocketSession::Enqueue(size_t topic, std::shared_ptr<const std::string> buffer, bool binary,
-                               int64_t published_ns, bool wake) {
+void WebsocketSession::Deliver(std::span<const PublishedMessage> messages) {
   std::unique_lock lock(mutex_);
-  if (closed_ || topic >= pending_.size() || (subscribed_ & (uint64_t{1} << topic)) == 0) return;
-  Pending& slot = pending_[topic];
-  if (slot.buffer) {
-    ++drops_;
-    context_->hub->CountDrop();
-  } else {
-    order_.push_back(topic);
+  if (closed_) return;
+  for (const PublishedMessage& message : messages) {
+    if (message.topic >= pending_.size() || (subscribed_ & (uint64_t{1} << message.topic)) == 0)
+      continue;
+    Pending& slot = pending_[message.topic];
+    if (slot.buffer) {
+      ++drops_;
+      context_->hub->CountDrop();
+    } else {
+      order_.push_back(message.topic);
+    }
+    slot = {message.buffer, message.binary, message.published_ns};
   }
-  slot = {std::move(buffer), binary, published_ns};
-  if (wake) WriteNowLocked(lock);
-}
-
-void WebsocketSession::Wake() {
-  std::unique_lock lock(mutex_);
-  if (!closed_ && (!order_.empty() || !replies_.empty())) WriteNowLocked(lock);
+  if (!order_.empty() || !replies_.empty()) WriteNowLocked(lock);
 }
 
 void WebsocketSession::ScheduleWriteLocked() {
