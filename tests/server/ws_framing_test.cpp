@@ -71,6 +71,40 @@ TEST_F(WsFramingServer, EveryPayloadLengthArrivesIntact) {
   }
 }
 
+TEST_F(WsFramingServer, ABatchHoldsItsFrameUntilTheOutermostEnds) {
+  Start();
+  WsClient client(port(), "/ws");
+  ASSERT_TRUE(client.ReadOp("hello"));
+  ASSERT_TRUE(WaitClients(1));
+  // The session's own count (of messages taken for a write: the hub's counts them
+  // written, which may lag behind the client's read).
+  const auto sent = [this] { return hub_->Stats()["per_client"][0]["sent"].get<uint64_t>(); };
+  const uint64_t sent_before = sent();
+  {
+    const Hub::FrameBatch frame(*hub_);
+    hub_->Publish("/status", {{"n", 1}}, 1);
+    {
+      const Hub::FrameBatch inner(*hub_);  // nested: its messages go out with the outer's
+      hub_->Publish("/scene", {{"n", 2}}, 2);
+      hub_->Publish("/status", {{"n", 3}}, 3);  // replaces the unsent /status 1
+    }
+    hub_->Publish("/stats", {{"n", 4}}, 4);
+    EXPECT_EQ(sent(), sent_before);  // nothing went out yet
+    EXPECT_EQ(hub_->Stats()["drops"], 0);
+  }
+  EXPECT_EQ(hub_->Stats()["drops"], 1);
+  // Queued in publish order (the replacement keeps its topic's first place).
+  std::vector<int> order;
+  for (int i = 0; i < 3; ++i) {
+    const auto message =
+        client.ReadUntil([](const nlohmann::json& m) { return m.contains("msg"); });
+    ASSERT_TRUE(message);
+    order.push_back((*message)["msg"]["n"]);
+  }
+  EXPECT_EQ(order, (std::vector<int>{3, 2, 4}));
+  EXPECT_EQ(sent(), sent_before + 3);
+}
+
 TEST_F(WsFramingServer, PongsNeverInterleaveWithBatches) {
   Start();
   WsClient client(port(), "/ws", "", 4096);  // a small window: every batch goes out in pieces
