@@ -228,6 +228,15 @@ nlohmann::json BenchNetwork() {
       }
     }
   }
+  std::cerr << "bench: network, the loopback floor: 100 plain sockets at 60 Hz...\n";
+  try {
+    const nlohmann::json floor = RunLoopbackFloor(100, 600, 1500);
+    out["loopback_floor_first_send_ms_p50_sockets_100"] = floor["first_p50"];
+    out["loopback_floor_last_send_ms_p50_sockets_100"] = floor["last_p50"];
+    out["loopback_floor_last_send_ms_p99_sockets_100"] = floor["last_p99"];
+  } catch (const std::exception& e) {
+    std::cerr << "bench: the loopback floor failed: " << e.what() << "\n";
+  }
   return out;
 }
 

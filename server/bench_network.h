@@ -68,6 +68,12 @@ nlohmann::json BenchJointStates(int64_t seq);
 /// joint-state latency and service round trip p50/p99.
 nlohmann::json RunSoak(double seconds, int observers);
 
+/// The floor under the fan-out figures: `sockets` loopback TCP pairs, one thread reading
+/// them with epoll, and every 16.7 ms for `frames` frames `bytes` bytes sent to each with
+/// a plain non-blocking send(). Returns first_p50/p99 (until the first send returned)
+/// and last_p50/p99 (until the last one did), ms.
+nlohmann::json RunLoopbackFloor(int sockets, int frames, size_t bytes);
+
 /// The resident set size of this process in bytes (from /proc/self/statm).
 uint64_t ResidentBytes();
 

@@ -64,5 +64,15 @@ TEST(BenchClients, ReaderCountsEveryFrameOfEveryLengthAndAnswersPings) {
   EXPECT_TRUE(served.WaitClients(0));  // they left when they were done
 }
 
+// The floor run's figures are real sends: ordered, positive, under a frame period.
+TEST(BenchClients, LoopbackFloorTimesRealSends) {
+  const nlohmann::json floor = RunLoopbackFloor(4, 10, 1500);
+  const double first = floor["first_p50"], last = floor["last_p50"];
+  EXPECT_GT(first, 0.0);
+  EXPECT_LE(first, last);
+  EXPECT_LE(last, floor["last_p99"].get<double>());
+  EXPECT_LT(floor["last_p99"].get<double>(), 16.7);
+}
+
 }  // namespace
 }  // namespace teleop::server
