@@ -160,17 +160,18 @@ ssize_t ReadStamped(int fd, std::vector<char>& chunk, ReadTimes& times) {
   message.msg_controllen = control.size();
   const ssize_t got = ::recvmsg(fd, &message, 0);
   times.now = SteadyNowNs();
+  timespec wall{};
+  ::clock_gettime(CLOCK_REALTIME, &wall);
   times.arrived = 0;
   for (cmsghdr* c = CMSG_FIRSTHDR(&message); got > 0 && c != nullptr;
        c = CMSG_NXTHDR(&message, c)) {
     if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
-    timespec stamp{}, wall{};
+    timespec stamp{};
     std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
-    ::clock_gettime(CLOCK_REALTIME, &wall);
-    // The stamp is wall-clock time: moved onto the steady clock by the two clocks' offset now.
+    // The stamp is wall-clock time: moved onto the steady clock by the two clocks' offset.
     const int64_t wall_ns = static_cast<int64_t>(wall.tv_sec) * 1000000000 + wall.tv_nsec;
     const int64_t stamp_ns = static_cast<int64_t>(stamp.tv_sec) * 1000000000 + stamp.tv_nsec;
-    times.arrived = SteadyNowNs() - (wall_ns - stamp_ns);
+    times.arrived = times.now - (wall_ns - stamp_ns);
   }
   return got;
 }

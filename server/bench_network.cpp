@@ -16,6 +16,7 @@
 
 #include "server/bench.h"
 #include "server/http_server.h"
+#include "server/steady_clock.h"
 
 namespace teleop::server {
 
@@ -26,8 +27,6 @@ namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
-
-int64_t NowNs() { return SteadyNowNs(); }
 
 /// Answers nothing: the benchmark measures the network side only.
 class NullController : public Controller {
@@ -44,7 +43,7 @@ struct Observer {
   void ReadLoop() {
     ws.async_read(buffer, [this](beast::error_code ec, size_t) {
       if (ec) return;
-      const int64_t now = NowNs();
+      const int64_t now = SteadyNowNs();
       const std::string_view text(static_cast<const char*>(buffer.data().data()), buffer.size());
       constexpr std::string_view kKey = "\"publish_ns\":";
       const size_t at = text.find(kKey);
@@ -126,7 +125,7 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   for (int frame = 0; frame < warmup + frames; ++frame) {
     recording = frame >= warmup;
     hub->ProbeWriteLatency(frame >= warmup);
-    const int64_t stamp = NowNs();
+    const int64_t stamp = SteadyNowNs();
     nlohmann::json joints = BenchJointStates(frame);
     if (frame < warmup) joints.erase("publish_ns");
     {
@@ -146,7 +145,7 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   hub->ProbeWriteLatency(false);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   recording = false;
-  hub->Publish("/scene", {{"bench_end", true}}, NowNs());
+  hub->Publish("/scene", {{"bench_end", true}}, SteadyNowNs());
   nlohmann::json remote;
   if (process) remote = process->Finish();
   const nlohmann::json stats = hub->Stats();

@@ -6,8 +6,6 @@
 #include <string>
 #include <vector>
 
-#include "server/steady_clock.h"
-
 namespace teleop::server {
 
 /// Latencies in fixed 5 µs bins up to 500 ms (one overflow bin): cheap to fill from

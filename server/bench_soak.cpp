@@ -16,6 +16,7 @@
 
 #include "server/bench_network.h"
 #include "server/http_server.h"
+#include "server/steady_clock.h"
 
 namespace teleop::server {
 

@@ -73,11 +73,6 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   uint64_t id() const { return id_; }
 
  private:
-  struct Pending {
-    std::shared_ptr<const std::string> buffer;  // null: nothing pending for the topic
-    bool binary = false;
-    int64_t published_ns = 0;
-  };
   struct Outgoing {  // one message of a batch, with its frame header
     std::shared_ptr<const std::string> buffer;
     bool binary = false;
@@ -123,10 +118,10 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
   std::vector<iovec> iovecs_;
   std::atomic<int64_t> write_started_ns_{0};  // steady ns of the write in flight, 0 if none
 
-  mutable std::mutex mutex_;      // guards everything below
-  uint64_t subscribed_ = 0;       // bit i: Hub::Topics()[i]
-  std::vector<Pending> pending_;  // by topic index
-  std::deque<size_t> order_;      // topic indices with a pending message, oldest first
+  mutable std::mutex mutex_;               // guards everything below
+  uint64_t subscribed_ = 0;                // bit i: Hub::Topics()[i]
+  std::vector<PublishedMessage> pending_;  // by topic index; null buffer: none pending
+  std::deque<size_t> order_;               // topic indices with a pending message, oldest first
   std::deque<std::shared_ptr<const std::string>> replies_;
   bool writing_ = false;
   bool closed_ = false;

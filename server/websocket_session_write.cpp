@@ -22,14 +22,14 @@ void WebsocketSession::Deliver(std::span<const PublishedMessage> messages) {
   for (const PublishedMessage& message : messages) {
     if (message.topic >= pending_.size() || (subscribed_ & (uint64_t{1} << message.topic)) == 0)
       continue;
-    Pending& slot = pending_[message.topic];
+    PublishedMessage& slot = pending_[message.topic];
     if (slot.buffer) {
       ++drops_;
       context_->hub->CountDrop();
     } else {
       order_.push_back(message.topic);
     }
-    slot = {message.buffer, message.binary, message.published_ns};
+    slot = message;
   }
   if (!order_.empty() || !replies_.empty()) WriteNowLocked(lock);
 }
@@ -57,7 +57,7 @@ bool WebsocketSession::TakeBatchLocked() {
   for (auto& reply : replies_) batch_.push_back({std::move(reply)});
   replies_.clear();
   for (const size_t topic : order_) {
-    Pending& slot = pending_[topic];
+    PublishedMessage& slot = pending_[topic];
     batch_.push_back({std::move(slot.buffer), slot.binary, topic, slot.published_ns});
     slot = {};
   }
