@@ -1,4 +1,11 @@
-file(GLOB teleop_mapping_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(teleop_mapping ${teleop_mapping_sources})
+add_library(teleop_mapping
+  ik.cpp
+  ik_chain.cpp
+  initializer.cpp
+  one_euro_filter.cpp
+  palm_frame.cpp
+  safety.cpp
+  scene.cpp
+  teleop_mapper.cpp)
 target_include_directories(teleop_mapping PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_mapping PUBLIC teleop_urdf Eigen3::Eigen PRIVATE teleop_options)

@@ -1,25 +1,47 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One gtest binary per module: tests/<module>/*.cpp -> <module>_test.
-function(teleop_module_test module)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
-  if(NOT sources)
-    return()
+# One gtest binary per library: tests/<folder>/*.cpp (or the files given) -> <name>_test.
+#   teleop_test(NAME FOLDER LABEL [SOURCES a.cpp...] LIBS lib...)
+# LABEL: unit (fast, no server), system (the real server on loopback, the CLI) or load
+# (many clients); `ctest -L unit` picks the fast ones.
+function(teleop_test name folder label)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  if(T_SOURCES)
+    list(TRANSFORM T_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/)
+  else()
+    file(GLOB T_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   endif()
-  add_executable(${module}_test ${sources})
-  target_link_libraries(${module}_test PRIVATE ${ARGN} GTest::gtest_main teleop_options)
-  target_compile_definitions(${module}_test PRIVATE
+  add_executable(${name}_test ${T_SOURCES})
+  target_link_libraries(${name}_test PRIVATE ${T_LIBS} GTest::gtest_main teleop_options)
+  target_compile_definitions(${name}_test PRIVATE
     TELEOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  if(module STREQUAL "server")
-    target_compile_definitions(${module}_test PRIVATE TELEOP_BINARY="$<TARGET_FILE:bh4-teleop>")
-    add_dependencies(${module}_test bh4-teleop)
-  endif()
-  gtest_discover_tests(${module}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TELEOP_BINARY="$<TARGET_FILE:bh4-teleop>")
+  add_dependencies(${name}_test bh4-teleop)
+  gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${label})
 endfunction()
 
-teleop_module_test(urdf teleop_urdf)
-teleop_module_test(vision teleop_vision)
-teleop_module_test(mapping teleop_mapping teleop_urdf)
-teleop_module_test(server teleop_server)
+# OpenCV's threads follow OPENCV_FOR_THREADS_NUM in the suites that run the pipeline.
+set(opencv_env ${CMAKE_CURRENT_SOURCE_DIR}/support/opencv_threads_environment.cpp)
+
+teleop_test(urdf urdf unit LIBS teleop_urdf)
+teleop_test(vision vision unit LIBS teleop_vision teleop_common)
+teleop_test(mapping mapping unit LIBS teleop_mapping teleop_urdf)
+teleop_test(net net unit
+  SOURCES auth_test.cpp http_api_test.cpp http_static_test.cpp hub_test.cpp net_fault_test.cpp
+          ws_framing_test.cpp ws_session_test.cpp
+  LIBS teleop_net)
+teleop_test(net_load net load SOURCES ws_load_test.cpp LIBS teleop_net)
+teleop_test(app app unit LIBS teleop_app)
+teleop_test(system system system LIBS teleop_app teleop_net)
+teleop_test(cli cli system LIBS teleop_cli)
+teleop_test(bench bench system LIBS teleop_bench)
+foreach(target app_test system_test cli_test bench_test)
+  target_sources(${target} PRIVATE ${opencv_env})
+endforeach()
+
+# cmake --install into a temporary prefix, then serve the page and the hand from there.
+add_test(NAME Install.ServesThePageAndHandFromThePrefix
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Install.ServesThePageAndHandFromThePrefix PROPERTIES LABELS system TIMEOUT 120)

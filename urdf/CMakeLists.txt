@@ -1,5 +1,7 @@
-file(GLOB teleop_urdf_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(teleop_urdf ${teleop_urdf_sources})
+add_library(teleop_urdf
+  hand_model.cpp
+  hand_validation.cpp
+  urdf_loader.cpp)
 target_include_directories(teleop_urdf PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_urdf PUBLIC Eigen3::Eigen PRIVATE teleop_options ${urdfdom_LIBRARIES})
 target_include_directories(teleop_urdf PRIVATE ${urdfdom_INCLUDE_DIRS})

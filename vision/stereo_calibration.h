@@ -27,16 +27,6 @@ struct StereoCalibration {
 /// a temp file in the same folder, then rename. Throws std::runtime_error on failure.
 void SaveCalibration(const StereoCalibration& calibration, const std::string& path);
 
-/// Writes `text` to `path` atomically: a temp file in the same folder, fsync, rename over
-/// `path`, fsync of the folder. On any failure the previous file is left intact and no temp
-/// file remains. Throws std::runtime_error naming `path`.
-void WriteFileAtomically(const std::string& path, const std::string& text);
-
-/// Fault injection for tests of the atomic writer: the next atomic writes fail after
-/// `fail_after_bytes` bytes of the temp file (or, with `fail_at_rename`, just before the
-/// rename), as a crash or a full disk would. Negative / false: off (the default).
-void SetAtomicWriteFaultForTesting(long long fail_after_bytes, bool fail_at_rename = false);
-
 /// Reads and validates a calibration file: every key present with the right type and
 /// shape. Throws std::runtime_error naming the file and the offending key.
 StereoCalibration LoadCalibration(const std::string& path);

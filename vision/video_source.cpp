@@ -1,5 +1,7 @@
 #include "vision/video_source.h"
 
+#include "common/steady_clock.h"
+
 #include <filesystem>
 #include <stdexcept>
 
@@ -12,12 +14,6 @@ std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_st
 bool IsIndex(const std::string& device) {
   return !device.empty() && device.size() < 4 &&
          device.find_first_not_of("0123456789") == std::string::npos;
-}
-
-int64_t SteadyNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace
@@ -115,11 +111,11 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
     if (!error.empty()) return Fail(error + " (reopen failed)");
     failed_ = false;
   }
-  const int64_t before_ns = SteadyNowNs();
+  const int64_t before_ns = common::SteadyNowNs();
   for (size_t i = 0; i < captures_.size(); ++i) {
     if (!captures_[i]->grab()) return Fail("camera " + devices_[i] + " stopped delivering frames");
   }
-  const int64_t after_ns = SteadyNowNs();
+  const int64_t after_ns = common::SteadyNowNs();
   std::vector<cv::Mat> images(captures_.size());
   for (size_t i = 0; i < captures_.size(); ++i) {
     if (!captures_[i]->retrieve(images[i]) || images[i].empty()) {

@@ -16,9 +16,9 @@ const kChromiumArgs = ['--headless=new', '--no-sandbox', '--use-angle=swiftshade
   '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run',
   '--disable-quic'];
 
-/** The server binary: $BH4_TELEOP_BIN, else build/server/bh4-teleop. Throws if missing. */
+/** The server binary: $BH4_TELEOP_BIN, else build/bin/bh4-teleop. Throws if missing. */
 export function ServerBinary() {
-  const binary = process.env.BH4_TELEOP_BIN || path.resolve(kWebDir, '../build/server/bh4-teleop');
+  const binary = process.env.BH4_TELEOP_BIN || path.resolve(kWebDir, '../build/bin/bh4-teleop');
   if (!fs.existsSync(binary)) {
     throw new Error(`bh4-teleop binary not found at ${binary}: build it (scripts/build) or set BH4_TELEOP_BIN`);
   }

@@ -9,14 +9,15 @@ endif()
 set(teleop_fuzz_sanitizers address,undefined)
 set(teleop_fuzz_flags -fsanitize=fuzzer-no-link,${teleop_fuzz_sanitizers} -fno-sanitize-recover=all
     -fno-omit-frame-pointer -gline-tables-only)
-foreach(lib teleop_urdf teleop_vision teleop_mapping teleop_server)
+foreach(lib teleop_common teleop_urdf teleop_vision teleop_mapping teleop_net teleop_app)
   target_compile_options(${lib} PRIVATE ${teleop_fuzz_flags})
 endforeach()
 
 add_library(teleop_fuzz_support STATIC fuzz_support.cpp)
 target_compile_options(teleop_fuzz_support PRIVATE ${teleop_fuzz_flags})
-target_link_libraries(teleop_fuzz_support PUBLIC teleop_server PRIVATE teleop_options)
-target_compile_definitions(teleop_fuzz_support PUBLIC TELEOP_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+target_link_libraries(teleop_fuzz_support PUBLIC teleop_net teleop_app PRIVATE teleop_options)
+target_compile_definitions(teleop_fuzz_support PUBLIC TELEOP_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB teleop_fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cpp)
 set(teleop_fuzz_targets "")

@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "server/rest_routes.h"
+#include "server/net/rest_routes.h"
 
 namespace teleop::fuzz {
 
@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool IsMutating(const std::string& name) { return !server::IsReadOnlyService(name); }
+bool IsMutating(const std::string& name) { return !server::net::IsReadOnlyService(name); }
 
 /// A relative path made only of ordinary segments (no "..", no root, not empty).
 bool SafeRelative(const std::string& text) {
@@ -61,7 +61,7 @@ std::string WriteScratchFile(const std::string& name, std::string_view bytes) {
   return path.string();
 }
 
-GuardedController::GuardedController(server::TeleopSystem& system) : system_(system) {
+GuardedController::GuardedController(server::app::TeleopSystem& system) : system_(system) {
   initial_config_ = system_.Call("config.get", nlohmann::json::object()).body;
   initial_source_ = system_.Call("source.get", nlohmann::json::object()).body.value("source", "");
 }
@@ -110,21 +110,21 @@ void GuardedController::Reset() {
 
 FuzzServer::FuzzServer() {
   WriteQuietImages(ScratchDir() / "quiet");
-  hub = std::make_shared<server::Hub>();
-  server::SystemOptions options;
+  hub = std::make_shared<server::net::Hub>();
+  server::app::SystemOptions options;
   options.source = "images:" + (ScratchDir() / "quiet").string();
   options.auto_init = false;
   options.call_timeout = std::chrono::seconds(30);
   options.solve_timeout = std::chrono::seconds(60);
   options.stale_after = std::chrono::hours(1);
   options.camera_rate_hz = 0;
-  system = std::make_unique<server::TeleopSystem>(options, *hub);
+  system = std::make_unique<server::app::TeleopSystem>(options, *hub);
   system->Start();
   controller = std::make_unique<GuardedController>(*system);
-  server::ServerOptions server_options;
+  server::net::ServerOptions server_options;
   server_options.token = kToken;
   server_options.worker_threads = 1;
-  context = std::make_shared<server::ServerContext>(server_options, *controller, hub);
+  context = std::make_shared<server::net::ServerContext>(server_options, *controller, hub);
 }
 
 FuzzServer::~FuzzServer() { system->Stop(); }

@@ -9,10 +9,10 @@
 #include <string_view>
 #include <vector>
 
-#include "server/controller.h"
-#include "server/http_context.h"
-#include "server/hub.h"
-#include "server/teleop_system.h"
+#include "server/api/controller.h"
+#include "server/net/http_context.h"
+#include "server/net/hub.h"
+#include "server/app/teleop_system.h"
 
 namespace teleop::fuzz {
 
@@ -37,14 +37,14 @@ std::string WriteScratchFile(const std::string& name, std::string_view bytes);
 /// system, Reset() puts config, mapping, estop, clutch and source back.
 class GuardedController : public server::Controller {
  public:
-  explicit GuardedController(server::TeleopSystem& system);
+  explicit GuardedController(server::app::TeleopSystem& system);
   server::ServiceResult Call(const std::string& name, const nlohmann::json& args) override;
   std::string RobotUrdfPath() const override { return system_.RobotUrdfPath(); }
   /// Restores the state saved at start if a mutating call went through since the last reset.
   void Reset();
 
  private:
-  server::TeleopSystem& system_;
+  server::app::TeleopSystem& system_;
   nlohmann::json initial_config_;
   std::string initial_source_;
   bool dirty_ = false;
@@ -53,14 +53,14 @@ class GuardedController : public server::Controller {
 /// The process-wide in-process server: a Hub, a started TeleopSystem on a quiet
 /// images: source (one 160x120 pair, the next frame due after 1000 s, so the pipeline
 /// thread stays idle), the GuardedController and a ServerContext (token kToken, web dir
-/// TELEOP_WEB_DIR, one worker thread). No sockets.
+/// the source tree's web/, one worker thread). No sockets.
 struct FuzzServer {
   FuzzServer();
   ~FuzzServer();
-  std::shared_ptr<server::Hub> hub;
-  std::unique_ptr<server::TeleopSystem> system;
+  std::shared_ptr<server::net::Hub> hub;
+  std::unique_ptr<server::app::TeleopSystem> system;
   std::unique_ptr<GuardedController> controller;
-  std::shared_ptr<server::ServerContext> context;
+  std::shared_ptr<server::net::ServerContext> context;
   /// Waits until every job posted to context->workers so far has run.
   void DrainWorkers();
 };

@@ -12,16 +12,16 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "server/auth.h"
-#include "server/rest_routes.h"
+#include "server/net/auth.h"
+#include "server/net/rest_routes.h"
 #include "tests/fuzz/fuzz_support.h"
 
 namespace {
 
 namespace beast = boost::beast;
 namespace http = beast::http;
-using teleop::server::HttpRequest;
-using teleop::server::ServerContext;
+using teleop::server::net::HttpRequest;
+using teleop::server::net::ServerContext;
 
 std::string_view PathOf(std::string_view target) { return target.substr(0, target.find('?')); }
 
@@ -34,10 +34,10 @@ std::string_view QueryOf(std::string_view target) {
 int HandleUpgrade(const HttpRequest& request, ServerContext& context) {
   const std::string_view target = request.target();
   if (PathOf(target) != "/ws") return 404;
-  const std::string token = teleop::server::QueryValue(QueryOf(target), "token");
+  const std::string token = teleop::server::net::QueryValue(QueryOf(target), "token");
   if (token.empty()) return 101;
-  if (!teleop::server::TokensEqual(token, context.options.token)) return 403;
-  if (!teleop::server::OriginAllowed(request[http::field::origin], request[http::field::host],
+  if (!teleop::server::net::TokensEqual(token, context.options.token)) return 403;
+  if (!teleop::server::net::OriginAllowed(request[http::field::origin], request[http::field::host],
                                      context.options.allowed_origins)) {
     return 403;
   }
@@ -58,7 +58,7 @@ void ServeStatic(const HttpRequest& request, std::string_view path, ServerContex
   http::file_body::value_type body;
   beast::error_code ec;
   body.open(file->c_str(), beast::file_mode::scan, ec);
-  (void)teleop::server::MimeType(file->string());
+  (void)teleop::server::net::MimeType(file->string());
 }
 
 /// As HttpSession::Handle, minus the socket.
@@ -69,7 +69,7 @@ void Handle(const HttpRequest& request, ServerContext& context) {
   }
   const std::string_view path = PathOf(request.target());
   if (path.starts_with("/api/v1/")) {
-    teleop::server::HandleApi(request, context);
+    teleop::server::net::HandleApi(request, context);
     return;
   }
   if (path == "/metrics") {

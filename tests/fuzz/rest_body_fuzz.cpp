@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "server/rest_routes.h"
+#include "server/net/rest_routes.h"
 #include "tests/fuzz/fuzz_support.h"
 
 namespace {
@@ -38,7 +38,7 @@ constexpr FuzzRoute kRoutes[] = {
 };
 constexpr size_t kRouteCount = sizeof(kRoutes) / sizeof(kRoutes[0]);
 
-[[noreturn]] void Fail(const char* what, const teleop::server::HttpResponse& response) {
+[[noreturn]] void Fail(const char* what, const teleop::server::net::HttpResponse& response) {
   fprintf(stderr, "rest_body: %s (status %d): %s\n", what, response.result_int(),
           response.body().c_str());
   abort();
@@ -50,13 +50,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
   teleop::fuzz::FuzzServer& server = teleop::fuzz::Server();
   const FuzzRoute& route = kRoutes[(data[0] & 0x3f) % kRouteCount];
-  teleop::server::HttpRequest request{route.verb, std::string("/api/v1/") + route.path, 11};
+  teleop::server::net::HttpRequest request{route.verb, std::string("/api/v1/") + route.path, 11};
   request.set(http::field::host, "127.0.0.1:8080");
   request.set(http::field::authorization, std::string("Bearer ") + teleop::fuzz::kToken);
   request.set(http::field::content_type, (data[0] & 0x40) ? "application/json" : "text/plain");
   request.body().assign(reinterpret_cast<const char*>(data + 1), size - 1);
   request.prepare_payload();
-  const teleop::server::HttpResponse response = teleop::server::HandleApi(request, *server.context);
+  const teleop::server::net::HttpResponse response = teleop::server::net::HandleApi(request, *server.context);
   const auto body = nlohmann::json::parse(response.body(), nullptr, false);
   if (body.is_discarded() || !body.is_object())
     Fail("response body is not a JSON object", response);

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/atomic_file.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::vision {
@@ -362,7 +363,7 @@ TEST(CalibrationIoFaults, SaveInterruptedAtAnyPointKeepsThePreviousFile) {
   for (size_t n = 37; n < next_text.size(); n += 211) cuts.push_back(static_cast<long long>(n));
   cuts.push_back(static_cast<long long>(next_text.size()) - 1);
   for (const long long cut : cuts) {
-    SetAtomicWriteFaultForTesting(cut);
+    common::SetAtomicWriteFaultForTesting(cut);
     std::string error;
     try {
       SaveCalibration(next, path);
@@ -373,10 +374,10 @@ TEST(CalibrationIoFaults, SaveInterruptedAtAnyPointKeepsThePreviousFile) {
     EXPECT_EQ(FileText(path), before) << "cut after " << cut << " bytes";
     EXPECT_NO_THROW(LoadCalibration(path));
   }
-  SetAtomicWriteFaultForTesting(-1, true);  // everything written, the rename never happens
+  common::SetAtomicWriteFaultForTesting(-1, true);  // everything written, the rename never happens
   EXPECT_THROW(SaveCalibration(next, path), std::runtime_error);
   EXPECT_EQ(FileText(path), before);
-  SetAtomicWriteFaultForTesting(-1, false);
+  common::SetAtomicWriteFaultForTesting(-1, false);
   size_t leftovers = 0;
   for (const auto& entry : fs::directory_iterator(dir))
     leftovers += entry.path().filename() != "rig.yml";

@@ -1,0 +1,18 @@
+#pragma once
+
+#include <filesystem>
+
+namespace teleop::common {
+
+/// The folder of the program's data (the page, the default hand): $BH4_TELEOP_DATA if set,
+/// else `<folder of the running executable>/../share/bh4-teleop`. The build tree has the
+/// install tree's layout (build/bin/, build/share/bh4-teleop/), so both find it the same way.
+std::filesystem::path DataDir();
+
+/// The page's folder: DataDir()/web.
+std::filesystem::path WebDir();
+
+/// The default robot hand: DataDir()/urdf/bh4.urdf.
+std::filesystem::path DefaultUrdfPath();
+
+}  // namespace teleop::common

@@ -1,0 +1,18 @@
+# The application: pipeline, configuration, services, recording, robot output. It reaches
+# the network only through server/api (Publisher, Controller).
+add_library(teleop_app
+  board_preview.cpp
+  config.cpp
+  pipeline.cpp
+  pipeline_journal.cpp
+  pipeline_json.cpp
+  recorder.cpp
+  robot_output.cpp
+  teleop_system.cpp
+  teleop_system_faults.cpp
+  teleop_system_services.cpp)
+target_include_directories(teleop_app PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(teleop_app
+  PUBLIC teleop_api teleop_common teleop_urdf teleop_vision teleop_mapping Eigen3::Eigen ${OpenCV_LIBS}
+         nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE teleop_options)

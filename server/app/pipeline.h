@@ -1,0 +1,186 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mapping/teleop_mapper.h"
+#include "server/app/config.h"
+#include "server/app/robot_output.h"
+#include "urdf/hand_model.h"
+#include "vision/fingertip.h"
+#include "vision/stereo_calibration.h"
+#include "vision/stereo_frame.h"
+
+namespace teleop::server::app {
+
+/// Wall time spent in each stage of one frame, microseconds.
+struct StageTimings {
+  double detect_us = 0.0;  ///< marker detection, both images
+  double match_us = 0.0;   ///< left/right matching + triangulation
+  double map_us = 0.0;     ///< palm frame, filter, mapping, safety, scene (IK excluded)
+  double ik_us = 0.0;      ///< inverse kinematics, whole hand
+  double total_us = 0.0;
+};
+
+/// Everything one frame produced.
+struct FrameResult {
+  int64_t frame = 0;        ///< source frame index
+  int64_t stamp_ns = 0;     ///< capture stamp
+  bool calibrated = false;  ///< a stereo calibration is in use (else nothing is triangulated)
+  bool from_tick = false;   ///< produced by Tick (no new frame), not by Process
+  /// Per finger of the finger table, camera frame (DESIGN.md §6 fingertips).
+  std::vector<vision::FingertipObservation> fingertips;
+  vision::MarkerList left_markers, right_markers;  ///< all markers found in each image
+  std::vector<std::string> joint_names;            ///< independent joints, URDF names
+  std::vector<std::string> mimic_joint_names;      ///< mimic joints, URDF names
+  Eigen::VectorXd mimic_positions;                 ///< their positions (rule applied)
+  mapping::MapperOutput mapping;                   ///< joint command, finger/hand status, scene
+  StageTimings timings;
+  std::string
+      vision_error;  ///< why this frame's images could not be used (e.g. wrong size), else empty
+};
+
+/// The inputs that changed a Pipeline's mapper state since the Pipeline was built, in
+/// order: fingertip observations, stale ticks, init / e-stop / resume / clutch, config
+/// and palm-frame edits, re-anchors. Fed, in order, into a Pipeline built with the same
+/// config (ReplayJournalEntry), they reproduce its joint states exactly; a recording
+/// started mid-run keeps them in DIR/replay.jsonl (DESIGN.md §6). At most kMaxEntries are
+/// kept (bounded memory); past that exact() is false and nothing more is kept.
+class PipelineJournal {
+ public:
+  static constexpr size_t kMaxEntries = 36000;  ///< 10 min at 60 Hz (~10 MB)
+
+  /// Forgets everything; `config` is the ConfigToJson of the Pipeline's starting config.
+  void Reset(nlohmann::json config);
+  /// Appends one entry {"op":...}; also hands it to the sink, if any.
+  void Add(const nlohmann::json& entry);
+  /// {"version":1,"config":...,"exact":bool,"entries":N}.
+  nlohmann::json Header() const;
+  /// The kept entries, each one JSON line.
+  const std::vector<std::string>& lines() const { return lines_; }
+  bool exact() const { return exact_; }
+  /// Every later entry is also given to `sink` (empty: none), e.g. a recording.
+  void set_sink(std::function<void(const nlohmann::json&)> sink) { sink_ = std::move(sink); }
+
+ private:
+  nlohmann::json config_;
+  std::vector<std::string> lines_;
+  bool exact_ = true;
+  std::function<void(const nlohmann::json&)> sink_;
+};
+
+/// One stereo frame in -> joint state out: detect, match, triangulate, camera -> human
+/// palm, TeleopMapper (filter, mapping, IK, safety, scene). Not thread-safe: every method
+/// is called from one thread (the server's pipeline thread), or under one lock.
+class Pipeline {
+ public:
+  /// `model` loaded with FingerSpecs(config); `calibration` may be absent (nothing is
+  /// triangulated until SetCalibration). Unset config.palm_from_camera: the synthetic
+  /// operator's palm frame. Throws std::invalid_argument on a bad config.
+  Pipeline(urdf::HandModel model, std::optional<vision::StereoCalibration> calibration,
+           TeleopConfig config);
+  /// Loads the URDF at `urdf_path` with the config's finger table, then as above.
+  static std::unique_ptr<Pipeline> Create(const std::string& urdf_path,
+                                          std::optional<vision::StereoCalibration> calibration,
+                                          TeleopConfig config);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  /// Processes one frame (images may be grey or BGR). Never throws on per-frame problems.
+  FrameResult Process(const vision::StereoFrame& frame);
+  /// Maps already triangulated fingertips (camera frame, e.g. a replay or a test) as if
+  /// frame `frame` had produced them: camera -> palm -> TeleopMapper.
+  FrameResult ProcessObservations(int64_t frame, int64_t stamp_ns,
+                                  const std::vector<vision::FingertipObservation>& fingertips);
+  /// Called when no frame came; `now_ns` is std::chrono::steady_clock time (ns). After
+  /// safety.stale_timeout_s without a frame the hand holds and status says why.
+  FrameResult Tick(int64_t now_ns);
+  /// Tick with `mapper_ns` already in the clock of the frame stamps (journal replay).
+  FrameResult TickAt(int64_t mapper_ns);
+
+  void StartInitialization();    ///< the operator holds still; frames feed it
+  void EStop();                  ///< freezes the output until Resume()
+  void Resume();                 ///< leaves e-stop, re-anchors (no jump)
+  void SetClutch(bool engaged);  ///< pause the mapping / resume from the new pose
+  void Reanchor();               ///< every finger re-anchors at its next observation
+
+  /// {"fingers":{NAME:{"k","k_default","human_length_m","robot_length_m"}},
+  ///  "R_RH":{"matrix":[[...]],"rpy":[r,p,y]}}
+  nlohmann::json GetMapping() const;
+  /// Accepts {"fingers":{NAME:{"k":number|null,"human_length_m":number}},"R_RH":...}
+  /// (any subset). Throws std::invalid_argument naming the key; nothing changes then.
+  void SetMapping(const nlohmann::json& patch);
+  /// The configuration in force (ConfigToJson).
+  nlohmann::json GetConfig() const;
+  /// Applies a config patch live (mapping, palm, init, filter, safety, scene). The finger
+  /// table's tip_link / marker_edges cannot change live. Throws std::invalid_argument.
+  void SetConfig(const nlohmann::json& patch);
+
+  void SetCalibration(const vision::StereoCalibration& calibration);
+  bool calibrated() const;
+  /// Sets the human palm frame H (p_palm = palm_from_camera * p_camera); re-anchors.
+  void SetPalmFromCamera(const Eigen::Isometry3d& palm_from_camera);
+  /// Sets H from the calibration board's pose (camera_from_board, OpenCV board frame).
+  void SetPalmFromBoardPose(const Eigen::Isometry3d& camera_from_board);
+  const Eigen::Isometry3d& palm_from_camera() const;
+
+  const urdf::HandModel& model() const;
+  const TeleopConfig& config() const;
+  const mapping::TeleopMapper& mapper() const;
+  /// The mapper-input journal since construction (see PipelineJournal).
+  PipelineJournal& journal();
+  const PipelineJournal& journal() const;
+
+ private:
+  void ApplyPalm(const Eigen::Isometry3d& palm_from_camera);
+
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Applies one journal entry (PipelineJournal) to `pipeline`. Throws std::invalid_argument
+/// on a malformed entry or an unknown op.
+void ReplayJournalEntry(Pipeline& pipeline, const nlohmann::json& entry);
+
+/// A recording's DIR/replay.jsonl, read back: the header, the entries from before the
+/// recording started, and the entries made while recording, each with the recorded
+/// frame index it precedes ("at").
+struct RecordedJournal {
+  nlohmann::json header;
+  std::vector<nlohmann::json> preroll;
+  std::vector<std::pair<int64_t, nlohmann::json>> live;
+};
+/// Reads DIR/replay.jsonl; nullopt if there is none. A torn last line (a recording cut
+/// off mid-write) is ignored. Throws std::runtime_error naming the line if another is
+/// malformed.
+std::optional<RecordedJournal> ReadRecordedJournal(const std::string& dir);
+
+/// The DESIGN.md §6 track line: frame, stamp_ns, fingertips, joint_state, status, scene.
+nlohmann::json TrackLine(const FrameResult& result);
+/// /hand/joint_states: header.stamp{sec,nanosec}, name, position, velocity (independent
+/// joints; `include_mimic` appends the mimic joints, velocity omitted then).
+nlohmann::json JointStatesMsg(const FrameResult& result, bool include_mimic = false);
+/// /vision/markers: {"left":[{finger,edges,centroid,outline}],"right":[...],
+/// "matched":[{finger,position_m,epipolar_px}]}.
+nlohmann::json MarkersMsg(const FrameResult& result,
+                          const std::vector<vision::FingerMarker>& table);
+/// /status: calibrated, initialized, initializing, init_progress, init_refusal, estop,
+/// clutch, stale, hold_reason, fingers [{finger,state,detected,out_of_workspace,
+/// clamp_distance_m,k}].
+nlohmann::json StatusMsg(const FrameResult& result);
+/// /scene: {"button":{"pressed","by"(null if
+/// none),"depression_m"},"pinch":{"closed","distance_m"}}.
+nlohmann::json SceneMsg(const mapping::SceneState& scene);
+/// /stats part of one frame: timings in microseconds.
+nlohmann::json TimingsJson(const StageTimings& timings);
+/// The robot command of a frame (independent joints, capture stamp).
+JointCommand CommandFrom(const FrameResult& result);
+
+}  // namespace teleop::server::app

@@ -1,0 +1,148 @@
+#include <cmath>
+
+#include "server/app/pipeline.h"
+
+namespace teleop::server::app {
+namespace {
+
+using nlohmann::json;
+
+json Stamp(int64_t stamp_ns) {
+  int64_t sec = stamp_ns / 1000000000, nanosec = stamp_ns % 1000000000;
+  if (nanosec < 0) {
+    nanosec += 1000000000;
+    --sec;
+  }
+  return {{"sec", sec}, {"nanosec", nanosec}};
+}
+
+json Vec(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+json Fingertip(const vision::FingertipObservation& f) {
+  json j = {{"finger", f.finger}, {"edges", f.edges}, {"detected", f.detected}};
+  if (f.detected) {
+    j["position_m"] = f.position_m;
+    j["left_px"] = f.left_px;
+    j["right_px"] = f.right_px;
+    j["epipolar_px"] = f.epipolar_px;
+  }
+  return j;
+}
+
+json MarkerListJson(const vision::MarkerList& list,
+                    const std::vector<vision::FingerMarker>& table) {
+  json a = json::array();
+  for (const auto& m : list) {
+    json finger = nullptr;
+    for (const auto& row : table)
+      if (row.edges == m.edges) finger = row.finger;
+    json outline = json::array();
+    for (const auto& p : m.outline) outline.push_back({p.x, p.y});
+    a.push_back({{"finger", finger},
+                 {"edges", m.edges},
+                 {"centroid", {m.centroid_px.x, m.centroid_px.y}},
+                 {"outline", outline}});
+  }
+  return a;
+}
+
+}  // namespace
+
+json SceneMsg(const mapping::SceneState& scene) {
+  return {{"button",
+           {{"pressed", scene.button.pressed},
+            {"by", scene.button.pressed ? json(scene.button.by) : json(nullptr)},
+            {"depression_m", scene.button.depression_m}}},
+          {"pinch", {{"closed", scene.pinch.closed}, {"distance_m", scene.pinch.distance_m}}}};
+}
+
+json StatusMsg(const FrameResult& r) {
+  const mapping::HandStatus& h = r.mapping.hand;
+  json fingers = json::array();
+  for (const auto& f : r.mapping.fingers) {
+    fingers.push_back({{"finger", f.name},
+                       {"state", mapping::FingerStateName(f.state)},
+                       {"detected", f.detected},
+                       {"out_of_workspace", f.out_of_workspace},
+                       {"clamp_distance_m", f.clamp_distance_m},
+                       {"k", f.k}});
+    if (h.initialized) {
+      fingers.back()["target_in_palm_m"] = {f.target_in_palm.x(), f.target_in_palm.y(),
+                                            f.target_in_palm.z()};
+      fingers.back()["tip_in_palm_m"] = {f.tip_in_palm.x(), f.tip_in_palm.y(), f.tip_in_palm.z()};
+    }
+  }
+  return {{"calibrated", r.calibrated},
+          {"initialized", h.initialized},
+          {"initializing", h.initializing},
+          {"init_progress", h.init_progress},
+          {"init_refusal", h.init_refusal.empty() ? json(nullptr) : json(h.init_refusal)},
+          {"estop", h.estop},
+          {"clutch", h.clutch},
+          {"stale", h.stale},
+          {"hold_reason", h.hold_reason.empty() ? json(nullptr) : json(h.hold_reason)},
+          {"fingers", fingers}};
+}
+
+json TrackLine(const FrameResult& r) {
+  json tips = json::array();
+  for (const auto& f : r.fingertips) tips.push_back(Fingertip(f));
+  return {{"frame", r.frame},
+          {"stamp_ns", r.stamp_ns},
+          {"fingertips", tips},
+          {"joint_state", {{"name", r.joint_names}, {"position", Vec(r.mapping.positions)}}},
+          {"status", StatusMsg(r)},
+          {"scene", SceneMsg(r.mapping.scene)}};
+}
+
+json JointStatesMsg(const FrameResult& r, bool include_mimic) {
+  json j = {{"header", {{"stamp", Stamp(r.stamp_ns)}, {"frame_id", "palm"}}},
+            {"name", r.joint_names},
+            {"position", Vec(r.mapping.positions)}};
+  if (include_mimic) {
+    for (size_t i = 0; i < r.mimic_joint_names.size(); ++i) {
+      j["name"].push_back(r.mimic_joint_names[i]);
+      j["position"].push_back(r.mimic_positions[static_cast<Eigen::Index>(i)]);
+    }
+  } else {
+    j["velocity"] = Vec(r.mapping.velocities);
+  }
+  return j;
+}
+
+json MarkersMsg(const FrameResult& r, const std::vector<vision::FingerMarker>& table) {
+  json matched = json::array();
+  for (const auto& f : r.fingertips) {
+    if (!f.detected) continue;
+    matched.push_back(
+        {{"finger", f.finger}, {"position_m", f.position_m}, {"epipolar_px", f.epipolar_px}});
+  }
+  return {{"left", MarkerListJson(r.left_markers, table)},
+          {"right", MarkerListJson(r.right_markers, table)},
+          {"matched", matched}};
+}
+
+json TimingsJson(const StageTimings& t) {
+  return {{"detect_us", t.detect_us},
+          {"match_us", t.match_us},
+          {"map_us", t.map_us},
+          {"ik_us", t.ik_us},
+          {"total_us", t.total_us}};
+}
+
+JointCommand CommandFrom(const FrameResult& r) {
+  JointCommand c;
+  c.stamp_ns = r.stamp_ns;
+  c.name = r.joint_names;
+  c.position.assign(r.mapping.positions.data(),
+                    r.mapping.positions.data() + r.mapping.positions.size());
+  c.velocity.assign(r.mapping.velocities.data(),
+                    r.mapping.velocities.data() + r.mapping.velocities.size());
+  return c;
+}
+
+}  // namespace teleop::server::app

@@ -1,0 +1,60 @@
+#include <iostream>
+
+#include "server/bench/bench.h"
+#include "vision/accuracy.h"
+
+namespace teleop::server::bench {
+
+namespace {
+
+namespace tv = teleop::vision;
+
+/// The figures of one tracking run under `suffix` ("" or "_known_calibration").
+void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures,
+                 const std::string& suffix) {
+  out["accuracy_mean_mm" + suffix] = figures.mean_mm;
+  out["accuracy_p95_mm" + suffix] = figures.p95_mm;
+  out["accuracy_max_mm" + suffix] = figures.max_mm;
+  out["detection_rate" + suffix] = figures.detection_rate;
+  out["identity_errors" + suffix] = figures.identity_errors;
+  out["false_detections" + suffix] = figures.false_detections;
+  nlohmann::json fingers = nlohmann::json::object();
+  for (const auto& [name, finger] : figures.fingers) {
+    fingers[name] = {{"visible", finger.visible},
+                     {"detected", finger.detected},
+                     {"mean_mm", finger.mean_mm},
+                     {"max_mm", finger.max_mm},
+                     {"worst_frame", finger.worst_frame}};
+  }
+  out["accuracy_per_finger" + suffix] = fingers;
+}
+
+}  // namespace
+
+nlohmann::json BenchAccuracy() {
+  tv::AccuracyOptions options;  // demo (idle, button-press, pinch), every frame, 1280x720
+  const tv::AccuracyReport report = tv::MeasureAccuracy(options);
+  nlohmann::json out;
+  std::string scenarios;
+  for (const std::string& s : options.scenarios) scenarios += (scenarios.empty() ? "" : ",") + s;
+  out["accuracy_scenarios"] = scenarios;
+  out["accuracy_image_size"] =
+      std::to_string(options.image_size.width) + "x" + std::to_string(options.image_size.height);
+  out["frames"] = report.estimated.frames;
+  out["markers_visible"] = report.estimated.markers_visible;
+  out["distance_m"] = report.estimated.mean_depth_m;
+  PutTracking(out, report.estimated, "");
+  PutTracking(out, report.known, "_known_calibration");
+  out["calibration_pairs"] = report.calibration_pairs;
+  out["calibration_rms_px"] = report.calibration_rms_px;
+  out["calibration_epipolar_px"] = report.calibration_epipolar_px;
+  out["baseline_error_mm"] = report.baseline_error_mm;
+  out["focal_error_px"] = report.focal_error_px;
+  out["rotation_error_deg"] = report.rotation_error_deg;
+  const bool met = report.estimated.mean_mm <= 0.3 && report.estimated.max_mm <= 1.0 &&
+                   report.estimated.identity_errors == 0 && report.estimated.detection_rate >= 0.99;
+  out["accuracy_targets_met"] = met;
+  return out;
+}
+
+}  // namespace teleop::server::bench

@@ -1,0 +1,226 @@
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <iostream>
+#include <numbers>
+#include <opencv2/aruco.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "server/bench/bench.h"
+#include "vision/marker_drawing.h"
+#include "vision/stereo_frame.h"
+#include "vision/stereo_matcher.h"
+
+namespace teleop::server::bench {
+namespace {
+
+namespace tv = teleop::vision;
+
+constexpr int kRuns = 500;
+constexpr int kArucoRuns = 40;
+
+struct Timing {
+  double median_ms = 0.0, p99_ms = 0.0;
+};
+
+template <typename Fn>
+Timing Time(int runs, Fn&& fn) {
+  std::vector<double> ms;
+  ms.reserve(runs);
+  for (int i = 0; i < runs; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    fn(i);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                     .count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return {ms[ms.size() / 2], ms[std::min(ms.size() - 1, ms.size() * 99 / 100)]};
+}
+
+// A rig like the synthetic one: f = 1000 px at 1280 wide, mild distortion, 0.1 m baseline.
+tv::StereoCalibration BenchRig(cv::Size size) {
+  const double s = size.width / 1280.0;
+  tv::StereoCalibration c;
+  c.image_size = size;
+  c.M1 = (cv::Mat_<double>(3, 3) << 1000 * s, 0, size.width / 2.0, 0, 1000 * s, size.height / 2.0,
+          0, 0, 1);
+  c.M2 = c.M1.clone();
+  c.D1 = (cv::Mat_<double>(1, 5) << -0.1, 0.02, 0.0, 0.0, 0.0);
+  c.D2 = c.D1.clone();
+  cv::Rodrigues(cv::Vec3d(0.005, -0.01, 0.002), c.R);
+  c.T = (cv::Mat_<double>(3, 1) << -0.1, 0.0, 0.0);
+  return c;
+}
+
+// Grey wall with a lighting gradient and dark clutter: a black object at the border, a
+// black sleeve band, dark blobs on grey, a blob half on a white card.
+cv::Mat Background(cv::Size size) {
+  cv::Mat image(size, CV_8UC1);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      image.at<uint8_t>(y, x) =
+          static_cast<uint8_t>(90 + 60.0 * x / size.width + 20.0 * y / size.height);
+    }
+  }
+  const double s = size.width / 1280.0;
+  auto r = [s](double x, double y, double w, double h) {
+    return cv::Rect2d(x * s, y * s, w * s, h * s);
+  };
+  cv::rectangle(image, r(0, 80, 160, 260), cv::Scalar(18), cv::FILLED);
+  cv::rectangle(image, r(420, 640, 500, 80), cv::Scalar(22), cv::FILLED);
+  cv::circle(image, cv::Point(static_cast<int>(300 * s), static_cast<int>(560 * s)),
+             static_cast<int>(18 * s), cv::Scalar(30), cv::FILLED);
+  cv::rectangle(image, r(1050, 100, 120, 60), cv::Scalar(40), cv::FILLED);
+  cv::rectangle(image, r(1000, 450, 120, 120), cv::Scalar(225), cv::FILLED);
+  cv::circle(image, cv::Point(static_cast<int>(1120 * s), static_cast<int>(500 * s)),
+             static_cast<int>(20 * s), cv::Scalar(25), cv::FILLED);
+  return image;
+}
+
+void AddBlurAndNoise(cv::Mat& image, uint64_t seed) {
+  cv::GaussianBlur(image, image, {0, 0}, 0.8);
+  cv::Mat noise(image.size(), CV_16SC1), sum;
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 4.0);
+  cv::add(image, noise, sum, cv::noArray(), CV_16S);
+  sum.convertTo(image, CV_8U);
+}
+
+// Four fingertip markers (15 mm polygons on 22 mm patches) at ~0.5 m, both cameras.
+void DrawFingertips(const tv::StereoCalibration& rig, cv::Mat& left, cv::Mat& right) {
+  const std::vector<std::pair<int, cv::Vec3d>> markers = {{3, {-0.06, 0.02, 0.49}},
+                                                          {4, {-0.01, -0.04, 0.50}},
+                                                          {5, {0.03, -0.045, 0.51}},
+                                                          {6, {0.07, -0.03, 0.50}}};
+  cv::Mat right_rvec;
+  cv::Rodrigues(rig.R, right_rvec);
+  const cv::Mat zero = cv::Mat::zeros(3, 1, CV_64F);
+  for (const auto& marker : markers) {
+    const int edges = marker.first;
+    const cv::Vec3d centre =
+        marker.second;  // a plain variable: clang-14 lambdas cannot capture bindings
+    auto ring = [&](double radius, int count, double phase) {
+      std::vector<cv::Point3d> points;
+      for (int i = 0; i < count; ++i) {
+        const double a = phase + 2.0 * std::numbers::pi * i / count;
+        points.emplace_back(centre[0] + radius * std::cos(a), centre[1] + radius * std::sin(a),
+                            centre[2]);
+      }
+      return points;
+    };
+    for (int camera = 0; camera < 2; ++camera) {
+      std::vector<cv::Point2d> polygon, patch;
+      const cv::Mat& M = camera == 0 ? rig.M1 : rig.M2;
+      const cv::Mat& D = camera == 0 ? rig.D1 : rig.D2;
+      const cv::Mat rvec = camera == 0 ? zero : right_rvec, tvec = camera == 0 ? zero : rig.T;
+      cv::projectPoints(ring(0.0075, edges, 0.4 * edges), rvec, tvec, M, D, polygon);
+      cv::projectPoints(ring(0.011, 96, 0.0), rvec, tvec, M, D, patch);
+      tv::DrawMarker(camera == 0 ? left : right, polygon, patch);
+    }
+  }
+}
+
+// Ours on a drawn pair: detect L + detect R + match + triangulate.
+void BenchOurs(cv::Size size, const std::string& key, nlohmann::json& figures) {
+  const tv::StereoCalibration rig = BenchRig(size);
+  cv::Mat left = Background(size), right = Background(size);
+  DrawFingertips(rig, left, right);
+  AddBlurAndNoise(left, 1);
+  AddBlurAndNoise(right, 2);
+  tv::StereoTracker tracker(rig);
+  int detected = 0;
+  for (const auto& obs : tracker.Process(left, right)) detected += obs.detected ? 1 : 0;
+  const Timing t = Time(kRuns, [&](int) { tracker.Process(left, right); });
+  std::cerr << "  vision " << key << ": " << detected << "/4 fingertips, median " << t.median_ms
+            << " ms, p99 " << t.p99_ms << " ms\n";
+  figures[key + "_ms_median"] = t.median_ms;
+  figures[key + "_ms_p99"] = t.p99_ms;
+  figures[key + "_fingertips_detected"] = detected;
+}
+
+// OpenCV's ArUco detector (default parameters) on a same-size pair with 4 DICT_4X4_50 markers.
+double BenchAruco(cv::Size size, int* found) {
+  const auto dictionary = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  const auto parameters = cv::aruco::DetectorParameters::create();
+  cv::Mat images[2] = {Background(size), Background(size)};
+  const int side = size.width / 20;  // 64 px at 1280: about a fingertip marker with its patch
+  for (int camera = 0; camera < 2; ++camera) {
+    for (int id = 0; id < 4; ++id) {
+      cv::Mat marker;
+      cv::aruco::drawMarker(dictionary, id, side, marker, 1);
+      const int x = size.width * (35 + 8 * id) / 100 - camera * side,
+                y = size.height * (40 + 5 * (id % 2)) / 100;
+      cv::rectangle(images[camera],
+                    cv::Rect(x - side / 4, y - side / 4, side * 3 / 2, side * 3 / 2),
+                    cv::Scalar(230), cv::FILLED);
+      marker.copyTo(images[camera](cv::Rect(x, y, side, side)));
+    }
+    AddBlurAndNoise(images[camera], 3 + camera);
+  }
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  *found = 0;
+  for (const cv::Mat& image : images) {
+    cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
+    *found += static_cast<int>(ids.size());
+  }
+  return Time(kArucoRuns,
+              [&](int) {
+                for (const cv::Mat& image : images)
+                  cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
+              })
+      .median_ms;
+}
+
+// Ours on frames of the project's synthetic source (its renderer and exact rig).
+void BenchSynthetic(nlohmann::json& figures) {
+  figures["stereo_synthetic_1280x720_ms_median"] = nullptr;
+  try {
+    auto source = tv::OpenSource("synthetic:demo", false);
+    const auto rig = source->known_calibration();
+    if (!rig) return;
+    std::vector<tv::StereoFrame> frames;
+    tv::StereoFrame frame;
+    for (int i = 0; i < 390 && source->Next(frame) == tv::FrameStatus::kFrame; ++i) {
+      if (i % 20 == 0) frames.push_back(frame);
+      frame = tv::StereoFrame{};
+    }
+    if (frames.empty()) return;
+    tv::StereoTracker tracker(*rig);
+    const Timing t = Time(kRuns, [&](int i) {
+      const auto& f = frames[i % frames.size()];
+      tracker.Process(f.left, f.right);
+    });
+    figures["stereo_synthetic_1280x720_ms_median"] = t.median_ms;
+    std::cerr << "  vision synthetic:demo (" << frames.size() << " frames): median " << t.median_ms
+              << " ms\n";
+  } catch (const std::exception& e) {
+    std::cerr << "  vision synthetic source unavailable: " << e.what() << "\n";
+  }
+}
+
+}  // namespace
+
+nlohmann::json BenchVision() {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);  // one core, for us and for ArUco
+  nlohmann::json figures;
+  BenchOurs({640, 480}, "stereo_640x480", figures);
+  BenchOurs({1280, 720}, "stereo_1280x720", figures);
+  int found = 0;
+  const double aruco = BenchAruco({1280, 720}, &found);
+  std::cerr << "  vision aruco 1280x720 pair: " << found << "/8 markers, median " << aruco
+            << " ms\n";
+  figures["aruco_1280x720_ms_median"] = aruco;
+  figures["aruco_1280x720_markers_found"] = found;
+  figures["speedup_vs_aruco_1280x720"] = aruco / figures["stereo_1280x720_ms_median"].get<double>();
+  BenchSynthetic(figures);
+  cv::setNumThreads(threads);
+  return figures;
+}
+
+}  // namespace teleop::server::bench

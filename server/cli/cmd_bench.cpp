@@ -1,0 +1,71 @@
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "server/cli/args.h"
+#include "server/bench/bench.h"
+#include "server/bench/bench_network.h"
+#include "server/cli/commands.h"
+
+namespace teleop::server::cli {
+
+namespace {
+
+std::string CpuModel() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(colon + 2);
+    }
+  }
+  return "unknown";
+}
+
+void PrintTable(const nlohmann::json& figures) {
+  size_t width = 0;
+  for (const auto& [key, value] : figures.items()) width = std::max(width, key.size());
+  for (const auto& [key, value] : figures.items()) {
+    std::cout << "  " << key;
+    for (size_t i = key.size(); i < width + 2; ++i) std::cout << ' ';
+    std::cout << (value.is_null() ? std::string("null (not measured yet)") : value.dump()) << "\n";
+  }
+}
+
+}  // namespace
+
+int RunBench(const std::vector<std::string>& words) {
+  const Args args(words, {"soak", "observers", "ws-clients", "port"},
+                  {"json", "accuracy", "network"});
+  if (args.Has("ws-clients"))
+    return bench::RunBenchClients(static_cast<unsigned short>(args.GetInt("port", 0)),
+                           args.GetInt("ws-clients", 1));
+  nlohmann::json figures;
+  figures["machine"] = {{"cpu", CpuModel()}, {"cores", std::thread::hardware_concurrency()}};
+  if (args.Has("soak")) {
+    figures.update(bench::RunSoak(args.GetDouble("soak", 600.0), args.GetInt("observers", 200)));
+  } else if (args.Has("accuracy")) {
+    figures.update(bench::BenchAccuracy());
+  } else if (args.Has("network")) {
+    figures.update(bench::BenchNetwork());
+  } else {
+    figures.update(bench::BenchIk());
+    figures.update(bench::BenchVision());
+    figures.update(bench::BenchNetwork());
+  }
+  if (args.Has("json")) {
+    std::cout << figures.dump() << "\n";
+  } else {
+    std::cout << "bh4-teleop bench on " << figures["machine"]["cpu"].get<std::string>() << " ("
+              << figures["machine"]["cores"] << " cores)\n";
+    nlohmann::json rest = figures;
+    rest.erase("machine");
+    PrintTable(rest);
+  }
+  return 0;
+}
+
+}  // namespace teleop::server::cli

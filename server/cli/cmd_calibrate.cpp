@@ -1,0 +1,111 @@
+#include <glob.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "server/cli/args.h"
+#include "server/cli/commands.h"
+#include "vision/calibration.h"
+#include "vision/stereo_calibration.h"
+
+namespace teleop::server::cli {
+
+namespace {
+
+/// "9x6" -> (9, 6) inner corners.
+cv::Size ParseBoard(const std::string& text) {
+  int cols = 0, rows = 0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%dx%d%c", &cols, &rows, &tail) != 2 || cols < 2 || rows < 2)
+    throw std::invalid_argument("--board expects COLSxROWS inner corners, each at least 2 (e.g. 9x6), got '" +
+                                text + "'");
+  return {cols, rows};
+}
+
+/// Regular files matching a shell pattern, sorted by name.
+std::vector<std::string> ExpandGlob(const std::string& pattern, const std::string& flag) {
+  glob_t matches{};
+  const int status = ::glob(pattern.c_str(), 0, nullptr, &matches);
+  std::vector<std::string> files;
+  if (status == 0) {
+    for (size_t i = 0; i < matches.gl_pathc; ++i)
+      if (std::filesystem::is_regular_file(matches.gl_pathv[i])) files.emplace_back(matches.gl_pathv[i]);
+  }
+  ::globfree(&matches);
+  if (status != 0 && status != GLOB_NOMATCH) throw std::runtime_error("cannot expand --" + flag + " '" + pattern + "'");
+  if (files.empty()) throw std::runtime_error("no files match --" + flag + " '" + pattern + "'");
+  return files;
+}
+
+/// Refuses an output path that SaveCalibration would refuse, before the slow part.
+void CheckOutput(const std::string& output) {
+  const std::filesystem::path path(output);
+  const std::string ext = path.extension().string();
+  if (ext != ".yml" && ext != ".yaml" && ext != ".xml" && ext != ".json")
+    throw std::invalid_argument("--output must end in .yml, .yaml, .xml or .json, got '" + output + "'");
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  if (!std::filesystem::is_directory(dir))
+    throw std::runtime_error("--output folder '" + dir.string() + "' does not exist");
+}
+
+std::string Name(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+
+}  // namespace
+
+int RunCalibrate(const std::vector<std::string>& words) {
+  const Args args(words, {"left", "right", "board", "square", "output"});
+  const std::string left_pattern = args.Require("left");
+  const std::string right_pattern = args.Require("right");
+  const std::string output = args.Require("output");
+  const cv::Size board = ParseBoard(args.Get("board", "9x6"));
+  const double square = args.GetDouble("square", 0.025);
+  if (!std::isfinite(square) || square <= 0.0)
+    throw std::invalid_argument("--square expects a positive size in metres, got '" + args.Get("square") + "'");
+  CheckOutput(output);
+  const std::vector<std::string> lefts = ExpandGlob(left_pattern, "left");
+  const std::vector<std::string> rights = ExpandGlob(right_pattern, "right");
+  if (lefts.size() != rights.size())
+    throw std::runtime_error("--left matches " + std::to_string(lefts.size()) + " files but --right matches " +
+                             std::to_string(rights.size()) + "; pairs are taken in name order, so the counts must agree");
+
+  vision::StereoCalibrator calibrator(board, square);
+  std::vector<std::string> skipped;
+  for (size_t i = 0; i < lefts.size(); ++i) {
+    const std::string pair = Name(lefts[i]) + " + " + Name(rights[i]);
+    const cv::Mat left = cv::imread(lefts[i], cv::IMREAD_COLOR);
+    const cv::Mat right = cv::imread(rights[i], cv::IMREAD_COLOR);
+    if (left.empty() || right.empty()) {
+      skipped.push_back(pair + ": unreadable image " + (left.empty() ? lefts[i] : rights[i]));
+      continue;
+    }
+    const vision::PairResult result = calibrator.AddPair(left, right);
+    if (!result.added()) skipped.push_back(pair + ": " + result.reason);
+  }
+  const int used = static_cast<int>(calibrator.pairs().size());
+  std::cout << "pairs found: " << lefts.size() << "\npairs used: " << used << "\npairs skipped: " << skipped.size()
+            << "\n";
+  for (const std::string& line : skipped) std::cout << "  skipped " << line << "\n";
+  if (used < vision::kMinCalibrationPairs)
+    throw std::runtime_error("too few usable board pairs: " + std::to_string(used) + " of " +
+                             std::to_string(lefts.size()) + " (need at least " +
+                             std::to_string(vision::kMinCalibrationPairs) + "); nothing written");
+
+  const vision::StereoCalibration calibration = calibrator.Solve();
+  vision::SaveCalibration(calibration, output);
+  std::cout << std::fixed << "image size: " << calibration.image_size.width << "x" << calibration.image_size.height
+            << std::setprecision(4) << "\nRMS reprojection error: " << calibration.rms
+            << " px\nmean epipolar error: " << calibration.epipolar_error << " px\n"
+            << std::setprecision(5) << "baseline: " << calibration.BaselineM() << " m\nwrote " << output
+            << std::endl;
+  return 0;
+}
+
+}  // namespace teleop::server::cli

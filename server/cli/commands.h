@@ -1,0 +1,17 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace teleop::server::cli {
+
+/// Each subcommand of DESIGN.md §5: takes the words after its name, returns the exit
+/// code. Errors are thrown (std::exception) and turned into one stderr line by main.
+int RunServe(const std::vector<std::string>& words);
+int RunCalibrate(const std::vector<std::string>& words);
+int RunTrack(const std::vector<std::string>& words);
+int RunRender(const std::vector<std::string>& words);
+int RunMarkers(const std::vector<std::string>& words);
+int RunBench(const std::vector<std::string>& words);
+
+}  // namespace teleop::server::cli

@@ -1,0 +1,18 @@
+# The network: Beast HTTP/WebSocket, REST routing, the hub, auth, metrics. Never OpenCV,
+# Eigen or the application (checked by cmake/check_dependencies.cmake).
+add_library(teleop_net
+  auth.cpp
+  http_server.cpp
+  http_session.cpp
+  hub.cpp
+  listener.cpp
+  metrics.cpp
+  rest_routes.cpp
+  static_files.cpp
+  websocket_session.cpp
+  websocket_session_write.cpp
+  ws_framing.cpp)
+target_include_directories(teleop_net PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(teleop_net
+  PUBLIC teleop_api teleop_common Boost::headers nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE teleop_options)

@@ -1,0 +1,61 @@
+#pragma once
+
+#include <algorithm>
+#include <boost/asio/thread_pool.hpp>
+#include <chrono>
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/data_paths.h"
+#include "server/api/controller.h"
+#include "server/net/hub.h"
+#include "server/net/metrics.h"
+#include "server/net/static_files.h"
+
+namespace teleop::server::net {
+
+/// Settings of the HTTP + WebSocket server (DESIGN.md §7).
+struct ServerOptions {
+  std::string bind = "127.0.0.1";            ///< address to listen on
+  unsigned short port = 8080;                ///< 0 picks an ephemeral port
+  std::string token;                         ///< operator token; empty means no one has control
+  std::vector<std::string> allowed_origins;  ///< extra Origins allowed for control WebSockets
+  std::filesystem::path web_dir = common::WebDir();  ///< the page's folder
+  std::vector<std::string> web_packages = {"three", "urdf-loader",
+                                           "uplot"};  ///< node_modules served
+  size_t header_limit = 16 * 1024;      ///< request line + headers, bytes (431 beyond)
+  size_t body_limit = 1024 * 1024;      ///< request body, bytes (413 beyond)
+  size_t ws_message_limit = 64 * 1024;  ///< client WebSocket message, bytes (error reply beyond)
+  /// A request (line, headers and body) must arrive within this, else the connection
+  /// closes: a client trickling bytes (slowloris) cannot hold a connection open.
+  std::chrono::milliseconds request_timeout{30000};
+  /// A response or WebSocket message the client does not take within this closes the
+  /// connection (a client that stopped reading); checked every write_timeout / 4.
+  std::chrono::milliseconds write_timeout{10000};
+  /// A WebSocket with nothing received for this long is closed (pings go out at half).
+  std::chrono::milliseconds ws_idle_timeout{300000};
+  int io_threads = 2;      ///< threads running the sockets
+  int worker_threads = 2;  ///< threads running service calls (they may wait on the pipeline)
+};
+
+/// What every HTTP and WebSocket session shares; lives as long as the last session.
+struct ServerContext {
+  ServerContext(ServerOptions options_in, Controller& controller_in, std::shared_ptr<Hub> hub_in)
+      : options(std::move(options_in)),
+        controller(controller_in),
+        hub(std::move(hub_in)),
+        static_files(options.web_dir, options.web_packages),
+        workers(static_cast<size_t>(std::max(1, options.worker_threads))) {}
+
+  ServerOptions options;
+  Controller& controller;
+  std::shared_ptr<Hub> hub;
+  Metrics metrics;
+  StaticFiles static_files;
+  boost::asio::thread_pool workers;  ///< runs Controller::Call off the socket threads
+};
+
+}  // namespace teleop::server::net

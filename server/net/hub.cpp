@@ -1,0 +1,178 @@
+#include "server/net/hub.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "common/steady_clock.h"
+#include "server/net/websocket_session.h"
+
+namespace teleop::server::net {
+
+const std::vector<std::string>& Hub::Topics() {
+  static const std::vector<std::string> kTopics = {
+      "/hand/joint_states", "/vision/markers", "/status",           "/scene", "/stats",
+      "/camera/left",       "/camera/right",   "/calibration/board"};
+  return kTopics;
+}
+
+bool Hub::IsTopic(const std::string& topic) { return TopicIndex(topic) >= 0; }
+
+int Hub::TopicIndex(const std::string& topic) {
+  const auto& topics = Topics();
+  const auto it = std::find(topics.begin(), topics.end(), topic);
+  return it == topics.end() ? -1 : static_cast<int>(it - topics.begin());
+}
+
+namespace {
+
+// This thread's innermost Hub::FrameBatch, if any.
+thread_local Hub::FrameBatch* batching = nullptr;
+
+}  // namespace
+
+Hub::FrameBatch::FrameBatch(Hub& hub) : hub_(hub), outer_(batching) { batching = this; }
+
+Hub::FrameBatch::~FrameBatch() {
+  batching = outer_;
+  if (outer_ != nullptr && &outer_->hub_ == &hub_) {  // the outer one sends them
+    outer_->held_.insert(outer_->held_.end(), std::make_move_iterator(held_.begin()),
+                         std::make_move_iterator(held_.end()));
+    return;
+  }
+  std::shared_lock fanout(hub_.fanout_mutex_);
+  for (const auto& session : hub_.Sessions()) session->Deliver(held_);
+}
+
+const std::vector<std::string>& Hub::DefaultTopics() {
+  static const std::vector<std::string> kDefault(Topics().begin(), Topics().begin() + 5);
+  return kDefault;
+}
+
+void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) {
+  const int64_t published_ns = common::SteadyNowNs();
+  std::string text = R"({"op":"publish","topic":)";
+  text += nlohmann::json(topic).dump();
+  text += R"(,"stamp_ns":)";
+  text += std::to_string(stamp_ns);
+  text += R"(,"msg":)";
+  text += msg.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  text += '}';
+  PublishBuffer(topic, std::make_shared<const std::string>(std::move(text)), false, published_ns);
+}
+
+void Hub::PublishFrame(const std::vector<Message>& messages, int64_t stamp_ns) {
+  const FrameBatch batch(*this);
+  for (const auto& message : messages) Publish(message.topic, message.msg, stamp_ns);
+}
+
+void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) {
+  const std::string topic = "/camera/" + camera;
+  if (!HasSubscribers(topic)) return;
+  std::string frame = nlohmann::json{
+      {"topic", topic},
+      {"camera", camera},
+      {"stamp_ns", stamp_ns},
+      {"format", "jpeg"}}.dump();
+  frame += '\n';
+  frame += jpeg;
+  PublishBuffer(topic, std::make_shared<const std::string>(std::move(frame)), true);
+}
+
+void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,
+                        bool binary, int64_t published_ns) {
+  published_total_.fetch_add(1, std::memory_order_relaxed);
+  const int index = TopicIndex(topic);
+  if (index < 0) return;
+  PublishedMessage message{static_cast<size_t>(index), std::move(buffer), binary,
+                           published_ns != 0 ? published_ns : common::SteadyNowNs()};
+  if (batching != nullptr && &batching->hub_ == this) {
+    batching->held_.push_back(std::move(message));
+    return;
+  }
+  std::shared_lock fanout(fanout_mutex_);
+  for (const auto& session : Sessions()) session->Deliver({&message, 1});
+}
+
+size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {
+  std::shared_lock fanout(fanout_mutex_);
+  const int64_t now = common::SteadyNowNs();
+  size_t closed = 0;
+  for (const auto& session : Sessions())
+    closed += session->CloseIfStalled(now, limit.count()) ? 1 : 0;
+  return closed;
+}
+
+void Hub::ProbeWriteLatency(bool on) { probing_.store(on); }
+
+void Hub::RecordWriteLatency(size_t topic, int64_t published_ns) {
+  if (topic != 0 || !probing_.load(std::memory_order_relaxed)) return;
+  const int64_t latency = common::SteadyNowNs() - published_ns;
+  std::lock_guard lock(probe_mutex_);
+  write_latencies_ns_.push_back(latency);
+}
+
+std::vector<int64_t> Hub::TakeWriteLatencies() {
+  std::lock_guard lock(probe_mutex_);
+  return std::exchange(write_latencies_ns_, {});
+}
+
+void Hub::Join(const std::shared_ptr<WebsocketSession>& session) {
+  std::lock_guard lock(mutex_);
+  sessions_.push_back({session.get(), session});
+}
+
+void Hub::DetachAll() {
+  std::unique_lock fanout(fanout_mutex_);
+  std::lock_guard lock(mutex_);
+  sessions_.clear();
+}
+
+void Hub::Leave(const WebsocketSession* session) {
+  std::lock_guard lock(mutex_);
+  std::erase_if(sessions_, [session](const Joined& joined) {
+    return joined.session == session || joined.weak.expired();
+  });
+}
+
+std::vector<std::shared_ptr<WebsocketSession>> Hub::Sessions() const {
+  std::vector<std::shared_ptr<WebsocketSession>> out;
+  std::lock_guard lock(mutex_);
+  out.reserve(sessions_.size());
+  for (const auto& joined : sessions_) {
+    if (auto strong = joined.weak.lock()) out.push_back(std::move(strong));
+  }
+  return out;
+}
+
+bool Hub::HasSubscribers(const std::string& topic) const {
+  std::shared_lock fanout(fanout_mutex_);
+  for (const auto& session : Sessions()) {
+    if (session->Subscribed(topic)) return true;
+  }
+  return false;
+}
+
+size_t Hub::ClientCount() const {
+  std::shared_lock fanout(fanout_mutex_);
+  return Sessions().size();
+}
+
+nlohmann::json Hub::Stats() const {
+  std::shared_lock fanout(fanout_mutex_);
+  nlohmann::json clients = nlohmann::json::array();
+  size_t max_queue = 0;
+  for (const auto& session : Sessions()) {
+    nlohmann::json one = session->Stats();
+    max_queue = std::max(max_queue, one["queued"].get<size_t>());
+    clients.push_back(std::move(one));
+  }
+  return {{"clients", clients.size()},
+          {"published", published_total_.load()},
+          {"sent", sent_total_.load()},
+          {"drops", drops_total_.load()},
+          {"write_timeouts", write_timeouts_total_.load()},
+          {"max_queue", max_queue},
+          {"per_client", std::move(clients)}};
+}
+
+}  // namespace teleop::server::net

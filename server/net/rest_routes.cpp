@@ -1,0 +1,287 @@
+#include "server/net/rest_routes.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <variant>
+
+#include "server/net/auth.h"
+
+namespace teleop::server::net {
+
+namespace http = boost::beast::http;
+
+namespace {
+
+constexpr std::string_view kPrefix = "/api/v1/";
+constexpr std::string_view kFilesPrefix = "robot/files/";
+
+/// How a route turns a body into service args.
+enum class BodyKind { kNone, kJson, kYaml };
+
+struct Method {
+  std::string service;
+  BodyKind body = BodyKind::kNone;
+};
+
+struct Route {
+  std::map<http::verb, Method> methods;
+};
+
+const std::map<std::string, Route>& Routes() {
+  using V = http::verb;
+  static const std::map<std::string, Route> kRoutes = {
+      {"state", {{{V::get, {"state.get"}}}}},
+      {"stats", {{{V::get, {"stats.get"}}}}},
+      {"config", {{{V::get, {"config.get"}}, {V::put, {"config.put", BodyKind::kJson}}}}},
+      {"config/save", {{{V::post, {"config.save", BodyKind::kJson}}}}},
+      {"mapping", {{{V::get, {"mapping.get"}}, {V::put, {"mapping.put", BodyKind::kJson}}}}},
+      {"source", {{{V::get, {"source.get"}}, {V::put, {"source.put", BodyKind::kJson}}}}},
+      {"calibration",
+       {{{V::get, {"calibration.get"}}, {V::put, {"calibration.put", BodyKind::kYaml}}}}},
+      {"calibration/capture", {{{V::post, {"calibration.capture", BodyKind::kJson}}}}},
+      {"calibration/solve", {{{V::post, {"calibration.solve", BodyKind::kJson}}}}},
+      {"calibration/save", {{{V::post, {"calibration.save", BodyKind::kJson}}}}},
+      {"init", {{{V::post, {"init", BodyKind::kJson}}}}},
+      {"estop", {{{V::post, {"estop", BodyKind::kJson}}}}},
+      {"resume", {{{V::post, {"resume", BodyKind::kJson}}}}},
+      {"clutch", {{{V::post, {"clutch", BodyKind::kJson}}}}},
+      {"record/start", {{{V::post, {"record.start", BodyKind::kJson}}}}},
+      {"record/stop", {{{V::post, {"record.stop", BodyKind::kJson}}}}},
+      {"robot/urdf", {{{V::get, {""}}}}},
+  };
+  return kRoutes;
+}
+
+std::string AllowHeader(const Route& route) {
+  std::string allow;
+  for (const auto& [verb, unused] : route.methods) {
+    if (!allow.empty()) allow += ", ";
+    allow += std::string(http::to_string(verb));
+  }
+  return allow;
+}
+
+std::optional<std::string> ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+HttpResponse TextResponse(const HttpRequest& request, int status, std::string body,
+                          const std::string& type) {
+  HttpResponse response{static_cast<http::status>(status), request.version()};
+  response.set(http::field::server, "bh4-teleop");
+  response.set(http::field::content_type, type);
+  response.set(http::field::cache_control, "no-store");
+  response.keep_alive(request.keep_alive());
+  response.body() = std::move(body);
+  response.prepare_payload();
+  return response;
+}
+
+HttpResponse ServeRobot(const HttpRequest& request, const std::string& path,
+                        ServerContext& context) {
+  const std::filesystem::path urdf = context.controller.RobotUrdfPath();
+  if (path == "robot/urdf") {
+    const auto text = ReadFile(urdf);
+    if (!text)
+      return ErrorResponse(request, 404, "not_found", "robot URDF not readable: " + urdf.string());
+    return TextResponse(request, 200, RewriteUrdfMeshPaths(*text), "application/xml");
+  }
+  const std::string relative = path.substr(kFilesPrefix.size());
+  const auto file = ResolveUnder(urdf.parent_path(), relative);
+  if (!file) return ErrorResponse(request, 404, "not_found", "no robot file '" + relative + "'");
+  const auto bytes = ReadFile(*file);
+  if (!bytes) return ErrorResponse(request, 404, "not_found", "robot file not readable");
+  return TextResponse(request, 200, *bytes, MimeType(file->string()));
+}
+
+/// The service args for a request body, or an error response.
+std::variant<nlohmann::json, HttpResponse> BodyArgs(const HttpRequest& request, BodyKind kind) {
+  const std::string& body = request.body();
+  if (kind == BodyKind::kYaml) {
+    if (request[http::field::content_type].starts_with("application/json")) {
+      if (JsonNestingDepth(body) > kMaxJsonDepth) {
+        return ErrorResponse(
+            request, 400, "too_deep",
+            "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      }
+      const auto parsed = nlohmann::json::parse(body, nullptr, false);
+      if (parsed.is_object() && parsed.contains("yaml")) return parsed;
+    }
+    return nlohmann::json{{"yaml", body}};
+  }
+  if (body.find_first_not_of(" \t\r\n") == std::string::npos) return nlohmann::json::object();
+  if (JsonNestingDepth(body) > kMaxJsonDepth) {
+    return ErrorResponse(
+        request, 400, "too_deep",
+        "request body nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  }
+  auto parsed = nlohmann::json::parse(body, nullptr, false);
+  if (parsed.is_discarded())
+    return ErrorResponse(request, 400, "bad_json", "request body is not valid JSON");
+  if (!parsed.is_object())
+    return ErrorResponse(request, 400, "bad_request", "request body must be a JSON object");
+  return parsed;
+}
+
+}  // namespace
+
+size_t JsonNestingDepth(std::string_view text) {
+  size_t depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+bool IsValidUtf8(std::string_view text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned char c = *p;
+    if (c < 0x80) {
+      ++p;
+      continue;
+    }
+    int extra = 0;
+    uint32_t code = 0, min = 0;
+    if (c >= 0xC2 && c <= 0xDF)
+      extra = 1, code = c & 0x1F, min = 0x80;
+    else if (c >= 0xE0 && c <= 0xEF)
+      extra = 2, code = c & 0x0F, min = 0x800;
+    else if (c >= 0xF0 && c <= 0xF4)
+      extra = 3, code = c & 0x07, min = 0x10000;
+    else
+      return false;
+    if (end - p <= extra) return false;
+    for (int i = 1; i <= extra; ++i) {
+      if ((p[i] & 0xC0) != 0x80) return false;
+      code = (code << 6) | (p[i] & 0x3F);
+    }
+    if (code < min || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
+    p += extra + 1;
+  }
+  return true;
+}
+
+bool IsReadOnlyService(const std::string& service) {
+  return service == "state.get" || service == "config.get" || service == "mapping.get" ||
+         service == "calibration.get" || service == "source.get" || service == "stats.get";
+}
+
+HttpResponse JsonResponse(const HttpRequest& request, int status, const nlohmann::json& body) {
+  return TextResponse(request, status,
+                      body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                      "application/json");
+}
+
+HttpResponse ErrorResponse(const HttpRequest& request, int status, const std::string& code,
+                           const std::string& message) {
+  return JsonResponse(request, status, {{"error", {{"code", code}, {"message", message}}}});
+}
+
+std::string RewriteUrdfMeshPaths(const std::string& urdf_text) {
+  static const std::regex kFilename(R"re(filename\s*=\s*"([^"]*)")re");
+  std::string out;
+  auto begin = std::sregex_iterator(urdf_text.begin(), urdf_text.end(), kFilename);
+  size_t last = 0;
+  for (auto it = begin; it != std::sregex_iterator(); ++it) {
+    const std::smatch& match = *it;
+    std::string target = match[1].str();
+    std::string rewritten;
+    if (target.starts_with("package://")) {
+      const size_t slash = target.find('/', 10);
+      rewritten = slash == std::string::npos ? "" : target.substr(slash + 1);
+    } else if (target.find("://") == std::string::npos && !target.starts_with("/")) {
+      rewritten = target;
+    }
+    out.append(urdf_text, last, static_cast<size_t>(match.position(0)) - last);
+    if (rewritten.empty()) {
+      out += match[0].str();
+    } else {
+      out += "filename=\"/api/v1/robot/files/" + rewritten + "\"";
+    }
+    last = static_cast<size_t>(match.position(0) + match.length(0));
+  }
+  out.append(urdf_text, last);
+  return out;
+}
+
+HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
+  const std::string_view target = request.target();
+  const std::string path(target.substr(kPrefix.size(), target.find('?') - kPrefix.size()));
+  const http::verb method =
+      request.method() == http::verb::head ? http::verb::get : request.method();
+  if (path.starts_with(kFilesPrefix)) {
+    if (method != http::verb::get) {
+      auto response =
+          ErrorResponse(request, 405, "method_not_allowed", "robot files are read-only");
+      response.set(http::field::allow, "GET");
+      return response;
+    }
+    return ServeRobot(request, path, context);
+  }
+  const auto route = Routes().find(path);
+  if (route == Routes().end())
+    return ErrorResponse(request, 404, "not_found", "no endpoint /api/v1/" + path);
+  const auto found = route->second.methods.find(method);
+  if (found == route->second.methods.end()) {
+    auto response =
+        ErrorResponse(request, 405, "method_not_allowed",
+                      std::string(request.method_string()) + " not allowed on /api/v1/" + path);
+    response.set(http::field::allow, AllowHeader(route->second));
+    return response;
+  }
+  const Method& how = found->second;
+  if (method != http::verb::get) {
+    const std::string given = BearerToken(request[http::field::authorization]);
+    if (given.empty()) {
+      auto response = ErrorResponse(request, 401, "unauthorized",
+                                    "this call needs 'Authorization: Bearer TOKEN'");
+      response.set(http::field::www_authenticate, "Bearer realm=\"bh4-teleop\"");
+      return response;
+    }
+    if (!TokensEqual(given, context.options.token)) {
+      return ErrorResponse(request, 403, "forbidden", "wrong token");
+    }
+  }
+  if (how.service.empty()) return ServeRobot(request, path, context);
+  auto args = BodyArgs(request, how.body);
+  if (auto* error = std::get_if<HttpResponse>(&args)) return std::move(*error);
+  ServiceResult result;
+  try {
+    result = context.controller.Call(how.service, std::get<nlohmann::json>(args));
+  } catch (const std::exception& e) {
+    result = ServiceResult::Error(500, "internal", e.what());
+  }
+  if (how.service == "stats.get") {
+    nlohmann::json body = result.status == 200 ? result.body : nlohmann::json::object();
+    body["network"] = context.hub->Stats();
+    return JsonResponse(request, 200, body);
+  }
+  return JsonResponse(request, result.status, result.body);
+}
+
+}  // namespace teleop::server::net

@@ -1,0 +1,254 @@
+#include "server/net/websocket_session.h"
+
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <boost/asio/post.hpp>
+#include <iostream>
+
+#include "server/net/rest_routes.h"
+
+namespace teleop::server::net {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace asio = boost::asio;
+
+namespace {
+
+std::atomic<uint64_t> next_session_id{1};
+constexpr size_t kReadChunk = 16 * 1024;
+
+}  // namespace
+
+WebsocketSession::WebsocketSession(asio::ip::tcp::socket&& socket,
+                                   std::shared_ptr<ServerContext> context, bool control)
+    : ws_(std::move(socket)),
+      context_(std::move(context)),
+      control_(control),
+      id_(next_session_id++),
+      pending_(Hub::Topics().size()) {
+  direct_fd_ = ::fcntl(beast::get_lowest_layer(ws_).socket().native_handle(), F_DUPFD_CLOEXEC, 0);
+  for (const auto& topic : Hub::DefaultTopics())
+    subscribed_ |= uint64_t{1} << Hub::TopicIndex(topic);
+  context_->metrics.WsSessionOpened();
+}
+
+WebsocketSession::~WebsocketSession() {
+  context_->hub->Leave(this);
+  if (direct_fd_ >= 0) ::close(direct_fd_);
+  context_->metrics.WsSessionClosed();
+}
+
+void WebsocketSession::Fail(beast::error_code ec, const char* what) {
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+  }
+  // The peer sees the end now, not only when the last reference to this session goes.
+  if (direct_fd_ >= 0) ::shutdown(direct_fd_, SHUT_RDWR);
+  if (ec == asio::error::operation_aborted || ec == websocket::error::closed ||
+      ec == asio::error::eof || ec == asio::error::connection_reset || ec == beast::error::timeout ||
+      ec == asio::error::broken_pipe) {
+    return;
+  }
+  std::cerr << "ws client " << id_ << ": " << what << ": " << ec.message() << "\n";
+}
+
+void WebsocketSession::Run(http::request<http::string_body> request) {
+  beast::get_lowest_layer(ws_).expires_never();
+  auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+  timeouts.handshake_timeout = context_->options.request_timeout;
+  timeouts.idle_timeout = context_->options.ws_idle_timeout;
+  // A quiet observer is kept: Beast pings at half the idle timeout and closes only a peer
+  // that answers nothing (browsers answer pings by themselves).
+  timeouts.keep_alive_pings = true;
+  ws_.set_option(timeouts);
+  ws_.set_option(websocket::stream_base::decorator(
+      [](websocket::response_type& response) { response.set(http::field::server, "bh4-teleop"); }));
+  // No protocol limit (Beast would close with 1009): OnRead discards an oversized message
+  // chunk by chunk as it arrives and answers it with a JSON error.
+  ws_.read_message_max(0);
+  ws_.async_accept(request,
+                   beast::bind_front_handler(&WebsocketSession::OnAccept, shared_from_this()));
+}
+
+void WebsocketSession::OnAccept(beast::error_code ec) {
+  if (ec) return Fail(ec, "accept");
+  context_->metrics.CountUpgrade(control_);
+  context_->hub->Join(shared_from_this());
+  Reply({{"op", "hello"},
+         {"role", control_ ? "operator" : "observer"},
+         {"client", id_},
+         {"topics", Hub::Topics()},
+         {"subscribed", Hub::DefaultTopics()}});
+  DoRead();
+}
+
+void WebsocketSession::DoRead() {
+  ws_.async_read_some(read_buffer_, kReadChunk,
+                      beast::bind_front_handler(&WebsocketSession::OnRead, shared_from_this()));
+}
+
+void WebsocketSession::OnRead(beast::error_code ec, size_t) {
+  if (ec) return Fail(ec, "read");
+  // Read in chunks: a message over the limit is discarded as it arrives, then refused.
+  if (read_buffer_.size() > context_->options.ws_message_limit) {
+    oversized_ = true;
+    read_buffer_.clear();
+  }
+  if (ws_.is_message_done()) {
+    const bool was_text = ws_.next_layer().scanner().PopWasText();
+    if (oversized_) {
+      context_->metrics.CountBadMessage();
+      ReplyError(
+          nullptr, "too_large",
+          "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
+    } else {
+      HandleMessage(beast::buffers_to_string(read_buffer_.data()), was_text);
+    }
+    oversized_ = false;
+    read_buffer_.clear();
+    if (read_buffer_.capacity() > 4 * kReadChunk) read_buffer_.shrink_to_fit();
+  }
+  DoRead();
+}
+
+void WebsocketSession::HandleMessage(const std::string& text, bool was_text) {
+  if (!was_text) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(nullptr, "binary_not_supported", "client messages are JSON text frames");
+  }
+  if (!IsValidUtf8(text)) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(nullptr, "bad_utf8", "text message is not valid UTF-8");
+  }
+  if (JsonNestingDepth(text) > kMaxJsonDepth) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(nullptr, "too_deep",
+                      "message nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  }
+  const nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
+  if (request.is_discarded()) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(nullptr, "bad_json", "message is not valid JSON (UTF-8)");
+  }
+  const nlohmann::json id =
+      request.is_object() && request.contains("id") ? request["id"] : nlohmann::json();
+  if (!request.is_object() || !request.contains("op") || !request["op"].is_string()) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(id, "bad_request", "message must be an object with a string 'op'");
+  }
+  const std::string op = request["op"];
+  if (op == "subscribe" || op == "unsubscribe") {
+    if (!request.contains("topic") || !request["topic"].is_string()) {
+      context_->metrics.CountBadMessage();
+      return ReplyError(id, "bad_request", "'" + op + "' needs a string 'topic'");
+    }
+    const std::string topic = request["topic"];
+    const int index = Hub::TopicIndex(topic);
+    if (index < 0) {
+      context_->metrics.CountBadMessage();
+      return ReplyError(id, "unknown_topic", "no topic '" + topic + "'");
+    }
+    {
+      std::lock_guard lock(mutex_);
+      const uint64_t bit = uint64_t{1} << index;
+      if (op == "subscribe") {
+        subscribed_ |= bit;
+      } else {
+        subscribed_ &= ~bit;
+        if (pending_[static_cast<size_t>(index)].buffer) {
+          pending_[static_cast<size_t>(index)] = {};
+          std::erase(order_, static_cast<size_t>(index));
+        }
+      }
+    }
+    nlohmann::json ack = {{"op", op == "subscribe" ? "subscribed" : "unsubscribed"},
+                          {"topic", topic}};
+    if (!id.is_null()) ack["id"] = id;
+    return Reply(ack);
+  }
+  if (op == "call_service") return HandleCall(request, id);
+  context_->metrics.CountBadMessage();
+  ReplyError(id, "unknown_op", "unknown op '" + op + "' (subscribe, unsubscribe, call_service)");
+}
+
+void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann::json& id) {
+  if (!request.contains("service") || !request["service"].is_string()) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(id, "bad_request", "'call_service' needs a string 'service'");
+  }
+  const nlohmann::json args = request.value("args", nlohmann::json::object());
+  if (!args.is_object()) {
+    context_->metrics.CountBadMessage();
+    return ReplyError(id, "bad_request", "'args' must be an object");
+  }
+  const std::string service = request["service"];
+  auto respond = [self = shared_from_this(), id, service](const ServiceResult& result) {
+    nlohmann::json response = {{"op", "service_response"},  {"id", id},
+                               {"service", service},        {"status", result.status},
+                               {"ok", result.status < 300}, {"result", result.body}};
+    self->Reply(response);
+  };
+  if (!IsReadOnlyService(service) && !control_) {
+    return respond(ServiceResult::Error(403, "forbidden",
+                                        "service '" + service + "' needs the operator role"));
+  }
+  asio::post(context_->workers, [context = context_, service, args, respond]() {
+    ServiceResult result;
+    try {
+      result = context->controller.Call(service, args);
+    } catch (const std::exception& e) {
+      result = ServiceResult::Error(500, "internal", e.what());
+    }
+    respond(result);
+  });
+}
+
+void WebsocketSession::ReplyError(const nlohmann::json& id, const std::string& code,
+                                  const std::string& message) {
+  nlohmann::json reply = {{"op", "error"}, {"error", {{"code", code}, {"message", message}}}};
+  if (!id.is_null()) reply["id"] = id;
+  Reply(reply);
+}
+
+void WebsocketSession::Reply(const nlohmann::json& message) {
+  auto buffer = std::make_shared<const std::string>(
+      message.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  std::lock_guard lock(mutex_);
+  if (closed_) return;
+  if (replies_.size() >= kMaxReplies) {
+    replies_.pop_front();
+    ++drops_;
+    context_->hub->CountDrop();
+  }
+  replies_.push_back(std::move(buffer));
+  ScheduleWriteLocked();
+}
+
+bool WebsocketSession::Subscribed(const std::string& topic) const {
+  const int index = Hub::TopicIndex(topic);
+  std::lock_guard lock(mutex_);
+  return !closed_ && index >= 0 && (subscribed_ & (uint64_t{1} << index)) != 0;
+}
+
+nlohmann::json WebsocketSession::Stats() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::string> subscribed;
+  for (size_t i = 0; i < Hub::Topics().size(); ++i) {
+    if ((subscribed_ & (uint64_t{1} << i)) != 0) subscribed.push_back(Hub::Topics()[i]);
+  }
+  return {{"id", id_},
+          {"role", control_ ? "operator" : "observer"},
+          {"subscribed", subscribed},
+          {"sent", sent_},
+          {"drops", drops_},
+          {"queued", order_.size()},
+          {"replies_queued", replies_.size()}};
+}
+
+}  // namespace teleop::server::net

@@ -1,0 +1,253 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "server/app/pipeline.h"
+#include "vision/stereo_frame.h"
+#include "vision/synthetic_rig.h"
+#include "vision/synthetic_world.h"
+
+namespace teleop::server::app {
+namespace {
+
+using nlohmann::json;
+
+std::unique_ptr<Pipeline> Bh4Pipeline(std::optional<vision::StereoCalibration> calibration = std::nullopt) {
+  return Pipeline::Create(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", std::move(calibration), DefaultConfig());
+}
+
+/// The synthetic operator's rest fingertips in the camera frame.
+std::vector<vision::FingertipObservation> RestTips(double index_dz_palm = 0.0) {
+  const Eigen::Isometry3d camera_from_palm = vision::SyntheticPalmFromCamera().inverse();
+  const std::vector<std::pair<std::string, Eigen::Vector3d>> rest = {
+      {"thumb", {0.055, 0.080, -0.012}}, {"index", {0.110, 0.028, index_dz_palm}},
+      {"middle", {0.118, 0.0, 0.002}},   {"ring", {0.108, -0.028, 0.0}}};
+  std::vector<vision::FingertipObservation> tips;
+  int edges = 3;
+  for (const auto& [name, p] : rest) {
+    vision::FingertipObservation o;
+    o.finger = name;
+    o.edges = edges++;
+    o.detected = true;
+    const Eigen::Vector3d c = camera_from_palm * p;
+    o.position_m = {c.x(), c.y(), c.z()};
+    tips.push_back(o);
+  }
+  return tips;
+}
+
+TEST(PipelineSynthetic, TracksRealRenderedFramesAndInitializes) {
+  auto source = vision::OpenSource("synthetic:button-press", false);
+  auto pipeline = Bh4Pipeline(source->known_calibration());
+  pipeline->StartInitialization();
+  vision::StereoFrame frame;
+  FrameResult r;
+  double worst_mm = 0;
+  for (int i = 0; i < 16 && source->Next(frame) == vision::FrameStatus::kFrame; ++i) {
+    r = pipeline->Process(frame);
+    ASSERT_TRUE(r.vision_error.empty()) << r.vision_error;
+    ASSERT_EQ(r.fingertips.size(), 4u);
+    for (const auto& f : r.fingertips) {
+      ASSERT_TRUE(f.detected) << f.finger << " frame " << i;
+      const auto& t = frame.truth->at(f.finger);
+      const double e = std::hypot(f.position_m[0] - t[0], f.position_m[1] - t[1], f.position_m[2] - t[2]);
+      worst_mm = std::max(worst_mm, e * 1e3);
+    }
+  }
+  EXPECT_LT(worst_mm, 2.0);
+  EXPECT_TRUE(r.calibrated);
+  EXPECT_TRUE(r.mapping.hand.initialized) << r.mapping.hand.init_refusal;
+  EXPECT_GE(r.left_markers.size(), 4u);
+  const json markers = MarkersMsg(r, FingerMarkers(pipeline->config()));
+  EXPECT_EQ(markers["matched"].size(), 4u);
+  EXPECT_FALSE(markers["left"][0]["finger"].is_null());
+  EXPECT_EQ(markers["left"][0]["centroid"].size(), 2u);
+}
+
+TEST(PipelineSynthetic, WrongImageSizeIsAValueNotAThrow) {
+  auto pipeline = Bh4Pipeline(vision::SyntheticRigCalibration({640, 480}));
+  vision::StereoFrame frame;
+  frame.left = cv::Mat(720, 1280, CV_8UC1, cv::Scalar(255));
+  frame.right = frame.left.clone();
+  FrameResult r;
+  EXPECT_NO_THROW(r = pipeline->Process(frame));
+  EXPECT_NE(r.vision_error.find("calibration is for 640x480"), std::string::npos) << r.vision_error;
+  for (const auto& f : r.fingertips) EXPECT_FALSE(f.detected);
+}
+
+TEST(PipelineJson, TrackLineHasTheDesignShape) {
+  auto pipeline = Bh4Pipeline();
+  auto tips = RestTips();
+  tips[3].detected = false;
+  const json line = TrackLine(pipeline->ProcessObservations(7, 1'500'000'000, tips));
+  EXPECT_EQ(line["frame"], 7);
+  EXPECT_EQ(line["stamp_ns"], 1500000000);
+  ASSERT_EQ(line["fingertips"].size(), 4u);
+  EXPECT_EQ(line["fingertips"][1]["finger"], "index");
+  EXPECT_EQ(line["fingertips"][1]["position_m"].size(), 3u);
+  EXPECT_FALSE(line["fingertips"][3]["detected"]);
+  EXPECT_FALSE(line["fingertips"][3].contains("position_m"));
+  const auto& names = line["joint_state"]["name"];
+  ASSERT_EQ(names.size(), pipeline->model().independent_joints().size());
+  EXPECT_EQ(names[0], pipeline->model().joints()[pipeline->model().independent_joints()[0]].name);
+  EXPECT_EQ(line["joint_state"]["position"].size(), names.size());
+  EXPECT_FALSE(line["status"]["initialized"]);
+  EXPECT_FALSE(line["status"]["calibrated"]);
+  EXPECT_EQ(line["status"]["fingers"][3]["state"], "lost");
+  EXPECT_FALSE(line["scene"]["button"]["pressed"]);
+  EXPECT_TRUE(line["scene"]["button"]["by"].is_null());
+  EXPECT_TRUE(line["scene"]["pinch"]["distance_m"].is_number());
+}
+
+TEST(PipelineJson, JointStatesStampAndMimicJoints) {
+  auto pipeline = Bh4Pipeline();
+  const FrameResult r = pipeline->ProcessObservations(0, 3'250'000'000, RestTips());
+  const json msg = JointStatesMsg(r);
+  EXPECT_EQ(msg["header"]["stamp"]["sec"], 3);
+  EXPECT_EQ(msg["header"]["stamp"]["nanosec"], 250000000);
+  EXPECT_EQ(msg["velocity"].size(), msg["name"].size());
+  const json full = JointStatesMsg(r, true);
+  EXPECT_EQ(full["name"].size(), msg["name"].size() + 4);  // one mimic distal joint per finger
+  EXPECT_EQ(full["name"].back(), "ring_distal");
+  const JointCommand c = CommandFrom(r);
+  EXPECT_EQ(c.stamp_ns, 3'250'000'000);
+  EXPECT_EQ(c.name.size(), c.position.size());
+}
+
+TEST(PipelineControl, MappingEditsAndRejections) {
+  auto pipeline = Bh4Pipeline();
+  pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"k":2.5}},"R_RH":{"rpy":[0,0,0.1]}})"));
+  const json m = pipeline->GetMapping();
+  EXPECT_DOUBLE_EQ(m["fingers"]["index"]["k"].get<double>(), 2.5);
+  EXPECT_NEAR(m["R_RH"]["rpy"][2].get<double>(), 0.1, 1e-12);
+  EXPECT_NEAR(m["fingers"]["thumb"]["k"].get<double>(), pipeline->model().FingerLength(0) / 0.060, 1e-12);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"k":-1}}})")), std::invalid_argument);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"pinky":{"k":1}}})")), std::invalid_argument);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"tip_link":"x"}}})")), std::invalid_argument);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"gain":1})")), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(pipeline->GetMapping()["fingers"]["index"]["k"].get<double>(), 2.5);
+  pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"k":null}}})"));
+  EXPECT_NEAR(pipeline->GetMapping()["fingers"]["index"]["k"].get<double>(),
+              pipeline->model().FingerLength(1) / 0.075, 1e-12);
+}
+
+TEST(PipelineControl, ConfigLiveEditsAndFingerTableIsFixed) {
+  auto pipeline = Bh4Pipeline();
+  pipeline->SetConfig(json::parse(R"({"filter":{"beta":3},"safety":{"lost_timeout_s":1.0}})"));
+  EXPECT_DOUBLE_EQ(pipeline->GetConfig()["filter"]["beta"].get<double>(), 3.0);
+  EXPECT_DOUBLE_EQ(pipeline->mapper().options().safety.lost_timeout_s, 1.0);
+  EXPECT_THROW(pipeline->SetConfig(json::parse(R"({"fingers":{"index":{"tip_link":"palm"}}})")), std::invalid_argument);
+  EXPECT_THROW(pipeline->SetConfig(json::parse(R"({"scene":{"button":{"finger":"nope"}}})")), std::invalid_argument);
+  EXPECT_EQ(pipeline->config().scene.button.finger, "index");
+}
+
+TEST(PipelineControl, InitEstopClutchAndStaleThroughThePipeline) {
+  auto pipeline = Bh4Pipeline();
+  pipeline->StartInitialization();
+  FrameResult r;
+  int64_t frame = 0;
+  auto next = [&](double dz) {
+    FrameResult out = pipeline->ProcessObservations(frame, frame * 33'333'333, RestTips(dz));
+    ++frame;
+    return out;
+  };
+  for (int i = 0; i < 15; ++i) next(0.0);
+  r = next(0.0);
+  EXPECT_TRUE(r.mapping.hand.initialized);
+  pipeline->EStop();
+  for (int i = 0; i < 5; ++i) next(-0.01 * i);
+  r = next(-0.05);
+  EXPECT_TRUE(StatusMsg(r)["estop"]);
+  EXPECT_EQ(StatusMsg(r)["hold_reason"], "e-stop");
+  pipeline->Resume();
+  pipeline->SetClutch(true);
+  r = next(-0.05);
+  EXPECT_TRUE(StatusMsg(r)["clutch"]);
+  pipeline->SetClutch(false);
+  // No frame for 200 ms (steady clock): the hand holds and says why.
+  const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::steady_clock::now().time_since_epoch()).count();
+  const FrameResult tick = pipeline->Tick(now + 200'000'000);
+  EXPECT_TRUE(tick.from_tick);
+  EXPECT_TRUE(StatusMsg(tick)["stale"]);
+  EXPECT_NE(StatusMsg(tick)["hold_reason"].get<std::string>().find("no frame"), std::string::npos);
+  EXPECT_TRUE(tick.mapping.positions.isApprox(r.mapping.positions));
+}
+
+TEST(PipelineControl, PalmFrameFromTheBoardPose) {
+  auto pipeline = Bh4Pipeline();
+  Eigen::Isometry3d camera_from_board = Eigen::Isometry3d::Identity();
+  camera_from_board.translation() = Eigen::Vector3d(0.05, 0.0, 0.6);
+  pipeline->SetPalmFromBoardPose(camera_from_board);
+  EXPECT_NEAR((pipeline->palm_from_camera() * Eigen::Vector3d(0.05, 0.0, 0.6)).norm(), 0.0, 1e-12);
+  Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
+  bad.linear() *= 2.0;
+  EXPECT_THROW(pipeline->SetPalmFromCamera(bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace teleop::server::app
+
+namespace teleop::server::app {
+namespace {
+
+/// Index fingertip in the palm frame, every frame of a synthetic scenario (detected by the
+/// real vision pipeline), with its stamps.
+void IndexTrack(const std::string& scenario, std::vector<Eigen::Vector3d>* raw, std::vector<int64_t>* stamps) {
+  auto source = vision::OpenSource("synthetic:" + scenario, false);
+  auto pipeline = Bh4Pipeline(source->known_calibration());
+  const Eigen::Isometry3d palm_from_camera = vision::SyntheticPalmFromCamera();
+  vision::StereoFrame frame;
+  while (source->Next(frame) == vision::FrameStatus::kFrame) {
+    const FrameResult r = pipeline->Process(frame);
+    const auto& f = r.fingertips[1];
+    ASSERT_TRUE(f.detected);
+    raw->push_back(palm_from_camera * Eigen::Vector3d(f.position_m[0], f.position_m[1], f.position_m[2]));
+    stamps->push_back(frame.stamp_ns);
+  }
+}
+
+double StdMm(const std::vector<Eigen::Vector3d>& p, size_t from) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (size_t i = from; i < p.size(); ++i) mean += p[i];
+  mean /= static_cast<double>(p.size() - from);
+  double sq = 0;
+  for (size_t i = from; i < p.size(); ++i) sq += (p[i] - mean).squaredNorm();
+  return std::sqrt(sq / static_cast<double>(p.size() - from)) * 1e3;
+}
+
+// Not a timing assertion: measures what the default One Euro filter removes and adds on the
+// synthetic source (printed for the report) and checks that it smooths at all.
+TEST(PipelineFilter, JitterRemovedAndLagAddedOnTheSyntheticSource) {
+  std::vector<Eigen::Vector3d> idle, press;
+  std::vector<int64_t> idle_ns, press_ns;
+  IndexTrack("idle", &idle, &idle_ns);
+  IndexTrack("button-press", &press, &press_ns);
+  mapping::OneEuroFilter3 filter;
+  std::vector<Eigen::Vector3d> idle_f, press_f;
+  for (size_t i = 0; i < idle.size(); ++i) idle_f.push_back(filter.Filter(idle[i], idle_ns[i]));
+  filter.Reset();
+  for (size_t i = 0; i < press.size(); ++i) press_f.push_back(filter.Filter(press[i], press_ns[i]));
+  const double before = StdMm(idle, 15), after = StdMm(idle_f, 15);
+  // Lag: the shift (frames) that best aligns the filtered press with the raw one.
+  int best_shift = 0;
+  double best = 1e300, max_err_mm = 0;
+  for (int s = 0; s <= 10; ++s) {
+    double sq = 0;
+    for (size_t i = 50; i < press.size(); ++i) sq += (press_f[i] - press[i - static_cast<size_t>(s)]).squaredNorm();
+    if (sq < best) {
+      best = sq;
+      best_shift = s;
+    }
+  }
+  for (size_t i = 0; i < press.size(); ++i) max_err_mm = std::max(max_err_mm, (press_f[i] - press[i]).norm() * 1e3);
+  std::printf("filter on synthetic idle: index jitter std %.4f mm raw -> %.4f mm filtered; "
+              "button-press: lag %d frames (%.1f ms), max |filtered - raw| %.2f mm\n",
+              before, after, best_shift, best_shift * 1000.0 / 30.0, max_err_mm);
+  EXPECT_LT(after, before);
+}
+
+}  // namespace
+}  // namespace teleop::server::app
