@@ -2,14 +2,17 @@
 # the network only through server/api (Publisher, Controller).
 add_library(teleop_app
   board_preview.cpp
+  command_queue.cpp
   config.cpp
+  frame_publisher.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp
   recorder.cpp
   robot_output.cpp
+  source_supervisor.cpp
   teleop_system.cpp
-  teleop_system_faults.cpp
+  teleop_system_recording.cpp
   teleop_system_services.cpp)
 target_include_directories(teleop_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_app

@@ -1,10 +1,8 @@
 #pragma once
 
+#include <atomic>
 #include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <functional>
-#include <future>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -15,9 +13,12 @@
 #include "common/data_paths.h"
 #include "server/api/controller.h"
 #include "server/api/publisher.h"
+#include "server/app/command_queue.h"
+#include "server/app/frame_publisher.h"
 #include "server/app/pipeline.h"
 #include "server/app/recorder.h"
 #include "server/app/robot_output.h"
+#include "server/app/source_supervisor.h"
 #include "vision/calibration.h"
 #include "vision/stereo_frame.h"
 
@@ -46,10 +47,11 @@ struct SystemOptions {
   std::function<void(const vision::StereoFrame&)> frame_hook;
 };
 
-/// Owns the pipeline thread, the frame source, the calibrator, the recorder and the
-/// robot output; implements Controller. Service calls from network threads are queued
-/// to the pipeline thread and answered through a future (503 "busy" after the timeout),
-/// so the network never blocks the frame loop and the pipeline needs no locks.
+/// What `serve` runs: the frame loop on its own thread. Each frame: the source supervisor
+/// gives the next frame, the pipeline turns it into a joint state, the frame publisher puts
+/// it on the network, the recorder and the robot output take it. Service calls
+/// (Controller) are queued to the loop's thread (CommandQueue), so the network never
+/// blocks the frame loop and the pipeline needs no locks.
 class TeleopSystem : public Controller {
  public:
   /// Opens the source, config, calibration, URDF and robot output; throws
@@ -72,14 +74,7 @@ class TeleopSystem : public Controller {
   int64_t frame_errors() const { return frame_errors_.load(); }
 
  private:
-  struct Command {
-    std::string name;
-    nlohmann::json args;
-    std::promise<ServiceResult> promise;
-  };
-
   void Loop();
-  void RunCommands();
   ServiceResult Execute(const std::string& name, const nlohmann::json& args);
   ServiceResult ExecuteCalibration(const std::string& name, const nlohmann::json& args);
   ServiceResult SetSource(const nlohmann::json& args);
@@ -89,11 +84,6 @@ class TeleopSystem : public Controller {
   /// Runs `step` (one frame's work, a tick, stats); an exception is logged and counted.
   template <class Step>
   void Guarded(const char* what, Step&& step);
-  /// Reacts to a source that failed or ended: status, log, reopen with backoff.
-  void OnSourceTrouble(vision::FrameStatus status);
-  void TryReopenSource();
-  /// Keeps capture stamps increasing across a source reopen or change.
-  void RebaseStamp(vision::StereoFrame& frame);
   /// Starts the recorder and its replay log (the journal so far). Throws std::runtime_error.
   void StartRecording(const std::string& dir);
   /// Makes `calibration` the one in use (pipeline first: if it refuses, nothing changes),
@@ -104,59 +94,33 @@ class TeleopSystem : public Controller {
   void StopRecording();
   /// The /status "source" object: {"spec","state","error","reopens","frame_errors"}.
   nlohmann::json SourceJson() const;
-  /// Adds this frame's fingertip errors against `frame.truth` (when the source knows it).
-  void AccumulateTruthError(const vision::StereoFrame& frame, const FrameResult& result);
   void PublishResult(const FrameResult& result);
-  void PublishCameras(const vision::StereoFrame& frame);
-  void PublishStats(int64_t stamp_ns);
   nlohmann::json CalibrationJson() const;
   nlohmann::json StatsJson() const;
   nlohmann::json StateJson() const;
-  bool Paced() const;
 
   SystemOptions options_;
-  Publisher& publisher_;
-  std::unique_ptr<Pipeline> pipeline_;
-  std::unique_ptr<vision::FrameSource> source_;
-  std::string source_spec_;
+  SourceSupervisor source_;
   std::string calibration_origin_;  ///< "file", "source", "uploaded", "solved" or ""
   std::optional<vision::StereoCalibration> calibration_;
+  std::unique_ptr<Pipeline> pipeline_;
+  FramePublisher publisher_;
   vision::StereoCalibrator calibrator_;
   Recorder recorder_;
   std::unique_ptr<RobotOutput> robot_;
+  CommandQueue commands_;
 
   // Pipeline-thread state.
   vision::StereoFrame frame_;
   bool have_frame_ = false;
   bool init_pending_ = false;
-  nlohmann::json last_status_ = nlohmann::json::object();
-  nlohmann::json last_joint_state_ = nlohmann::json::object();
-  nlohmann::json last_timings_ = nlohmann::json::object();
-  int64_t last_stamp_ns_ = 0;
-  double fps_ = 0.0;
-  std::chrono::steady_clock::time_point last_frame_time_, next_due_, last_camera_, last_stats_,
-      fps_window_;
-  int64_t fps_frames_ = 0;
-  /// 3D error of detected fingertips against the source's truth (synthetic), this stats window.
-  double truth_error_sum_m_ = 0.0, truth_error_max_m_ = 0.0;
-  int64_t truth_error_samples_ = 0;
-  std::string source_error_;
-  std::string source_state_ = "starting";  ///< "starting", "ok", "failed" or "ended"
-  std::chrono::steady_clock::time_point next_reopen_;
-  std::chrono::milliseconds reopen_backoff_{0};
-  int64_t source_failures_ = 0, source_reopens_ = 0;
-  int64_t stamp_offset_ns_ = 0, last_source_stamp_ns_ = 0;
-  bool have_source_stamp_ = false;
+  std::chrono::steady_clock::time_point last_frame_time_;
   std::string last_frame_error_;
-  std::string reopen_error_;  ///< why the last reopen failed, empty once one succeeded
   int64_t vision_errors_ = 0;
   std::atomic<int64_t> frame_errors_{0};
-
   std::atomic<int64_t> frames_{0};
-  std::mutex mutex_;
-  std::condition_variable wake_;
-  std::deque<std::shared_ptr<Command>> commands_;
-  bool stop_ = false;
+
+  std::mutex thread_mutex_;  ///< guards running_ and thread_ (Start/Stop from any thread)
   bool running_ = false;
   std::thread thread_;
 };

@@ -85,9 +85,9 @@ ServiceResult TeleopSystem::Execute(const std::string& name, const nlohmann::jso
     return ServiceResult::Ok(recorder_.Json());
   }
   if (name == "source.get") {
-    return ServiceResult::Ok({{"source", source_spec_},
-                              {"describe", source_ ? source_->Describe() : ""},
-                              {"fps", source_ ? source_->fps() : 0.0}});
+    return ServiceResult::Ok({{"source", source_.spec()},
+                              {"describe", source_.Describe()},
+                              {"fps", source_.fps()}});
   }
   if (name == "source.put") return SetSource(args);
   if (name == "config.save") return SaveConfig(args);
@@ -99,28 +99,18 @@ ServiceResult TeleopSystem::SetSource(const nlohmann::json& args) {
   if (!args.contains("source") || !args["source"].is_string()) {
     return ServiceResult::Error(400, "bad_request", "source.put needs {\"source\": SPEC}");
   }
-  const std::string spec = args["source"];
-  std::unique_ptr<vision::FrameSource> source;
   try {
-    source = vision::OpenSource(spec, true);
+    source_.Replace(args["source"].get<std::string>());
   } catch (const std::exception& e) {
     return BadRequest(e);
   }
-  source_ = std::move(source);
-  source_spec_ = spec;
-  source_error_.clear();
-  source_state_ = "starting";
-  reopen_error_.clear();
-  source_failures_ = 0;
-  reopen_backoff_ = std::chrono::milliseconds(0);
   have_frame_ = false;
-  next_due_ = std::chrono::steady_clock::now();
   if (calibration_origin_ != "file" && calibration_origin_ != "uploaded" &&
       calibration_origin_ != "solved") {
-    if (auto known = source_->known_calibration()) UseCalibration(std::move(*known), "source");
+    if (auto known = source_.known_calibration()) UseCalibration(std::move(*known), "source");
   }
   return ServiceResult::Ok(
-      {{"source", source_spec_}, {"describe", source_->Describe()}, {"fps", source_->fps()}});
+      {{"source", source_.spec()}, {"describe", source_.Describe()}, {"fps", source_.fps()}});
 }
 
 ServiceResult TeleopSystem::SaveConfig(const nlohmann::json& args) {

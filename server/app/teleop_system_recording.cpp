@@ -1,0 +1,46 @@
+#include <filesystem>
+#include <iostream>
+
+#include "server/app/teleop_system.h"
+
+namespace teleop::server::app {
+
+void TeleopSystem::StartRecording(const std::string& dir) {
+  recorder_.Start(dir);
+  RecordCalibration();
+  if (!recorder_.StartReplayLog(pipeline_->journal().Header(), pipeline_->journal().lines())) {
+    std::cerr << "serve: recording without a replay log: " << recorder_.last_error() << "\n";
+  }
+  pipeline_->journal().set_sink(
+      [this](const nlohmann::json& entry) { recorder_.AppendReplay(entry); });
+}
+
+void TeleopSystem::UseCalibration(vision::StereoCalibration calibration, std::string origin) {
+  pipeline_->SetCalibration(calibration);
+  calibration_ = std::move(calibration);
+  calibration_origin_ = std::move(origin);
+  RecordCalibration();
+}
+
+void TeleopSystem::RecordCalibration() {
+  if (!recorder_.recording() || !calibration_) return;
+  const std::string path = (std::filesystem::path(recorder_.dir()) / "stereo.yml").string();
+  try {
+    vision::SaveCalibration(*calibration_, path);
+  } catch (const std::exception& e) {
+    std::cerr << "serve: recording without its calibration: " << e.what() << "\n";
+  }
+}
+
+void TeleopSystem::StopRecording() {
+  pipeline_->journal().set_sink(nullptr);
+  recorder_.Stop();
+}
+
+nlohmann::json TeleopSystem::SourceJson() const {
+  nlohmann::json source = source_.Json();
+  source["frame_errors"] = frame_errors_.load();
+  return source;
+}
+
+}  // namespace teleop::server::app
