@@ -58,34 +58,46 @@ Scene::Scene(const urdf::HandModel& model, const SceneOptions& options,
   if (!(axis.norm() > 1e-9) || !axis.allFinite())
     throw std::invalid_argument("scene.button.push_axis must be a non-zero vector");
   axis.normalize();
-  button_.push_axis = axis;
+  auto geometry = std::make_shared<SceneGeometry>();
+  ButtonGeometry& button = geometry->button;
+  button.push_axis = axis;
   if (b.top_center_m) {
-    button_.top_center_m = *b.top_center_m;
+    button.top_center_m = *b.top_center_m;
   } else {
     const Eigen::VectorXd full = model.FullPositions(home);
-    button_.top_center_m = model.TipInPalm(press_finger, full) + b.offset_m * axis;
+    button.top_center_m = model.TipInPalm(press_finger, full) + b.offset_m * axis;
+    button.placed_for = b.finger;
   }
-  button_.half_width_m = b.half_width_m;
-  button_.travel_m = b.travel_m;
-  button_.threshold_m = b.threshold_m;
+  button.half_width_m = b.half_width_m;
+  button.travel_m = b.travel_m;
+  button.threshold_m = b.threshold_m;
+  geometry->pinch_finger_a = options_.pinch.finger_a;
+  geometry->pinch_finger_b = options_.pinch.finger_b;
+  geometry->pinch_threshold_m = options_.pinch.threshold_m;
+  for (int j : model.independent_joints())
+    geometry->home_joint_names.push_back(model.joints()[static_cast<size_t>(j)].name);
+  geometry->home = home;
+  geometry_ = std::move(geometry);
 }
 
 SceneState Scene::Evaluate(const std::vector<Eigen::Vector3d>& tips) const {
   SceneState state;
+  state.geometry = geometry_;
+  const ButtonGeometry& button = geometry_->button;
   double deepest = 0.0;
   for (size_t i = 0; i < tips.size() && i < finger_names_.size(); ++i) {
-    const Eigen::Vector3d rel = tips[i] - button_.top_center_m;
-    const double depth = rel.dot(button_.push_axis);
-    const double lateral = (rel - depth * button_.push_axis).norm();
+    const Eigen::Vector3d rel = tips[i] - button.top_center_m;
+    const double depth = rel.dot(button.push_axis);
+    const double lateral = (rel - depth * button.push_axis).norm();
     // Touching: inside the footprint, pushed in, and not far below the travel (beside it).
-    if (lateral > button_.half_width_m || depth <= 0.0 || depth > button_.travel_m + 0.03) continue;
+    if (lateral > button.half_width_m || depth <= 0.0 || depth > button.travel_m + 0.03) continue;
     if (depth > deepest) {
       deepest = depth;
       state.button.by = finger_names_[i];
     }
   }
-  state.button.depression_m = std::min(deepest, button_.travel_m);
-  state.button.pressed = state.button.depression_m >= button_.threshold_m;
+  state.button.depression_m = std::min(deepest, button.travel_m);
+  state.button.pressed = state.button.depression_m >= button.threshold_m;
   if (!state.button.pressed && deepest <= 0.0) state.button.by.clear();
   const size_t a = static_cast<size_t>(pinch_a_), b = static_cast<size_t>(pinch_b_);
   if (a < tips.size() && b < tips.size()) {

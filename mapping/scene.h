@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -9,8 +10,9 @@
 
 namespace teleop::mapping {
 
-/// The virtual button (the paper's first task): a box in the robot palm frame whose top
-/// face moves down with spring travel when a fingertip pushes into it.
+/// The virtual button (the paper's first task) in the robot palm frame: a round top face
+/// (a fingertip within half_width_m of the push axis touches it) that moves down with
+/// spring travel when a fingertip pushes into it.
 struct ButtonOptions {
   /// Centre of the top face at rest, robot palm frame (m). Unset: placed automatically
   /// `offset_m` beyond the home tip of `finger` along `push_axis`.
@@ -20,7 +22,7 @@ struct ButtonOptions {
   std::optional<Eigen::Vector3d> push_axis;
   std::string finger = "index";  ///< finger the automatic placement is made for
   double offset_m = 0.005;       ///< automatic placement: top face this far beyond the home tip
-  double half_width_m = 0.015;   ///< half size of the top face across the push axis (m)
+  double half_width_m = 0.015;   ///< radius of the top face around the push axis (m)
   double travel_m = 0.008;       ///< spring travel (m); the top face stops there
   double threshold_m = 0.005;    ///< pressed when pushed down at least this far (m)
 };
@@ -51,17 +53,33 @@ struct PinchState {
   double distance_m = 0.0;  ///< distance between the two tips (m); -1 if a finger is absent
 };
 
+/// The resolved button geometry (after automatic placement), robot palm frame.
+struct ButtonGeometry {
+  Eigen::Vector3d top_center_m = Eigen::Vector3d::Zero();  ///< top face centre at rest (m)
+  Eigen::Vector3d push_axis = -Eigen::Vector3d::UnitZ();   ///< unit, into the button
+  double half_width_m = 0.015;  ///< radius of the top face around the push axis (m)
+  double travel_m = 0.008;      ///< spring travel (m)
+  double threshold_m = 0.005;   ///< pressed at this depression (m)
+  /// The finger the automatic placement was made for; empty when top_center_m was given.
+  std::string placed_for;
+};
+
+/// Everything a viewer needs to draw the scene where Evaluate tests it: the resolved
+/// button, the pinch rule, and the start pose the button was placed from.
+struct SceneGeometry {
+  ButtonGeometry button;
+  std::string pinch_finger_a, pinch_finger_b;
+  double pinch_threshold_m = 0.015;           ///< closed below this tip distance (m)
+  std::vector<std::string> home_joint_names;  ///< independent joints, URDF names
+  Eigen::VectorXd home;  ///< the start pose the scene was placed from, same order (rad or m)
+};
+
 /// Scene state of one frame.
 struct SceneState {
   ButtonState button;
   PinchState pinch;
-};
-
-/// The resolved button geometry (after automatic placement).
-struct ButtonGeometry {
-  Eigen::Vector3d top_center_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d push_axis = -Eigen::Vector3d::UnitZ();
-  double half_width_m = 0.015, travel_m = 0.008, threshold_m = 0.005;
+  /// The geometry this state was evaluated against (shared, never null after Evaluate).
+  std::shared_ptr<const SceneGeometry> geometry;
 };
 
 /// The virtual scene of the robot hand: evaluates the button and the pinch from the
@@ -77,12 +95,14 @@ class Scene {
   /// Scene state for tips indexed like model.fingers() (robot palm frame, m).
   SceneState Evaluate(const std::vector<Eigen::Vector3d>& tips_in_palm) const;
 
-  const ButtonGeometry& button() const { return button_; }
+  const ButtonGeometry& button() const { return geometry_->button; }
+  /// The resolved geometry, shared with every SceneState Evaluate returns.
+  const std::shared_ptr<const SceneGeometry>& geometry() const { return geometry_; }
   const SceneOptions& options() const { return options_; }
 
  private:
   SceneOptions options_;
-  ButtonGeometry button_;
+  std::shared_ptr<const SceneGeometry> geometry_;
   std::vector<std::string> finger_names_;
   int pinch_a_ = -1, pinch_b_ = -1;
 };

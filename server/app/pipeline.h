@@ -175,9 +175,21 @@ nlohmann::json MarkersMsg(const FrameResult& result,
 /// clutch, stale, hold_reason, fingers [{finger,state,detected,out_of_workspace,
 /// clamp_distance_m,k}].
 nlohmann::json StatusMsg(const FrameResult& result);
-/// /scene: {"button":{"pressed","by"(null if
-/// none),"depression_m"},"pinch":{"closed","distance_m"}}.
-nlohmann::json SceneMsg(const mapping::SceneState& scene);
+/// /scene: {"button":{"pressed","by"(null if none),"depression_m"},
+/// "pinch":{"closed","distance_m"},"geometry":SceneGeometryJson (null if the state has none)}.
+/// The geometry is in every message so a viewer draws the scene exactly where the server
+/// tests it and needs no copy of the defaults. `include_geometry` false leaves it out (the
+/// DESIGN.md §6 track line's "scene").
+nlohmann::json SceneMsg(const mapping::SceneState& scene, bool include_geometry = true);
+/// The resolved scene geometry, robot palm frame (the URDF root), metres:
+/// {"button":{"top_center_m":[x,y,z] (top face centre at rest),"push_axis":[x,y,z] (unit,
+/// into the button),"half_width_m" (radius of the round top face around the axis),
+/// "travel_m" (spring travel),"threshold_m" (pressed at this depression),"placed_for"
+/// (the finger whose home tip placed it; null when configured)},
+/// "pinch":{"fingers":[A,B],"threshold_m" (closed below this tip distance)},
+/// "home":{"name":[...],"position":[...]} (the start pose the scene was placed from:
+/// independent joints, rad or m)}.
+nlohmann::json SceneGeometryJson(const mapping::SceneGeometry& geometry);
 /// /stats part of one frame: timings in microseconds.
 nlohmann::json TimingsJson(const StageTimings& timings);
 /// The robot command of a frame (independent joints, capture stamp).

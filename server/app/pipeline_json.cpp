@@ -52,12 +52,30 @@ json MarkerListJson(const vision::MarkerList& list,
 
 }  // namespace
 
-json SceneMsg(const mapping::SceneState& scene) {
+json SceneGeometryJson(const mapping::SceneGeometry& g) {
+  const mapping::ButtonGeometry& b = g.button;
   return {{"button",
-           {{"pressed", scene.button.pressed},
-            {"by", scene.button.pressed ? json(scene.button.by) : json(nullptr)},
-            {"depression_m", scene.button.depression_m}}},
-          {"pinch", {{"closed", scene.pinch.closed}, {"distance_m", scene.pinch.distance_m}}}};
+           {{"top_center_m", {b.top_center_m.x(), b.top_center_m.y(), b.top_center_m.z()}},
+            {"push_axis", {b.push_axis.x(), b.push_axis.y(), b.push_axis.z()}},
+            {"half_width_m", b.half_width_m},
+            {"travel_m", b.travel_m},
+            {"threshold_m", b.threshold_m},
+            {"placed_for", b.placed_for.empty() ? json(nullptr) : json(b.placed_for)}}},
+          {"pinch",
+           {{"fingers", json::array({g.pinch_finger_a, g.pinch_finger_b})},
+            {"threshold_m", g.pinch_threshold_m}}},
+          {"home", {{"name", g.home_joint_names}, {"position", Vec(g.home)}}}};
+}
+
+json SceneMsg(const mapping::SceneState& scene, bool include_geometry) {
+  json j = {{"button",
+             {{"pressed", scene.button.pressed},
+              {"by", scene.button.pressed ? json(scene.button.by) : json(nullptr)},
+              {"depression_m", scene.button.depression_m}}},
+            {"pinch", {{"closed", scene.pinch.closed}, {"distance_m", scene.pinch.distance_m}}}};
+  if (include_geometry)
+    j["geometry"] = scene.geometry ? SceneGeometryJson(*scene.geometry) : json(nullptr);
+  return j;
 }
 
 json StatusMsg(const FrameResult& r) {
@@ -96,7 +114,7 @@ json TrackLine(const FrameResult& r) {
           {"fingertips", tips},
           {"joint_state", {{"name", r.joint_names}, {"position", Vec(r.mapping.positions)}}},
           {"status", StatusMsg(r)},
-          {"scene", SceneMsg(r.mapping.scene)}};
+          {"scene", SceneMsg(r.mapping.scene, false)}};
 }
 
 json JointStatesMsg(const FrameResult& r, bool include_mimic) {

@@ -99,6 +99,48 @@ TEST(PipelineJson, TrackLineHasTheDesignShape) {
   EXPECT_FALSE(line["scene"]["button"]["pressed"]);
   EXPECT_TRUE(line["scene"]["button"]["by"].is_null());
   EXPECT_TRUE(line["scene"]["pinch"]["distance_m"].is_number());
+  EXPECT_FALSE(line["scene"].contains("geometry"));  // the track line keeps its design shape
+}
+
+TEST(PipelineJson, SceneMessageCarriesTheGeometryTheMapperTestsAgainst) {
+  TeleopConfig config = DefaultConfig();
+  config.robot_home = {{"index_proximal", 0.6}, {"index_middle", 0.5}};
+  auto pipeline =
+      Pipeline::Create(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", std::nullopt, config);
+  const json msg =
+      SceneMsg(pipeline->ProcessObservations(0, 1'000'000'000, RestTips()).mapping.scene);
+  const mapping::ButtonGeometry& button = pipeline->mapper().scene().button();
+  const json& g = msg.at("geometry");
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_DOUBLE_EQ(g["button"]["top_center_m"][axis], button.top_center_m[axis]);
+    EXPECT_DOUBLE_EQ(g["button"]["push_axis"][axis], button.push_axis[axis]);
+  }
+  EXPECT_DOUBLE_EQ(g["button"]["half_width_m"], 0.015);
+  EXPECT_DOUBLE_EQ(g["button"]["travel_m"], 0.008);
+  EXPECT_DOUBLE_EQ(g["button"]["threshold_m"], 0.005);
+  EXPECT_EQ(g["button"]["placed_for"], "index");
+  EXPECT_EQ(g["pinch"]["fingers"], json::array({"thumb", "index"}));
+  EXPECT_DOUBLE_EQ(g["pinch"]["threshold_m"], 0.015);
+  const json& names = g["home"]["name"];
+  ASSERT_EQ(names.size(), pipeline->model().independent_joints().size());
+  const Eigen::VectorXd urdf_home = pipeline->model().HomePositions();
+  for (size_t i = 0; i < names.size(); ++i) {
+    double expected = urdf_home[static_cast<Eigen::Index>(i)];
+    const auto configured = config.robot_home.find(names[i].get<std::string>());
+    if (configured != config.robot_home.end()) expected = configured->second;
+    EXPECT_DOUBLE_EQ(g["home"]["position"][i], expected) << names[i];
+  }
+  // A live change of the start pose re-places the button; the next message says so.
+  pipeline->SetConfig(
+      json::parse(R"({"robot":{"home":{"index_proximal":0.0,"index_middle":0.0}}})"));
+  const json moved = SceneMsg(pipeline->Tick(2'000'000'000).mapping.scene);
+  const auto& before = g["button"]["top_center_m"];
+  const auto& after = moved["geometry"]["button"]["top_center_m"];
+  EXPECT_GT(std::hypot(after[0].get<double>() - before[0].get<double>(),
+                       after[1].get<double>() - before[1].get<double>(),
+                       after[2].get<double>() - before[2].get<double>()),
+            0.01);
+  EXPECT_TRUE(SceneMsg(mapping::SceneState{})["geometry"].is_null());
 }
 
 TEST(PipelineJson, JointStatesStampAndMimicJoints) {

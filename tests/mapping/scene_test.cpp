@@ -76,5 +76,27 @@ TEST_F(SceneBh4, ConfiguredButtonAndBadOptions) {
   EXPECT_THROW(Scene(model_, o), std::invalid_argument);
 }
 
+
+TEST_F(SceneBh4, EveryStateCarriesTheGeometryItWasEvaluatedAgainst) {
+  Eigen::VectorXd bent = model_.HomePositions();
+  for (int v : model_.fingers()[1].variables) bent[v] += 0.3;
+  bent = model_.Clamp(bent);
+  const Scene scene(model_, {}, bent);
+  const SceneGeometry& g = *scene.geometry();
+  EXPECT_EQ(g.home, bent);
+  ASSERT_EQ(g.home_joint_names.size(), model_.independent_joints().size());
+  EXPECT_EQ(g.home_joint_names[0], model_.joints()[model_.independent_joints()[0]].name);
+  EXPECT_EQ(g.button.placed_for, "index");
+  const Eigen::Vector3d tip = model_.TipInPalm(1, model_.FullPositions(bent));
+  EXPECT_NEAR((g.button.top_center_m - tip).norm(), 0.005, 1e-12);
+  EXPECT_EQ(g.pinch_finger_a, "thumb");
+  EXPECT_EQ(g.pinch_finger_b, "index");
+  EXPECT_DOUBLE_EQ(g.pinch_threshold_m, 0.015);
+  EXPECT_EQ(scene.Evaluate(HomeTips(model_)).geometry, scene.geometry());
+  SceneOptions o;
+  o.button.top_center_m = Eigen::Vector3d(0.1, 0.0, -0.05);
+  EXPECT_TRUE(Scene(model_, o).geometry()->button.placed_for.empty());
+}
+
 }  // namespace
 }  // namespace teleop::mapping
