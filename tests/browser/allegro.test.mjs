@@ -43,7 +43,7 @@ test('the page loads the Allegro OBJ meshes for every link with a visual', { tim
   const expected = LinksWithVisualMeshes(fs.readFileSync(kUrdf, 'utf8'));
   assert.ok(expected.length >= 16, `only ${expected.length} links with meshes in the URDF`);
   const { robot, stats, fingers } = await page.evaluate(() => ({
-    robot: window.__bh4.robot, stats: window.__bh4.MeshStats(), fingers: window.__bh4.fingers,
+    robot: window.__bh4.robot, stats: window.__bh4.meshStats(), fingers: window.__bh4.fingers,
   }));
   assert.ok(robot.joints.some((j) => j.startsWith('joint_')), `not the Allegro joints: ${robot.joints.slice(0, 4)}`);
   assert.deepEqual(fingers.map((f) => f.tip_link).sort(), ['link_11.0_tip', 'link_15.0_tip', 'link_3.0_tip', 'link_7.0_tip']);
@@ -52,7 +52,7 @@ test('the page loads the Allegro OBJ meshes for every link with a visual', { tim
     assert.ok(stats[link].meshes > 0, `link ${link}: no mesh loaded`);
     assert.ok(stats[link].vertices > 100, `link ${link}: ${stats[link].vertices} vertices`);
   }
-  const coverage = await page.evaluate(() => window.__bh4.CanvasCoverage());
+  const coverage = await page.evaluate(() => window.__bh4.canvasCoverage());
   assert.ok(coverage.drawn > 0.02, `only ${(coverage.drawn * 100).toFixed(2)} % of the canvas drawn`);
   await SaveScreenshot(page, 'allegro.png');
   assert.deepEqual(errors, []);

@@ -36,7 +36,7 @@ test('after initialization the target markers are where the server sent them', {
   }, null, 15000);
   // One evaluation: the last /status and the markers it placed, with no message in between.
   const { raw, markers } = await page.evaluate(() => ({
-    raw: window.__bh4.lastRaw['/status'], markers: window.__bh4.TargetMarkers(),
+    raw: window.__bh4.lastRaw['/status'], markers: window.__bh4.targetMarkers(),
   }));
   const fingers = JSON.parse(raw).msg.fingers;
   assert.deepEqual(fingers.map((f) => f.finger).sort(), ['index', 'middle', 'ring', 'thumb']);

@@ -46,7 +46,7 @@ test('the server refuses an observer anyway', { timeout: 30000 }, async () => {
   assert.equal(rest.status, 401);
   assert.equal(rest.body.error.code, 'unauthorized');
   // Over the page's own (observer) WebSocket, a call_service is refused too.
-  const ws = await page.evaluate(() => window.__bh4.Call('estop', {}));
+  const ws = await page.evaluate(() => window.__bh4.call('estop', {}));
   assert.equal(ws.ok, false);
   assert.equal(ws.status, 403);
   await page.waitForTimeout(300);

@@ -33,7 +33,7 @@ test('the page loads with no console errors and connects as operator', { timeout
 });
 
 test('the 3D canvas is not blank', { timeout: 30000 }, async () => {
-  const coverage = await page.evaluate(() => window.__bh4.CanvasCoverage());
+  const coverage = await page.evaluate(() => window.__bh4.canvasCoverage());
   assert.ok(coverage.drawn > 0.02, `only ${(coverage.drawn * 100).toFixed(2)} % of the canvas drawn`);
   assert.ok(coverage.greyVariance > 20, `grey variance ${coverage.greyVariance}`);
   const file = await SaveScreenshot(page, 'page.png');

@@ -5,11 +5,11 @@
 const $ = (id) => document.getElementById(id);
 const kPairsWanted = 15;
 
-function Percent(value) {
+function percent(value) {
   return `${Math.round(Math.max(0, Math.min(1, Number(value) || 0)) * 100)}%`;
 }
 
-function ErrorText(result) {
+function errorText(result) {
   const error = result.body && result.body.error;
   if (error) return `${error.code}: ${error.message}`;
   return `request failed (${result.status})`;
@@ -20,30 +20,30 @@ export class CalibrationWizard {
     this.app = app;
     this.pairs = 0;
     this.solved = false;
-    $('btn-calib-capture').addEventListener('click', () => this.Capture());
-    $('btn-calib-solve').addEventListener('click', () => this.Solve());
-    $('btn-calib-save').addEventListener('click', () => this.Save());
-    $('btn-calib-download').addEventListener('click', () => this.Download());
-    $('calib-upload').addEventListener('change', (event) => this.Upload(event.target.files[0]));
+    $('btn-calib-capture').addEventListener('click', () => this._capture());
+    $('btn-calib-solve').addEventListener('click', () => this._solve());
+    $('btn-calib-save').addEventListener('click', () => this._save());
+    $('btn-calib-download').addEventListener('click', () => this._download());
+    $('calib-upload').addEventListener('change', (event) => this._upload(event.target.files[0]));
     // The server detects the board live only while someone subscribes: while this panel is open.
     this.panel = $('panel-calibration');
-    this.panel.addEventListener('toggle', () => this.OnToggle());
+    this.panel.addEventListener('toggle', () => this._onToggle());
     this.app.debug.liveBoards = 0;
   }
 
   get open() { return this.panel.open; }
 
-  OnToggle() {
+  _onToggle() {
     // The wizard sits at the bottom of the sidebar: bring it into view when opened.
     if (this.open) this.panel.scrollIntoView({ block: 'start', behavior: 'instant' });
-    if (this.open) this.app.Subscribe('/calibration/board');
-    else this.app.Unsubscribe('/calibration/board');
-    if (!this.open && this.app.OnBoard) this.app.OnBoard(null);
-    if (!this.open) this.SetLive(null);
+    if (this.open) this.app.subscribe('/calibration/board');
+    else this.app.unsubscribe('/calibration/board');
+    if (!this.open && this.app.onBoard) this.app.onBoard(null);
+    if (!this.open) this.setLive(null);
   }
 
   /** Shows one /calibration/board message (live detection on both cameras). */
-  SetLive(msg) {
+  setLive(msg) {
     const element = $('calib-detect');
     if (!msg) {
       element.textContent = 'board: not seen';
@@ -61,20 +61,20 @@ export class CalibrationWizard {
     element.className = `detect ${left && right ? 'detect-yes' : left || right ? 'detect-part' : 'detect-no'}`;
   }
 
-  Message(text, kind = '') {
+  _message(text, kind = '') {
     const element = $('calib-message');
     element.textContent = text;
     element.className = `message ${kind}`;
   }
 
   /** Board detection of the last capture (the server reports it per capture). */
-  SetBoardSeen(found) {
+  _setBoardSeen(found) {
     this.app.debug.boardSeen = !!found;
   }
 
   /** Shows pairs count, coverage and solve results from any calibration reply. */
-  ShowProgress(info) {
-    if (info.capture && typeof info.capture === 'object') this.ShowProgress(info.capture);
+  _showProgress(info) {
+    if (info.capture && typeof info.capture === 'object') this._showProgress(info.capture);
     if (typeof info.min_pairs === 'number') this.minPairs = info.min_pairs;
     const pairs = info.pairs;
     if (typeof pairs === 'number') {
@@ -82,15 +82,15 @@ export class CalibrationWizard {
       $('calib-pairs').textContent = String(pairs);
       // Full once there are enough pairs for the coverage ROS asks for (or 3x the minimum).
       const wanted = Math.max(kPairsWanted, 3 * (this.minPairs || 0));
-      $('calib-pairs-bar').style.width = Percent(pairs / wanted);
+      $('calib-pairs-bar').style.width = percent(pairs / wanted);
     }
     const coverage = info.coverage;
     if (coverage) {
       this.app.debug.coverage = { ...coverage };
       for (const key of ['x', 'y', 'size', 'skew']) {
-        if (key in coverage) $(`calib-cov-${key}`).style.width = Percent(coverage[key]);
+        if (key in coverage) $(`calib-cov-${key}`).style.width = percent(coverage[key]);
       }
-      if (coverage.good_enough) this.Message('coverage good enough: solve', 'ok');
+      if (coverage.good_enough) this._message('coverage good enough: solve', 'ok');
     }
     // A calibration that was not solved here (known synthetic rig, file) has no RMS: not "0.000 px".
     const unsolved = info.origin && info.origin !== 'solved' && !info.rms;
@@ -107,53 +107,53 @@ export class CalibrationWizard {
   }
 
   /** Reads the active calibration (calibration.get) once connected. */
-  async Refresh() {
-    const result = await this.app.Call('calibration.get');
+  async refresh() {
+    const result = await this.app.call('calibration.get');
     if (result.ok && result.body) {
-      this.ShowProgress(result.body);
+      this._showProgress(result.body);
       return result.body;
     }
     return null;
   }
 
-  async Capture() {
-    const result = await this.app.Call('calibration.capture');
-    if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
+  async _capture() {
+    const result = await this.app.call('calibration.capture');
+    if (!result.ok) { this._message(errorText(result), 'error'); return; }
     const body = result.body || {};
-    this.ShowProgress(body);
+    this._showProgress(body);
     const skipped = body.added === false || (typeof body.status === 'string' && body.status !== 'added');
     if (skipped) {
-      this.SetBoardSeen(false);
-      this.Message(`skipped: ${body.reason || body.status}`, 'error');
+      this._setBoardSeen(false);
+      this._message(`skipped: ${body.reason || body.status}`, 'error');
     } else {
-      this.SetBoardSeen(true);
-      this.Message(`captured pair ${this.pairs}`, 'ok');
+      this._setBoardSeen(true);
+      this._message(`captured pair ${this.pairs}`, 'ok');
     }
   }
 
-  async Solve() {
-    this.Message('solving…');
-    const result = await this.app.Call('calibration.solve');
-    if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
-    this.ShowProgress(result.body);
+  async _solve() {
+    this._message('solving…');
+    const result = await this.app.call('calibration.solve');
+    if (!result.ok) { this._message(errorText(result), 'error'); return; }
+    this._showProgress(result.body);
     this.solved = true;
     const baseline = typeof result.body.baseline_m === 'number' ? `, baseline ${(result.body.baseline_m * 1000).toFixed(1)} mm` : '';
-    this.Message(`solved from ${result.body.pairs_used ?? this.pairs} pairs${baseline}`, 'ok');
-    this.Refresh();
+    this._message(`solved from ${result.body.pairs_used ?? this.pairs} pairs${baseline}`, 'ok');
+    this.refresh();
   }
 
-  async Save() {
-    const result = await this.app.Call('calibration.save');
-    if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
-    this.Message(`saved${result.body.path ? ` to ${result.body.path}` : ''}`, 'ok');
+  async _save() {
+    const result = await this.app.call('calibration.save');
+    if (!result.ok) { this._message(errorText(result), 'error'); return; }
+    this._message(`saved${result.body.path ? ` to ${result.body.path}` : ''}`, 'ok');
   }
 
   /** Downloads the active calibration as a YAML file. */
-  async Download() {
-    const result = await this.app.Call('calibration.get');
-    if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
+  async _download() {
+    const result = await this.app.call('calibration.get');
+    if (!result.ok) { this._message(errorText(result), 'error'); return; }
     const body = result.body;
-    if (!body.yaml) { this.Message('no calibration to download yet', 'error'); return; }
+    if (!body.yaml) { this._message('no calibration to download yet', 'error'); return; }
     const text = body.yaml;
     const link = document.createElement('a');
     link.href = URL.createObjectURL(new Blob([text], { type: 'application/x-yaml' }));
@@ -161,17 +161,17 @@ export class CalibrationWizard {
     document.body.appendChild(link);
     link.click();
     link.remove();
-    this.Message('downloaded', 'ok');
+    this._message('downloaded', 'ok');
   }
 
-  async Upload(file) {
+  async _upload(file) {
     if (!file) return;
     const text = await file.text();
-    const result = await this.app.Call('calibration.put', { yaml: text });
+    const result = await this.app.call('calibration.put', { yaml: text });
     $('calib-upload').value = '';
-    if (!result.ok) { this.Message(ErrorText(result), 'error'); return; }
-    this.ShowProgress(result.body);
-    this.Message(`uploaded ${file.name}`, 'ok');
-    this.Refresh();
+    if (!result.ok) { this._message(errorText(result), 'error'); return; }
+    this._showProgress(result.body);
+    this._message(`uploaded ${file.name}`, 'ok');
+    this.refresh();
   }
 }

@@ -11,7 +11,7 @@ const kTagSides = { thumb: [-1, 1], index: [-1, -1], middle: [1, -1], ring: [1, 
  * Splits a binary camera frame into {camera, stamp_ns, jpeg}. Layout (server/hub.h): one
  * line of JSON {"topic","camera","stamp_ns","format":"jpeg"}, a '\n' byte, the JPEG bytes.
  */
-export function ParseImageFrame(buffer) {
+export function parseImageFrame(buffer) {
   const bytes = new Uint8Array(buffer);
   const newline = bytes.indexOf(0x0a);
   if (newline <= 0 || newline > 4096) return null;
@@ -22,14 +22,14 @@ export function ParseImageFrame(buffer) {
 }
 
 /** Reads the per-camera marker list from a /vision/markers message. */
-function MarkersOf(msg, camera) {
+function markersOf(msg, camera) {
   const side = msg[camera] ?? (msg.cameras && msg.cameras[camera]);
   if (Array.isArray(side)) return side;
   if (side && Array.isArray(side.markers)) return side.markers;
   return [];
 }
 
-function ImageSizeOf(msg, camera) {
+function imageSizeOf(msg, camera) {
   const side = msg[camera] ?? (msg.cameras && msg.cameras[camera]);
   const size = (side && !Array.isArray(side) && side.image_size) || msg.image_size;
   if (Array.isArray(size)) return { width: size[0], height: size[1] };
@@ -37,7 +37,7 @@ function ImageSizeOf(msg, camera) {
   return null;
 }
 
-function Point(p) {
+function toPoint(p) {
   if (Array.isArray(p)) return p;
   if (p && typeof p.x === 'number') return [p.x, p.y];
   if (p && typeof p.u === 'number') return [p.u, p.v];
@@ -56,27 +56,27 @@ class Pane {
     this.sourceSize = null;  // image size the marker coordinates refer to
   }
 
-  SetImageSize(width, height) {
+  setImageSize(width, height) {
     if (this.canvas.width !== width || this.canvas.height !== height) {
       this.canvas.width = width;
       this.canvas.height = height;
     }
   }
 
-  Draw() {
+  draw() {
     const ctx = this.context;
     const { width, height } = this.canvas;
     ctx.fillStyle = '#050607';
     ctx.fillRect(0, 0, width, height);
     if (this.image) ctx.drawImage(this.image, 0, 0, width, height);
-    else this.DrawNoImage();
+    else this._drawNoImage();
     // Line widths and text at a constant on-screen size whatever the image size.
     const scale = Math.max(1, width / (this.canvas.clientWidth || width));
-    this.drawnCorners = this.board && this.board.found ? this.DrawBoard(scale) : 0;
-    for (const marker of this.markers) this.DrawMarker(marker, scale);
+    this.drawnCorners = this.board && this.board.found ? this._drawBoard(scale) : 0;
+    for (const marker of this.markers) this._drawMarker(marker, scale);
   }
 
-  DrawNoImage() {
+  _drawNoImage() {
     const ctx = this.context;
     ctx.fillStyle = '#3a4452';
     ctx.font = `${Math.round(this.canvas.width / 40)}px sans-serif`;
@@ -86,22 +86,22 @@ class Pane {
   }
 
   /** Live chessboard corners (like cv::drawChessboardCorners): a coloured line per row when found. */
-  DrawBoard(scale) {
+  _drawBoard(scale) {
     const ctx = this.context;
     const board = this.board;
-    const corners = (board.corners || []).map(Point).filter(Boolean);
+    const corners = (board.corners || []).map(toPoint).filter(Boolean);
     const cols = (board.cols || corners.length) || 1;
-    const RowHue = (i) => `hsl(${(Math.floor(i / cols) * 47) % 360}, 90%, 58%)`;
+    const rowHue = (i) => `hsl(${(Math.floor(i / cols) * 47) % 360}, 90%, 58%)`;
     ctx.lineWidth = 1.5 * scale;
     for (let i = 1; i < corners.length; i++) {
-      ctx.strokeStyle = RowHue(i);
+      ctx.strokeStyle = rowHue(i);
       ctx.beginPath();
       ctx.moveTo(corners[i - 1][0], corners[i - 1][1]);
       ctx.lineTo(corners[i][0], corners[i][1]);
       ctx.stroke();
     }
     corners.forEach(([u, v], i) => {
-      ctx.fillStyle = RowHue(i);
+      ctx.fillStyle = rowHue(i);
       ctx.beginPath();
       ctx.arc(u, v, 3 * scale, 0, 2 * Math.PI);
       ctx.fill();
@@ -109,10 +109,10 @@ class Pane {
     return corners.length;
   }
 
-  DrawMarker(marker, scale) {
+  _drawMarker(marker, scale) {
     const ctx = this.context;
     const hue = kHues[marker.finger] || kDefaultHue;
-    const outline = (marker.outline || []).map(Point).filter(Boolean);
+    const outline = (marker.outline || []).map(toPoint).filter(Boolean);
     ctx.lineWidth = 2 * scale;
     ctx.strokeStyle = hue;
     if (outline.length > 1) {
@@ -122,7 +122,7 @@ class Pane {
       ctx.closePath();
       ctx.stroke();
     }
-    const centroid = Point(marker.centroid || marker.centroid_px);
+    const centroid = toPoint(marker.centroid || marker.centroid_px);
     if (!centroid) return;
     const [cu, cv] = centroid;
     const arm = 6 * scale;
@@ -141,11 +141,11 @@ class Pane {
     const name = marker.finger || 'unknown';
     const lines = [`${name} (${marker.edges})`];
     if (match && typeof match.epipolar_px === 'number') lines.push(`${match.epipolar_px.toFixed(2)} px`);
-    this.DrawTag(lines, cu, cv, kTagSides[marker.finger] || [1, -1], hue, scale);
+    this._drawTag(lines, cu, cv, kTagSides[marker.finger] || [1, -1], hue, scale);
   }
 
   /** A tag beside (cu, cv), on side [sx, sy] (±1) so the four fingers' tags do not overlap. */
-  DrawTag(lines, cu, cv, [sx, sy], hue, scale) {
+  _drawTag(lines, cu, cv, [sx, sy], hue, scale) {
     const ctx = this.context;
     const size = Math.round(11 * scale);
     ctx.font = `600 ${size}px sans-serif`;
@@ -171,36 +171,36 @@ export class CameraPanes {
   }
 
   /** Size of the camera images the marker coordinates refer to (the calibration's). */
-  SetSourceSize(width, height) {
+  setSourceSize(width, height) {
     for (const pane of Object.values(this.panes)) {
       pane.sourceSize = { width, height };
-      pane.SetImageSize(width, height);
+      pane.setImageSize(width, height);
     }
-    this.RequestDraw();
+    this._requestDraw();
   }
 
   /** Shows one /vision/markers message. */
-  SetMarkers(msg) {
+  setMarkers(msg) {
     const matched = msg.matched || msg.matches || msg.fingertips || [];
     for (const camera of ['left', 'right']) {
       const pane = this.panes[camera];
-      pane.markers = MarkersOf(msg, camera);
+      pane.markers = markersOf(msg, camera);
       pane.matched = matched.filter((m) => m.detected !== false);
-      const size = ImageSizeOf(msg, camera);
+      const size = imageSizeOf(msg, camera);
       if (size) {
         pane.sourceSize = size;
-        pane.SetImageSize(size.width, size.height);
+        pane.setImageSize(size.width, size.height);
       }
       this.debug.overlays[camera] = pane.markers.map((m) => m.finger || null);
     }
     this.debug.matched = matched.filter((m) => m.detected !== false).map((m) => m.finger);
-    const edges = Object.fromEntries(MarkersOf(msg, 'left').map((m) => [m.finger, m.edges]));
-    this.UpdateTable(matched.map((m) => ({ edges: edges[m.finger], ...m })));
-    this.RequestDraw();
+    const edges = Object.fromEntries(markersOf(msg, 'left').map((m) => [m.finger, m.edges]));
+    this._updateTable(matched.map((m) => ({ edges: edges[m.finger], ...m })));
+    this._requestDraw();
   }
 
   /** Shows the live board detection of one /calibration/board message (null clears it). */
-  SetBoard(msg) {
+  setBoard(msg) {
     for (const camera of ['left', 'right']) {
       const pane = this.panes[camera];
       const side = msg && msg[camera];
@@ -208,26 +208,32 @@ export class CameraPanes {
       const size = side && Array.isArray(side.image_size) ? { width: side.image_size[0], height: side.image_size[1] } : null;
       if (size && !pane.sourceSize) {
         pane.sourceSize = size;
-        pane.SetImageSize(size.width, size.height);
+        pane.setImageSize(size.width, size.height);
       }
     }
-    this.RequestDraw();
+    this._requestDraw();
   }
 
-  UpdateTable(matched) {
+  _updateTable(matched) {
     const rows = matched.map((m) => {
       const p = m.position_m || m.position;
-      const xyz = Array.isArray(p) && m.detected !== false ? p.map((v) => (v * 1000).toFixed(1)).join(', ') : '—';
+      const xyz = Array.isArray(p) && m.detected !== false ? p.map((v) => (Number(v) * 1000).toFixed(1)).join(', ') : '—';
       const epi = typeof m.epipolar_px === 'number' && m.detected !== false ? m.epipolar_px.toFixed(2) : '—';
-      const hue = kHues[m.finger] || kDefaultHue;
-      return `<tr><td style="color:${hue}">${m.finger ?? '?'}</td><td>${m.edges ?? ''}</td><td>${xyz}</td><td>${epi}</td></tr>`;
+      const row = document.createElement('tr');
+      for (const text of [String(m.finger ?? '?'), String(m.edges ?? ''), xyz, epi]) {
+        const cell = document.createElement('td');
+        cell.textContent = text;
+        row.append(cell);
+      }
+      row.cells[0].style.color = kHues[m.finger] || kDefaultHue;
+      return row;
     });
-    this.table.innerHTML = rows.join('');
+    this.table.replaceChildren(...rows);
   }
 
   /** Decodes one binary camera frame and shows it in its pane. */
-  async SetImage(buffer) {
-    const frame = ParseImageFrame(buffer);
+  async setImage(buffer) {
+    const frame = parseImageFrame(buffer);
     if (!frame || !this.panes[frame.camera]) return;
     const pane = this.panes[frame.camera];
     let bitmap;
@@ -238,18 +244,18 @@ export class CameraPanes {
     }
     if (pane.image && pane.image.close) pane.image.close();
     pane.image = bitmap;
-    if (!pane.sourceSize) pane.SetImageSize(bitmap.width, bitmap.height);
+    if (!pane.sourceSize) pane.setImageSize(bitmap.width, bitmap.height);
     this.debug.images[frame.camera] += 1;
-    this.RequestDraw();
+    this._requestDraw();
   }
 
-  RequestDraw() {
+  _requestDraw() {
     if (this.frameRequested) return;
     this.frameRequested = true;
     requestAnimationFrame(() => {
       this.frameRequested = false;
-      this.panes.left.Draw();
-      this.panes.right.Draw();
+      this.panes.left.draw();
+      this.panes.right.draw();
       this.debug.boardDrawn = { left: this.panes.left.drawnCorners, right: this.panes.right.drawnCorners };
       this.debug.boardDrawnCorners = {
         left: this.panes.left.drawnCorners ? this.panes.left.board.corners : [],

@@ -2,12 +2,12 @@
 // reconnect, and a REST helper that adds the operator's Bearer token.
 
 /** The operator token from the page URL (?token=...), or '' for an observer. */
-export function TokenFromUrl(location = window.location) {
+export function tokenFromUrl(location = window.location) {
   return new URLSearchParams(location.search).get('token') || '';
 }
 
 /** Calls REST `method /api/v1/path`; resolves {status, ok, body} (body JSON or text). */
-export async function Rest(method, path, body, token, contentType = 'application/json') {
+export async function rest(method, path, body, token, contentType = 'application/json') {
   const headers = {};
   if (token) headers.Authorization = `Bearer ${token}`;
   let payload;
@@ -25,7 +25,7 @@ export async function Rest(method, path, body, token, contentType = 'application
 }
 
 /** Maps a service name (server/controller.h) to its REST method and path. */
-export function ServiceToRest(service) {
+export function serviceToRest(service) {
   const parts = service.split('.');
   const last = parts[parts.length - 1];
   if (last === 'get') return { method: 'GET', path: parts.slice(0, -1).join('/') };
@@ -59,21 +59,21 @@ export class Connection extends EventTarget {
     clearTimeout(this.retryTimer);
     const scheme = window.location.protocol === 'https:' ? 'wss' : 'ws';
     const query = this.token ? `?token=${encodeURIComponent(this.token)}` : '';
-    this.SetState('connecting');
+    this._setState('connecting');
     const ws = new WebSocket(`${scheme}://${window.location.host}${this.path}${query}`);
     ws.binaryType = 'arraybuffer';
     this.ws = ws;
     ws.onopen = () => {
       this.attempts = 0;
-      this.SetState('open');
-      for (const topic of this.topics) this.Send({ op: 'subscribe', topic });
+      this._setState('open');
+      for (const topic of this.topics) this._send({ op: 'subscribe', topic });
     };
-    ws.onmessage = (event) => this.OnMessage(event.data);
+    ws.onmessage = (event) => this._onMessage(event.data);
     ws.onclose = () => {
       if (this.ws !== ws) return;
       this.ws = null;
-      this.FailPending('connection closed');
-      this.SetState('closed');
+      this._failPending('connection closed');
+      this._setState('closed');
       this.attempts += 1;
       const delay = Math.min(4000, 250 * 2 ** Math.min(this.attempts, 4));
       this.retryTimer = setTimeout(() => this.connect(), delay);
@@ -82,23 +82,23 @@ export class Connection extends EventTarget {
   }
 
   /** Subscribes to `topic` now (if open) and after every reconnect. */
-  Subscribe(topic) {
+  subscribe(topic) {
     this.topics.add(topic);
-    if (this.state === 'open') this.Send({ op: 'subscribe', topic });
+    if (this.state === 'open') this._send({ op: 'subscribe', topic });
   }
 
   /** Unsubscribes from `topic` now (if open) and after every reconnect. */
-  Unsubscribe(topic) {
+  unsubscribe(topic) {
     this.topics.delete(topic);
-    if (this.state === 'open') this.Send({ op: 'unsubscribe', topic });
+    if (this.state === 'open') this._send({ op: 'unsubscribe', topic });
   }
 
-  /** Calls a service over the socket; resolves {status, ok, body} like Rest(). */
-  Call(service, args = {}) {
+  /** Calls a service over the socket; resolves {status, ok, body} like rest(). */
+  call(service, args = {}) {
     if (this.state !== 'open') {
-      const { method, path } = ServiceToRest(service);
+      const { method, path } = serviceToRest(service);
       const hasBody = method !== 'GET';
-      return Rest(method, path, hasBody ? args : undefined, this.token);
+      return rest(method, path, hasBody ? args : undefined, this.token);
     }
     const id = this.nextId++;
     return new Promise((resolve) => {
@@ -107,20 +107,20 @@ export class Connection extends EventTarget {
         resolve({ status: 0, ok: false, body: { error: { code: 'timeout', message: `${service}: no reply` } } });
       }, 15000);
       this.pending.set(id, { resolve, timer });
-      this.Send({ op: 'call_service', service, args, id });
+      this._send({ op: 'call_service', service, args, id });
     });
   }
 
-  Send(object) {
+  _send(object) {
     if (this.ws && this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(object));
   }
 
-  SetState(state) {
+  _setState(state) {
     this.state = state;
     this.dispatchEvent(new CustomEvent('state', { detail: { state, attempts: this.attempts } }));
   }
 
-  FailPending(message) {
+  _failPending(message) {
     for (const [id, entry] of this.pending) {
       clearTimeout(entry.timer);
       entry.resolve({ status: 0, ok: false, body: { error: { code: 'disconnected', message } } });
@@ -128,7 +128,7 @@ export class Connection extends EventTarget {
     }
   }
 
-  OnMessage(data) {
+  _onMessage(data) {
     if (typeof data !== 'string') {
       this.dispatchEvent(new CustomEvent('binary', { detail: { data } }));
       return;
@@ -138,7 +138,7 @@ export class Connection extends EventTarget {
     if (message.op === 'publish') {
       this.dispatchEvent(new CustomEvent('publish', { detail: { topic: message.topic, msg: message.msg, raw: data } }));
     } else if (message.op === 'service_response' || (message.op === 'error' && message.id != null)) {
-      this.Resolve(message);
+      this._resolve(message);
     } else if (message.op === 'error') {
       this.dispatchEvent(new CustomEvent('error', { detail: { error: message.error } }));
     } else {
@@ -146,7 +146,7 @@ export class Connection extends EventTarget {
     }
   }
 
-  Resolve(message) {
+  _resolve(message) {
     const entry = this.pending.get(message.id);
     if (!entry) return;
     clearTimeout(entry.timer);

@@ -6,12 +6,12 @@ const $ = (id) => document.getElementById(id);
 const kFingers = ['thumb', 'index', 'middle', 'ring'];
 const kAxes = ['roll', 'pitch', 'yaw'];
 
-function ErrorText(result) {
+function errorText(result) {
   const error = result.body && result.body.error;
   return error ? `${error.code}: ${error.message}` : `request failed (${result.status})`;
 }
 
-function Slider(container, id, label, min, max, step, value, digits) {
+function makeSlider(container, id, label, min, max, step, value, digits) {
   const name = document.createElement('label');
   name.htmlFor = id;
   name.textContent = label;
@@ -25,7 +25,7 @@ function Slider(container, id, label, min, max, step, value, digits) {
   return { input, output, digits };
 }
 
-function SetSlider(slider, value) {
+function setSlider(slider, value) {
   slider.input.value = value;
   slider.output.textContent = Number(value).toFixed(slider.digits);
 }
@@ -36,40 +36,40 @@ export class Controls {
     this.k = {};
     this.palm = {};
     this.mapping = null;
-    for (const finger of kFingers) this.k[finger] = Slider($('k-sliders'), `k-${finger}`, finger, 0.2, 3, 0.01, 1, 2);
-    for (const axis of kAxes) this.palm[axis] = Slider($('palm-sliders'), `palm-${axis}`, axis, -180, 180, 1, 0, 0);
-    $('btn-estop').addEventListener('click', () => this.Action('estop'));
-    $('btn-resume').addEventListener('click', () => this.Action('resume'));
-    $('btn-source-apply').addEventListener('click', () => this.ApplySource());
-    $('btn-mapping-apply').addEventListener('click', () => this.ApplyMapping());
-    $('clutch').addEventListener('change', (event) => this.Action('clutch', { engaged: event.target.checked }));
-    $('source-kind').addEventListener('change', () => this.ShowSourceFields());
-    window.addEventListener('keydown', (event) => this.OnKey(event));
+    for (const finger of kFingers) this.k[finger] = makeSlider($('k-sliders'), `k-${finger}`, finger, 0.2, 3, 0.01, 1, 2);
+    for (const axis of kAxes) this.palm[axis] = makeSlider($('palm-sliders'), `palm-${axis}`, axis, -180, 180, 1, 0, 0);
+    $('btn-estop').addEventListener('click', () => this._action('estop'));
+    $('btn-resume').addEventListener('click', () => this._action('resume'));
+    $('btn-source-apply').addEventListener('click', () => this._applySource());
+    $('btn-mapping-apply').addEventListener('click', () => this._applyMapping());
+    $('clutch').addEventListener('change', (event) => this._action('clutch', { engaged: event.target.checked }));
+    $('source-kind').addEventListener('change', () => this._showSourceFields());
+    window.addEventListener('keydown', (event) => this._onKey(event));
   }
 
-  Message(text, kind = '') {
+  _message(text, kind = '') {
     const element = $('controls-message');
     element.textContent = text;
     element.className = `message ${kind}`;
   }
 
-  OnKey(event) {
+  _onKey(event) {
     if (event.code !== 'Space' || event.repeat) return;
     const tag = (event.target && event.target.tagName) || '';
     if (['INPUT', 'SELECT', 'TEXTAREA', 'BUTTON'].includes(tag) && event.target.type !== 'range') return;
     event.preventDefault();
-    if (this.app.role === 'operator') this.Action('estop');
+    if (this.app.role === 'operator') this._action('estop');
   }
 
-  async Action(service, args = {}) {
-    const result = await this.app.Call(service, args);
-    if (!result.ok) this.Message(`${service}: ${ErrorText(result)}`, 'error');
-    else this.Message(`${service}: done`, 'ok');
+  async _action(service, args = {}) {
+    const result = await this.app.call(service, args);
+    if (!result.ok) this._message(`${service}: ${errorText(result)}`, 'error');
+    else this._message(`${service}: done`, 'ok');
     return result;
   }
 
   /** Enables every control for the operator, disables them all for an observer. */
-  SetRole(role) {
+  setRole(role) {
     const operator = role === 'operator';
     for (const element of document.querySelectorAll('.control')) element.disabled = !operator;
     // Resume only means something while the e-stop is engaged.
@@ -81,7 +81,7 @@ export class Controls {
     badge.className = `pill ${operator ? 'pill-accent' : 'pill-neutral'}`;
   }
 
-  SetConnection(state, attempts) {
+  setConnection(state, attempts) {
     const element = $('conn-state');
     element.dataset.state = state;
     const text = { open: 'connected', connecting: attempts ? `reconnecting (${attempts})` : 'connecting', closed: 'disconnected' };
@@ -89,14 +89,14 @@ export class Controls {
     element.className = `pill ${state === 'open' ? 'pill-ok' : state === 'connecting' ? 'pill-warn' : 'pill-bad'}`;
   }
 
-  ShowSourceFields() {
+  _showSourceFields() {
     const kind = $('source-kind').value;
     $('scenario-field').hidden = kind !== 'synthetic';
     $('source-arg-field').hidden = kind === 'synthetic';
   }
 
   /** Shows a source spec such as "synthetic:pinch" in the selects. */
-  SetSource(spec) {
+  setSource(spec) {
     if (typeof spec !== 'string' || spec === this.sourceSpec) return;
     this.sourceSpec = spec;
     $('source-label').textContent = `source: ${spec}`;
@@ -105,41 +105,41 @@ export class Controls {
     if ([...$('source-kind').options].some((o) => o.value === kind)) $('source-kind').value = kind;
     if (kind === 'synthetic') $('source-scenario').value = arg || 'demo';
     else $('source-arg').value = arg;
-    this.ShowSourceFields();
+    this._showSourceFields();
   }
 
-  async ApplySource() {
+  async _applySource() {
     const kind = $('source-kind').value;
     const spec = kind === 'synthetic' ? `synthetic:${$('source-scenario').value}` : `${kind}:${$('source-arg').value}`;
-    const result = await this.Action('source.put', { source: spec });
+    const result = await this._action('source.put', { source: spec });
     if (result.ok) {
-      this.SetSource(result.body.source || spec);
-      if (this.app.OnSourceChanged) this.app.OnSourceChanged();
+      this.setSource(result.body.source || spec);
+      if (this.app.onSourceChanged) this.app.onSourceChanged();
     }
   }
 
   /** Shows a mapping: {"fingers":{NAME:{"k",...}},"R_RH":{"rpy":[r,p,y]}} (mapping.get). */
-  SetMapping(mapping) {
+  setMapping(mapping) {
     if (!mapping || typeof mapping !== 'object') return;
     const fingers = mapping.fingers || {};
     for (const finger of kFingers) {
       const value = fingers[finger] && fingers[finger].k;
-      if (typeof value === 'number') SetSlider(this.k[finger], value);
+      if (typeof value === 'number') setSlider(this.k[finger], value);
     }
     const rpy = mapping.R_RH && mapping.R_RH.rpy;
-    if (Array.isArray(rpy)) kAxes.forEach((axis, i) => SetSlider(this.palm[axis], (rpy[i] * 180) / Math.PI));
+    if (Array.isArray(rpy)) kAxes.forEach((axis, i) => setSlider(this.palm[axis], (rpy[i] * 180) / Math.PI));
   }
 
-  async ApplyMapping() {
+  async _applyMapping() {
     const fingers = {};
     for (const finger of kFingers) fingers[finger] = { k: Number(this.k[finger].input.value) };
     const rpy = kAxes.map((axis) => (Number(this.palm[axis].input.value) * Math.PI) / 180);
-    const result = await this.Action('mapping.put', { fingers, R_RH: { rpy } });
-    if (result.ok) this.SetMapping(result.body);
+    const result = await this._action('mapping.put', { fingers, R_RH: { rpy } });
+    if (result.ok) this.setMapping(result.body);
   }
 
   /** Reads e-stop, clutch, source and flags from /status. */
-  SetStatus(status) {
+  setStatus(status) {
     const estop = !!(status.estop ?? status.e_stop);
     $('flag-estop').hidden = !estop;
     $('flag-estop').className = 'pill pill-bad';
@@ -154,6 +154,6 @@ export class Controls {
     $('flag-initialized').textContent = initialized ? 'initialized' : 'not initialized';
     $('flag-initialized').className = `pill ${initialized ? 'pill-ok' : 'pill-warn'}`;
     if (typeof status.clutch === 'boolean' && document.activeElement !== $('clutch')) $('clutch').checked = status.clutch;
-    if (status.source) this.SetSource(status.source);
+    if (status.source) this.setSource(status.source);
   }
 }

@@ -7,51 +7,51 @@ const kPalette = ['#4ea1ff', '#3ecf8e', '#f5b942', '#ff7ab8', '#c77dff', '#9aa7b
 const $ = (id) => document.getElementById(id);
 
 /** A number from a value or a {p50|mean|last} summary. */
-function Scalar(value) {
+function scalar(value) {
   if (typeof value === 'number') return value;
   if (value && typeof value === 'object') return value.p50 ?? value.mean ?? value.last ?? null;
   return null;
 }
 
 /** Per-stage latency in ms from {stage_us: µs} or {stage: ms} blocks of /stats. */
-function Stages(stats) {
+function stageLatenciesMs(stats) {
   const out = {};
   const micro = stats.timings_us ?? stats.latency_us ?? stats.timings;
   if (micro && typeof micro === 'object') {
     for (const [key, value] of Object.entries(micro)) {
-      const v = Scalar(value);
+      const v = scalar(value);
       if (v !== null) out[key.replace(/_us$/, '')] = v / 1000;
     }
   }
   const milli = stats.latency_ms ?? stats.timings_ms;
   if (milli && typeof milli === 'object') {
     for (const [key, value] of Object.entries(milli)) {
-      const v = Scalar(value);
+      const v = scalar(value);
       if (v !== null) out[key.replace(/_ms$/, '')] = v;
     }
   }
   return out;
 }
 
-function Network(stats) {
+function networkOf(stats) {
   return stats.network && typeof stats.network === 'object' ? stats.network : stats;
 }
 
-function DropsOf(stats) {
-  const drops = Network(stats).drops ?? stats.drops;
+function dropsOf(stats) {
+  const drops = networkOf(stats).drops ?? stats.drops;
   if (typeof drops === 'number') return drops;
   if (drops && typeof drops.total === 'number') return drops.total;
   return null;
 }
 
-function ClientsOf(stats) {
-  const clients = Network(stats).clients ?? stats.clients;
+function clientsOf(stats) {
+  const clients = networkOf(stats).clients ?? stats.clients;
   if (typeof clients === 'number') return clients;
   return Array.isArray(clients) ? clients.length : null;
 }
 
 /** Live 3D error against the synthetic truth, mm: {mean, max} or null. */
-function ErrorMmOf(stats) {
+function errorMmOf(stats) {
   const block = stats.truth_error_mm ?? stats.error_mm ?? stats.truth_error;
   if (typeof block === 'number') return { mean: block, max: null };
   if (block && typeof block === 'object') {
@@ -74,7 +74,7 @@ class Plot {
     this.plot = null;
   }
 
-  Build() {
+  _build() {
     if (this.plot) this.plot.destroy();
     const width = Math.max(120, this.container.clientWidth || 300);
     const series = [{}, ...this.names.map((name, i) => ({
@@ -91,7 +91,7 @@ class Plot {
   }
 
   /** Adds one sample; `values` maps series name -> number|null. */
-  Push(time, values) {
+  push(time, values) {
     const names = Object.keys(values);
     if (names.some((n) => !this.names.includes(n)) || !this.plot) {
       for (const name of names) {
@@ -99,7 +99,7 @@ class Plot {
         this.names.push(name);
         this.data.push(new Array(this.data[0].length).fill(null));
       }
-      this.Build();
+      this._build();
     }
     this.data[0].push(time);
     this.names.forEach((name, i) => this.data[i + 1].push(values[name] ?? null));
@@ -107,7 +107,7 @@ class Plot {
     this.plot.setData(this.data);
   }
 
-  Resize() {
+  resize() {
     if (this.plot) this.plot.setSize({ width: Math.max(120, this.container.clientWidth), height: 90 });
   }
 }
@@ -120,29 +120,29 @@ export class Telemetry {
     this.drops = new Plot($('plot-drops'), 'dropped messages per second', 'count');
     this.error = new Plot($('plot-error'), '3D error vs truth', 'mm', 0.1);
     this.samples = 0;
-    new ResizeObserver(() => [this.fps, this.latency, this.drops, this.error].forEach((p) => p.Resize()))
+    new ResizeObserver(() => [this.fps, this.latency, this.drops, this.error].forEach((p) => p.resize()))
       .observe($('plot-fps'));
   }
 
   /** Plots one /stats message. */
-  SetStats(stats) {
+  setStats(stats) {
     const time = Date.now() / 1000;
     this.samples += 1;
     this.debug.statsSamples = this.samples;
-    const fps = Scalar(stats.fps ?? stats.pipeline_fps ?? stats.source_fps);
-    this.fps.Push(time, { pipeline: typeof fps === 'number' ? fps : null, ...(typeof stats.publish_fps === 'number' ? { published: stats.publish_fps } : {}) });
-    const stages = Stages(stats);
-    if (Object.keys(stages).length) this.latency.Push(time, stages);
-    const drops = DropsOf(stats);
+    const fps = scalar(stats.fps ?? stats.pipeline_fps ?? stats.source_fps);
+    this.fps.push(time, { pipeline: typeof fps === 'number' ? fps : null, ...(typeof stats.publish_fps === 'number' ? { published: stats.publish_fps } : {}) });
+    const stages = stageLatenciesMs(stats);
+    if (Object.keys(stages).length) this.latency.push(time, stages);
+    const drops = dropsOf(stats);
     // The server counts drops since start; the plot shows the new ones of each second.
     if (drops !== null) {
       const fresh = this.lastDrops == null || drops < this.lastDrops ? 0 : drops - this.lastDrops;
       this.lastDrops = drops;
-      this.drops.Push(time, { drops: fresh });
+      this.drops.push(time, { drops: fresh });
     }
-    const error = ErrorMmOf(stats);
-    if (error) this.error.Push(time, { mean: error.mean, max: error.max });
-    const clients = ClientsOf(stats);
+    const error = errorMmOf(stats);
+    if (error) this.error.push(time, { mean: error.mean, max: error.max });
+    const clients = clientsOf(stats);
     const parts = [];
     if (typeof fps === 'number') parts.push(`${fps.toFixed(1)} fps`);
     if (clients !== null) parts.push(`${clients} clients`);
