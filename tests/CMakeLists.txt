@@ -25,6 +25,7 @@ endfunction()
 # OpenCV's threads follow OPENCV_FOR_THREADS_NUM in the suites that run the pipeline.
 set(opencv_env ${CMAKE_CURRENT_SOURCE_DIR}/support/opencv_threads_environment.cpp)
 
+teleop_test(common common unit LIBS teleop_common)
 teleop_test(urdf urdf unit LIBS teleop_urdf)
 teleop_test(vision vision unit LIBS teleop_vision teleop_common)
 teleop_test(mapping mapping unit LIBS teleop_mapping teleop_urdf)
