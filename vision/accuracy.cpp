@@ -129,6 +129,10 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
     trackers.push_back(std::make_unique<StereoTracker>(calibration));
     scorers.emplace_back(options.identity_radius_m);
   }
+  int64_t total = 0, done = 0;
+  for (const std::string& scenario : options.scenarios) {
+    total += static_cast<int64_t>(FrameIndices(SyntheticScenarioFrames(scenario), options.frames_per_scenario).size());
+  }
   for (const std::string& scenario : options.scenarios) {
     const SyntheticSource source(scenario, false, options.image_size);
     StereoFrame frame;
@@ -141,9 +145,10 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
       }
       const std::string where = scenario + "#" + std::to_string(index);
       for (size_t c = 0; c < trackers.size(); ++c) {
-        const auto tips = trackers[c]->Process(frame.left, frame.right);
-        scorers[c].Add(where, truth, visible, tips, trackers[c]->matcher().fingers());
+        const StereoResult tracked = trackers[c]->Process(frame.left, frame.right);
+        scorers[c].Add(where, truth, visible, tracked.fingertips, trackers[c]->fingers());
       }
+      if (options.on_frame) options.on_frame(++done, total);
     }
   }
   std::vector<TrackingFigures> out;

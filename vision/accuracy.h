@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <utility>
@@ -24,6 +25,9 @@ struct AccuracyOptions {
   double visibility_margin_px = 30.0;
   /// Identity test radius: wrong if > this from its own truth and < this from another's, m.
   double identity_radius_m = 0.010;
+  /// Called after each tracked frame with the frames tracked so far and the total (e.g. a
+  /// progress display); empty: not called.
+  std::function<void(int64_t done, int64_t total)> on_frame;
 };
 
 /// 3D error of one finger over a run, mm.

@@ -37,6 +37,8 @@ class ImageFolderSource : public FrameSource {
   std::string Describe() const override { return "images:" + dir_; }
   std::string last_error() const override { return last_error_; }
   double fps() const override { return fps_; }
+  /// Every pair once (those that fail to read included); -1 when looping.
+  int64_t frame_count() const override { return loop_ ? -1 : static_cast<int64_t>(names_.size()); }
   /// DIR/stereo.yml if there is one (a recording or `render` output keeps its calibration
   /// there; the constructor refuses a broken one).
   std::optional<StereoCalibration> known_calibration() const override { return calibration_; }

@@ -40,6 +40,8 @@ class FrameSource {
   virtual std::string last_error() const { return {}; }
   /// Nominal frame rate, Hz (0 if unknown).
   virtual double fps() const { return 0.0; }
+  /// Frames the source gives before kEnd, when it knows (-1: unknown or endless).
+  virtual int64_t frame_count() const { return -1; }
   /// The exact calibration of the rig, if the source knows it (synthetic).
   virtual std::optional<StereoCalibration> known_calibration() const { return std::nullopt; }
 };

@@ -1,5 +1,6 @@
 #include "vision/stereo_matcher.h"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -109,17 +110,7 @@ StereoMatcher::StereoMatcher(const StereoCalibration& calibration, std::vector<F
     throw std::invalid_argument("StereoMatcher: calibration focal lengths must be positive");
   }
   F_ = FundamentalFromRig(K1_, K2_, R_, T_);
-  std::set<std::string> names;
-  std::set<int> edges;
-  for (const FingerMarker& f : fingers_) {
-    if (f.finger.empty() || !names.insert(f.finger).second) {
-      throw std::invalid_argument("StereoMatcher: finger names must be non-empty and distinct ('" + f.finger + "')");
-    }
-    if (f.edges < 3 || f.edges > 8 || !edges.insert(f.edges).second) {
-      throw std::invalid_argument("StereoMatcher: finger '" + f.finger + "' has marker_edges " +
-                                  std::to_string(f.edges) + "; each finger needs its own edge count in 3..8");
-    }
-  }
+  CheckFingerTable(fingers_);
   if (!(options_.max_epipolar_px > 0) || !(options_.min_depth_m >= 0) || !(options_.max_depth_m > options_.min_depth_m)) {
     throw std::invalid_argument("MatcherOptions: need max_epipolar_px > 0 and 0 <= min_depth_m < max_depth_m");
   }
@@ -168,28 +159,75 @@ std::vector<FingertipObservation> StereoMatcher::Match(const MarkerList& left, c
   return observations;
 }
 
+void CheckFingerTable(const std::vector<FingerMarker>& fingers) {
+  std::set<std::string> names;
+  std::set<int> edges;
+  for (const FingerMarker& f : fingers) {
+    if (f.finger.empty() || !names.insert(f.finger).second) {
+      throw std::invalid_argument("finger table: finger names must be non-empty and distinct ('" + f.finger + "')");
+    }
+    if (f.edges < 3 || f.edges > 8 || !edges.insert(f.edges).second) {
+      throw std::invalid_argument("finger table: finger '" + f.finger + "' has marker_edges " +
+                                  std::to_string(f.edges) + "; each finger needs its own edge count in 3..8");
+    }
+  }
+}
+
+StereoTracker::StereoTracker(std::vector<FingerMarker> fingers, MarkerDetectorOptions detector_options)
+    : fingers_(std::move(fingers)), left_detector_(detector_options), right_detector_(detector_options) {
+  CheckFingerTable(fingers_);
+}
+
 StereoTracker::StereoTracker(const StereoCalibration& calibration, std::vector<FingerMarker> fingers,
                              MarkerDetectorOptions detector_options, MatcherOptions matcher_options)
-    : image_size_(calibration.image_size),
-      left_detector_(detector_options),
-      right_detector_(detector_options),
-      matcher_(calibration, std::move(fingers), matcher_options) {}
+    : StereoTracker(std::move(fingers), detector_options) {
+  SetCalibration(calibration, matcher_options);
+}
 
-std::vector<FingertipObservation> StereoTracker::Process(const cv::Mat& left, const cv::Mat& right,
-                                                         MarkerList* left_out, MarkerList* right_out) {
+void StereoTracker::SetCalibration(const StereoCalibration& calibration, MatcherOptions matcher_options) {
+  matcher_ = StereoMatcher(calibration, fingers_, matcher_options);  // built first: a throw changes nothing
+  image_size_ = calibration.image_size;
+}
+
+StereoResult StereoTracker::Undetected(StereoStatus status, std::string reason) const {
+  StereoResult result;
+  result.status = status;
+  result.reason = std::move(reason);
+  for (const FingerMarker& f : fingers_) result.fingertips.push_back({f.finger, f.edges});
+  return result;
+}
+
+StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
+  using Clock = std::chrono::steady_clock;
   if (left.empty() || right.empty() || left.size() != right.size()) {
-    throw std::invalid_argument("StereoTracker: left and right images must be non-empty and the same size");
+    return Undetected(StereoStatus::kBadImages, "left and right images must be non-empty and of the same size");
   }
-  if (!image_size_.empty() && left.size() != image_size_) {
-    throw std::invalid_argument("StereoTracker: images are " + std::to_string(left.cols) + "x" +
-                                std::to_string(left.rows) + " but the calibration is for " +
-                                std::to_string(image_size_.width) + "x" + std::to_string(image_size_.height));
+  for (const cv::Mat* image : {&left, &right}) {
+    const int channels = image->channels();
+    if (image->depth() != CV_8U || (channels != 1 && channels != 3 && channels != 4)) {
+      return Undetected(StereoStatus::kBadImages, "images must be 8-bit grey, BGR or BGRA");
+    }
   }
-  MarkerList& l = left_out ? *left_out : left_;
-  MarkerList& r = right_out ? *right_out : right_;
-  l = left_detector_.Detect(left);
-  r = right_detector_.Detect(right);
-  return matcher_.Match(l, r);
+  if (matcher_ && !image_size_.empty() && left.size() != image_size_) {
+    return Undetected(StereoStatus::kWrongSize, "images are " + std::to_string(left.cols) + "x" +
+                                                 std::to_string(left.rows) + " but the calibration is for " +
+                                                 std::to_string(image_size_.width) + "x" +
+                                                 std::to_string(image_size_.height));
+  }
+  const auto t0 = Clock::now();
+  MarkerList left_markers = left_detector_.Detect(left);
+  MarkerList right_markers = right_detector_.Detect(right);
+  const auto t1 = Clock::now();
+  StereoResult result =
+      matcher_ ? StereoResult{} : Undetected(StereoStatus::kNotCalibrated, "no calibration: markers are detected, not triangulated");
+  result.left_markers = std::move(left_markers);
+  result.right_markers = std::move(right_markers);
+  result.detect_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+  if (matcher_) {
+    result.fingertips = matcher_->Match(result.left_markers, result.right_markers);
+    result.match_us = std::chrono::duration<double, std::micro>(Clock::now() - t1).count();
+  }
+  return result;
 }
 
 }  // namespace teleop::vision

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <optional>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -63,29 +65,67 @@ class StereoMatcher {
   cv::Vec3d T_;
 };
 
-/// Detect (left) + detect (right) + match + triangulate, for the pipeline.
-/// Not thread-safe (the detectors keep work buffers).
+/// What became of one stereo pair in StereoTracker::Process.
+enum class StereoStatus {
+  kOk,             ///< detected, matched, triangulated (each finger detected or not)
+  kBadImages,      ///< an image is empty or not 8-bit grey/BGR/BGRA, or the sizes differ: nothing detected
+  kWrongSize,      ///< the images are not the calibration's size: nothing detected
+  kNotCalibrated,  ///< markers detected, nothing triangulated (no calibration yet)
+};
+
+/// One stereo pair's fingertips and detections (StereoTracker::Process).
+struct StereoResult {
+  StereoStatus status = StereoStatus::kOk;
+  std::string reason;  ///< why, for a user, when status is not kOk; else empty
+  /// One per finger of the table, in table order; none detected unless status is kOk.
+  std::vector<FingertipObservation> fingertips;
+  MarkerList left_markers, right_markers;  ///< every marker found in each image
+  double detect_us = 0.0;                  ///< wall time of detection, both images
+  double match_us = 0.0;                   ///< wall time of matching + triangulation
+
+  bool ok() const { return status == StereoStatus::kOk; }
+  /// The images could not be used at all (kBadImages, kWrongSize).
+  bool images_refused() const { return status == StereoStatus::kBadImages || status == StereoStatus::kWrongSize; }
+};
+
+/// Throws std::invalid_argument unless every finger has a non-empty name of its own and an
+/// edge count of its own in 3..8.
+void CheckFingerTable(const std::vector<FingerMarker>& fingers);
+
+/// The vision step of a frame, the one entry point the pipeline and the benchmarks call:
+/// detect (left) + detect (right) + match + triangulate. Without a calibration it detects
+/// only. Not thread-safe (the detectors keep work buffers).
 class StereoTracker {
  public:
-  /// Throws std::invalid_argument as StereoMatcher and MarkerDetector do.
+  /// Uncalibrated (detects, never triangulates) until SetCalibration. Throws
+  /// std::invalid_argument on a bad finger table (CheckFingerTable) or detector options.
+  explicit StereoTracker(std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
+                         MarkerDetectorOptions detector_options = {});
+  /// Calibrated. Throws std::invalid_argument as StereoMatcher and MarkerDetector do.
   StereoTracker(const StereoCalibration& calibration, std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
                 MarkerDetectorOptions detector_options = {}, MatcherOptions matcher_options = {});
 
-  /// Fingertips of one stereo pair (left camera frame, m); the detections of each image
-  /// go to `left_out` / `right_out` when given (for overlays). Throws
-  /// std::invalid_argument if the images are empty, differ in size, or differ from the
-  /// calibration's image size.
-  std::vector<FingertipObservation> Process(const cv::Mat& left, const cv::Mat& right,
-                                            MarkerList* left_out = nullptr, MarkerList* right_out = nullptr);
+  /// Uses `calibration` from the next pair on. Throws std::invalid_argument as
+  /// StereoMatcher does (nothing changes then).
+  void SetCalibration(const StereoCalibration& calibration, MatcherOptions matcher_options = {});
 
-  /// The matcher (finger table, calibration).
-  const StereoMatcher& matcher() const { return matcher_; }
+  /// Fingertips of one stereo pair (left camera frame, m; images 8-bit grey, BGR or BGRA).
+  /// A pair that cannot be used (empty, another pixel type, sizes differ, not the
+  /// calibration's size) is a status with a reason, never a throw.
+  StereoResult Process(const cv::Mat& left, const cv::Mat& right);
+
+  bool calibrated() const { return matcher_.has_value(); }
+  /// The finger table.
+  const std::vector<FingerMarker>& fingers() const { return fingers_; }
 
  private:
+  /// A result of `status` with no finger detected.
+  StereoResult Undetected(StereoStatus status, std::string reason) const;
+
+  std::vector<FingerMarker> fingers_;
   cv::Size image_size_;
   MarkerDetector left_detector_, right_detector_;
-  StereoMatcher matcher_;
-  MarkerList left_, right_;
+  std::optional<StereoMatcher> matcher_;
 };
 
 }  // namespace teleop::vision

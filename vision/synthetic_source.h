@@ -23,6 +23,7 @@ class SyntheticSource : public FrameSource {
   FrameStatus Next(StereoFrame& frame) override;
   std::string Describe() const override;
   double fps() const override;
+  int64_t frame_count() const override { return loop_ ? -1 : frames_; }
   std::optional<StereoCalibration> known_calibration() const override { return calibration_; }
 
   /// Renders frame `index` (any index; the scenario wraps) without moving the source.

@@ -3,11 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "mapping/palm_frame.h"
 #include "common/steady_clock.h"
-#include "vision/marker_detector.h"
-#include "vision/stereo_matcher.h"
 #include "vision/synthetic_world.h"
 
 namespace teleop::server::app {
@@ -40,8 +39,9 @@ struct Pipeline::Impl {
         palm_from_camera(config.palm_from_camera ? *config.palm_from_camera
                                                  : vision::SyntheticPalmFromCamera()),
         mapper(model, MapperOptionsFor(config, model)),
-        markers(FingerMarkers(config)) {
-    if (calibration) matcher = std::make_unique<vision::StereoMatcher>(*calibration, markers);
+        markers(FingerMarkers(config)),
+        tracker(markers) {
+    if (calibration) tracker.SetCalibration(*calibration);
     journal.Reset(ConfigToJson(config));
     for (int j : model.independent_joints()) joint_names.push_back(model.joints()[j].name);
     for (size_t j = 0; j < model.joints().size(); ++j) {
@@ -61,8 +61,7 @@ struct Pipeline::Impl {
   std::vector<vision::FingerMarker> markers;
   std::vector<std::string> joint_names, mimic_names;
   std::vector<int> mimic_joints;
-  vision::MarkerDetector left_detector, right_detector;
-  std::unique_ptr<vision::StereoMatcher> matcher;
+  vision::StereoTracker tracker;
   bool have_frame = false;
   int64_t last_frame = 0, last_stamp_ns = 0, last_arrival_ns = 0;
   PipelineJournal journal;
@@ -128,39 +127,20 @@ FrameResult Pipeline::ProcessObservations(
   return r;
 }
 
+vision::StereoResult Pipeline::Track(const vision::StereoFrame& frame) {
+  return impl_->tracker.Process(frame.left, frame.right);
+}
+
 FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
   const auto t0 = Clock::now();
-  Impl& s = *impl_;
-  vision::MarkerList left, right;
-  std::vector<vision::FingertipObservation> tips;
-  std::string error;
-  double detect_us = 0, match_us = 0;
-  try {
-    if (frame.left.empty() || frame.right.empty() || frame.left.size() != frame.right.size())
-      throw std::invalid_argument("left and right images must be non-empty and of the same size");
-    if (s.calibration && frame.left.size() != s.calibration->image_size)
-      throw std::invalid_argument("images are " + std::to_string(frame.left.cols) + "x" +
-                                  std::to_string(frame.left.rows) + " but the calibration is for " +
-                                  std::to_string(s.calibration->image_size.width) + "x" +
-                                  std::to_string(s.calibration->image_size.height));
-    left = s.left_detector.Detect(frame.left);
-    right = s.right_detector.Detect(frame.right);
-    detect_us = MicrosSince(t0);
-    const auto t1 = Clock::now();
-    if (s.matcher) tips = s.matcher->Match(left, right);
-    match_us = MicrosSince(t1);
-  } catch (const std::exception& e) {
-    error = e.what();
-  }
-  if (tips.empty()) {
-    for (const auto& m : s.markers) tips.push_back({m.finger, m.edges});
-  }
-  FrameResult r = ProcessObservations(frame.index, frame.stamp_ns, tips);
-  r.left_markers = std::move(left);
-  r.right_markers = std::move(right);
-  r.vision_error = std::move(error);
-  r.timings.detect_us = detect_us;
-  r.timings.match_us = match_us;
+  vision::StereoResult tracked = Track(frame);
+  FrameResult r = ProcessObservations(frame.index, frame.stamp_ns, tracked.fingertips);
+  r.left_markers = std::move(tracked.left_markers);
+  r.right_markers = std::move(tracked.right_markers);
+  r.vision_status = tracked.status;
+  if (tracked.images_refused()) r.vision_error = std::move(tracked.reason);
+  r.timings.detect_us = tracked.detect_us;
+  r.timings.match_us = tracked.match_us;
   r.timings.total_us = MicrosSince(t0);
   return r;
 }
@@ -292,7 +272,7 @@ void Pipeline::SetConfig(const json& patch) {
 
 void Pipeline::SetCalibration(const vision::StereoCalibration& calibration) {
   vision::ValidateCalibration(calibration, "calibration");
-  impl_->matcher = std::make_unique<vision::StereoMatcher>(calibration, impl_->markers);
+  impl_->tracker.SetCalibration(calibration);
   impl_->calibration = calibration;
   Reanchor();
 }

@@ -16,6 +16,7 @@
 #include "vision/fingertip.h"
 #include "vision/stereo_calibration.h"
 #include "vision/stereo_frame.h"
+#include "vision/stereo_matcher.h"
 
 namespace teleop::server::app {
 
@@ -44,6 +45,8 @@ struct FrameResult {
   StageTimings timings;
   std::string
       vision_error;  ///< why this frame's images could not be used (e.g. wrong size), else empty
+  /// What the vision step made of this frame's images (kOk for ProcessObservations and Tick).
+  vision::StereoStatus vision_status = vision::StereoStatus::kOk;
 };
 
 /// The inputs that changed a Pipeline's mapper state since the Pipeline was built, in
@@ -93,8 +96,12 @@ class Pipeline {
   Pipeline(const Pipeline&) = delete;
   Pipeline& operator=(const Pipeline&) = delete;
 
-  /// Processes one frame (images may be grey or BGR). Never throws on per-frame problems.
+  /// Processes one frame (images may be grey or BGR): Track, then ProcessObservations.
+  /// Never throws on per-frame problems (they are vision_status / vision_error).
   FrameResult Process(const vision::StereoFrame& frame);
+  /// The vision step of Process alone (vision::StereoTracker: detect both images, match,
+  /// triangulate; camera frame). Changes no mapper state; `bench` times this call.
+  vision::StereoResult Track(const vision::StereoFrame& frame);
   /// Maps already triangulated fingertips (camera frame, e.g. a replay or a test) as if
   /// frame `frame` had produced them: camera -> palm -> TeleopMapper.
   FrameResult ProcessObservations(int64_t frame, int64_t stamp_ns,

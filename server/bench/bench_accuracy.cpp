@@ -1,5 +1,7 @@
 #include <iostream>
+#include <memory>
 
+#include "common/progress.h"
 #include "server/bench/bench.h"
 #include "vision/accuracy.h"
 
@@ -33,7 +35,13 @@ void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures,
 
 nlohmann::json BenchAccuracy() {
   tv::AccuracyOptions options;  // demo (idle, button-press, pinch), every frame, 1280x720
+  std::unique_ptr<common::Progress> progress;
+  options.on_frame = [&progress](int64_t done, int64_t total) {
+    if (!progress) progress = std::make_unique<common::Progress>("bench accuracy", total, "frames");
+    progress->Update(done);
+  };
   const tv::AccuracyReport report = tv::MeasureAccuracy(options);
+  if (progress) progress->Finish();
   nlohmann::json out;
   std::string scenarios;
   for (const std::string& s : options.scenarios) scenarios += (scenarios.empty() ? "" : ",") + s;

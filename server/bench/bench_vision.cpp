@@ -10,10 +10,13 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "common/data_paths.h"
+#include "common/progress.h"
+#include "server/app/config.h"
+#include "server/app/pipeline.h"
 #include "server/bench/bench.h"
 #include "vision/marker_drawing.h"
 #include "vision/stereo_frame.h"
-#include "vision/stereo_matcher.h"
 
 namespace teleop::server::bench {
 namespace {
@@ -22,13 +25,17 @@ namespace tv = teleop::vision;
 
 constexpr int kRuns = 500;
 constexpr int kArucoRuns = 40;
+constexpr int kSyntheticPipelineFrames = 390;
+constexpr int64_t kFramePeriodNs = 1'000'000'000 / 60;
 
 struct Timing {
   double median_ms = 0.0, p99_ms = 0.0;
 };
 
+// `runs` calls of fn(i), each timed alone; progress on a terminal, outside the timed span.
 template <typename Fn>
-Timing Time(int runs, Fn&& fn) {
+Timing Time(const std::string& label, int runs, Fn&& fn) {
+  common::Progress progress("bench " + label, runs, "runs");
   std::vector<double> ms;
   ms.reserve(runs);
   for (int i = 0; i < runs; ++i) {
@@ -36,7 +43,9 @@ Timing Time(int runs, Fn&& fn) {
     fn(i);
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
                      .count());
+    progress.Step();
   }
+  progress.Finish();
   std::sort(ms.begin(), ms.end());
   return {ms[ms.size() / 2], ms[std::min(ms.size() - 1, ms.size() * 99 / 100)]};
 }
@@ -124,22 +133,58 @@ void DrawFingertips(const tv::StereoCalibration& rig, cv::Mat& left, cv::Mat& ri
   }
 }
 
-// Ours on a drawn pair: detect L + detect R + match + triangulate.
-void BenchOurs(cv::Size size, const std::string& key, nlohmann::json& figures) {
+// The pipeline `serve` builds (the default hand and configuration), calibrated with `rig`.
+std::unique_ptr<app::Pipeline> ServePipeline(const tv::StereoCalibration& rig) {
+  return app::Pipeline::Create(common::DefaultUrdfPath().string(), rig, app::DefaultConfig());
+}
+
+int DetectedTips(const std::vector<tv::FingertipObservation>& tips) {
+  return static_cast<int>(std::count_if(tips.begin(), tips.end(), [](const auto& t) { return t.detected; }));
+}
+
+// On a drawn pair, the calls `serve` makes per frame: Pipeline::Track (the vision step:
+// detect L + detect R + match + triangulate) as `stereo_WxH`, and the whole
+// Pipeline::Process (vision + palm frame + mapping + IK, after initializing on the pair)
+// as `pipeline_WxH`.
+void BenchOurs(cv::Size size, nlohmann::json& figures) {
+  const std::string wxh = std::to_string(size.width) + "x" + std::to_string(size.height);
+  const std::string key = "stereo_" + wxh, whole = "pipeline_" + wxh;
   const tv::StereoCalibration rig = BenchRig(size);
-  cv::Mat left = Background(size), right = Background(size);
-  DrawFingertips(rig, left, right);
-  AddBlurAndNoise(left, 1);
-  AddBlurAndNoise(right, 2);
-  tv::StereoTracker tracker(rig);
-  int detected = 0;
-  for (const auto& obs : tracker.Process(left, right)) detected += obs.detected ? 1 : 0;
-  const Timing t = Time(kRuns, [&](int) { tracker.Process(left, right); });
-  std::cerr << "  vision " << key << ": " << detected << "/4 fingertips, median " << t.median_ms
-            << " ms, p99 " << t.p99_ms << " ms\n";
+  tv::StereoFrame frame;
+  frame.left = Background(size);
+  frame.right = Background(size);
+  DrawFingertips(rig, frame.left, frame.right);
+  AddBlurAndNoise(frame.left, 1);
+  AddBlurAndNoise(frame.right, 2);
+  const std::unique_ptr<app::Pipeline> pipeline = ServePipeline(rig);
+  const int detected = DetectedTips(pipeline->Track(frame).fingertips);
+  const Timing t = Time(key, kRuns, [&](int) { pipeline->Track(frame); });
+  std::cerr << "  vision " << key << " (Pipeline::Track): " << detected << "/4 fingertips, median "
+            << t.median_ms << " ms, p99 " << t.p99_ms << " ms\n";
   figures[key + "_ms_median"] = t.median_ms;
   figures[key + "_ms_p99"] = t.p99_ms;
   figures[key + "_fingertips_detected"] = detected;
+
+  int64_t index = 0;
+  auto next = [&] {
+    frame.index = index;
+    frame.stamp_ns = index++ * kFramePeriodNs;
+  };
+  pipeline->StartInitialization();
+  for (int i = 0; i < 120 && !pipeline->mapper().last().hand.initialized; ++i) {
+    next();
+    pipeline->Process(frame);
+  }
+  const bool initialized = pipeline->mapper().last().hand.initialized;
+  const Timing p = Time(whole, kRuns, [&](int) {
+    next();
+    pipeline->Process(frame);
+  });
+  std::cerr << "  pipeline " << whole << " (Pipeline::Process, " << (initialized ? "" : "not ")
+            << "initialized): median " << p.median_ms << " ms, p99 " << p.p99_ms << " ms\n";
+  figures[whole + "_ms_median"] = p.median_ms;
+  figures[whole + "_ms_p99"] = p.p99_ms;
+  figures[whole + "_initialized"] = initialized;
 }
 
 // OpenCV's ArUco detector (default parameters) on a same-size pair with 4 DICT_4X4_50 markers.
@@ -168,7 +213,7 @@ double BenchAruco(cv::Size size, int* found) {
     cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
     *found += static_cast<int>(ids.size());
   }
-  return Time(kArucoRuns,
+  return Time("aruco_" + std::to_string(size.width) + "x" + std::to_string(size.height), kArucoRuns,
               [&](int) {
                 for (const cv::Mat& image : images)
                   cv::aruco::detectMarkers(image, dictionary, corners, ids, parameters);
@@ -176,28 +221,49 @@ double BenchAruco(cv::Size size, int* found) {
       .median_ms;
 }
 
-// Ours on frames of the project's synthetic source (its renderer and exact rig).
+// Frames of `synthetic:demo` (serve's default source: its renderer and exact rig):
+// Pipeline::Track on 20 frames spread over the demo, and Pipeline::Process over the demo
+// played in order from its start, as serve plays it (initializing at frame 0). Rendering
+// is not timed.
 void BenchSynthetic(nlohmann::json& figures) {
   figures["stereo_synthetic_1280x720_ms_median"] = nullptr;
+  figures["pipeline_synthetic_1280x720_ms_median"] = nullptr;
+  figures["pipeline_synthetic_1280x720_ms_p99"] = nullptr;
   try {
-    auto source = tv::OpenSource("synthetic:demo", false);
+    auto source = tv::OpenSource("synthetic:demo", true);
     const auto rig = source->known_calibration();
     if (!rig) return;
+    const std::unique_ptr<app::Pipeline> pipeline = ServePipeline(*rig);
     std::vector<tv::StereoFrame> frames;
-    tv::StereoFrame frame;
-    for (int i = 0; i < 390 && source->Next(frame) == tv::FrameStatus::kFrame; ++i) {
-      if (i % 20 == 0) frames.push_back(frame);
-      frame = tv::StereoFrame{};
+    {
+      common::Progress progress("bench pipeline_synthetic", kSyntheticPipelineFrames, "frames");
+      std::vector<double> ms;
+      pipeline->StartInitialization();
+      tv::StereoFrame frame;
+      for (int i = 0; i < kSyntheticPipelineFrames && source->Next(frame) == tv::FrameStatus::kFrame; ++i) {
+        if (i % 20 == 0) frames.push_back(frame);
+        const auto start = std::chrono::steady_clock::now();
+        pipeline->Process(frame);
+        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        frame = tv::StereoFrame{};
+        progress.Step();
+      }
+      progress.Finish();
+      if (ms.empty()) return;
+      std::sort(ms.begin(), ms.end());
+      const double median = ms[ms.size() / 2], p99 = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+      const bool initialized = pipeline->mapper().last().hand.initialized;
+      figures["pipeline_synthetic_1280x720_ms_median"] = median;
+      figures["pipeline_synthetic_1280x720_ms_p99"] = p99;
+      figures["pipeline_synthetic_1280x720_initialized"] = initialized;
+      std::cerr << "  pipeline synthetic:demo (Pipeline::Process, " << ms.size() << " frames in order, "
+                << (initialized ? "" : "not ") << "initialized): median " << median << " ms, p99 " << p99
+                << " ms\n";
     }
-    if (frames.empty()) return;
-    tv::StereoTracker tracker(*rig);
-    const Timing t = Time(kRuns, [&](int i) {
-      const auto& f = frames[i % frames.size()];
-      tracker.Process(f.left, f.right);
-    });
+    const Timing t = Time("stereo_synthetic", kRuns, [&](int i) { pipeline->Track(frames[i % frames.size()]); });
     figures["stereo_synthetic_1280x720_ms_median"] = t.median_ms;
-    std::cerr << "  vision synthetic:demo (" << frames.size() << " frames): median " << t.median_ms
-              << " ms\n";
+    std::cerr << "  vision synthetic:demo (Pipeline::Track, " << frames.size() << " frames): median "
+              << t.median_ms << " ms\n";
   } catch (const std::exception& e) {
     std::cerr << "  vision synthetic source unavailable: " << e.what() << "\n";
   }
@@ -209,8 +275,13 @@ nlohmann::json BenchVision() {
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);  // one core, for us and for ArUco
   nlohmann::json figures;
-  BenchOurs({640, 480}, "stereo_640x480", figures);
-  BenchOurs({1280, 720}, "stereo_1280x720", figures);
+  figures["vision_timed_calls"] = {
+      {"stereo_*", "server::app::Pipeline::Track = vision::StereoTracker::Process (detect L + detect R + "
+                   "match + triangulate), the vision step of the Pipeline::Process serve calls per frame"},
+      {"pipeline_*", "server::app::Pipeline::Process, serve's per-frame call (vision + palm frame + mapping + IK)"},
+      {"aruco_*", "cv::aruco::detectMarkers on both images of the pair"}};
+  BenchOurs({640, 480}, figures);
+  BenchOurs({1280, 720}, figures);
   int found = 0;
   const double aruco = BenchAruco({1280, 720}, &found);
   std::cerr << "  vision aruco 1280x720 pair: " << found << "/8 markers, median " << aruco

@@ -11,6 +11,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/progress.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "vision/calibration.h"
@@ -78,7 +79,9 @@ int RunCalibrate(const std::vector<std::string>& words) {
 
   vision::StereoCalibrator calibrator(board, square);
   std::vector<std::string> skipped;
+  common::Progress progress("calibrate", static_cast<int64_t>(lefts.size()), "pairs");
   for (size_t i = 0; i < lefts.size(); ++i) {
+    progress.Update(static_cast<int64_t>(i));
     const std::string pair = Name(lefts[i]) + " + " + Name(rights[i]);
     const cv::Mat left = cv::imread(lefts[i], cv::IMREAD_COLOR);
     const cv::Mat right = cv::imread(rights[i], cv::IMREAD_COLOR);
@@ -89,6 +92,8 @@ int RunCalibrate(const std::vector<std::string>& words) {
     const vision::PairResult result = calibrator.AddPair(left, right);
     if (!result.added()) skipped.push_back(pair + ": " + result.reason);
   }
+  progress.Update(static_cast<int64_t>(lefts.size()));
+  progress.Finish();
   const int used = static_cast<int>(calibrator.pairs().size());
   std::cout << "pairs found: " << lefts.size() << "\npairs used: " << used << "\npairs skipped: " << skipped.size()
             << "\n";

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/progress.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "vision/stereo_calibration.h"
@@ -60,6 +61,7 @@ int RunRender(const std::vector<std::string>& words) {
 
   std::ofstream truth(out / "truth.jsonl", std::ios::trunc);
   if (!truth) throw std::runtime_error("cannot write " + (out / "truth.jsonl").string());
+  common::Progress progress("render", frames + kBoardPairs, "pairs");
   tv::StereoFrame frame;
   for (int i = 0; i < frames; ++i) {
     source.Next(frame);
@@ -68,6 +70,7 @@ int RunRender(const std::vector<std::string>& words) {
     nlohmann::ordered_json line = {{"frame", frame.index}, {"fingertips", nlohmann::ordered_json::object()}};
     for (const auto& [finger, xyz] : *frame.truth) line["fingertips"][finger] = xyz;
     truth << line.dump() << "\n";
+    progress.Step();
   }
   truth.close();
   if (!truth) throw std::runtime_error("cannot write " + (out / "truth.jsonl").string());
@@ -78,7 +81,9 @@ int RunRender(const std::vector<std::string>& words) {
     boards.Render(tv::SyntheticBoardFrame(k), frame);
     WritePng(out / "calib" / "left" / FrameName(k), frame.left);
     WritePng(out / "calib" / "right" / FrameName(k), frame.right);
+    progress.Step();
   }
+  progress.Finish();
   std::cout << "rendered " << frames << " frames of " << source.Describe() << " (" << size.width << "x"
             << size.height << ", " << tv::kSyntheticFps << " fps) to " << out.string()
             << ": left/ right/ truth.jsonl stereo.yml calib/left/ calib/right/ (" << kBoardPairs

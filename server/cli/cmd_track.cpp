@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "common/data_paths.h"
+#include "common/progress.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/app/config.h"
@@ -129,6 +130,9 @@ int RunTrack(const std::vector<std::string>& words) {
   std::ostream& out = args.Has("output") ? static_cast<std::ostream&>(file) : std::cout;
 
   TrackSummary summary;
+  // On a terminal only, and not when the JSON lines go to that terminal too.
+  common::Progress progress("track", source->frame_count(), "frames", std::cerr,
+                            common::StderrIsTerminal() && (args.Has("output") || !common::StdoutIsTerminal()));
   vision::StereoFrame frame;
   int failures_in_a_row = 0;
   for (;;) {
@@ -139,6 +143,7 @@ int RunTrack(const std::vector<std::string>& words) {
       continue;
     }
     if (status == vision::FrameStatus::kFailed) {
+      progress.ClearLine();
       std::cerr << "track: " << source->Describe() << ": " << source->last_error() << "\n";
       if (++failures_in_a_row >= 50)
         throw std::runtime_error(source->Describe() + " keeps failing; stopped");
@@ -159,7 +164,9 @@ int RunTrack(const std::vector<std::string>& words) {
     out << app::TrackLine(result).dump() << "\n";
     if (robot) robot->Send(app::CommandFrom(result));
     summary.Add(result, pipeline->model());
+    progress.Step();
   }
+  progress.Finish();
   out.flush();
   if (!out) throw std::runtime_error("writing the track output failed");
   std::cerr << summary.Text() << "\n";

@@ -74,7 +74,45 @@ TEST(PipelineSynthetic, WrongImageSizeIsAValueNotAThrow) {
   FrameResult r;
   EXPECT_NO_THROW(r = pipeline->Process(frame));
   EXPECT_NE(r.vision_error.find("calibration is for 640x480"), std::string::npos) << r.vision_error;
+  EXPECT_EQ(r.vision_status, vision::StereoStatus::kWrongSize);
   for (const auto& f : r.fingertips) EXPECT_FALSE(f.detected);
+}
+
+TEST(PipelineSynthetic, TrackIsTheVisionStepOfProcessAndChangesNoMapperState) {
+  auto source = vision::OpenSource("synthetic:pinch", false);
+  auto pipeline = Bh4Pipeline(source->known_calibration());
+  vision::StereoFrame frame;
+  ASSERT_EQ(source->Next(frame), vision::FrameStatus::kFrame);
+  const size_t entries = pipeline->journal().lines().size();
+  const vision::StereoResult tracked = pipeline->Track(frame);
+  EXPECT_EQ(pipeline->journal().lines().size(), entries);
+  ASSERT_TRUE(tracked.ok()) << tracked.reason;
+  EXPECT_GT(tracked.detect_us, 0.0);
+  const FrameResult r = pipeline->Process(frame);
+  EXPECT_EQ(pipeline->journal().lines().size(), entries + 1);
+  EXPECT_EQ(r.vision_status, vision::StereoStatus::kOk);
+  ASSERT_EQ(r.fingertips.size(), tracked.fingertips.size());
+  for (size_t i = 0; i < r.fingertips.size(); ++i) {
+    EXPECT_TRUE(r.fingertips[i].detected) << r.fingertips[i].finger;
+    EXPECT_EQ(r.fingertips[i].position_m, tracked.fingertips[i].position_m) << r.fingertips[i].finger;
+  }
+  EXPECT_EQ(r.left_markers.size(), tracked.left_markers.size());
+}
+
+TEST(PipelineSynthetic, UncalibratedFramesDetectMarkersAndTriangulateNothing) {
+  auto source = vision::OpenSource("synthetic:idle", false);
+  auto pipeline = Bh4Pipeline();
+  vision::StereoFrame frame;
+  ASSERT_EQ(source->Next(frame), vision::FrameStatus::kFrame);
+  const FrameResult r = pipeline->Process(frame);
+  EXPECT_FALSE(r.calibrated);
+  EXPECT_EQ(r.vision_status, vision::StereoStatus::kNotCalibrated);
+  EXPECT_TRUE(r.vision_error.empty()) << r.vision_error;  // not an image failure
+  EXPECT_GE(r.left_markers.size(), 4u);
+  ASSERT_EQ(r.fingertips.size(), 4u);
+  for (const auto& f : r.fingertips) EXPECT_FALSE(f.detected) << f.finger;
+  pipeline->SetCalibration(*source->known_calibration());
+  EXPECT_EQ(pipeline->Process(frame).vision_status, vision::StereoStatus::kOk);
 }
 
 TEST(PipelineJson, TrackLineHasTheDesignShape) {

@@ -70,6 +70,7 @@ TEST_F(SourceFolder, ImagesRoundTrip) {
   auto source = OpenSource("images:" + dir_.string(), false);
   EXPECT_EQ(source->Describe(), "images:" + dir_.string());
   EXPECT_NEAR(source->fps(), 20.0, 1e-9);
+  EXPECT_EQ(source->frame_count(), 3);
   StereoFrame frame;
   for (int i = 0; i < 3; ++i) {
     ASSERT_EQ(source->Next(frame), FrameStatus::kFrame) << source->last_error();
@@ -85,6 +86,7 @@ TEST_F(SourceFolder, ImagesRoundTrip) {
 TEST_F(SourceFolder, ImagesLoopKeepsCounting) {
   WritePairs(2);
   ImageFolderSource source(dir_.string(), true);
+  EXPECT_EQ(source.frame_count(), -1);  // endless
   StereoFrame frame;
   for (int i = 0; i < 5; ++i) ASSERT_EQ(source.Next(frame), FrameStatus::kFrame);
   EXPECT_EQ(frame.index, 4);

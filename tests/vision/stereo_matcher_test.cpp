@@ -101,10 +101,12 @@ TEST_F(StereoMatcherTest, TriangulatesFourMarkersWithinAThirdOfAMillimetre) {
   cv::Mat left, right;
   Render(markers, markers, &left, &right);
   StereoTracker tracker(rig_);
-  MarkerList left_markers, right_markers;
-  const auto observations = tracker.Process(left, right, &left_markers, &right_markers);
-  EXPECT_EQ(left_markers.size(), 4u);
-  EXPECT_EQ(right_markers.size(), 4u);
+  const StereoResult result = tracker.Process(left, right);
+  EXPECT_EQ(result.status, StereoStatus::kOk);
+  EXPECT_TRUE(result.reason.empty()) << result.reason;
+  EXPECT_EQ(result.left_markers.size(), 4u);
+  EXPECT_EQ(result.right_markers.size(), 4u);
+  const auto& observations = result.fingertips;
   ASSERT_EQ(observations.size(), 4u);
   for (size_t i = 0; i < markers.size(); ++i) {
     const auto& obs = observations[i];
@@ -127,9 +129,9 @@ TEST_F(StereoMatcherTest, SameEdgeCountCandidatesAreResolvedByTheEpipolarCheck) 
   cv::Mat left, right;
   Render({index}, {decoy, index}, &left, &right);
   StereoTracker tracker(rig_);
-  MarkerList right_markers;
-  const auto observations = tracker.Process(left, right, nullptr, &right_markers);
-  EXPECT_EQ(right_markers.size(), 2u);
+  const StereoResult result = tracker.Process(left, right);
+  EXPECT_EQ(result.right_markers.size(), 2u);
+  const auto& observations = result.fingertips;
   ASSERT_TRUE(observations[1].detected);
   const cv::Vec3d position(observations[1].position_m[0], observations[1].position_m[1], observations[1].position_m[2]);
   EXPECT_LT(cv::norm(position - index.centre_m) * 1000.0, 0.3);
@@ -142,7 +144,7 @@ TEST_F(StereoMatcherTest, FingerSeenByOneCameraOnlyIsNotDetected) {
   cv::Mat left, right;
   Render(markers, right_markers, &left, &right);
   StereoTracker tracker(rig_);
-  const auto observations = tracker.Process(left, right);
+  const auto observations = tracker.Process(left, right).fingertips;
   ASSERT_EQ(observations.size(), 4u);
   EXPECT_TRUE(observations[0].detected);
   EXPECT_TRUE(observations[1].detected);
@@ -186,12 +188,62 @@ TEST_F(StereoMatcherTest, RefusesBadFingerTablesCalibrationsAndImages) {
   MatcherOptions options;
   options.max_epipolar_px = 0;
   EXPECT_THROW(StereoMatcher(rig_, DefaultFingerMarkers(), options), std::invalid_argument);
+  EXPECT_THROW(StereoTracker({{"index", 4}, {"ring", 4}}), std::invalid_argument);
+  EXPECT_THROW(StereoTracker(rig_, {{"index", 2}}), std::invalid_argument);
+}
+
+TEST_F(StereoMatcherTest, UnusableImagesAreAStatusWithAReasonNotAThrow) {
   StereoTracker tracker(rig_);
   const cv::Mat good(rig_.image_size, CV_8UC1, cv::Scalar(100)), small(360, 640, CV_8UC1, cv::Scalar(100));
-  EXPECT_THROW(tracker.Process(good, cv::Mat()), std::invalid_argument);
-  EXPECT_THROW(tracker.Process(good, small), std::invalid_argument);
-  EXPECT_THROW(tracker.Process(small, small), std::invalid_argument);
-  EXPECT_EQ(tracker.Process(good, good).size(), 4u);
+  StereoResult result;
+  ASSERT_NO_THROW(result = tracker.Process(good, cv::Mat()));
+  EXPECT_EQ(result.status, StereoStatus::kBadImages);
+  EXPECT_TRUE(result.images_refused());
+  EXPECT_NE(result.reason.find("same size"), std::string::npos) << result.reason;
+  ASSERT_EQ(result.fingertips.size(), 4u);
+  for (const auto& tip : result.fingertips) EXPECT_FALSE(tip.detected) << tip.finger;
+  EXPECT_EQ(tracker.Process(good, small).status, StereoStatus::kBadImages);
+  const cv::Mat deep(rig_.image_size, CV_16UC1, cv::Scalar(100));
+  ASSERT_NO_THROW(result = tracker.Process(good, deep));
+  EXPECT_EQ(result.status, StereoStatus::kBadImages);
+  EXPECT_NE(result.reason.find("8-bit"), std::string::npos) << result.reason;
+  result = tracker.Process(small, small);
+  EXPECT_EQ(result.status, StereoStatus::kWrongSize);
+  EXPECT_NE(result.reason.find("640x360 but the calibration is for"), std::string::npos) << result.reason;
+  EXPECT_TRUE(result.left_markers.empty());
+  result = tracker.Process(good, good);
+  EXPECT_TRUE(result.ok());
+  EXPECT_EQ(result.fingertips.size(), 4u);
+}
+
+TEST_F(StereoMatcherTest, UncalibratedTrackerDetectsButDoesNotTriangulateUntilCalibrated) {
+  const auto markers = FourFingers();
+  cv::Mat left, right;
+  Render(markers, markers, &left, &right);
+  StereoTracker tracker;
+  EXPECT_FALSE(tracker.calibrated());
+  StereoResult result = tracker.Process(left, right);
+  EXPECT_EQ(result.status, StereoStatus::kNotCalibrated);
+  EXPECT_FALSE(result.images_refused());
+  EXPECT_FALSE(result.reason.empty());
+  EXPECT_EQ(result.left_markers.size(), 4u);
+  EXPECT_EQ(result.right_markers.size(), 4u);
+  ASSERT_EQ(result.fingertips.size(), 4u);
+  for (const auto& tip : result.fingertips) EXPECT_FALSE(tip.detected) << tip.finger;
+  // Any size is accepted before a calibration says which.
+  const cv::Mat small(360, 640, CV_8UC1, cv::Scalar(100));
+  EXPECT_EQ(tracker.Process(small, small).status, StereoStatus::kNotCalibrated);
+
+  StereoCalibration broken = rig_;
+  broken.M1 = cv::Mat();
+  EXPECT_THROW(tracker.SetCalibration(broken), std::invalid_argument);
+  EXPECT_FALSE(tracker.calibrated());  // a refused calibration changes nothing
+  tracker.SetCalibration(rig_);
+  EXPECT_TRUE(tracker.calibrated());
+  result = tracker.Process(left, right);
+  EXPECT_EQ(result.status, StereoStatus::kOk);
+  for (const auto& tip : result.fingertips) EXPECT_TRUE(tip.detected) << tip.finger;
+  EXPECT_EQ(tracker.Process(small, small).status, StereoStatus::kWrongSize);
 }
 
 TEST(StereoMatcherTriangulation, RecoversSyntheticPoints) {

@@ -195,6 +195,7 @@ TEST(SyntheticScenario, LengthsStampsAndEnd) {
     ++count;
   }
   EXPECT_EQ(count, 90);
+  EXPECT_EQ(source.frame_count(), 90);
   EXPECT_EQ(source.Next(frame), FrameStatus::kEnd);
   EXPECT_EQ(SyntheticScenarioFrames("demo"), 390);
   EXPECT_EQ(source.Describe(), "synthetic:idle");
@@ -202,6 +203,7 @@ TEST(SyntheticScenario, LengthsStampsAndEnd) {
   SyntheticSource looping("idle", true, {320, 240});
   for (int i = 0; i < 95; ++i) ASSERT_EQ(looping.Next(frame), FrameStatus::kFrame);
   EXPECT_EQ(frame.index, 94);
+  EXPECT_EQ(looping.frame_count(), -1);  // endless
   EXPECT_EQ(frame.left.size(), cv::Size(320, 240));
   EXPECT_EQ(looping.Describe(), "synthetic:idle@320x240");
 }
