@@ -147,7 +147,10 @@ nlohmann::json TeleopSystem::StateJson() const {
           {"status", publisher_.last_status()},
           {"joint_state", publisher_.last_joint_state()},
           {"record", recorder_.Json()},
-          {"source_error", source_.error()}};
+          {"source_error", source_.error()},
+          {"scene_geometry", pipeline_->mapper().scene().geometry()
+                                 ? SceneGeometryJson(*pipeline_->mapper().scene().geometry())
+                                 : nlohmann::json(nullptr)}};
 }
 
 }  // namespace teleop::server::app
