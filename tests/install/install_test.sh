@@ -14,7 +14,7 @@ trap cleanup EXIT
 cmake --install "$build_dir" --prefix "$prefix" >/dev/null
 [ -x "$prefix/bin/bh4-teleop" ] || { echo "FAIL: no $prefix/bin/bh4-teleop"; exit 1; }
 # No source tree to fall back on: run from an empty folder with BH4_TELEOP_DATA unset.
-(cd "$prefix" && env -u BH4_TELEOP_DATA "$prefix/bin/bh4-teleop" serve --port 0 --token t >"$log" 2>&1) &
+(cd "$prefix" && exec env -u BH4_TELEOP_DATA "$prefix/bin/bh4-teleop" serve --port 0 --token t >"$log" 2>&1) &
 server=$!
 port=""
 for _ in $(seq 1 200); do
