@@ -1,3 +1,5 @@
-add_library(teleop_api INTERFACE)
-target_include_directories(teleop_api INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(teleop_api INTERFACE nlohmann_json::nlohmann_json)
+# The interfaces both sides share: Controller, Publisher, and the service and topic tables.
+# nlohmann only (checked by cmake/check_dependencies.cmake).
+add_library(teleop_api services.cpp)
+target_include_directories(teleop_api PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(teleop_api PUBLIC nlohmann_json::nlohmann_json PRIVATE teleop_options)

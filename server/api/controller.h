@@ -24,12 +24,8 @@ struct ServiceResult {
 /// owner; called from network threads, so implementations are thread-safe and never
 /// block on the frame loop for long. The network side checks roles before calling.
 ///
-/// Services (the same names for REST and WebSocket call_service):
-///   state.get, config.get, config.put, mapping.get, mapping.put, init, estop, resume,
-///   clutch, calibration.get, calibration.put (args {"yaml": TEXT}), calibration.capture,
-///   calibration.solve, calibration.save, record.start (args {"dir": DIR}), record.stop,
-///   source.get, source.put (args {"source": SPEC}), config.save (args {"path"?: FILE};
-///   default the --config path; written atomically).
+/// Services: the table in server/api/services.h (the same names for REST and WebSocket
+/// call_service; there too their args, answers and roles).
 class Controller {
  public:
   virtual ~Controller() = default;

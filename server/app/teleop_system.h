@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "common/data_paths.h"
 #include "server/api/controller.h"
@@ -70,6 +71,8 @@ class TeleopSystem : public Controller {
   int64_t frames() const { return frames_.load(); }
   /// Frames whose processing threw (logged, counted, skipped), any thread.
   int64_t frame_errors() const { return frame_errors_.load(); }
+  /// The services Execute has a handler for, sorted (each should be in server/api/services.h).
+  static std::vector<std::string> HandledServices();
 
  private:
   struct Command {
@@ -80,8 +83,10 @@ class TeleopSystem : public Controller {
 
   void Loop();
   void RunCommands();
+  /// Runs the handler of service `name` (ServiceHandlers, teleop_system_services.cpp).
   ServiceResult Execute(const std::string& name, const nlohmann::json& args);
-  ServiceResult ExecuteCalibration(const std::string& name, const nlohmann::json& args);
+  /// The service handlers, one static function per table entry (a nested class: private access).
+  struct ServiceHandlers;
   ServiceResult SetSource(const nlohmann::json& args);
   /// config.save {"path"?}: the config in force as JSON, written atomically.
   ServiceResult SaveConfig(const nlohmann::json& args);

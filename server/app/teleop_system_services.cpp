@@ -1,5 +1,8 @@
 #include <filesystem>
+#include <map>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "common/atomic_file.h"
 #include "server/app/config.h"
@@ -24,75 +27,197 @@ nlohmann::json CoverageJson(const vision::CalibrationCoverage& coverage) {
 
 }  // namespace
 
-ServiceResult TeleopSystem::Execute(const std::string& name, const nlohmann::json& args) {
-  if (name == "state.get") return ServiceResult::Ok(StateJson());
-  if (name == "stats.get") return ServiceResult::Ok(StatsJson());
-  if (name == "config.get") return ServiceResult::Ok(pipeline_->GetConfig());
-  if (name == "mapping.get") return ServiceResult::Ok(pipeline_->GetMapping());
-  if (name == "config.put" || name == "mapping.put") {
+/// The handlers of the services of server/api/services.h, which Execute looks up by name: a
+/// new service is one table entry there plus one function and one map entry here.
+struct TeleopSystem::ServiceHandlers {
+  using Handler = ServiceResult (*)(TeleopSystem& system, const nlohmann::json& args);
+
+  /// Every handler by service name, built once.
+  static const std::map<std::string, Handler>& ByName() {
+    static const std::map<std::string, Handler> kHandlers = {
+        {"state.get", &StateGet},
+        {"stats.get", &StatsGet},
+        {"config.get", &ConfigGet},
+        {"config.put", &ConfigPut},
+        {"config.save", &ConfigSave},
+        {"mapping.get", &MappingGet},
+        {"mapping.put", &MappingPut},
+        {"calibration.get", &CalibrationGet},
+        {"calibration.put", &CalibrationPut},
+        {"calibration.capture", &CalibrationCapture},
+        {"calibration.solve", &CalibrationSolve},
+        {"calibration.save", &CalibrationSave},
+        {"init", &Init},
+        {"estop", &EStop},
+        {"resume", &Resume},
+        {"clutch", &Clutch},
+        {"record.start", &RecordStart},
+        {"record.stop", &RecordStop},
+        {"source.get", &SourceGet},
+        {"source.put", &SourcePut},
+    };
+    return kHandlers;
+  }
+
+  static ServiceResult StateGet(TeleopSystem& s, const nlohmann::json&) {
+    return ServiceResult::Ok(s.StateJson());
+  }
+  static ServiceResult StatsGet(TeleopSystem& s, const nlohmann::json&) {
+    return ServiceResult::Ok(s.StatsJson());
+  }
+  static ServiceResult ConfigGet(TeleopSystem& s, const nlohmann::json&) {
+    return ServiceResult::Ok(s.pipeline_->GetConfig());
+  }
+  static ServiceResult ConfigPut(TeleopSystem& s, const nlohmann::json& args) {
     try {
-      if (name == "config.put")
-        pipeline_->SetConfig(args);
-      else
-        pipeline_->SetMapping(args);
+      s.pipeline_->SetConfig(args);
     } catch (const std::invalid_argument& e) {
       return BadRequest(e);
     }
-    return ServiceResult::Ok(name == "config.put" ? pipeline_->GetConfig()
-                                                  : pipeline_->GetMapping());
+    return ServiceResult::Ok(s.pipeline_->GetConfig());
   }
-  if (name == "init") {
-    if (!pipeline_->calibrated()) {
+  static ServiceResult ConfigSave(TeleopSystem& s, const nlohmann::json& args) {
+    return s.SaveConfig(args);
+  }
+  static ServiceResult MappingGet(TeleopSystem& s, const nlohmann::json&) {
+    return ServiceResult::Ok(s.pipeline_->GetMapping());
+  }
+  static ServiceResult MappingPut(TeleopSystem& s, const nlohmann::json& args) {
+    try {
+      s.pipeline_->SetMapping(args);
+    } catch (const std::invalid_argument& e) {
+      return BadRequest(e);
+    }
+    return ServiceResult::Ok(s.pipeline_->GetMapping());
+  }
+  static ServiceResult Init(TeleopSystem& s, const nlohmann::json&) {
+    if (!s.pipeline_->calibrated()) {
       return ServiceResult::Error(409, "not_calibrated",
                                   "initialization needs a stereo calibration first");
     }
-    if (!have_frame_)
+    if (!s.have_frame_)
       return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
-    pipeline_->StartInitialization();
-    init_pending_ = false;
+    s.pipeline_->StartInitialization();
+    s.init_pending_ = false;
     return ServiceResult::Ok({{"started", true}});
   }
-  if (name == "estop") {
-    pipeline_->EStop();
+  static ServiceResult EStop(TeleopSystem& s, const nlohmann::json&) {
+    s.pipeline_->EStop();
     return ServiceResult::Ok({{"estop", true}});
   }
-  if (name == "resume") {
-    pipeline_->Resume();
+  static ServiceResult Resume(TeleopSystem& s, const nlohmann::json&) {
+    s.pipeline_->Resume();
     return ServiceResult::Ok({{"estop", false}});
   }
-  if (name == "clutch") {
+  static ServiceResult Clutch(TeleopSystem& s, const nlohmann::json& args) {
     if (!args.contains("engaged") || !args["engaged"].is_boolean()) {
       return ServiceResult::Error(400, "bad_request", "clutch needs {\"engaged\": true|false}");
     }
-    pipeline_->SetClutch(args["engaged"].get<bool>());
+    s.pipeline_->SetClutch(args["engaged"].get<bool>());
     return ServiceResult::Ok({{"engaged", args["engaged"]}});
   }
-  if (name == "record.start") {
+  static ServiceResult RecordStart(TeleopSystem& s, const nlohmann::json& args) {
     if (!args.contains("dir") || !args["dir"].is_string()) {
       return ServiceResult::Error(400, "bad_request", "record.start needs {\"dir\": FOLDER}");
     }
-    if (recorder_.recording())
-      return ServiceResult::Error(409, "recording", "already recording into " + recorder_.dir());
+    if (s.recorder_.recording())
+      return ServiceResult::Error(409, "recording", "already recording into " + s.recorder_.dir());
     try {
-      StartRecording(args["dir"].get<std::string>());
+      s.StartRecording(args["dir"].get<std::string>());
     } catch (const std::runtime_error& e) {
       return ServiceResult::Error(400, "bad_request", e.what());
     }
-    return ServiceResult::Ok(recorder_.Json());
+    return ServiceResult::Ok(s.recorder_.Json());
   }
-  if (name == "record.stop") {
-    StopRecording();
-    return ServiceResult::Ok(recorder_.Json());
+  static ServiceResult RecordStop(TeleopSystem& s, const nlohmann::json&) {
+    s.StopRecording();
+    return ServiceResult::Ok(s.recorder_.Json());
   }
-  if (name == "source.get") {
-    return ServiceResult::Ok({{"source", source_spec_},
-                              {"describe", source_ ? source_->Describe() : ""},
-                              {"fps", source_ ? source_->fps() : 0.0}});
+  static ServiceResult SourceGet(TeleopSystem& s, const nlohmann::json&) {
+    return ServiceResult::Ok({{"source", s.source_spec_},
+                              {"describe", s.source_ ? s.source_->Describe() : ""},
+                              {"fps", s.source_ ? s.source_->fps() : 0.0}});
   }
-  if (name == "source.put") return SetSource(args);
-  if (name == "config.save") return SaveConfig(args);
-  if (name.starts_with("calibration.")) return ExecuteCalibration(name, args);
-  return ServiceResult::Error(404, "unknown_service", "no service '" + name + "'");
+  static ServiceResult SourcePut(TeleopSystem& s, const nlohmann::json& args) {
+    return s.SetSource(args);
+  }
+  static ServiceResult CalibrationGet(TeleopSystem& s, const nlohmann::json&) {
+    return ServiceResult::Ok(s.CalibrationJson());
+  }
+  static ServiceResult CalibrationPut(TeleopSystem& s, const nlohmann::json& args) {
+    if (!args.contains("yaml") || !args["yaml"].is_string()) {
+      return ServiceResult::Error(400, "bad_request", "calibration.put needs the FileStorage text");
+    }
+    try {
+      auto calibration = vision::LoadCalibrationFromString(args["yaml"].get<std::string>());
+      if (s.have_frame_) vision::CheckImageSize(calibration, s.frame_.left.size());
+      s.UseCalibration(std::move(calibration), "uploaded");
+    } catch (const std::exception& e) {
+      return ServiceResult::Error(400, "bad_calibration", e.what());
+    }
+    return ServiceResult::Ok(s.CalibrationJson());
+  }
+  static ServiceResult CalibrationCapture(TeleopSystem& s, const nlohmann::json&) {
+    if (!s.have_frame_)
+      return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
+    const vision::PairResult pair = s.calibrator_.AddPair(s.frame_.left, s.frame_.right);
+    return ServiceResult::Ok({{"added", pair.added()},
+                              {"reason", pair.reason},
+                              {"pairs", s.calibrator_.pairs().size()},
+                              {"coverage", CoverageJson(s.calibrator_.Coverage())}});
+  }
+  static ServiceResult CalibrationSolve(TeleopSystem& s, const nlohmann::json&) {
+    if (static_cast<int>(s.calibrator_.pairs().size()) < vision::kMinCalibrationPairs) {
+      return ServiceResult::Error(
+          409, "too_few_pairs",
+          "solve needs at least " + std::to_string(vision::kMinCalibrationPairs) +
+              " board pairs, have " + std::to_string(s.calibrator_.pairs().size()));
+    }
+    std::optional<vision::StereoCalibration> solved;
+    try {
+      solved = s.calibrator_.Solve();
+    } catch (const std::exception& e) {
+      return ServiceResult::Error(422, "solve_failed", e.what());
+    }
+    s.UseCalibration(std::move(*solved), "solved");
+    return ServiceResult::Ok({{"rms", s.calibration_->rms},
+                              {"epipolar_error", s.calibration_->epipolar_error},
+                              {"baseline_m", s.calibration_->BaselineM()},
+                              {"pairs_used", s.calibration_->pairs_used}});
+  }
+  static ServiceResult CalibrationSave(TeleopSystem& s, const nlohmann::json& args) {
+    if (!s.calibration_)
+      return ServiceResult::Error(409, "not_calibrated", "there is no calibration to save");
+    std::string path = s.options_.calibration_path;
+    if (args.contains("path")) {
+      if (!args["path"].is_string())
+        return ServiceResult::Error(400, "bad_request", "'path' must be a string");
+      path = args["path"];
+    }
+    if (path.empty())
+      return ServiceResult::Error(400, "bad_request",
+                                  "no --calibration path: give {\"path\": FILE}");
+    try {
+      vision::SaveCalibration(*s.calibration_, path);
+    } catch (const std::exception& e) {
+      return ServiceResult::Error(500, "save_failed", e.what());
+    }
+    return ServiceResult::Ok({{"saved", path}});
+  }
+};
+
+ServiceResult TeleopSystem::Execute(const std::string& name, const nlohmann::json& args) {
+  const auto& handlers = ServiceHandlers::ByName();
+  const auto handler = handlers.find(name);
+  if (handler == handlers.end())
+    return ServiceResult::Error(404, "unknown_service", "no service '" + name + "'");
+  return handler->second(*this, args);
+}
+
+std::vector<std::string> TeleopSystem::HandledServices() {
+  std::vector<std::string> names;
+  for (const auto& [name, handler] : ServiceHandlers::ByName()) names.push_back(name);
+  return names;
 }
 
 ServiceResult TeleopSystem::SetSource(const nlohmann::json& args) {
@@ -162,72 +287,6 @@ nlohmann::json TeleopSystem::CalibrationJson() const {
     out["yaml"] = vision::CalibrationToString(*calibration_, "yaml");
   }
   return out;
-}
-
-ServiceResult TeleopSystem::ExecuteCalibration(const std::string& name,
-                                               const nlohmann::json& args) {
-  if (name == "calibration.get") return ServiceResult::Ok(CalibrationJson());
-  if (name == "calibration.put") {
-    if (!args.contains("yaml") || !args["yaml"].is_string()) {
-      return ServiceResult::Error(400, "bad_request", "calibration.put needs the FileStorage text");
-    }
-    try {
-      auto calibration = vision::LoadCalibrationFromString(args["yaml"].get<std::string>());
-      if (have_frame_) vision::CheckImageSize(calibration, frame_.left.size());
-      UseCalibration(std::move(calibration), "uploaded");
-    } catch (const std::exception& e) {
-      return ServiceResult::Error(400, "bad_calibration", e.what());
-    }
-    return ServiceResult::Ok(CalibrationJson());
-  }
-  if (name == "calibration.capture") {
-    if (!have_frame_)
-      return ServiceResult::Error(409, "no_frames", "no frame has arrived from the source yet");
-    const vision::PairResult pair = calibrator_.AddPair(frame_.left, frame_.right);
-    return ServiceResult::Ok({{"added", pair.added()},
-                              {"reason", pair.reason},
-                              {"pairs", calibrator_.pairs().size()},
-                              {"coverage", CoverageJson(calibrator_.Coverage())}});
-  }
-  if (name == "calibration.solve") {
-    if (static_cast<int>(calibrator_.pairs().size()) < vision::kMinCalibrationPairs) {
-      return ServiceResult::Error(
-          409, "too_few_pairs",
-          "solve needs at least " + std::to_string(vision::kMinCalibrationPairs) +
-              " board pairs, have " + std::to_string(calibrator_.pairs().size()));
-    }
-    std::optional<vision::StereoCalibration> solved;
-    try {
-      solved = calibrator_.Solve();
-    } catch (const std::exception& e) {
-      return ServiceResult::Error(422, "solve_failed", e.what());
-    }
-    UseCalibration(std::move(*solved), "solved");
-    return ServiceResult::Ok({{"rms", calibration_->rms},
-                              {"epipolar_error", calibration_->epipolar_error},
-                              {"baseline_m", calibration_->BaselineM()},
-                              {"pairs_used", calibration_->pairs_used}});
-  }
-  if (name == "calibration.save") {
-    if (!calibration_)
-      return ServiceResult::Error(409, "not_calibrated", "there is no calibration to save");
-    std::string path = options_.calibration_path;
-    if (args.contains("path")) {
-      if (!args["path"].is_string())
-        return ServiceResult::Error(400, "bad_request", "'path' must be a string");
-      path = args["path"];
-    }
-    if (path.empty())
-      return ServiceResult::Error(400, "bad_request",
-                                  "no --calibration path: give {\"path\": FILE}");
-    try {
-      vision::SaveCalibration(*calibration_, path);
-    } catch (const std::exception& e) {
-      return ServiceResult::Error(500, "save_failed", e.what());
-    }
-    return ServiceResult::Ok({{"saved", path}});
-  }
-  return ServiceResult::Error(404, "unknown_service", "no service '" + name + "'");
 }
 
 }  // namespace teleop::server::app

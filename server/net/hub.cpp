@@ -4,14 +4,17 @@
 #include <utility>
 
 #include "common/steady_clock.h"
+#include "server/api/services.h"
 #include "server/net/websocket_session.h"
 
 namespace teleop::server::net {
 
 const std::vector<std::string>& Hub::Topics() {
-  static const std::vector<std::string> kTopics = {
-      "/hand/joint_states", "/vision/markers", "/status",           "/scene", "/stats",
-      "/camera/left",       "/camera/right",   "/calibration/board"};
+  static const std::vector<std::string> kTopics = [] {
+    std::vector<std::string> names;
+    for (const auto& topic : server::Topics()) names.push_back(topic.name);
+    return names;
+  }();
   return kTopics;
 }
 
@@ -44,7 +47,12 @@ Hub::FrameBatch::~FrameBatch() {
 }
 
 const std::vector<std::string>& Hub::DefaultTopics() {
-  static const std::vector<std::string> kDefault(Topics().begin(), Topics().begin() + 5);
+  static const std::vector<std::string> kDefault = [] {
+    std::vector<std::string> names;
+    for (const auto& topic : server::Topics())
+      if (topic.default_on) names.push_back(topic.name);
+    return names;
+  }();
   return kDefault;
 }
 
@@ -67,7 +75,8 @@ void Hub::PublishFrame(const std::vector<Message>& messages, int64_t stamp_ns) {
 
 void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64_t stamp_ns) {
   const std::string topic = "/camera/" + camera;
-  if (!HasSubscribers(topic)) return;
+  const TopicSpec* spec = FindTopic(topic);
+  if (spec == nullptr || !spec->binary || !HasSubscribers(topic)) return;
   std::string frame = nlohmann::json{
       {"topic", topic},
       {"camera", camera},
@@ -75,7 +84,7 @@ void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64
       {"format", "jpeg"}}.dump();
   frame += '\n';
   frame += jpeg;
-  PublishBuffer(topic, std::make_shared<const std::string>(std::move(frame)), true);
+  PublishBuffer(topic, std::make_shared<const std::string>(std::move(frame)), spec->binary);
 }
 
 void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,

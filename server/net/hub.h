@@ -31,13 +31,14 @@ class WebsocketSession;
 /// /camera/left or /camera/right.
 class Hub : public Publisher {
  public:
-  /// Topics a client may subscribe to; the first five are on by default.
+  /// Topics a client may subscribe to: the names of the topic table (server/api/services.h),
+  /// in its order.
   static const std::vector<std::string>& Topics();
   /// Whether `topic` is one of Topics().
   static bool IsTopic(const std::string& topic);
   /// The index of `topic` in Topics(), or -1.
   static int TopicIndex(const std::string& topic);
-  /// Topics a new session starts subscribed to (the JSON ones, not the cameras).
+  /// Topics a new session starts subscribed to (the table's default_on ones).
   static const std::vector<std::string>& DefaultTopics();
 
   /// While one lives on a thread, that thread's publishes to this hub are held; when the

@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <cstdint>
 #include <fstream>
-#include <map>
 #include <optional>
 #include <regex>
 #include <sstream>
 #include <variant>
+#include <vector>
 
+#include "server/api/services.h"
 #include "server/net/auth.h"
 
 namespace teleop::server::net {
@@ -20,50 +21,53 @@ namespace {
 constexpr std::string_view kPrefix = "/api/v1/";
 constexpr std::string_view kFilesPrefix = "robot/files/";
 
-/// How a route turns a body into service args.
-enum class BodyKind { kNone, kJson, kYaml };
+constexpr std::string_view kUrdfPath = "robot/urdf";
 
-struct Method {
-  std::string service;
-  BodyKind body = BodyKind::kNone;
-};
-
-struct Route {
-  std::map<http::verb, Method> methods;
-};
-
-const std::map<std::string, Route>& Routes() {
-  using V = http::verb;
-  static const std::map<std::string, Route> kRoutes = {
-      {"state", {{{V::get, {"state.get"}}}}},
-      {"stats", {{{V::get, {"stats.get"}}}}},
-      {"config", {{{V::get, {"config.get"}}, {V::put, {"config.put", BodyKind::kJson}}}}},
-      {"config/save", {{{V::post, {"config.save", BodyKind::kJson}}}}},
-      {"mapping", {{{V::get, {"mapping.get"}}, {V::put, {"mapping.put", BodyKind::kJson}}}}},
-      {"source", {{{V::get, {"source.get"}}, {V::put, {"source.put", BodyKind::kJson}}}}},
-      {"calibration",
-       {{{V::get, {"calibration.get"}}, {V::put, {"calibration.put", BodyKind::kYaml}}}}},
-      {"calibration/capture", {{{V::post, {"calibration.capture", BodyKind::kJson}}}}},
-      {"calibration/solve", {{{V::post, {"calibration.solve", BodyKind::kJson}}}}},
-      {"calibration/save", {{{V::post, {"calibration.save", BodyKind::kJson}}}}},
-      {"init", {{{V::post, {"init", BodyKind::kJson}}}}},
-      {"estop", {{{V::post, {"estop", BodyKind::kJson}}}}},
-      {"resume", {{{V::post, {"resume", BodyKind::kJson}}}}},
-      {"clutch", {{{V::post, {"clutch", BodyKind::kJson}}}}},
-      {"record/start", {{{V::post, {"record.start", BodyKind::kJson}}}}},
-      {"record/stop", {{{V::post, {"record.stop", BodyKind::kJson}}}}},
-      {"robot/urdf", {{{V::get, {""}}}}},
-  };
-  return kRoutes;
+/// The table's method for an HTTP verb (HEAD is served as GET), or nullopt.
+std::optional<HttpMethod> TableMethod(http::verb verb) {
+  switch (verb) {
+    case http::verb::get:
+    case http::verb::head:
+      return HttpMethod::kGet;
+    case http::verb::put:
+      return HttpMethod::kPut;
+    case http::verb::post:
+      return HttpMethod::kPost;
+    default:
+      return std::nullopt;
+  }
 }
 
-std::string AllowHeader(const Route& route) {
+http::verb BeastVerb(HttpMethod method) {
+  switch (method) {
+    case HttpMethod::kGet:
+      return http::verb::get;
+    case HttpMethod::kPut:
+      return http::verb::put;
+    case HttpMethod::kPost:
+      return http::verb::post;
+  }
+  return http::verb::unknown;
+}
+
+/// The Allow header for the services at one path, in Beast's verb order ("GET, PUT").
+std::string AllowHeader(const std::vector<const ServiceSpec*>& services) {
+  std::vector<http::verb> verbs;
+  for (const ServiceSpec* spec : services) verbs.push_back(BeastVerb(spec->method));
+  std::sort(verbs.begin(), verbs.end());
   std::string allow;
-  for (const auto& [verb, unused] : route.methods) {
+  for (const http::verb verb : verbs) {
     if (!allow.empty()) allow += ", ";
     allow += std::string(http::to_string(verb));
   }
   return allow;
+}
+
+HttpResponse MethodNotAllowed(const HttpRequest& request, const std::string& message,
+                              const std::string& allow) {
+  auto response = ErrorResponse(request, 405, "method_not_allowed", message);
+  response.set(http::field::allow, allow);
+  return response;
 }
 
 std::optional<std::string> ReadFile(const std::filesystem::path& path) {
@@ -186,11 +190,6 @@ bool IsValidUtf8(std::string_view text) {
   return true;
 }
 
-bool IsReadOnlyService(const std::string& service) {
-  return service == "state.get" || service == "config.get" || service == "mapping.get" ||
-         service == "calibration.get" || service == "source.get" || service == "stats.get";
-}
-
 HttpResponse JsonResponse(const HttpRequest& request, int status, const nlohmann::json& body) {
   return TextResponse(request, status,
                       body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
@@ -235,27 +234,29 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
   const http::verb method =
       request.method() == http::verb::head ? http::verb::get : request.method();
   if (path.starts_with(kFilesPrefix)) {
+    if (method != http::verb::get)
+      return MethodNotAllowed(request, "robot files are read-only", "GET");
+    return ServeRobot(request, path, context);
+  }
+  if (path == kUrdfPath) {
     if (method != http::verb::get) {
-      auto response =
-          ErrorResponse(request, 405, "method_not_allowed", "robot files are read-only");
-      response.set(http::field::allow, "GET");
-      return response;
+      return MethodNotAllowed(
+          request, std::string(request.method_string()) + " not allowed on /api/v1/" + path,
+          "GET");
     }
     return ServeRobot(request, path, context);
   }
-  const auto route = Routes().find(path);
-  if (route == Routes().end())
+  const auto at_path = ServicesAtPath(path);
+  if (at_path.empty())
     return ErrorResponse(request, 404, "not_found", "no endpoint /api/v1/" + path);
-  const auto found = route->second.methods.find(method);
-  if (found == route->second.methods.end()) {
-    auto response =
-        ErrorResponse(request, 405, "method_not_allowed",
-                      std::string(request.method_string()) + " not allowed on /api/v1/" + path);
-    response.set(http::field::allow, AllowHeader(route->second));
-    return response;
+  const auto table_method = TableMethod(method);
+  const ServiceSpec* spec = table_method ? FindServiceByHttp(*table_method, path) : nullptr;
+  if (spec == nullptr) {
+    return MethodNotAllowed(
+        request, std::string(request.method_string()) + " not allowed on /api/v1/" + path,
+        AllowHeader(at_path));
   }
-  const Method& how = found->second;
-  if (method != http::verb::get) {
+  if (spec->role == Role::kOperator) {
     const std::string given = BearerToken(request[http::field::authorization]);
     if (given.empty()) {
       auto response = ErrorResponse(request, 401, "unauthorized",
@@ -267,16 +268,15 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
       return ErrorResponse(request, 403, "forbidden", "wrong token");
     }
   }
-  if (how.service.empty()) return ServeRobot(request, path, context);
-  auto args = BodyArgs(request, how.body);
+  auto args = BodyArgs(request, spec->body);
   if (auto* error = std::get_if<HttpResponse>(&args)) return std::move(*error);
   ServiceResult result;
   try {
-    result = context.controller.Call(how.service, std::get<nlohmann::json>(args));
+    result = context.controller.Call(spec->name, std::get<nlohmann::json>(args));
   } catch (const std::exception& e) {
     result = ServiceResult::Error(500, "internal", e.what());
   }
-  if (how.service == "stats.get") {
+  if (spec->name == "stats.get") {
     nlohmann::json body = result.status == 200 ? result.body : nlohmann::json::object();
     body["network"] = context.hub->Stats();
     return JsonResponse(request, 200, body);

@@ -26,14 +26,10 @@ size_t JsonNestingDepth(std::string_view text);
 /// beyond U+10FFFF).
 bool IsValidUtf8(std::string_view text);
 
-/// Whether a service only reads (observers may call it): state.get, config.get,
-/// mapping.get, calibration.get, source.get, stats.get.
-bool IsReadOnlyService(const std::string& service);
-
-/// Handles a request under /api/v1/ (DESIGN.md §7): routes it to a Controller service,
-/// or serves robot/urdf (package:// and relative mesh paths rewritten to
+/// Handles a request under /api/v1/ (DESIGN.md §7): routes it to a Controller service by
+/// the service table (server/api/services.h: method, path, body kind, role), or serves robot/urdf (package:// and relative mesh paths rewritten to
 /// /api/v1/robot/files/...) and robot/files/<path> (from the URDF's folder only).
-/// Mutating calls need `Authorization: Bearer TOKEN` (401 missing, 403 wrong). Errors
+/// Operator services need `Authorization: Bearer TOKEN` (401 missing, 403 wrong). Errors
 /// are {"error":{"code","message"}} with 400/404/405/413/503 as fitting. May block on
 /// the controller: call it off the socket threads.
 HttpResponse HandleApi(const HttpRequest& request, ServerContext& context);

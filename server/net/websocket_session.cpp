@@ -8,6 +8,7 @@
 #include <boost/asio/post.hpp>
 #include <iostream>
 
+#include "server/api/services.h"
 #include "server/net/rest_routes.h"
 
 namespace teleop::server::net {
@@ -194,14 +195,18 @@ void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann:
                                {"ok", result.status < 300}, {"result", result.body}};
     self->Reply(response);
   };
-  if (!IsReadOnlyService(service) && !control_) {
+  // Today's names ("estop") and ROS names ("/estop", "/bh4/state/get") alike.
+  const ServiceSpec* spec = ResolveService(service);
+  if (spec == nullptr)
+    return respond(ServiceResult::Error(404, "unknown_service", "no service '" + service + "'"));
+  if (spec->role == Role::kOperator && !control_) {
     return respond(ServiceResult::Error(403, "forbidden",
                                         "service '" + service + "' needs the operator role"));
   }
-  asio::post(context_->workers, [context = context_, service, args, respond]() {
+  asio::post(context_->workers, [context = context_, name = spec->name, args, respond]() {
     ServiceResult result;
     try {
-      result = context->controller.Call(service, args);
+      result = context->controller.Call(name, args);
     } catch (const std::exception& e) {
       result = ServiceResult::Error(500, "internal", e.what());
     }

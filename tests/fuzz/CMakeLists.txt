@@ -9,7 +9,7 @@ endif()
 set(teleop_fuzz_sanitizers address,undefined)
 set(teleop_fuzz_flags -fsanitize=fuzzer-no-link,${teleop_fuzz_sanitizers} -fno-sanitize-recover=all
     -fno-omit-frame-pointer -gline-tables-only)
-foreach(lib teleop_common teleop_urdf teleop_vision teleop_mapping teleop_net teleop_app)
+foreach(lib teleop_common teleop_api teleop_urdf teleop_vision teleop_mapping teleop_net teleop_app)
   target_compile_options(${lib} PRIVATE ${teleop_fuzz_flags})
 endforeach()
 

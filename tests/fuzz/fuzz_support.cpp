@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-#include "server/net/rest_routes.h"
+#include "server/api/services.h"
 
 namespace teleop::fuzz {
 
@@ -18,7 +18,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool IsMutating(const std::string& name) { return !server::net::IsReadOnlyService(name); }
+/// Whether a call may change the system (an unknown name counts as one).
+bool IsMutating(const std::string& name) {
+  const server::ServiceSpec* spec = server::ResolveService(name);
+  return spec == nullptr || spec->role == server::Role::kOperator;
+}
 
 /// A relative path made only of ordinary segments (no "..", no root, not empty).
 bool SafeRelative(const std::string& text) {

@@ -2,7 +2,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
+#include "server/api/services.h"
 #include "server/net/http_server.h"
 #include "server/net/rest_routes.h"
 #include "tests/support/http_client_test.h"
@@ -111,6 +113,34 @@ TEST_F(HttpApi, EveryMutatingCallNeedsTheToken) {
   std::vector<std::string> expected;
   for (const auto& endpoint : Mutating()) expected.push_back(endpoint.service);
   EXPECT_EQ(controller_.Calls(), expected);
+}
+
+TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
+  const std::map<HttpMethod, Verb> verbs = {
+      {HttpMethod::kGet, Verb::get}, {HttpMethod::kPut, Verb::put}, {HttpMethod::kPost, Verb::post}};
+  std::vector<std::string> expected;
+  for (const auto& spec : Services()) {
+    const std::string token = spec.role == Role::kOperator ? kToken : "";
+    // The least body the request schema accepts: each required key with a value of its type.
+    nlohmann::json args = nlohmann::json::object();
+    for (const auto& key : spec.request_schema.value("required", nlohmann::json::array())) {
+      const std::string type = spec.request_schema["properties"][key.get<std::string>()]["type"];
+      args[key.get<std::string>()] = type == "boolean" ? nlohmann::json(true) : nlohmann::json("x");
+    }
+    EXPECT_EQ(SchemaViolation(spec.request_schema, args), "") << spec.name;
+    const std::string body = spec.body == BodyKind::kYaml ? "%YAML:1.0\n" : args.dump();
+    const auto reply = Call(verbs.at(spec.method), spec.path, body, token);
+    EXPECT_EQ(reply.status, 200) << spec.name << " " << reply.body;
+    if (spec.name != "stats.get") expected.push_back(spec.name);  // Calls() leaves stats out
+  }
+  EXPECT_EQ(controller_.Calls(), expected);
+  // Allow lists the table's methods at a path, in Beast's verb order.
+  EXPECT_EQ(Call(Verb::delete_, "source").headers["Allow"], "GET, PUT");
+  EXPECT_EQ(Call(Verb::put, "calibration/capture").headers["Allow"], "POST");
+  const auto urdf = Call(Verb::post, "robot/urdf");
+  EXPECT_EQ(urdf.status, 405);
+  EXPECT_EQ(urdf.headers["Allow"], "GET");
+  EXPECT_EQ(Call(Verb::put, "robot/files/meshes/palm.stl").headers["Allow"], "GET");
 }
 
 TEST_F(HttpApi, BodiesBecomeServiceArgs) {

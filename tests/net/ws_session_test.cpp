@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <thread>
 
+#include "server/api/services.h"
 #include "server/net/http_server.h"
 #include "tests/support/http_client_test.h"
 
@@ -122,6 +124,44 @@ TEST_F(WsSession, OperatorCallsTakeEffectObserverCallsAreRefused) {
   EXPECT_EQ((*unknown)["status"], 404);
 }
 
+TEST_F(WsSession, RosNamesReachTheSameServices) {
+  WsClient observer(port(), "/ws");
+  ASSERT_TRUE(observer.ReadOp("hello"));
+  observer.SendJson({{"op", "call_service"}, {"service", "/estop"}, {"id", "o"}});
+  const auto refused = observer.ReadOp("service_response", "o");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ((*refused)["status"], 403);
+  EXPECT_EQ((*refused)["result"]["error"]["code"], "forbidden");
+  observer.SendJson({{"op", "call_service"}, {"service", "/bh4/state/get"}, {"id", "s"}});
+  const auto state = observer.ReadOp("service_response", "s");
+  ASSERT_TRUE(state);
+  EXPECT_EQ((*state)["status"], 200);
+  EXPECT_EQ((*state)["service"], "/bh4/state/get");
+  EXPECT_EQ(controller_.Calls(), std::vector<std::string>{"state.get"});
+
+  WsClient operator_client(port(), std::string("/ws?token=") + kToken, Origin());
+  ASSERT_TRUE(operator_client.ReadOp("hello"));
+  operator_client.SendJson({{"op", "call_service"}, {"service", "/estop"}, {"id", 1}});
+  const auto stopped = operator_client.ReadOp("service_response", 1);
+  ASSERT_TRUE(stopped);
+  EXPECT_EQ((*stopped)["status"], 200);
+  EXPECT_EQ((*stopped)["service"], "/estop");
+  EXPECT_TRUE(controller_.estop());
+  operator_client.SendJson({{"op", "call_service"}, {"service", "/bh4/resume"}, {"id", 2}});
+  const auto resumed = operator_client.ReadOp("service_response", 2);
+  ASSERT_TRUE(resumed);
+  EXPECT_EQ((*resumed)["status"], 200);
+  EXPECT_FALSE(controller_.estop());
+  for (const std::string unknown : {"/state.get", "/bh4/nothing", "/"}) {
+    operator_client.SendJson({{"op", "call_service"}, {"service", unknown}, {"id", unknown}});
+    const auto reply = operator_client.ReadOp("service_response", unknown);
+    ASSERT_TRUE(reply) << unknown;
+    EXPECT_EQ((*reply)["status"], 404) << unknown;
+    EXPECT_EQ((*reply)["result"]["error"]["code"], "unknown_service") << unknown;
+  }
+  EXPECT_EQ(controller_.Calls(), (std::vector<std::string>{"state.get", "estop", "resume"}));
+}
+
 TEST_F(WsSession, EveryControlServiceIsRefusedToObservers) {
   WsClient observer(port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
@@ -137,7 +177,12 @@ TEST_F(WsSession, EveryControlServiceIsRefusedToObservers) {
                                              "calibration.save",
                                              "record.start",
                                              "record.stop",
-                                             "source.put"};
+                                             "source.put",
+                                             "config.save"};
+  for (const auto& spec : Services()) {  // the table agrees with the list above
+    const bool listed = std::find(services.begin(), services.end(), spec.name) != services.end();
+    EXPECT_EQ(spec.role == Role::kOperator, listed) << spec.name;
+  }
   int id = 100;
   for (const auto& service : services) {
     observer.SendJson({{"op", "call_service"}, {"service", service}, {"id", ++id}});

@@ -1,0 +1,297 @@
+#include "server/api/services.h"
+
+#include <algorithm>
+#include <initializer_list>
+#include <utility>
+
+namespace teleop::server {
+
+namespace {
+
+using nlohmann::json;
+
+/// {"type":"object","properties":{key:{"type":type}...},"required":[...]}.
+json Object(std::initializer_list<std::pair<const char*, const char*>> properties = {},
+            std::initializer_list<const char*> required = {}) {
+  json schema = {{"type", "object"}};
+  for (const auto& [key, type] : properties) schema["properties"][key] = {{"type", type}};
+  if (required.size() > 0) schema["required"] = required;
+  return schema;
+}
+
+/// A schema whose required keys all have the given types.
+json Required(std::initializer_list<std::pair<const char*, const char*>> properties) {
+  json schema = Object(properties);
+  schema["required"] = json::array();
+  for (const auto& [key, type] : properties) schema["required"].push_back(key);
+  return schema;
+}
+
+json Described(json schema, const char* description) {
+  schema["description"] = description;
+  return schema;
+}
+
+std::string RosName(const std::string& name) {
+  std::string ros = "/bh4/" + name;
+  std::replace(ros.begin(), ros.end(), '.', '/');
+  return ros;
+}
+
+struct Entry {
+  const char* name;
+  HttpMethod method;
+  const char* path;
+  BodyKind body;
+  Role role;
+  bool needs_lease;
+  bool trigger;  ///< std_srvs/Trigger rather than bh4_teleop/Json
+  json request;
+  json response;
+  AuditRule audit;
+  const char* summary;
+};
+
+std::vector<ServiceSpec> BuildServices() {
+  using M = HttpMethod;
+  using B = BodyKind;
+  const Role obs = Role::kObserver, op = Role::kOperator;
+  const json recorder =
+      Required({{"recording", "boolean"}, {"dir", "string"}, {"frames", "integer"}});
+  const json source = Required({{"source", "string"}, {"describe", "string"}, {"fps", "number"}});
+  const json calibration = Required(
+      {{"calibrated", "boolean"}, {"origin", "string"}, {"path", "string"}, {"capture", "object"}});
+  const json saved = Required({{"saved", "string"}});
+  const json path_arg = Object({{"path", "string"}});
+  const std::vector<Entry> entries = {
+      {"state.get", M::kGet, "state", B::kNone, obs, false, false, Object(),
+       Required({{"source", "string"},
+                 {"frames", "integer"},
+                 {"stamp_ns", "integer"},
+                 {"calibrated", "boolean"},
+                 {"status", "object"},
+                 {"joint_state", "object"},
+                 {"record", "object"}}),
+       {}, "system state: source, frames, calibration, /status, joint state, recording"},
+      {"stats.get", M::kGet, "stats", B::kNone, obs, false, false, Object(),
+       Required({{"fps", "number"}, {"frames", "integer"}, {"timings_us", "object"}}), {},
+       "fps, per-stage latency, errors; over REST also `network` (clients, drops)"},
+      {"config.get", M::kGet, "config", B::kNone, obs, false, false, Object(), Object(), {},
+       "the configuration in force, defaults included"},
+      {"config.put", M::kPut, "config", B::kJson, op, true, false,
+       Described(Object(), "any part of the configuration"), Object(), {},
+       "change the configuration (partial update); answers the new one"},
+      {"config.save", M::kPost, "config/save", B::kJson, op, true, false, path_arg, saved,
+       {{"path"}, {}},
+       "write the configuration (atomically) to `--config` or `path` (a `.json` file)"},
+      {"mapping.get", M::kGet, "mapping", B::kNone, obs, false, false, Object(), Object(), {},
+       "`k` per finger, palm rotation `R_RH`"},
+      {"mapping.put", M::kPut, "mapping", B::kJson, op, true, false,
+       Described(Object({{"fingers", "object"}}),
+                 "`{\"fingers\":{NAME:{\"k\"}},\"R_RH\":ROTATION}`, any subset"),
+       Object(), {},
+       "change `k` per finger or `R_RH` while running"},
+      {"calibration.get", M::kGet, "calibration", B::kNone, obs, false, false, Object(),
+       calibration, {}, "the calibration in use (its FileStorage YAML) and the capture progress"},
+      {"calibration.put", M::kPut, "calibration", B::kYaml, op, true, false,
+       Described(Required({{"yaml", "string"}}), "the FileStorage YAML as the body"),
+       calibration, {{}, {"yaml"}},
+       "upload a FileStorage YAML calibration (the raw body)"},
+      {"calibration.capture", M::kPost, "calibration/capture", B::kJson, op, true, false,
+       Object(),
+       Required({{"added", "boolean"}, {"reason", "string"}, {"pairs", "integer"},
+                 {"coverage", "object"}}),
+       {}, "calibration wizard: add the current pair if the board is seen"},
+      {"calibration.solve", M::kPost, "calibration/solve", B::kJson, op, true, false, Object(),
+       Required({{"rms", "number"}, {"epipolar_error", "number"}, {"baseline_m", "number"},
+                 {"pairs_used", "integer"}}),
+       {}, "calibration wizard: solve from the captured pairs and use the result"},
+      {"calibration.save", M::kPost, "calibration/save", B::kJson, op, true, false, path_arg,
+       saved, {{"path"}, {}}, "write the calibration in use to `--calibration` or `path`"},
+      {"init", M::kPost, "init", B::kJson, op, true, true, Object(),
+       Required({{"started", "boolean"}}), {},
+       "start initialization (the answer says why if it is refused)"},
+      {"estop", M::kPost, "estop", B::kJson, op, false, true, Object(),
+       Required({{"estop", "boolean"}}), {},
+       "emergency stop: output frozen until resume; any operator, any time"},
+      {"resume", M::kPost, "resume", B::kJson, op, true, true, Object(),
+       Required({{"estop", "boolean"}}), {}, "leave the e-stop (re-anchored, nothing jumps)"},
+      {"clutch", M::kPost, "clutch", B::kJson, op, true, false, Required({{"engaged", "boolean"}}),
+       Required({{"engaged", "boolean"}}), {{"engaged"}, {}},
+       "engaged: the mapping pauses; released: it resumes from the new pose"},
+      {"record.start", M::kPost, "record/start", B::kJson, op, true, false,
+       Required({{"dir", "string"}}), recorder, {{"dir"}, {}},
+       "record in the `images:DIR` layout plus `frames.jsonl`, `replay.jsonl` (the mapper's "
+       "inputs) and `stereo.yml` (the calibration in use), so `track --source images:DIR` alone "
+       "replays a recording started mid-run to the same joint states"},
+      {"record.stop", M::kPost, "record/stop", B::kJson, op, true, true, Object(), recorder, {},
+       "stop recording"},
+      {"source.get", M::kGet, "source", B::kNone, obs, false, false, Object(), source, {},
+       "the frame source and its rate"},
+      {"source.put", M::kPut, "source", B::kJson, op, true, false,
+       Required({{"source", "string"}}), source, {{"source"}, {}},
+       "change the source or scenario, e.g. `{\"source\":\"synthetic:pinch\"}`"},
+  };
+  std::vector<ServiceSpec> services;
+  for (const Entry& e : entries) {
+    ServiceSpec spec;
+    spec.name = e.name;
+    spec.ros_name = RosName(e.name);
+    if (spec.name == "estop" || spec.name == "resume") spec.ros_alias = "/" + spec.name;
+    spec.ros_type = e.trigger ? "std_srvs/Trigger" : "bh4_teleop/Json";
+    spec.method = e.method;
+    spec.path = e.path;
+    spec.body = e.body;
+    spec.request_schema = e.request;
+    spec.response_schema = e.response;
+    spec.role = e.role;
+    spec.needs_lease = e.needs_lease;
+    spec.audit = e.audit;
+    spec.summary = e.summary;
+    services.push_back(std::move(spec));
+  }
+  return services;
+}
+
+std::vector<TopicSpec> BuildTopics() {
+  return {
+      {"/hand/joint_states", "sensor_msgs/JointState",
+       Required({{"header", "object"}, {"name", "array"}, {"position", "array"}}), false, true,
+       "the commanded joint positions (and velocities), URDF joint names"},
+      {"/vision/markers", "bh4_teleop/Markers",
+       Required({{"left", "array"}, {"right", "array"}, {"matched", "array"}}), false, true,
+       "detected marker outlines per image and the matched fingertips"},
+      {"/status", "bh4_teleop/Status",
+       Required({{"calibrated", "boolean"},
+                 {"initialized", "boolean"},
+                 {"estop", "boolean"},
+                 {"fingers", "array"}}),
+       false, true, "calibrated, initialized, e-stop, clutch, per-finger state"},
+      {"/scene", "bh4_teleop/Scene", Required({{"button", "object"}, {"pinch", "object"}}), false,
+       true, "the virtual scene: button, pinch"},
+      {"/stats", "bh4_teleop/Stats", Required({{"fps", "number"}, {"frames", "integer"}}), false,
+       true, "fps, latencies, network figures, once a second"},
+      {"/camera/left", "sensor_msgs/CompressedImage",
+       Required({{"topic", "string"}, {"camera", "string"}, {"stamp_ns", "integer"},
+                 {"format", "string"}}),
+       true, false, "left camera JPEG (binary frame)"},
+      {"/camera/right", "sensor_msgs/CompressedImage",
+       Required({{"topic", "string"}, {"camera", "string"}, {"stamp_ns", "integer"},
+                 {"format", "string"}}),
+       true, false, "right camera JPEG (binary frame)"},
+      {"/calibration/board", "bh4_teleop/BoardDetection",
+       Required({{"left", "object"}, {"right", "object"}, {"board", "array"}}), false, false,
+       "live chessboard detection, only while subscribed"},
+  };
+}
+
+bool HasType(const json& value, const std::string& type) {
+  if (type == "object") return value.is_object();
+  if (type == "array") return value.is_array();
+  if (type == "string") return value.is_string();
+  if (type == "boolean") return value.is_boolean();
+  if (type == "integer") return value.is_number_integer();
+  if (type == "number") return value.is_number();
+  if (type == "null") return value.is_null();
+  return false;
+}
+
+}  // namespace
+
+const std::vector<ServiceSpec>& Services() {
+  static const std::vector<ServiceSpec> kServices = BuildServices();
+  return kServices;
+}
+
+const ServiceSpec* FindService(std::string_view name) {
+  for (const auto& spec : Services())
+    if (spec.name == name) return &spec;
+  return nullptr;
+}
+
+const ServiceSpec* FindServiceByRosName(std::string_view ros_name) {
+  for (const auto& spec : Services())
+    if (spec.ros_name == ros_name || (!spec.ros_alias.empty() && spec.ros_alias == ros_name))
+      return &spec;
+  return nullptr;
+}
+
+const ServiceSpec* ResolveService(std::string_view name) {
+  return name.starts_with('/') ? FindServiceByRosName(name) : FindService(name);
+}
+
+const ServiceSpec* FindServiceByHttp(HttpMethod method, std::string_view path) {
+  for (const auto& spec : Services())
+    if (spec.method == method && spec.path == path) return &spec;
+  return nullptr;
+}
+
+std::vector<const ServiceSpec*> ServicesAtPath(std::string_view path) {
+  std::vector<const ServiceSpec*> found;
+  for (const auto& spec : Services())
+    if (spec.path == path) found.push_back(&spec);
+  return found;
+}
+
+std::string_view HttpMethodName(HttpMethod method) {
+  switch (method) {
+    case HttpMethod::kGet:
+      return "GET";
+    case HttpMethod::kPut:
+      return "PUT";
+    case HttpMethod::kPost:
+      return "POST";
+  }
+  return "";
+}
+
+std::string_view RoleName(Role role) { return role == Role::kOperator ? "operator" : "observer"; }
+
+std::string SchemaViolation(const json& schema, const json& value) {
+  const std::string type = schema.value("type", "");
+  if (!type.empty() && !HasType(value, type)) return "must be of type " + type;
+  if (!value.is_object()) return "";
+  const json required = schema.value("required", json::array());
+  for (const auto& key : required) {
+    if (!value.contains(key.get<std::string>())) return "needs '" + key.get<std::string>() + "'";
+  }
+  const json properties = schema.value("properties", json::object());
+  for (const auto& [key, property] : properties.items()) {
+    const std::string want = property.value("type", "");
+    if (value.contains(key) && !want.empty() && !HasType(value[key], want))
+      return "'" + key + "' must be of type " + want;
+  }
+  return "";
+}
+
+json AuditArgs(const ServiceSpec& spec, const json& args) {
+  json summary = {{"keys", json::array()}};
+  if (!args.is_object()) return summary;
+  for (const auto& [key, value] : args.items()) {
+    summary["keys"].push_back(key);  // items() of an nlohmann object run in key order
+    const auto listed = [&key](const std::vector<std::string>& keys) {
+      return std::find(keys.begin(), keys.end(), key) != keys.end();
+    };
+    const bool small = value.is_primitive() && (!value.is_string() || value.dump().size() <= 256);
+    if (listed(spec.audit.keep) && small) {
+      summary["values"][key] = value;
+    } else if (listed(spec.audit.keep) || listed(spec.audit.size)) {
+      summary["bytes"][key] = value.is_string() ? value.get_ref<const std::string&>().size()
+                                                : value.dump().size();
+    }
+  }
+  return summary;
+}
+
+const std::vector<TopicSpec>& Topics() {
+  static const std::vector<TopicSpec> kTopics = BuildTopics();
+  return kTopics;
+}
+
+const TopicSpec* FindTopic(std::string_view name) {
+  for (const auto& topic : Topics())
+    if (topic.name == name) return &topic;
+  return nullptr;
+}
+
+}  // namespace teleop::server
