@@ -195,7 +195,7 @@ void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann:
                                {"ok", result.status < 300}, {"result", result.body}};
     self->Reply(response);
   };
-  // Today's names ("estop") and ROS names ("/estop", "/bh4/state/get") alike.
+  // The table's names ("estop") and its ROS names ("/estop", "/bh4/state/get") alike.
   const ServiceSpec* spec = ResolveService(service);
   if (spec == nullptr)
     return respond(ServiceResult::Error(404, "unknown_service", "no service '" + service + "'"));

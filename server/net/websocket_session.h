@@ -38,13 +38,15 @@ namespace teleop::server::net {
 ///
 /// Client ops (JSON text): {"op":"subscribe","topic":T}, {"op":"unsubscribe","topic":T},
 /// {"op":"call_service","service":S,"args":{...},"id":X} -> {"op":"service_response",
-/// "id":X,"service":S,"status":HTTP,"ok":bool,"result":{...}}. Any bad message gets
+/// "id":X,"service":S,"status":HTTP,"ok":bool,"result":{...}}; S is a name or ROS name of
+/// the service table (server/api/services.h), whose role an observer's call must allow
+/// (else 403; an unknown S is 404). Any bad message gets
 /// {"op":"error","id":X?,"error":{"code":C,"message":M}} and the connection stays up.
 class WebsocketSession : public std::enable_shared_from_this<WebsocketSession> {
  public:
   static constexpr size_t kMaxReplies = 64;  ///< queued replies kept per client
 
-  /// Takes the socket of an upgraded HTTP connection; `control` grants mutating services.
+  /// Takes the socket of an upgraded HTTP connection; `control` grants operator services.
   WebsocketSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerContext> context,
                    bool control);
   ~WebsocketSession();
