@@ -1,17 +1,19 @@
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <regex>
 #include <string>
-#include <thread>
 
 #include <gtest/gtest.h>
 
 #include "tests/support/http_client_test.h"
+#include "tests/support/wait.h"
 
 extern char** environ;
 
@@ -44,30 +46,32 @@ struct ServeProcess {
     }
     close(out_fd);
   }
-  /// Reads stdout until `pattern` matches or 20 s pass.
-  bool WaitFor(const std::regex& pattern, std::smatch& match) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < end) {
+  /// Reads stdout as it comes until `pattern` matches; false if stdout closes first or
+  /// 20 s pass.
+  bool WaitForOutput(const std::regex& pattern, std::smatch& match) {
+    using Clock = std::chrono::steady_clock;
+    const auto end = Clock::now() + std::chrono::seconds(20);
+    while (!std::regex_search(output, match, pattern)) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now());
+      if (left.count() <= 0) return false;
+      pollfd readable{out_fd, POLLIN, 0};
+      const int ready = poll(&readable, 1, static_cast<int>(left.count()));
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready <= 0) return false;
       char buffer[4096];
       const ssize_t n = read(out_fd, buffer, sizeof buffer);
+      if (n == 0) return false;  // the process closed its stdout
       if (n > 0) output.append(buffer, static_cast<size_t>(n));
-      if (std::regex_search(output, match, pattern)) return true;
-      if (n <= 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    return false;
+    return true;
   }
   /// Sends `signal` and returns the exit status (or -1 if it did not exit in 10 s).
   int Stop(int signal) {
     kill(pid, signal);
-    for (int i = 0; i < 500; ++i) {
-      int status = 0;
-      if (waitpid(pid, &status, WNOHANG) == pid) {
-        pid = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return -1;
+    int status = 0;
+    if (!testing::WaitFor([&] { return waitpid(pid, &status, WNOHANG) == pid; })) return -1;
+    pid = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
   pid_t pid = -1;
   int out_fd = -1;
@@ -77,7 +81,8 @@ struct ServeProcess {
 TEST(SystemCli, ServePrintsBothUrlsOnAnEphemeralPortAndStopsOnSigterm) {
   ServeProcess serve({"--port", "0", "--source", "synthetic:idle"});
   std::smatch match;
-  ASSERT_TRUE(serve.WaitFor(std::regex(R"(operator: http://127\.0\.0\.1:(\d+)/\?token=([0-9a-f]{32}))"), match))
+  ASSERT_TRUE(serve.WaitForOutput(
+      std::regex(R"(operator: http://127\.0\.0\.1:(\d+)/\?token=([0-9a-f]{32}))"), match))
       << serve.output;
   const int port = std::stoi(match[1]);
   const std::string token = match[2];
@@ -94,7 +99,7 @@ TEST(SystemCli, ServePrintsBothUrlsOnAnEphemeralPortAndStopsOnSigterm) {
 TEST(SystemCli, ServeWithATokenStopsOnSigint) {
   ServeProcess serve({"--port", "0", "--token", "mytoken", "--source", "synthetic:idle"});
   std::smatch match;
-  ASSERT_TRUE(serve.WaitFor(std::regex(R"(\?token=mytoken)"), match)) << serve.output;
+  ASSERT_TRUE(serve.WaitForOutput(std::regex(R"(\?token=mytoken)"), match)) << serve.output;
   EXPECT_EQ(serve.Stop(SIGINT), 0);
 }
 

@@ -8,6 +8,7 @@
 
 #include "server/net/http_server.h"
 #include "tests/support/http_client_test.h"
+#include "tests/support/wait.h"
 #include "vision/calibration.h"
 #include "vision/synthetic_source.h"
 #include "vision/synthetic_world.h"
@@ -91,11 +92,11 @@ TEST(BoardPreview, PublishesOnlyWhileAClientSubscribes) {
   BoardPreview preview({20.0, 640});
   testing::WsClient client(served.port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
-  for (int i = 0; i < 500 && hub->ClientCount() < 1; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(testing::WaitFor([&] { return hub->ClientCount() >= 1; }));
   // Not subscribed: nothing is detected.
   for (int i = 0; i < 5; ++i) {
     preview.Offer(frame, {9, 6}, *hub);
+    // The stimulus: 60 ms > 1 / rate_hz, so each Offer is due and only the subscription gates it.
     std::this_thread::sleep_for(std::chrono::milliseconds(60));
   }
   EXPECT_EQ(preview.detections(), 0u);
@@ -103,11 +104,10 @@ TEST(BoardPreview, PublishesOnlyWhileAClientSubscribes) {
   ASSERT_TRUE(client.ReadOp("subscribed"));
   ASSERT_TRUE(hub->HasSubscribers(kBoardTopic));
   // The first Offer queues the pair; once detected, the next Offer publishes it.
-  for (int i = 0; i < 400 && preview.detections() == 0; ++i) {
+  ASSERT_TRUE(testing::WaitFor([&] {
     preview.Offer(frame, {9, 6}, *hub);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_GT(preview.detections(), 0u);
+    return preview.detections() > 0;
+  }));
   preview.Offer(frame, {9, 6}, *hub);
   const auto board =
       client.ReadUntil([](const nlohmann::json& m) { return m.value("topic", "") == kBoardTopic; });

@@ -10,7 +10,6 @@
 #include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
-#include <thread>
 
 #include "common/atomic_file.h"
 #include "server/app/config.h"
@@ -18,6 +17,7 @@
 #include "server/app/teleop_system.h"
 #include "tests/support/http_client_test.h"
 #include "tests/support/served_system_test.h"
+#include "tests/support/wait.h"
 #include "vision/stereo_calibration.h"
 #include "vision/synthetic_source.h"
 
@@ -29,6 +29,7 @@ using namespace net;  // NOLINT
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using testing::WaitFor;
 using Verb = testing::http::verb;
 
 constexpr const char* kToken = "0123456789abcdef0123456789abcdef";
@@ -61,17 +62,6 @@ void RenderFolder(const fs::path& dir, const std::string& scenario, int count,
 std::string FileText(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-/// Polls `probe` every 20 ms for up to `seconds`; true once it held.
-template <class Probe>
-bool WaitFor(Probe probe, double seconds = 10.0) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    if (probe()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return probe();
 }
 
 /// The real TeleopSystem behind the real HTTP server.
@@ -124,13 +114,16 @@ TEST_F(Faults, SourceThatDisappearsHoldsTheHandReportsWhyAndIsPickedUpAgain) {
   EXPECT_NE(source["error"].get<std::string>().find((root / "images").string()), std::string::npos)
       << held.dump();
   EXPECT_FALSE(held["status"]["hold_reason"].is_null()) << held.dump();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The hand holds through failed reopens: wait for at least one more attempt (and two in all).
+  const int64_t reopens =
+      std::max<int64_t>(2, held["status"]["source"]["reopens"].get<int64_t>() + 1);
+  ASSERT_TRUE(WaitFor([&] { return Stats().value("source_reopens", 0) >= reopens; }))
+      << Stats().dump();
   const json later = State();
   EXPECT_EQ(later["joint_state"]["position"],
             held["joint_state"]["position"]);  // the hand holds, exactly
   EXPECT_EQ(later["frames"], held["frames"]);
   EXPECT_EQ(Get("/healthz").status, 200);  // the server stays up
-  ASSERT_TRUE(WaitFor([&] { return Stats().value("source_reopens", 0) >= 2; })) << Stats().dump();
   EXPECT_NE(State()["status"]["source"]["error"].get<std::string>().find("reopen failed"),
             std::string::npos);
   EXPECT_NE(Get("/metrics").body.find("teleop_source_reopens "), std::string::npos);

@@ -7,12 +7,12 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
-#include <thread>
 
 #include "server/app/config.h"
 #include "server/app/pipeline.h"
 #include "server/app/teleop_system.h"
 #include "server/net/hub.h"
+#include "tests/support/wait.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::server {
@@ -22,6 +22,10 @@ using namespace app;  // NOLINT: the system tests drive the application behind t
 using namespace net;  // NOLINT
 
 namespace fs = std::filesystem;
+
+/// How long a running system may take for the frames a test waits for: 12-24 frames are
+/// under a second at the source rate, but not on a loaded machine under sanitizers.
+constexpr std::chrono::seconds kFramesTimeout{20};
 
 fs::path TempDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
@@ -75,8 +79,7 @@ TEST(Recorder, ServeRecordingReplaysToTheSameTrack) {
   {
     TeleopSystem system(options, *hub);
     system.Start();
-    for (int i = 0; i < 3000 && system.frames() < 12; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_TRUE(testing::WaitFor([&] { return system.frames() >= 12; }, kFramesTimeout));
     system.Stop();
   }
   const auto recorded = ReadLines(dir / "frames.jsonl");
@@ -164,11 +167,11 @@ double CompareTracks(const std::vector<nlohmann::json>& replay,
   return worst;
 }
 
+/// Waits until `system` has processed `count` more frames.
 void WaitFrames(const TeleopSystem& system, int64_t count) {
   const int64_t target = system.frames() + count;
-  for (int i = 0; i < 4000 && system.frames() < target; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_GE(system.frames(), target);
+  ASSERT_TRUE(testing::WaitFor([&] { return system.frames() >= target; }, kFramesTimeout))
+      << system.frames() << " of " << target << " frames";
 }
 
 TEST(Recorder, RecordingStartedMidRunReplaysToTheSameJointStates) {
@@ -180,9 +183,8 @@ TEST(Recorder, RecordingStartedMidRunReplaysToTheSameJointStates) {
   {
     TeleopSystem system(options, *hub);
     system.Start();
-    for (int i = 0;
-         i < 2000 && !system.Call("state.get", {}).body["status"].value("initialized", false); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_TRUE(testing::WaitFor(
+        [&] { return system.Call("state.get", {}).body["status"].value("initialized", false); }));
     WaitFrames(system, 20);  // well into the session: anchored, filtered, moving
     ASSERT_EQ(system.Call("record.start", {{"dir", dir.string()}}).status, 200);
     WaitFrames(system, 10);

@@ -2,12 +2,12 @@
 
 #include <filesystem>
 #include <fstream>
-#include <thread>
 
 #include "server/net/http_server.h"
 #include "server/app/teleop_system.h"
 #include "tests/support/http_client_test.h"
 #include "tests/support/served_system_test.h"
+#include "tests/support/wait.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::server {
@@ -48,11 +48,11 @@ class SystemServe : public ::testing::Test {
     if (auth) headers["Authorization"] = std::string("Bearer ") + kToken;
     return Request(server_->port(), verb, "/api/v1/" + path, body, headers);
   }
+  /// Waits until the pipeline has processed `count` more frames.
   void WaitFrames(int64_t count) {
     const int64_t target = system_->frames() + count;
-    for (int i = 0; i < 2000 && system_->frames() < target; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    ASSERT_GE(system_->frames(), target);
+    ASSERT_TRUE(testing::WaitFor([&] { return system_->frames() >= target; }))
+        << system_->frames() << " of " << target << " frames";
   }
 
   fs::path tmp_;
@@ -61,22 +61,22 @@ class SystemServe : public ::testing::Test {
   HttpServer* server_ = nullptr;
 };
 
+// "At the source rate" against the frames the pipeline actually processed meanwhile, not
+// the wall clock: a loaded machine slows the source and the observer alike.
 TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {
   Launch("synthetic:pinch");
-  const double fps = Api(Verb::get, "source", "", false).Json()["fps"].get<double>();
-  ASSERT_GT(fps, 0.0);
+  ASSERT_GT(Api(Verb::get, "source", "", false).Json()["fps"].get<double>(), 0.0);
   WsClient observer(server_->port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
-  int joint_states = 0;
+  constexpr int kJointStates = 30;
+  const int64_t frames_before = system_->frames();
   int64_t last_stamp = -1;
   bool stamps_increase = true;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-  while (std::chrono::steady_clock::now() < end) {
+  for (int joint_states = 0; joint_states < kJointStates; ++joint_states) {
     const auto message = observer.ReadUntil(
         [](const nlohmann::json& m) { return m.value("topic", "") == "/hand/joint_states"; },
-        std::chrono::milliseconds(500));
-    if (!message) break;
-    ++joint_states;
+        std::chrono::seconds(10));
+    ASSERT_TRUE(message) << "joint state " << joint_states << " of " << kJointStates;
     const auto& msg = (*message)["msg"];
     EXPECT_FALSE(msg["name"].empty());
     EXPECT_EQ(msg["name"].size(), msg["position"].size());
@@ -87,7 +87,10 @@ TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {
     if (stamp <= last_stamp) stamps_increase = false;
     last_stamp = stamp;
   }
-  EXPECT_GT(joint_states, static_cast<int>(fps / 2)) << "fps " << fps;
+  // Dropping more than every other joint state would take over 2 x kJointStates frames.
+  const int64_t frames = system_->frames() - frames_before;
+  EXPECT_LE(frames, 2 * kJointStates)
+      << "the observer got " << kJointStates << " joint states of " << frames << " frames";
   EXPECT_TRUE(stamps_increase);
 }
 
@@ -132,7 +135,7 @@ TEST_F(SystemServe, StatsCarryTheErrorAgainstTruthAndStatusTheTargets) {
       [](const nlohmann::json& m) {
         return m.value("topic", "") == "/stats" && m["msg"].contains("truth_error_mm");
       },
-      std::chrono::milliseconds(5000));
+      std::chrono::seconds(10));
   ASSERT_TRUE(stats);
   const auto& error = (*stats)["msg"]["truth_error_mm"];
   EXPECT_GT(error["samples"].get<int64_t>(), 0);
@@ -142,7 +145,7 @@ TEST_F(SystemServe, StatsCarryTheErrorAgainstTruthAndStatusTheTargets) {
       [](const nlohmann::json& m) {
         return m.value("topic", "") == "/status" && m["msg"].value("initialized", false);
       },
-      std::chrono::milliseconds(5000));
+      std::chrono::seconds(10));
   ASSERT_TRUE(status);
   for (const auto& finger : (*status)["msg"]["fingers"]) {
     ASSERT_TRUE(finger.contains("target_in_palm_m")) << finger.dump();
