@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "server/bench/bench.h"
@@ -78,14 +79,40 @@ void Connect(websocket::stream<tcp::socket>& ws, unsigned short port, int receiv
   ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
 }
 
+/// The server's own probe (ServerOptions::on_written): for each joint state, the time from
+/// the hub to its write out onto a client's socket, while `on`.
+class WriteProbe {
+ public:
+  void Record(const std::string& topic, int64_t published_ns) {
+    if (!on.load(std::memory_order_relaxed) || topic != "/hand/joint_states") return;
+    const int64_t latency = common::SteadyNowNs() - published_ns;
+    std::lock_guard lock(mutex_);
+    written_.Add(latency);
+  }
+  LatencyHistogram Take() {
+    std::lock_guard lock(mutex_);
+    return std::exchange(written_, {});
+  }
+  std::atomic<bool> on{false};
+
+ private:
+  std::mutex mutex_;
+  LatencyHistogram written_;
+};
+
 /// One run: `observers` readers (+ a never-reading client if `slow`), 60 Hz for
 /// `seconds`; the readers run in this process or (`child`) in a client process.
-nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
+nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child, bool direct_send) {
   NullController controller;
+  WriteProbe probe;  // outlives the server, which calls it
   auto hub = std::make_shared<net::Hub>();
   net::ServerOptions options;
   options.port = 0;
   options.token = "bench";
+  options.ws_direct_send = direct_send;
+  options.on_written = [&probe](const std::string& topic, int64_t published_ns) {
+    probe.Record(topic, published_ns);
+  };
   net::HttpServer server(options, controller, hub);
   server.Start();
 
@@ -125,7 +152,7 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   auto next = Clock::now();
   for (int frame = 0; frame < warmup + frames; ++frame) {
     recording = frame >= warmup;
-    hub->ProbeWriteLatency(frame >= warmup);
+    probe.on = frame >= warmup;
     const int64_t stamp = common::SteadyNowNs();
     nlohmann::json joints = BenchJointStates(frame);
     if (frame < warmup) joints.erase("publish_ns");
@@ -143,7 +170,7 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
       wake_late.Add(
           std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - next).count());
   }
-  hub->ProbeWriteLatency(false);
+  probe.on = false;
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   recording = false;
   hub->Publish("/scene", {{"bench_end", true}}, common::SteadyNowNs());
@@ -160,8 +187,7 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
   reader.join();
   server.Stop();
 
-  LatencyHistogram written;
-  for (const int64_t ns : hub->TakeWriteLatencies()) written.Add(ns);
+  const LatencyHistogram written = probe.Take();
   nlohmann::json out = {{"frames", frames},
                         {"slow_drops", slow_drops},
                         {"max_queue", max_queue},
@@ -192,8 +218,11 @@ nlohmann::json RunOnce(int observers, bool slow, double seconds, bool child) {
 
 }  // namespace
 
-nlohmann::json BenchNetwork() {
+nlohmann::json BenchNetwork() { return BenchNetwork(net::ServerOptions{}.ws_direct_send); }
+
+nlohmann::json BenchNetwork(bool ws_direct_send) {
   nlohmann::json out;
+  out["ws_write_path"] = ws_direct_send ? "direct" : "beast";
   for (const int observers : {1, 100, 200}) {
     const bool slow = observers == 200;
     const std::string suffix = "_observers_" + std::to_string(observers);
@@ -203,7 +232,7 @@ nlohmann::json BenchNetwork() {
                 << (child ? "a separate process" : "this process") << "...\n";
       const std::string where = child ? "" : "_clients_in_process";
       try {
-        const nlohmann::json run = RunOnce(observers, slow, 10.0, child);
+        const nlohmann::json run = RunOnce(observers, slow, 10.0, child, ws_direct_send);
         out["ws_latency_ms_p50" + suffix + where] = run["p50"];
         out["ws_latency_ms_p99" + suffix + where] = run["p99"];
         if (child) {

@@ -72,6 +72,11 @@ nlohmann::json RunSoak(double seconds, int observers);
 /// and last_p50/p99 (until the last one did), ms.
 nlohmann::json RunLoopbackFloor(int sockets, int frames, size_t bytes);
 
+/// `bench --network`: the fan-out figures (ws_latency_ms_p99_observers_100, ...) with the
+/// WebSocket writes of ServerOptions::ws_direct_send = `ws_direct_send`, and the loopback
+/// floor; "ws_write_path" says which ("direct" or "beast").
+nlohmann::json BenchNetwork(bool ws_direct_send);
+
 /// The resident set size of this process in bytes (from /proc/self/statm).
 uint64_t ResidentBytes();
 

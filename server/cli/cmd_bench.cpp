@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -38,7 +39,7 @@ void PrintTable(const nlohmann::json& figures) {
 }  // namespace
 
 int RunBench(const std::vector<std::string>& words) {
-  const Args args(words, {"soak", "observers", "ws-clients", "port"},
+  const Args args(words, {"soak", "observers", "ws-clients", "port", "ws-write"},
                   {"json", "accuracy", "network"});
   if (args.Has("ws-clients"))
     return bench::RunBenchClients(static_cast<unsigned short>(args.GetInt("port", 0)),
@@ -50,7 +51,12 @@ int RunBench(const std::vector<std::string>& words) {
   } else if (args.Has("accuracy")) {
     figures.update(bench::BenchAccuracy());
   } else if (args.Has("network")) {
-    figures.update(bench::BenchNetwork());
+    // --ws-write direct|beast: the WebSocket write path (ServerOptions::ws_direct_send).
+    const std::string path = args.Get("ws-write", "default");
+    if (path != "default" && path != "direct" && path != "beast")
+      throw std::invalid_argument("--ws-write: 'direct' or 'beast', not '" + path + "'");
+    figures.update(path == "default" ? bench::BenchNetwork()
+                                     : bench::BenchNetwork(path == "direct"));
   } else {
     figures.update(bench::BenchIk());
     figures.update(bench::BenchVision());

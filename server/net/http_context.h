@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +38,14 @@ struct ServerOptions {
   std::chrono::milliseconds write_timeout{10000};
   /// A WebSocket with nothing received for this long is closed (pings go out at half).
   std::chrono::milliseconds ws_idle_timeout{300000};
+  /// How WebSocket batches are written (WsBatchWriter): true, the publisher's thread sends
+  /// each client's batch with one non-blocking sendmsg() (the rest from the strand); false,
+  /// Beast's async_write of each message on the strand. A TLS stream can only take false.
+  bool ws_direct_send = true;
+  /// If set, called for every published message once it is out on a client's socket, with
+  /// its topic and the steady-clock ns it reached the hub (a benchmark's probe). Called on
+  /// any thread, concurrently; it must be quick and must not throw.
+  std::function<void(const std::string& topic, int64_t published_ns)> on_written;
   int io_threads = 2;      ///< threads running the sockets
   int worker_threads = 2;  ///< threads running service calls (they may wait on the pipeline)
 };

@@ -102,20 +102,6 @@ size_t Hub::CloseStalledWriters(std::chrono::nanoseconds limit) {
   return closed;
 }
 
-void Hub::ProbeWriteLatency(bool on) { probing_.store(on); }
-
-void Hub::RecordWriteLatency(size_t topic, int64_t published_ns) {
-  if (topic != 0 || !probing_.load(std::memory_order_relaxed)) return;
-  const int64_t latency = common::SteadyNowNs() - published_ns;
-  std::lock_guard lock(probe_mutex_);
-  write_latencies_ns_.push_back(latency);
-}
-
-std::vector<int64_t> Hub::TakeWriteLatencies() {
-  std::lock_guard lock(probe_mutex_);
-  return std::exchange(write_latencies_ns_, {});
-}
-
 void Hub::Join(const std::shared_ptr<WebsocketSession>& session) {
   std::lock_guard lock(mutex_);
   sessions_.push_back({session.get(), session});

@@ -94,14 +94,6 @@ class Hub : public Publisher {
   /// Counts one session closed for a stalled write.
   void CountWriteTimeout() { write_timeouts_total_.fetch_add(1, std::memory_order_relaxed); }
 
-  /// Starts (or stops) recording, for Topics()[0] (/hand/joint_states), the time from
-  /// PublishBuffer to each session's completed socket write (bench figures).
-  void ProbeWriteLatency(bool on);
-  /// Records one write of topic `topic` published at `published_ns` (called by sessions).
-  void RecordWriteLatency(size_t topic, int64_t published_ns);
-  /// The recorded write latencies (ns), clearing them.
-  std::vector<int64_t> TakeWriteLatencies();
-
  private:
   std::vector<std::shared_ptr<WebsocketSession>> Sessions() const;
 
@@ -119,9 +111,6 @@ class Hub : public Publisher {
   std::atomic<uint64_t> sent_total_{0};
   std::atomic<uint64_t> drops_total_{0};
   std::atomic<uint64_t> write_timeouts_total_{0};
-  std::atomic<bool> probing_{false};
-  std::mutex probe_mutex_;
-  std::vector<int64_t> write_latencies_ns_;
 };
 
 }  // namespace teleop::server::net

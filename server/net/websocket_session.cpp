@@ -1,9 +1,5 @@
 #include "server/net/websocket_session.h"
 
-#include <fcntl.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <boost/asio/post.hpp>
 #include <iostream>
@@ -30,8 +26,8 @@ WebsocketSession::WebsocketSession(asio::ip::tcp::socket&& socket,
       context_(std::move(context)),
       control_(control),
       id_(next_session_id++),
+      writer_(WsBatchWriter::Make(context_->options.ws_direct_send, ws_, *this)),
       pending_(Hub::Topics().size()) {
-  direct_fd_ = ::fcntl(beast::get_lowest_layer(ws_).socket().native_handle(), F_DUPFD_CLOEXEC, 0);
   for (const auto& topic : Hub::DefaultTopics())
     subscribed_ |= uint64_t{1} << Hub::TopicIndex(topic);
   context_->metrics.WsSessionOpened();
@@ -39,7 +35,6 @@ WebsocketSession::WebsocketSession(asio::ip::tcp::socket&& socket,
 
 WebsocketSession::~WebsocketSession() {
   context_->hub->Leave(this);
-  if (direct_fd_ >= 0) ::close(direct_fd_);
   context_->metrics.WsSessionClosed();
 }
 
@@ -48,8 +43,7 @@ void WebsocketSession::Fail(beast::error_code ec, const char* what) {
     std::lock_guard lock(mutex_);
     closed_ = true;
   }
-  // The peer sees the end now, not only when the last reference to this session goes.
-  if (direct_fd_ >= 0) ::shutdown(direct_fd_, SHUT_RDWR);
+  writer_->Shutdown();
   if (ec == asio::error::operation_aborted || ec == websocket::error::closed ||
       ec == asio::error::eof || ec == asio::error::connection_reset || ec == beast::error::timeout ||
       ec == asio::error::broken_pipe) {

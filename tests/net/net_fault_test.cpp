@@ -25,17 +25,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr const char* kToken = "00112233445566778899aabbccddeeff";
 
-/// Waits (up to 5 s) until `done()` holds; returns whether it did.
-template <class Predicate>
-bool WaitFor(Predicate done, std::chrono::milliseconds limit = std::chrono::seconds(5)) {
-  const auto end = Clock::now() + limit;
-  while (!done()) {
-    if (Clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
-}
-
 /// A server with short request and write timeouts and a web folder holding a big file.
 class NetFault : public ::testing::Test {
  protected:
@@ -206,7 +195,8 @@ TEST_F(NetFault, SlowlorisRequestIsCutAtTheRequestTimeout) {
   tcp::socket socket = Connect(io);
   const std::string request =
       "GET /index.html HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: aaaaaaaaaaaaaaaaaaaa\r\n\r\n";
-  // One byte every 100 ms: the whole request would take ~7 s, the deadline is 0.6 s.
+  // One byte every 100 ms (the trickle is what is tested, hence the sleep): the whole
+  // request would take ~7 s, the deadline is 0.6 s.
   beast::error_code ec;
   size_t sent = 0;
   for (; sent < request.size() && !ec; ++sent) {
@@ -234,17 +224,22 @@ TEST_F(NetFault, NeverReadingWebSocketIsClosedAtTheWriteTimeoutOthersKeepTheirRa
   ASSERT_TRUE(
       WaitFor([&] { return hub_->ClientCount() == 2 && hub_->HasSubscribers("/camera/left"); }));
   std::atomic<bool> run{true};
+  std::atomic<int> published{0};
   std::thread publisher([&] {
     const std::string jpeg(256 * 1024, 'j');
     for (int frame = 0; run; ++frame) {
       hub_->Publish("/hand/joint_states", {{"frame", frame}}, frame);
       if (frame % 3 == 0) hub_->PublishImage("left", jpeg, frame);
-      std::this_thread::sleep_for(std::chrono::milliseconds(16));
+      published = frame + 1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(16));  // the pipeline's ~60 Hz
     }
   });
+  // Reads until the stuck client was closed and 120 frames went out (20 s at most, should
+  // the write timeout never fire).
   int received = 0;
-  const auto end = Clock::now() + std::chrono::milliseconds(2000);
-  while (Clock::now() < end) {
+  const auto give_up = Clock::now() + std::chrono::seconds(20);
+  while (reader.open() && Clock::now() < give_up &&
+         (published < 120 || hub_->Stats()["write_timeouts"].get<int>() < 1)) {
     if (reader.ReadUntil(
             [](const nlohmann::json& m) { return m.value("topic", "") == "/hand/joint_states"; },
             std::chrono::seconds(3))) {
@@ -255,7 +250,8 @@ TEST_F(NetFault, NeverReadingWebSocketIsClosedAtTheWriteTimeoutOthersKeepTheirRa
   publisher.join();
   EXPECT_GE(hub_->Stats()["write_timeouts"].get<int>(), 1);
   EXPECT_TRUE(WaitFor([&] { return hub_->ClientCount() == 1; })) << hub_->ClientCount();
-  EXPECT_GT(received, 60);  // ~120 published in 2 s; the reader was never held up for long
+  // The reader was never held up for long: it got most of what was published meanwhile.
+  EXPECT_GT(received, published.load() / 2) << published.load();
   EXPECT_TRUE(reader.open());
   const auto metrics_text = Request(port(), http::verb::get, "/metrics").body;
   EXPECT_NE(metrics_text.find("teleop_ws_write_timeouts_total 1"), std::string::npos);
@@ -265,7 +261,8 @@ TEST_F(NetFault, NeverReadingHttpClientIsClosedAtTheWriteTimeout) {
   asio::io_context io;
   tcp::socket socket = Connect(io, 4096);
   asio::write(socket, asio::buffer(std::string("GET /big.bin HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // write timeout is 0.4 s
+  // Open, then closed at the write timeout (0.4 s) while the client reads nothing.
+  ASSERT_TRUE(WaitFor([&] { return metrics().http_connections_open() == 1; }));
   EXPECT_TRUE(WaitFor([&] { return metrics().http_connections_open() == 0; }))
       << metrics().http_connections_open();
   size_t total = 0;
@@ -297,7 +294,7 @@ TEST_F(NetFault, ClientsVanishingMidWriteLeaveNothingBehind) {
   for (int frame = 0; frame < 10; ++frame) {
     hub_->PublishImage("left", jpeg, frame);
     hub_->Publish("/hand/joint_states", {{"frame", frame}}, frame);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // frames, not a burst
     if (frame == 5) {
       for (auto& leaver : leavers) Reset(leaver->next_layer());
       for (auto& download : downloads) Reset(download);

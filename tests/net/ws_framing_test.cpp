@@ -1,13 +1,18 @@
-// The session frames its own messages and writes them in batches (one gather write per
-// client): frame headers at every length boundary, Beast's control frames (pong, keep-
-// alive ping) never interleaved with a batch, and a quiet observer kept alive by pings.
-// Real server on an ephemeral loopback port, real Beast clients.
+// Both WebSocket write paths (ServerOptions::ws_direct_send: the session's own frames in one
+// gather write per batch, or Beast's async_write of each message): frame headers at every
+// length boundary, Beast's control frames (pong, keep-alive ping) never interleaved with a
+// message, a quiet observer kept alive by pings, and the on_written hook. Real server on
+// an ephemeral loopback port, real Beast clients.
 #include "server/net/ws_framing.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <mutex>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "server/net/http_server.h"
 #include "server/net/websocket_session.h"
@@ -36,11 +41,20 @@ TEST(WsFraming, HeadersAtEachLengthBoundary) {
   EXPECT_EQ(Header(false, 0x0102030405060708ull), (Bytes{0x81, 127, 1, 2, 3, 4, 5, 6, 7, 8}));
 }
 
-class WsFramingServer : public ::testing::Test {
+// The parameter: ServerOptions::ws_direct_send.
+class WsFramingServer : public ::testing::TestWithParam<bool> {
  protected:
-  void Start(std::chrono::milliseconds idle_timeout = std::chrono::seconds(300)) {
+  ServerOptions Options() const {
     ServerOptions options = WithToken("0123456789abcdef0123456789abcdef");
+    options.ws_direct_send = GetParam();
+    return options;
+  }
+  void Start(std::chrono::milliseconds idle_timeout = std::chrono::seconds(300)) {
+    ServerOptions options = Options();
     options.ws_idle_timeout = idle_timeout;
+    Start(options);
+  }
+  void Start(const ServerOptions& options) {
     served_ = std::make_unique<FakeServed>(options);
     hub_ = &served_->hub();
   }
@@ -51,7 +65,7 @@ class WsFramingServer : public ::testing::Test {
   Hub* hub_ = nullptr;
 };
 
-TEST_F(WsFramingServer, EveryPayloadLengthArrivesIntact) {
+TEST_P(WsFramingServer, EveryPayloadLengthArrivesIntact) {
   Start();
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
@@ -71,7 +85,7 @@ TEST_F(WsFramingServer, EveryPayloadLengthArrivesIntact) {
   }
 }
 
-TEST_F(WsFramingServer, ABatchHoldsItsFrameUntilTheOutermostEnds) {
+TEST_P(WsFramingServer, ABatchHoldsItsFrameUntilTheOutermostEnds) {
   Start();
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
@@ -105,7 +119,7 @@ TEST_F(WsFramingServer, ABatchHoldsItsFrameUntilTheOutermostEnds) {
   EXPECT_EQ(sent(), sent_before + 3);
 }
 
-TEST_F(WsFramingServer, PongsNeverInterleaveWithBatches) {
+TEST_P(WsFramingServer, PongsNeverInterleaveWithBatches) {
   Start();
   WsClient client(port(), "/ws", "", 4096);  // a small window: every batch goes out in pieces
   ASSERT_TRUE(client.ReadOp("hello"));
@@ -122,7 +136,7 @@ TEST_F(WsFramingServer, PongsNeverInterleaveWithBatches) {
         hub_->PublishBuffer("/scene", big, false);
         hub_->Publish("/stats", {{"n", i}}, i);
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));  // the load: a frame every 2 ms
     }
   });
   int messages = 0;
@@ -138,7 +152,7 @@ TEST_F(WsFramingServer, PongsNeverInterleaveWithBatches) {
   EXPECT_EQ(hub_->ClientCount(), 1u);
 }
 
-TEST_F(WsFramingServer, QuietObserverIsKeptAliveAndADeadPeerIsClosed) {
+TEST_P(WsFramingServer, QuietObserverIsKeptAliveAndADeadPeerIsClosed) {
   Start(std::chrono::milliseconds(200));
   WsClient quiet(port(), "/ws");  // reads (so answers pings) but never sends
   ASSERT_TRUE(quiet.ReadOp("hello"));
@@ -152,18 +166,49 @@ TEST_F(WsFramingServer, QuietObserverIsKeptAliveAndADeadPeerIsClosed) {
     if (quiet.ReadUntil([](const nlohmann::json& m) { return m.value("topic", "") == "/status"; },
                         std::chrono::seconds(2)))
       ++received;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // time passing is the test
   }
   EXPECT_EQ(received, 30);
   EXPECT_TRUE(quiet.open());
   EXPECT_TRUE(WaitClients(1));  // the dead peer was closed by the idle timeout
-  // and its connection is closed, not only out of the hub: reading it ends right after
-  // what was sent before (the session's second descriptor does not keep it open).
-  const auto start = std::chrono::steady_clock::now();
-  while (dead.Read(std::chrono::seconds(3))) {
+  // and its connection is closed, not only out of the hub: reading it ends with the
+  // connection after what was sent before, not at a read timeout (nothing, such as a
+  // second descriptor of the socket, keeps it open).
+  while (dead.Read(std::chrono::seconds(5))) {
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
+  EXPECT_FALSE(dead.timed_out());
 }
+
+TEST_P(WsFramingServer, OnWrittenReportsEveryPublishedMessageOutOnTheSocket) {
+  std::mutex mutex;
+  std::vector<std::pair<std::string, int64_t>> written;
+  ServerOptions options = Options();
+  options.on_written = [&](const std::string& topic, int64_t published_ns) {
+    std::lock_guard lock(mutex);
+    written.emplace_back(topic, published_ns);
+  };
+  Start(options);
+  WsClient client(port(), "/ws");
+  ASSERT_TRUE(client.ReadOp("hello"));  // a reply: not a published message, not reported
+  ASSERT_TRUE(WaitClients(1));
+  hub_->PublishBuffer("/scene", std::make_shared<const std::string>("{}"), false, 1234);
+  hub_->PublishBuffer("/status", std::make_shared<const std::string>("{}"), false, 5678);
+  ASSERT_TRUE(client.Read());
+  ASSERT_TRUE(client.Read());
+  const auto count = [&] {
+    std::lock_guard lock(mutex);
+    return written.size();
+  };
+  EXPECT_TRUE(testing::WaitFor([&] { return count() >= 2; }));
+  std::lock_guard lock(mutex);
+  EXPECT_EQ(written,
+            (std::vector<std::pair<std::string, int64_t>>{{"/scene", 1234}, {"/status", 5678}}));
+}
+
+INSTANTIATE_TEST_SUITE_P(WritePaths, WsFramingServer, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return std::string(info.param ? "Direct" : "Beast");
+                         });
 
 }  // namespace
 }  // namespace teleop::server::net

@@ -31,6 +31,17 @@ namespace websocket = beast::websocket;
 namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
 
+/// Waits until `done()` holds (checked every 5 ms) or `limit` passed; returns whether it held.
+template <class Predicate>
+bool WaitFor(Predicate done, std::chrono::milliseconds limit = std::chrono::seconds(5)) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
 /// A Controller that records calls and keeps a little state, for the network tests.
 class FakeController : public Controller {
  public:
@@ -119,9 +130,7 @@ class FakeServed {
 
   /// Waits (up to 5 s) until exactly `count` WebSocket sessions are in the hub.
   bool WaitClients(size_t count) const {
-    for (int i = 0; i < 1000 && hub_->ClientCount() != count; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    return hub_->ClientCount() == count;
+    return WaitFor([&] { return hub_->ClientCount() == count; });
   }
   unsigned short port() const { return server_->port(); }
   FakeController& controller() { return controller_; }
@@ -230,7 +239,8 @@ class WsClient {
   /// Pongs received so far.
   int pongs() const { return pongs_; }
 
-  /// Reads one message; nullopt on timeout or close. `binary` tells its kind.
+  /// Reads one message; nullopt on timeout (then timed_out()) or close. `binary` tells its
+  /// kind.
   std::optional<std::string> Read(std::chrono::milliseconds timeout = std::chrono::seconds(5),
                                   bool* binary = nullptr) {
     beast::flat_buffer buffer;
@@ -247,6 +257,7 @@ class WsClient {
       io_.restart();
       io_.run();
       open_ = false;
+      timed_out_ = true;
       return std::nullopt;
     }
     if (result) {
@@ -283,12 +294,15 @@ class WsClient {
   }
 
   bool open() const { return open_; }
+  /// Whether a read gave up at its timeout (rather than ending with the connection).
+  bool timed_out() const { return timed_out_; }
   int handshake_status = 0;
 
  private:
   asio::io_context io_;
   websocket::stream<tcp::socket> ws_;
   bool open_ = true;
+  bool timed_out_ = false;
   int pongs_ = 0;
 };
 
