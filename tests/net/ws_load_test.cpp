@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <thread>
 
@@ -27,6 +28,7 @@ struct CountingClient {
       if (text.find(R"("op":"publish","topic":"/hand/joint_states")") != std::string::npos)
         ++joint_states;
       if (text.find(R"("op":"publish","topic":"/vision/markers")") != std::string::npos) ++markers;
+      if (text.find(R"("load_end":true)") != std::string::npos) ++ends;
       ReadLoop();
     });
   }
@@ -34,6 +36,7 @@ struct CountingClient {
   beast::flat_buffer buffer;
   std::atomic<int> joint_states{0};
   std::atomic<int> markers{0};
+  std::atomic<int> ends{0};  // the end marker seen
 };
 
 TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
@@ -50,9 +53,7 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
     clients.push_back(std::make_unique<CountingClient>(io));
     clients.back()->Connect(served.port());
   }
-  for (int i = 0; i < 500 && hub->ClientCount() < 101; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_EQ(hub->ClientCount(), 101u);
+  ASSERT_TRUE(WaitFor([hub] { return hub->ClientCount() == 101; })) << hub->ClientCount();
   // Until the server has read every client's unsubscribe (the handshake alone does not
   // wait for it; on a busy machine the first markers went out before it, 9 of 20 runs).
   const auto unsubscribed = [hub] {
@@ -61,9 +62,7 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
     for (const auto& one : stats["per_client"]) count += one["subscribed"].size() == 4;
     return count;
   };
-  for (int i = 0; i < 500 && unsubscribed() < 100; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_EQ(unsubscribed(), 100);
+  ASSERT_TRUE(WaitFor([&] { return unsubscribed() == 100; })) << unsubscribed();
   for (auto& client : clients) client->ReadLoop();
   std::thread reader([&io] { io.run(); });
 
@@ -79,9 +78,15 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
     hub->Publish("/status", {{"frame", frame}}, frame);
     max_queue = std::max(max_queue, hub->Stats()["max_queue"].get<size_t>());
     next += std::chrono::microseconds(16667);
-    std::this_thread::sleep_until(next);
+    std::this_thread::sleep_until(next);  // the pipeline's 60 Hz
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Until every reader has all that was published before the end marker (the newest of a
+  // topic always goes out).
+  hub->Publish("/status", {{"load_end", true}}, kFrames);
+  EXPECT_TRUE(WaitFor([&] {
+    return std::all_of(clients.begin(), clients.end(),
+                       [](const auto& client) { return client->ends.load() == 1; });
+  }));
   const auto stats = hub->Stats();
   for (const auto& client : clients) {
     EXPECT_GT(client->joint_states.load(), kFrames / 2);
@@ -123,9 +128,7 @@ TEST(WsLoad, ServerStopsWhileThePipelineKeepsPublishing) {
   server->Start();
   std::vector<std::unique_ptr<WsClient>> clients;
   for (int i = 0; i < 8; ++i) clients.push_back(std::make_unique<WsClient>(server->port(), "/ws"));
-  for (int i = 0; i < 500 && hub->ClientCount() < 8; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_EQ(hub->ClientCount(), 8u);
+  ASSERT_TRUE(WaitFor([&] { return hub->ClientCount() == 8; })) << hub->ClientCount();
   std::atomic<bool> stop{false};
   std::atomic<int> published{0};
   std::thread publisher([&] {
