@@ -205,6 +205,24 @@ TEST_P(WsFramingServer, OnWrittenReportsEveryPublishedMessageOutOnTheSocket) {
             (std::vector<std::pair<std::string, int64_t>>{{"/scene", 1234}, {"/status", 5678}}));
 }
 
+TEST_P(WsFramingServer, AClientThatStopsReadingIsClosedAtTheWriteTimeout) {
+  ServerOptions options = Options();
+  options.write_timeout = std::chrono::milliseconds(400);
+  Start(options);
+  WsClient stuck(port(), "/ws", "", 4096);  // a small window, and it never reads
+  ASSERT_EQ(stuck.handshake_status, 101);
+  ASSERT_TRUE(WaitClients(1));
+  const auto big = std::make_shared<const std::string>(256 * 1024, 'j');
+  // Publishes until the server gave up on the client (its socket is full after the first).
+  EXPECT_TRUE(testing::WaitFor(
+      [&] {
+        hub_->PublishBuffer("/scene", big, false);
+        return hub_->Stats()["write_timeouts"].get<int>() >= 1;
+      },
+      std::chrono::seconds(10)));
+  EXPECT_TRUE(WaitClients(0));
+}
+
 INSTANTIATE_TEST_SUITE_P(WritePaths, WsFramingServer, ::testing::Bool(),
                          [](const ::testing::TestParamInfo<bool>& info) {
                            return std::string(info.param ? "Direct" : "Beast");
