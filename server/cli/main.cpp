@@ -23,7 +23,7 @@ constexpr const char* kUsage =
     "FILE.jsonl]\n"
     "  render     --scenario NAME [--frames N] [--size WxH] --output DIR\n"
     "  markers    --output FILE\n"
-    "  bench      [--json] [--accuracy | --network]\n";
+    "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n";
 
 /// Raises the soft limit of open descriptors towards the hard one (at most 65536): every
 /// WebSocket client holds two of the server's (its socket and the copy that sends off the

@@ -22,6 +22,7 @@
 
 #include "server/api/controller.h"
 #include "server/net/http_server.h"
+#include "tests/support/wait.h"
 
 namespace teleop::server::testing {
 
@@ -30,17 +31,6 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
-
-/// Waits until `done()` holds (checked every 5 ms) or `limit` passed; returns whether it held.
-template <class Predicate>
-bool WaitFor(Predicate done, std::chrono::milliseconds limit = std::chrono::seconds(5)) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
-}
 
 /// A Controller that records calls and keeps a little state, for the network tests.
 class FakeController : public Controller {

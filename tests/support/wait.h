@@ -7,7 +7,7 @@
 
 namespace teleop::server::testing {
 
-/// Polls `condition` every 20 ms until it holds or `timeout` passes (checked once more at
+/// Polls `condition` every 5 ms until it holds or `timeout` passes (checked once more at
 /// the deadline); true once it held. The default is generous: a loaded 2-core CI machine
 /// under sanitizers must not time out, and a passing test returns as soon as it holds.
 template <class Condition>
@@ -15,7 +15,7 @@ bool WaitFor(Condition condition, std::chrono::milliseconds timeout = std::chron
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < end) {
     if (condition()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return condition();
 }
