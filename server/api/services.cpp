@@ -267,7 +267,9 @@ std::string SchemaViolation(const json& schema, const json& value) {
 json AuditArgs(const ServiceSpec& spec, const json& args) {
   json summary = {{"keys", json::array()}};
   if (!args.is_object()) return summary;
-  for (const auto& [key, value] : args.items()) {
+  for (const auto& item : args.items()) {
+    const std::string& key = item.key();
+    const json& value = item.value();
     summary["keys"].push_back(key);  // items() of an nlohmann object run in key order
     const auto listed = [&key](const std::vector<std::string>& keys) {
       return std::find(keys.begin(), keys.end(), key) != keys.end();

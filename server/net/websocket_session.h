@@ -38,7 +38,7 @@ namespace teleop::server::net {
 /// the service table (server/api/services.h), whose role an observer's call must allow
 /// (else 403; an unknown S is 404). Any bad message gets
 /// {"op":"error","id":X?,"error":{"code":C,"message":M}} and the connection stays up.
-class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
+class WebsocketSession final : public std::enable_shared_from_this<WebsocketSession>,
                          private WsBatchSource {
  public:
   static constexpr size_t kMaxReplies = 64;  ///< queued replies kept per client
