@@ -16,7 +16,8 @@ bool StdoutIsTerminal() { return ::isatty(STDOUT_FILENO) == 1; }
 Progress::Progress(std::string label, int64_t total, std::string unit)
     : Progress(std::move(label), total, std::move(unit), std::cerr, StderrIsTerminal()) {}
 
-Progress::Progress(std::string label, int64_t total, std::string unit, std::ostream& out, bool is_terminal)
+Progress::Progress(std::string label, int64_t total, std::string unit, std::ostream& out,
+                   bool is_terminal)
     : label_(std::move(label)),
       unit_(std::move(unit)),
       total_(total),
@@ -69,14 +70,15 @@ std::string Progress::FormatDuration(double seconds) {
   return text;
 }
 
-std::string Progress::Format(const std::string& label, int64_t done, int64_t total, const std::string& unit,
-                             double elapsed_s) {
+std::string Progress::Format(const std::string& label, int64_t done, int64_t total,
+                             const std::string& unit, double elapsed_s) {
   const std::string items = unit.empty() ? "" : " " + unit;
   char text[96];
   std::string line = label + ": ";
   if (total > 0) {
     std::snprintf(text, sizeof text, "%lld/%lld%s (%.1f%%)", static_cast<long long>(done),
-                  static_cast<long long>(total), items.c_str(), 100.0 * static_cast<double>(done) / total);
+                  static_cast<long long>(total), items.c_str(),
+                  100.0 * static_cast<double>(done) / total);
   } else {
     std::snprintf(text, sizeof text, "%lld%s", static_cast<long long>(done), items.c_str());
   }

@@ -43,8 +43,8 @@ class Progress {
   /// The line's text for `done` of `total` items after `elapsed_s` seconds: the count (and
   /// percentage when total > 0), the rate, and the time left (or, once done == total, the
   /// time taken). No control characters.
-  static std::string Format(const std::string& label, int64_t done, int64_t total, const std::string& unit,
-                            double elapsed_s);
+  static std::string Format(const std::string& label, int64_t done, int64_t total,
+                            const std::string& unit, double elapsed_s);
   /// "42 s", "1:05", "1:02:03" (rounded to whole seconds).
   static std::string FormatDuration(double seconds);
 

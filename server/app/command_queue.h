@@ -22,7 +22,8 @@ namespace teleop::server::app {
 class CommandQueue {
  public:
   using Clock = std::chrono::steady_clock;
-  using Executor = std::function<ServiceResult(const std::string& name, const nlohmann::json& args)>;
+  using Executor =
+      std::function<ServiceResult(const std::string& name, const nlohmann::json& args)>;
 
   /// Accepts commands from now on (until Close()).
   void Open();
