@@ -17,4 +17,14 @@ std::filesystem::path WebDir() { return DataDir() / "web"; }
 
 std::filesystem::path DefaultUrdfPath() { return DataDir() / "urdf" / "bh4.urdf"; }
 
+std::filesystem::path UserStateDir() {
+  if (const char* dir = std::getenv("XDG_STATE_HOME"); dir != nullptr && *dir == '/')
+    return std::filesystem::path(dir) / "bh4-teleop";
+  if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0')
+    return std::filesystem::path(home) / ".local" / "state" / "bh4-teleop";
+  return "bh4-teleop-state";
+}
+
+std::filesystem::path DefaultAuditPath() { return UserStateDir() / "audit.jsonl"; }
+
 }  // namespace teleop::common

@@ -15,4 +15,11 @@ std::filesystem::path WebDir();
 /// The default robot hand: DataDir()/urdf/bh4.urdf.
 std::filesystem::path DefaultUrdfPath();
 
+/// The user's state folder for bh4-teleop: $XDG_STATE_HOME/bh4-teleop, else
+/// $HOME/.local/state/bh4-teleop, else ./bh4-teleop-state (no home).
+std::filesystem::path UserStateDir();
+
+/// Where `serve` appends its audit trail by default: UserStateDir()/audit.jsonl.
+std::filesystem::path DefaultAuditPath();
+
 }  // namespace teleop::common

@@ -30,8 +30,9 @@ teleop_test(urdf urdf unit LIBS teleop_urdf)
 teleop_test(vision vision unit LIBS teleop_vision teleop_common)
 teleop_test(mapping mapping unit LIBS teleop_mapping teleop_urdf)
 teleop_test(net net unit
-  SOURCES auth_test.cpp http_api_test.cpp http_static_test.cpp hub_test.cpp net_fault_test.cpp
-          readme_services_test.cpp services_test.cpp ws_framing_test.cpp ws_session_test.cpp
+  SOURCES access_test.cpp auth_test.cpp control_test.cpp http_api_test.cpp http_static_test.cpp hub_test.cpp net_fault_test.cpp
+          readme_services_test.cpp services_test.cpp tls_test.cpp ws_framing_test.cpp
+          ws_session_test.cpp
   LIBS teleop_net)
 teleop_test(net_load net load SOURCES ws_load_test.cpp LIBS teleop_net)
 teleop_test(app app unit LIBS teleop_app)

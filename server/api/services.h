@@ -49,6 +49,9 @@ struct ServiceSpec {
   bool needs_lease = false;
   AuditRule audit;
   std::string summary;  ///< one line for the README's table
+  /// Answered by the server itself (the control lease, the audit log, browser sessions),
+  /// not by the Controller: the names starting "control.", "audit." or "session.".
+  bool network = false;
 };
 
 /// Every service, in the README's order.

@@ -35,7 +35,13 @@ Args::Args(const std::vector<std::string>& words, const std::vector<std::string>
       value = words[++i];
     }
     values_[name] = value;
+    all_values_[name].push_back(value);
   }
+}
+
+std::vector<std::string> Args::GetAll(const std::string& name) const {
+  const auto it = all_values_.find(name);
+  return it == all_values_.end() ? std::vector<std::string>() : it->second;
 }
 
 bool Args::Has(const std::string& name) const { return values_.count(name) > 0; }

@@ -21,6 +21,8 @@ class Args {
   std::string Get(const std::string& name, const std::string& fallback = "") const;
   /// The value of `--name`; throws std::invalid_argument if absent.
   std::string Require(const std::string& name) const;
+  /// Every value of a repeatable `--name` (given more than once), in order; Get() is the last.
+  std::vector<std::string> GetAll(const std::string& name) const;
   /// Integer value; throws std::invalid_argument if not an integer.
   int GetInt(const std::string& name, int fallback) const;
   /// Floating value; throws std::invalid_argument if not a number.
@@ -28,6 +30,7 @@ class Args {
 
  private:
   std::map<std::string, std::string> values_;
+  std::map<std::string, std::vector<std::string>> all_values_;
 };
 
 }  // namespace teleop::server::cli

@@ -13,5 +13,6 @@ int RunTrack(const std::vector<std::string>& words);
 int RunRender(const std::vector<std::string>& words);
 int RunMarkers(const std::vector<std::string>& words);
 int RunBench(const std::vector<std::string>& words);
+int RunCert(const std::vector<std::string>& words);
 
 }  // namespace teleop::server::cli

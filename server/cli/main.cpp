@@ -18,12 +18,14 @@ constexpr const char* kUsage =
     "commands:\n"
     "  serve      [--source SRC] [--calibration FILE] [--hand URDF] [--config FILE]\n"
     "             [--bind 127.0.0.1] [--port 8080] [--token TOKEN] [--record DIR]\n"
+    "             [--tls-cert FILE --tls-key FILE | --allow-plaintext] [--observers open|token]\n"
     "  calibrate  --left GLOB --right GLOB --board COLSxROWS --square METRES --output FILE\n"
     "  track      --source SRC [--calibration FILE] [--hand URDF] [--config FILE] [--output "
     "FILE.jsonl]\n"
     "  render     --scenario NAME [--frames N] [--size WxH] --output DIR\n"
     "  markers    --output FILE\n"
-    "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n";
+    "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n"
+    "  cert       --output DIR [--host NAME]... [--days 365]\n";
 
 /// Raises the soft limit of open descriptors towards the hard one (at most 65536): every
 /// WebSocket client holds two of the server's (its socket and the copy that sends off the
@@ -46,6 +48,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands = {
       {"serve", cli::RunServe},   {"calibrate", cli::RunCalibrate}, {"track", cli::RunTrack},
       {"render", cli::RunRender}, {"markers", cli::RunMarkers},     {"bench", cli::RunBench},
+      {"cert", cli::RunCert},
   };
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;

@@ -1,19 +1,28 @@
 # The network: Beast HTTP/WebSocket, REST routing, the hub, auth, metrics. Never OpenCV,
 # Eigen or the application (checked by cmake/check_dependencies.cmake).
 add_library(teleop_net
+  access.cpp
+  audit_log.cpp
   auth.cpp
+  connection_start.cpp
+  control_lease.cpp
   http_server.cpp
   http_session.cpp
   hub.cpp
   listener.cpp
   metrics.cpp
+  rest_auth.cpp
   rest_routes.cpp
+  security_headers.cpp
+  service_calls.cpp
   static_files.cpp
+  tls.cpp
+  websocket_connection.cpp
   websocket_session.cpp
   websocket_session_write.cpp
   ws_batch_writer.cpp
   ws_framing.cpp)
 target_include_directories(teleop_net PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_net
-  PUBLIC teleop_api teleop_common Boost::headers nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC teleop_api teleop_common Boost::headers nlohmann_json::nlohmann_json Threads::Threads OpenSSL::SSL OpenSSL::Crypto
   PRIVATE teleop_options)

@@ -1,6 +1,7 @@
 #include "server/net/auth.h"
 
 #include <algorithm>
+#include <boost/asio/ip/address.hpp>
 #include <cctype>
 #include <random>
 
@@ -15,7 +16,8 @@ std::string GenerateToken() {
   token.reserve(32);
   while (token.size() < 32) {
     const unsigned int word = device();
-    for (int shift = 0; shift < 32 && token.size() < 32; shift += 4) token += kHex[(word >> shift) & 0xF];
+    for (int shift = 0; shift < 32 && token.size() < 32; shift += 4)
+      token += kHex[(word >> shift) & 0xF];
   }
   return token;
 }
@@ -58,10 +60,18 @@ std::string QueryValue(std::string_view query, std::string_view key) {
   return {};
 }
 
+bool IsLoopbackAddress(std::string_view address) {
+  if (address == "localhost") return true;
+  boost::system::error_code ec;
+  const auto parsed = boost::asio::ip::make_address(std::string(address), ec);
+  return !ec && parsed.is_loopback();
+}
+
 bool OriginAllowed(std::string_view origin, std::string_view host,
                    const std::vector<std::string>& extra_allowed) {
   if (origin.empty()) return true;
-  if (std::find(extra_allowed.begin(), extra_allowed.end(), origin) != extra_allowed.end()) return true;
+  if (std::find(extra_allowed.begin(), extra_allowed.end(), origin) != extra_allowed.end())
+    return true;
   for (const std::string_view scheme : {"http://", "https://"}) {
     if (origin.substr(0, scheme.size()) == scheme) {
       return !host.empty() && origin.substr(scheme.size()) == host;

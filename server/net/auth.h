@@ -21,6 +21,10 @@ std::string BearerToken(std::string_view authorization);
 /// empty if absent.
 std::string QueryValue(std::string_view query, std::string_view key);
 
+/// Whether `address` ("127.0.0.1", "::1", "localhost") is a loopback address, i.e. the
+/// server bound to it is reachable from this machine only. An unparsable address is not.
+bool IsLoopbackAddress(std::string_view address);
+
 /// Whether a control WebSocket may be opened from `origin` (the Origin header, empty
 /// if absent). Allowed: no Origin (non-browser clients), an Origin whose host:port
 /// equals `host` (the request's Host header, i.e. the same server), or one listed in

@@ -12,18 +12,37 @@
 
 #include "common/data_paths.h"
 #include "server/api/controller.h"
+#include "server/net/access.h"
+#include "server/net/audit_log.h"
+#include "server/net/control_lease.h"
 #include "server/net/hub.h"
 #include "server/net/metrics.h"
+#include "server/net/security_headers.h"
 #include "server/net/static_files.h"
+#include "server/net/tls.h"
 
 namespace teleop::server::net {
 
 /// Settings of the HTTP + WebSocket server (DESIGN.md §7).
 struct ServerOptions {
-  std::string bind = "127.0.0.1";            ///< address to listen on
-  unsigned short port = 8080;                ///< 0 picks an ephemeral port
-  std::string token;                         ///< operator token; empty means no one has control
+  std::string bind = "127.0.0.1";  ///< address to listen on
+  unsigned short port = 8080;      ///< 0 picks an ephemeral port
+  std::string token;               ///< operator token; empty means no one has control
+  /// Readers: open (anyone who reaches the port; the default on loopback) or only with
+  /// `observer_token` (or the operator token, or a session cookie for either).
+  bool observers_open = true;
+  std::string observer_token;                   ///< the read-only token when !observers_open
+  std::chrono::seconds session_ttl{12 * 3600};  ///< a browser session cookie lasts this long
+  /// The control lease lapses after this long without a heartbeat or call from its holder.
+  std::chrono::milliseconds lease_timeout{5000};
+  std::filesystem::path audit_path;          ///< audit.jsonl; empty: no audit log
+  int max_failed_auth = 10;                  ///< failed authentications per address per minute
+  int max_connections_per_address = 256;     ///< open connections per client address
   std::vector<std::string> allowed_origins;  ///< extra Origins allowed for control WebSockets
+  /// PEM certificate chain and private key: both set, the port serves https:// and wss://
+  /// only (TLS 1.2 at least, server/net/tls.h); both empty, plain http:// and ws://.
+  std::filesystem::path tls_cert;
+  std::filesystem::path tls_key;
   std::filesystem::path web_dir = common::WebDir();  ///< the page's folder
   std::vector<std::string> web_packages = {"three", "urdf-loader",
                                            "uplot"};  ///< node_modules served
@@ -57,6 +76,14 @@ struct ServerContext {
         controller(controller_in),
         hub(std::move(hub_in)),
         static_files(options.web_dir, options.web_packages),
+        page_script_hashes(PageScriptHashes(options.web_dir)),
+        access(Access::Options{options.token, options.observer_token, options.observers_open,
+                               options.session_ttl, options.max_failed_auth,
+                               std::chrono::seconds(60), options.max_connections_per_address}),
+        lease(options.lease_timeout),
+        audit(options.audit_path),
+        tls(options.tls_cert.empty() ? nullptr
+                                     : MakeServerTlsContext(options.tls_cert, options.tls_key)),
         workers(static_cast<size_t>(std::max(1, options.worker_threads))) {}
 
   ServerOptions options;
@@ -64,7 +91,12 @@ struct ServerContext {
   std::shared_ptr<Hub> hub;
   Metrics metrics;
   StaticFiles static_files;
-  boost::asio::thread_pool workers;  ///< runs Controller::Call off the socket threads
+  std::vector<std::string> page_script_hashes;  ///< the page's inline scripts, for its CSP
+  Access access;                                ///< tokens, sessions, attempt and connection limits
+  ControlLease lease;                           ///< one operator in control at a time
+  AuditLog audit;                               ///< every control action
+  std::unique_ptr<boost::asio::ssl::context> tls;  ///< null: plain HTTP
+  boost::asio::thread_pool workers;                ///< runs Controller::Call off the socket threads
 };
 
 }  // namespace teleop::server::net

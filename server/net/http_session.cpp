@@ -7,8 +7,9 @@
 #include <iostream>
 
 #include "server/net/auth.h"
+#include "server/net/rest_auth.h"
 #include "server/net/rest_routes.h"
-#include "server/net/websocket_session.h"
+#include "server/net/websocket_connection.h"
 
 namespace teleop::server::net {
 
@@ -22,36 +23,65 @@ constexpr size_t kMaxDrainBytes = 16 * 1024 * 1024;
 
 std::string_view PathOf(std::string_view target) { return target.substr(0, target.find('?')); }
 
-std::string_view QueryOf(std::string_view target) {
-  const size_t question = target.find('?');
-  return question == std::string_view::npos ? std::string_view() : target.substr(question + 1);
-}
-
 }  // namespace
 
-HttpSession::HttpSession(asio::ip::tcp::socket&& socket, std::shared_ptr<ServerContext> context)
-    : stream_(std::move(socket)), context_(std::move(context)) {
+template <class Stream>
+HttpSession<Stream>::HttpSession(Stream&& stream, std::shared_ptr<ServerContext> context,
+                                 beast::flat_buffer buffer, std::shared_ptr<void> slot)
+    : stream_(std::move(stream)),
+      buffer_(std::move(buffer)),
+      context_(std::move(context)),
+      slot_(std::move(slot)) {
   context_->metrics.HttpConnectionOpened();
+  beast::error_code ec;
+  const auto remote = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
+  if (!ec) client_.address = remote.address().to_string();
+  client_.tls = kIsTls<Stream>;
 }
 
-HttpSession::~HttpSession() { context_->metrics.HttpConnectionClosed(); }
-
-void HttpSession::Run() {
-  asio::dispatch(stream_.get_executor(),
-                beast::bind_front_handler(&HttpSession::DoRead, shared_from_this()));
+template <class Stream>
+HttpSession<Stream>::~HttpSession() {
+  context_->metrics.HttpConnectionClosed();
 }
 
-void HttpSession::DoRead() {
+template <class Stream>
+void HttpSession<Stream>::Run() {
+  if constexpr (kIsTls<Stream>) {
+    beast::get_lowest_layer(stream_).expires_after(context_->options.request_timeout);
+    stream_.async_handshake(
+        asio::ssl::stream_base::server, buffer_.data(),
+        beast::bind_front_handler(&HttpSession::OnHandshake, this->shared_from_this()));
+  } else {
+    asio::dispatch(stream_.get_executor(),
+                   beast::bind_front_handler(&HttpSession::DoRead, this->shared_from_this()));
+  }
+}
+
+template <class Stream>
+void HttpSession<Stream>::OnHandshake(beast::error_code ec, size_t used) {
+  if (ec) {
+    // A client that does not trust the certificate ends here; nothing to answer.
+    beast::error_code ignored;
+    beast::get_lowest_layer(stream_).socket().close(ignored);
+    return;
+  }
+  buffer_.consume(used);
+  DoRead();
+}
+
+template <class Stream>
+void HttpSession<Stream>::DoRead() {
   parser_.emplace();
   parser_->header_limit(static_cast<std::uint32_t>(context_->options.header_limit));
   parser_->body_limit(context_->options.body_limit);
   // One deadline for the whole request, not per read: trickled bytes do not extend it.
-  stream_.expires_after(context_->options.request_timeout);
+  beast::get_lowest_layer(stream_).expires_after(context_->options.request_timeout);
   http::async_read(stream_, buffer_, *parser_,
-                   beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
+                   beast::bind_front_handler(&HttpSession::OnRead, this->shared_from_this()));
 }
 
-void HttpSession::OnRead(beast::error_code ec, size_t) {
+template <class Stream>
+void HttpSession<Stream>::OnRead(beast::error_code ec, size_t) {
   if (ec == http::error::body_limit || ec == http::error::header_limit) {
     const bool body = ec == http::error::body_limit;
     Request request;
@@ -68,17 +98,24 @@ void HttpSession::OnRead(beast::error_code ec, size_t) {
   Handle(parser_->release());
 }
 
-void HttpSession::Handle(Request request) {
+template <class Stream>
+void HttpSession<Stream>::Handle(Request request) {
+  host_ = std::string(request[http::field::host]);
   if (beast::websocket::is_upgrade(request)) return HandleUpgrade(std::move(request));
   const std::string_view path = PathOf(request.target());
   const bool api = path.starts_with("/api/v1/");
   if (api || path == "/metrics") {
     // Service calls may wait on the pipeline: run them on the worker pool.
     auto shared_request = std::make_shared<Request>(std::move(request));
-    asio::post(context_->workers, [self = shared_from_this(), shared_request, api] {
+    asio::post(context_->workers, [self = this->shared_from_this(), shared_request, api] {
       HttpResponse response;
+      const Access::Check check =
+          api ? Access::Check{} : Authenticate(*shared_request, *self->context_, self->client_);
       if (api) {
-        response = HandleApi(*shared_request, *self->context_);
+        response = HandleApi(*shared_request, *self->context_, self->client_);
+      } else if (check.status != 200) {
+        response =
+            Refuse(*shared_request, *self->context_, self->client_, "/metrics", check, false);
       } else {
         nlohmann::json system_stats;
         const ServiceResult stats =
@@ -104,30 +141,29 @@ void HttpSession::Handle(Request request) {
   ServeStatic(request, path);
 }
 
-void HttpSession::HandleUpgrade(Request request) {
+template <class Stream>
+void HttpSession<Stream>::HandleUpgrade(Request request) {
   const std::string_view target = request.target();
   if (PathOf(target) != "/ws")
     return Send(ErrorResponse(request, 404, "not_found", "WebSocket endpoint is /ws"));
-  const std::string token = QueryValue(QueryOf(target), "token");
-  bool control = false;
-  if (!token.empty()) {
-    if (!TokensEqual(token, context_->options.token)) {
-      return Send(ErrorResponse(request, 403, "forbidden", "wrong token"));
-    }
-    if (!OriginAllowed(request[http::field::origin], request[http::field::host],
-                       context_->options.allowed_origins)) {
-      return Send(ErrorResponse(
-          request, 403, "forbidden_origin",
-          "control WebSocket refused from Origin " + std::string(request[http::field::origin])));
-    }
-    control = true;
+  const Access::Check check = Authenticate(request, *context_, client_);
+  if (check.status != 200) return Send(Refuse(request, *context_, client_, "/ws", check, false));
+  const bool control = check.grant == Access::Grant::kOperator;
+  if (control && !OriginAllowed(request[http::field::origin], request[http::field::host],
+                                context_->options.allowed_origins)) {
+    return Send(ErrorResponse(
+        request, 403, "forbidden_origin",
+        "control WebSocket refused from Origin " + std::string(request[http::field::origin])));
   }
   context_->metrics.CountResponse(101);
-  std::make_shared<WebsocketSession>(stream_.release_socket(), context_, control)
+  beast::get_lowest_layer(stream_).expires_never();
+  std::make_shared<WebsocketConnection<Stream>>(std::move(stream_), context_, control,
+                                                client_.address, check.session_id, std::move(slot_))
       ->Run(std::move(request));
 }
 
-void HttpSession::ServeStatic(const Request& request, std::string_view path) {
+template <class Stream>
+void HttpSession<Stream>::ServeStatic(const Request& request, std::string_view path) {
   if (request.method() != http::verb::get && request.method() != http::verb::head) {
     auto response = ErrorResponse(request, 405, "method_not_allowed", "static files are read-only");
     response.set(http::field::allow, "GET, HEAD");
@@ -146,7 +182,6 @@ void HttpSession::ServeStatic(const Request& request, std::string_view path) {
   response.set(http::field::server, "bh4-teleop");
   response.set(http::field::content_type, MimeType(file->string()));
   response.set(http::field::cache_control, "no-cache");
-  response.set("X-Content-Type-Options", "nosniff");
   response.content_length(size);
   response.keep_alive(request.keep_alive());
   if (request.method() == http::verb::head) {
@@ -157,41 +192,58 @@ void HttpSession::ServeStatic(const Request& request, std::string_view path) {
   Send(std::move(response));
 }
 
+template <class Stream>
 template <class Body>
-void HttpSession::Send(http::response<Body>&& response) {
+void HttpSession<Stream>::Send(http::response<Body>&& response) {
   context_->metrics.CountResponse(response.result_int());
+  SetSecurityHeaders(response.base(), host_, context_->page_script_hashes);
   auto shared = std::make_shared<http::response<Body>>(std::move(response));
   response_ = shared;
-  stream_.expires_after(context_->options.write_timeout);
-  http::async_write(
-      stream_, *shared,
-      beast::bind_front_handler(&HttpSession::OnWrite, shared_from_this(), shared->keep_alive()));
+  beast::get_lowest_layer(stream_).expires_after(context_->options.write_timeout);
+  http::async_write(stream_, *shared,
+                    beast::bind_front_handler(&HttpSession::OnWrite, this->shared_from_this(),
+                                              shared->keep_alive()));
 }
 
-void HttpSession::OnWrite(bool keep_alive, beast::error_code ec, size_t) {
+template <class Stream>
+void HttpSession<Stream>::OnWrite(bool keep_alive, beast::error_code ec, size_t) {
   response_.reset();
   if (ec) return Close();
   if (!keep_alive) return Close();
   DoRead();
 }
 
-void HttpSession::Close() {
+template <class Stream>
+void HttpSession<Stream>::Close() {
+  if constexpr (kIsTls<Stream>) {
+    // close_notify, then the socket (a client gone already just times out the shutdown).
+    beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(2));
+    stream_.async_shutdown([self = this->shared_from_this()](beast::error_code) {
+      beast::error_code ignored;
+      beast::get_lowest_layer(self->stream_).socket().close(ignored);
+    });
+    return;
+  }
   beast::error_code ec;
-  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ec);
+  beast::get_lowest_layer(stream_).socket().shutdown(asio::ip::tcp::socket::shutdown_send, ec);
   // Lingering close: read and discard what the client still sends (e.g. the rest of
   // an oversized body) for a short while, so it can read our reply before the socket
   // closes instead of getting a reset.
-  stream_.expires_after(std::chrono::seconds(2));
+  beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(2));
   Drain();
 }
 
-void HttpSession::Drain() {
+template <class Stream>
+void HttpSession<Stream>::Drain() {
   if (!drain_) drain_ = std::make_unique<std::array<char, 8192>>();
   stream_.async_read_some(asio::buffer(*drain_),
-                          [self = shared_from_this()](beast::error_code ec, size_t bytes) {
+                          [self = this->shared_from_this()](beast::error_code ec, size_t bytes) {
                             self->drained_ += bytes;
                             if (!ec && self->drained_ < kMaxDrainBytes) self->Drain();
                           });
 }
+
+template class HttpSession<PlainStream>;
+template class HttpSession<TlsStream>;
 
 }  // namespace teleop::server::net

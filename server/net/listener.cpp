@@ -56,7 +56,7 @@ void Listener::OnAccept(beast::error_code ec, tcp::socket socket) {
   } else {
     beast::error_code ignored;
     socket.set_option(tcp::no_delay(true), ignored);
-    std::make_shared<HttpSession>(std::move(socket), context_)->Run();
+    StartHttpConnection(std::move(socket), context_);
   }
   DoAccept();
 }

@@ -11,6 +11,8 @@
 
 #include "server/api/services.h"
 #include "server/net/auth.h"
+#include "server/net/rest_auth.h"
+#include "server/net/service_calls.h"
 
 namespace teleop::server::net {
 
@@ -228,11 +230,16 @@ std::string RewriteUrdfMeshPaths(const std::string& urdf_text) {
   return out;
 }
 
-HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
+HttpResponse HandleApi(const HttpRequest& request, ServerContext& context,
+                       const ClientInfo& client) {
   const std::string_view target = request.target();
   const std::string path(target.substr(kPrefix.size(), target.find('?') - kPrefix.size()));
   const http::verb method =
       request.method() == http::verb::head ? http::verb::get : request.method();
+  if (path.starts_with(kFilesPrefix) || path == kUrdfPath) {
+    const Access::Check check = Authenticate(request, context, client);
+    if (check.status != 200) return Refuse(request, context, client, path, check, false);
+  }
   if (path.starts_with(kFilesPrefix)) {
     if (method != http::verb::get)
       return MethodNotAllowed(request, "robot files are read-only", "GET");
@@ -241,8 +248,7 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
   if (path == kUrdfPath) {
     if (method != http::verb::get) {
       return MethodNotAllowed(
-          request, std::string(request.method_string()) + " not allowed on /api/v1/" + path,
-          "GET");
+          request, std::string(request.method_string()) + " not allowed on /api/v1/" + path, "GET");
     }
     return ServeRobot(request, path, context);
   }
@@ -256,26 +262,28 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context) {
         request, std::string(request.method_string()) + " not allowed on /api/v1/" + path,
         AllowHeader(at_path));
   }
-  if (spec->role == Role::kOperator) {
-    const std::string given = BearerToken(request[http::field::authorization]);
-    if (given.empty()) {
-      auto response = ErrorResponse(request, 401, "unauthorized",
-                                    "this call needs 'Authorization: Bearer TOKEN'");
-      response.set(http::field::www_authenticate, "Bearer realm=\"bh4-teleop\"");
-      return response;
-    }
-    if (!TokensEqual(given, context.options.token)) {
-      return ErrorResponse(request, 403, "forbidden", "wrong token");
-    }
+  if (spec->name == "session.login" || spec->name == "session.logout")
+    return HandleSession(request, *spec, context, client);
+  const Access::Check check = Authenticate(request, context, client);
+  if (check.status != 200 ||
+      (spec->role == Role::kOperator && check.grant != Access::Grant::kOperator)) {
+    return Refuse(request, context, client, spec->name, check, spec->role == Role::kOperator);
   }
   auto args = BodyArgs(request, spec->body);
   if (auto* error = std::get_if<HttpResponse>(&args)) return std::move(*error);
-  ServiceResult result;
-  try {
-    result = context.controller.Call(spec->name, std::get<nlohmann::json>(args));
-  } catch (const std::exception& e) {
-    result = ServiceResult::Error(500, "internal", e.what());
+  nlohmann::json call_args = std::get<nlohmann::json>(args);
+  if (spec->name == "audit.get") {
+    const std::string limit = QueryValue(QueryOf(target), "limit");
+    if (!limit.empty()) {
+      try {
+        call_args["limit"] = std::stoll(limit);
+      } catch (const std::exception&) {
+        return ErrorResponse(request, 400, "bad_request", "'limit' must be an integer");
+      }
+    }
   }
+  const ServiceResult result =
+      CallService(*spec, call_args, RestCaller(request, check, client), context);
   if (spec->name == "stats.get") {
     nlohmann::json body = result.status == 200 ? result.body : nlohmann::json::object();
     body["network"] = context.hub->Stats();

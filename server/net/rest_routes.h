@@ -10,6 +10,12 @@
 
 namespace teleop::server::net {
 
+/// Where a request comes from: the client's IP address and whether it came over TLS.
+struct ClientInfo {
+  std::string address;
+  bool tls = false;
+};
+
 /// An HTTP request and response as the server handles them.
 using HttpRequest = boost::beast::http::request<boost::beast::http::string_body>;
 using HttpResponse = boost::beast::http::response<boost::beast::http::string_body>;
@@ -27,12 +33,13 @@ size_t JsonNestingDepth(std::string_view text);
 bool IsValidUtf8(std::string_view text);
 
 /// Handles a request under /api/v1/ (DESIGN.md §7): routes it to a Controller service by
-/// the service table (server/api/services.h: method, path, body kind, role), or serves robot/urdf (package:// and relative mesh paths rewritten to
-/// /api/v1/robot/files/...) and robot/files/<path> (from the URDF's folder only).
-/// Operator services need `Authorization: Bearer TOKEN` (401 missing, 403 wrong). Errors
-/// are {"error":{"code","message"}} with 400/404/405/413/503 as fitting. May block on
-/// the controller: call it off the socket threads.
-HttpResponse HandleApi(const HttpRequest& request, ServerContext& context);
+/// the service table (server/api/services.h: method, path, body kind, role), or serves robot/urdf
+/// (package:// and relative mesh paths rewritten to /api/v1/robot/files/...) and robot/files/<path>
+/// (from the URDF's folder only). Operator services need `Authorization: Bearer TOKEN` (401
+/// missing, 403 wrong). Errors are {"error":{"code","message"}} with 400/404/405/413/503 as
+/// fitting. May block on the controller: call it off the socket threads.
+HttpResponse HandleApi(const HttpRequest& request, ServerContext& context,
+                       const ClientInfo& client = {});
 
 /// A JSON response with `status` and `body`, keep-alive as `request` asks.
 HttpResponse JsonResponse(const HttpRequest& request, int status, const nlohmann::json& body);

@@ -2,8 +2,10 @@
 
 #include <atomic>
 #include <boost/asio/post.hpp>
+#include <boost/asio/ssl/error.hpp>
 #include <iostream>
 
+#include "common/steady_clock.h"
 #include "server/api/services.h"
 #include "server/net/rest_routes.h"
 
@@ -17,24 +19,28 @@ namespace asio = boost::asio;
 namespace {
 
 std::atomic<uint64_t> next_session_id{1};
-constexpr size_t kReadChunk = 16 * 1024;
 
 }  // namespace
 
-WebsocketSession::WebsocketSession(asio::ip::tcp::socket&& socket,
-                                   std::shared_ptr<ServerContext> context, bool control)
-    : ws_(std::move(socket)),
-      context_(std::move(context)),
+WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, bool control,
+                                   std::string address, const std::string& session_id)
+    : context_(std::move(context)),
       control_(control),
       id_(next_session_id++),
-      writer_(WsBatchWriter::Make(context_->options.ws_direct_send, ws_, *this)),
       pending_(Hub::Topics().size()) {
+  caller_.role = control ? Role::kOperator : Role::kObserver;
+  caller_.address = std::move(address);
+  caller_.id = session_id.empty() ? "ws:" + std::to_string(id_) : "session:" + session_id;
+  caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
+                  (caller_.address.empty() ? "local" : caller_.address) + ")";
+  caller_.transport = "ws";
   for (const auto& topic : Hub::DefaultTopics())
     subscribed_ |= uint64_t{1} << Hub::TopicIndex(topic);
   context_->metrics.WsSessionOpened();
 }
 
 WebsocketSession::~WebsocketSession() {
+  context_->lease.Release(caller_.id, common::SteadyNowNs());  // its connection dropped
   context_->hub->Leave(this);
   context_->metrics.WsSessionClosed();
 }
@@ -46,33 +52,15 @@ void WebsocketSession::Fail(beast::error_code ec, const char* what) {
   }
   writer_->Shutdown();
   if (ec == asio::error::operation_aborted || ec == websocket::error::closed ||
-      ec == asio::error::eof || ec == asio::error::connection_reset || ec == beast::error::timeout ||
-      ec == asio::error::broken_pipe) {
+      ec == asio::error::eof || ec == asio::error::connection_reset ||
+      ec == beast::error::timeout || ec == asio::error::broken_pipe ||
+      ec == asio::ssl::error::stream_truncated) {
     return;
   }
   std::cerr << "ws client " << id_ << ": " << what << ": " << ec.message() << "\n";
 }
 
-void WebsocketSession::Run(http::request<http::string_body> request) {
-  beast::get_lowest_layer(ws_).expires_never();
-  auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
-  timeouts.handshake_timeout = context_->options.request_timeout;
-  timeouts.idle_timeout = context_->options.ws_idle_timeout;
-  // A quiet observer is kept: Beast pings at half the idle timeout and closes only a peer
-  // that answers nothing (browsers answer pings by themselves).
-  timeouts.keep_alive_pings = true;
-  ws_.set_option(timeouts);
-  ws_.set_option(websocket::stream_base::decorator(
-      [](websocket::response_type& response) { response.set(http::field::server, "bh4-teleop"); }));
-  // No protocol limit (Beast would close with 1009): OnRead discards an oversized message
-  // chunk by chunk as it arrives and answers it with a JSON error.
-  ws_.read_message_max(0);
-  ws_.async_accept(request,
-                   beast::bind_front_handler(&WebsocketSession::OnAccept, shared_from_this()));
-}
-
-void WebsocketSession::OnAccept(beast::error_code ec) {
-  if (ec) return Fail(ec, "accept");
+void WebsocketSession::Start() {
   context_->metrics.CountUpgrade(control_);
   context_->hub->Join(shared_from_this());
   Reply({{"op", "hello"},
@@ -80,36 +68,6 @@ void WebsocketSession::OnAccept(beast::error_code ec) {
          {"client", id_},
          {"topics", Hub::Topics()},
          {"subscribed", Hub::DefaultTopics()}});
-  DoRead();
-}
-
-void WebsocketSession::DoRead() {
-  ws_.async_read_some(read_buffer_, kReadChunk,
-                      beast::bind_front_handler(&WebsocketSession::OnRead, shared_from_this()));
-}
-
-void WebsocketSession::OnRead(beast::error_code ec, size_t) {
-  if (ec) return Fail(ec, "read");
-  // Read in chunks: a message over the limit is discarded as it arrives, then refused.
-  if (read_buffer_.size() > context_->options.ws_message_limit) {
-    oversized_ = true;
-    read_buffer_.clear();
-  }
-  if (ws_.is_message_done()) {
-    const bool was_text = ws_.next_layer().scanner().PopWasText();
-    if (oversized_) {
-      context_->metrics.CountBadMessage();
-      ReplyError(
-          nullptr, "too_large",
-          "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
-    } else {
-      HandleMessage(beast::buffers_to_string(read_buffer_.data()), was_text);
-    }
-    oversized_ = false;
-    read_buffer_.clear();
-    if (read_buffer_.capacity() > 4 * kReadChunk) read_buffer_.shrink_to_fit();
-  }
-  DoRead();
 }
 
 void WebsocketSession::HandleMessage(const std::string& text, bool was_text) {
@@ -193,18 +151,8 @@ void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann:
   const ServiceSpec* spec = ResolveService(service);
   if (spec == nullptr)
     return respond(ServiceResult::Error(404, "unknown_service", "no service '" + service + "'"));
-  if (spec->role == Role::kOperator && !control_) {
-    return respond(ServiceResult::Error(403, "forbidden",
-                                        "service '" + service + "' needs the operator role"));
-  }
-  asio::post(context_->workers, [context = context_, name = spec->name, args, respond]() {
-    ServiceResult result;
-    try {
-      result = context->controller.Call(name, args);
-    } catch (const std::exception& e) {
-      result = ServiceResult::Error(500, "internal", e.what());
-    }
-    respond(result);
+  asio::post(context_->workers, [context = context_, spec, args, caller = caller_, respond]() {
+    respond(CallService(*spec, args, caller, *context));
   });
 }
 

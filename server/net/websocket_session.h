@@ -20,17 +20,18 @@
 
 #include "server/net/http_context.h"
 #include "server/net/published_message.h"
+#include "server/net/service_calls.h"
 #include "server/net/ws_batch_writer.h"
-#include "server/net/ws_framing.h"
 
 namespace teleop::server::net {
 
-/// One WebSocket client at /ws (DESIGN.md §7). Its queue holds at most the newest
-/// message per topic (an older unsent one is dropped and counted) plus up to
-/// kMaxReplies service replies. Everything queued goes out together as one batch,
-/// written by a WsBatchWriter (ServerOptions::ws_direct_send picks how): a publisher's
-/// Deliver() starts the write from its own thread if the writer can, a reply from the
-/// strand.
+/// One WebSocket client at /ws (DESIGN.md §7): its protocol and its queue, whatever stream
+/// it runs on (WebsocketConnection<Stream> is the connection itself). Its queue holds at
+/// most the newest message per topic (an older unsent one is dropped and counted) plus up
+/// to kMaxReplies service replies. Everything queued goes out together as one batch,
+/// written by a WsBatchWriter (ServerOptions::ws_direct_send picks how on a plain stream):
+/// a publisher's Deliver() starts the write from its own thread if the writer can, a reply
+/// from the strand.
 ///
 /// Client ops (JSON text): {"op":"subscribe","topic":T}, {"op":"unsubscribe","topic":T},
 /// {"op":"call_service","service":S,"args":{...},"id":X} -> {"op":"service_response",
@@ -38,18 +39,15 @@ namespace teleop::server::net {
 /// the service table (server/api/services.h), whose role an observer's call must allow
 /// (else 403; an unknown S is 404). Any bad message gets
 /// {"op":"error","id":X?,"error":{"code":C,"message":M}} and the connection stays up.
-class WebsocketSession final : public std::enable_shared_from_this<WebsocketSession>,
-                         private WsBatchSource {
+class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
+                         protected WsBatchSource {
  public:
   static constexpr size_t kMaxReplies = 64;  ///< queued replies kept per client
 
-  /// Takes the socket of an upgraded HTTP connection; `control` grants operator services.
-  WebsocketSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerContext> context,
-                   bool control);
-  ~WebsocketSession();
+  virtual ~WebsocketSession();
+  WebsocketSession(const WebsocketSession&) = delete;
+  WebsocketSession& operator=(const WebsocketSession&) = delete;
 
-  /// Accepts the upgrade `request` and starts reading.
-  void Run(boost::beast::http::request<boost::beast::http::string_body> request);
   /// Queues each of `messages` whose topic this client is subscribed to, replacing (and
   /// counting as a drop) an unsent older one of the same topic, then, if no write is in
   /// flight, starts one (WsBatchWriter::WriteNow). Thread-safe, never blocks on the socket.
@@ -70,12 +68,27 @@ class WebsocketSession final : public std::enable_shared_from_this<WebsocketSess
   /// Process-unique id of this session.
   uint64_t id() const { return id_; }
 
- private:
-  void OnAccept(boost::beast::error_code ec);
-  void DoRead();
-  void OnRead(boost::beast::error_code ec, size_t bytes);
-  void HandleCall(const nlohmann::json& request, const nlohmann::json& id);
+ protected:
+  /// `control` grants operator services; `address` is the client's, `session_id` the public
+  /// id of the browser session it authenticated with (empty: a token, or none). The
+  /// connection sets writer_ in its constructor.
+  WebsocketSession(std::shared_ptr<ServerContext> context, bool control, std::string address,
+                   const std::string& session_id);
+  /// Marks the session closed, shuts the writer down and logs `ec` unless it is a normal end.
+  void Fail(boost::beast::error_code ec, const char* what);
+  /// Joins the hub and greets the client (after the handshake, on the strand).
+  void Start();
+  /// Queues {"op":"error","id":id (unless null),"error":{"code","message"}}.
   void ReplyError(const nlohmann::json& id, const std::string& code, const std::string& message);
+  /// Closes the socket now (posted to the strand; a stalled writer).
+  virtual void CloseSocket() = 0;
+
+  std::shared_ptr<ServerContext> context_;
+  const bool control_;
+  std::unique_ptr<WsBatchWriter> writer_;
+
+ private:
+  void HandleCall(const nlohmann::json& request, const nlohmann::json& id);
   // The write side (websocket_session_write.cpp): `writing_` is set while writer_ has a
   // write going on; the WsBatchSource part is what the writer calls.
   void ScheduleWriteLocked();  // starts a write on the strand unless one is going on
@@ -83,16 +96,9 @@ class WebsocketSession final : public std::enable_shared_from_this<WebsocketSess
   void BatchWritten(const std::vector<WsOutgoing>& batch) override;
   void WriteFailed(boost::beast::error_code ec) override;
   std::shared_ptr<void> KeepAlive() override { return shared_from_this(); }
-  void Fail(boost::beast::error_code ec, const char* what);
 
-  boost::beast::websocket::stream<WsScanningStream> ws_;
-  std::shared_ptr<ServerContext> context_;
-  const bool control_;
   const uint64_t id_;
-  boost::beast::flat_buffer read_buffer_;
-  bool oversized_ = false;
-  std::unique_ptr<WsBatchWriter> writer_;  // after ws_: destroyed before it
-
+  Caller caller_;                          // for the lease and the audit log
   mutable std::mutex mutex_;               // guards everything below
   uint64_t subscribed_ = 0;                // bit i: Hub::Topics()[i]
   std::vector<PublishedMessage> pending_;  // by topic index; null buffer: none pending

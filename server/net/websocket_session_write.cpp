@@ -69,16 +69,7 @@ void WebsocketSession::WriteFailed(beast::error_code ec) { Fail(ec, "write"); }
 bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {
   if (!writer_->TakeStall(now_ns, limit_ns)) return false;
   context_->hub->CountWriteTimeout();
-  asio::post(ws_.get_executor(), [self = shared_from_this()] {
-    {
-      std::lock_guard lock(self->mutex_);
-      self->closed_ = true;
-    }
-    beast::error_code ignored;
-    auto& socket = beast::get_lowest_layer(self->ws_).socket();
-    socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
-    socket.close(ignored);
-  });
+  CloseSocket();
   return true;
 }
 

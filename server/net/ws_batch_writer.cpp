@@ -17,10 +17,6 @@ namespace teleop::server::net {
 namespace beast = boost::beast;
 namespace asio = boost::asio;
 
-void WsBatchWriter::Write() {
-  asio::post(ws_.get_executor(), [keep = source_.KeepAlive(), this] { WriteNext(); });
-}
-
 void WsBatchWriter::WriteNext() {
   if (source_.TakeBatch(batch_)) WriteBatch();
 }
@@ -48,32 +44,48 @@ bool WsBatchWriter::TakeStall(int64_t now_ns, int64_t limit_ns) {
 
 namespace {
 
-/// Beast's path: each message one async_write of the stream, on the strand.
-class BeastBatchWriter final : public WsBatchWriter {
+/// A writer on one stream: Write() posts to its strand.
+template <class NextLayer>
+class StrandBatchWriter : public WsBatchWriter {
  public:
-  BeastBatchWriter(Stream& ws, WsBatchSource& source) : WsBatchWriter(ws, source) {
-    ws_.auto_fragment(false);  // one frame a message, as the direct send writes them
+  void Write() override {
+    asio::post(ws_.get_executor(), [keep = source_.KeepAlive(), this] { WriteNext(); });
+  }
+
+ protected:
+  StrandBatchWriter(WsStream<NextLayer>& ws, WsBatchSource& source)
+      : WsBatchWriter(source), ws_(ws) {}
+  WsStream<NextLayer>& ws_;
+};
+
+/// Beast's path: each message one async_write of the stream, on the strand.
+template <class NextLayer>
+class BeastBatchWriter final : public StrandBatchWriter<NextLayer> {
+ public:
+  BeastBatchWriter(WsStream<NextLayer>& ws, WsBatchSource& source)
+      : StrandBatchWriter<NextLayer>(ws, source) {
+    ws.auto_fragment(false);  // one frame a message, as the direct send writes them
   }
 
  private:
   void WriteBatch() override {
-    MarkStarted();
+    this->MarkStarted();
     next_ = 0;
     WriteMessage();
   }
   void WriteMessage() {
-    const WsOutgoing& message = batch_[next_];
-    ws_.binary(message.binary);
-    ws_.async_write(asio::buffer(*message.buffer),
-                    [keep = source_.KeepAlive(), this](beast::error_code ec, size_t) {
-                      if (ec) {
-                        MarkIdle();
-                        return Failed(ec);
-                      }
-                      if (++next_ < batch_.size()) return WriteMessage();
-                      MarkIdle();
-                      Finished();
-                    });
+    const WsOutgoing& message = this->batch_[next_];
+    this->ws_.binary(message.binary);
+    this->ws_.async_write(asio::buffer(*message.buffer),
+                          [keep = this->source_.KeepAlive(), this](beast::error_code ec, size_t) {
+                            if (ec) {
+                              this->MarkIdle();
+                              return this->Failed(ec);
+                            }
+                            if (++next_ < this->batch_.size()) return WriteMessage();
+                            this->MarkIdle();
+                            this->Finished();
+                          });
   }
 
   size_t next_ = 0;  // the message of batch_ being written
@@ -81,12 +93,12 @@ class BeastBatchWriter final : public WsBatchWriter {
 
 /// The direct send: the batch framed here, one non-blocking sendmsg() from the calling
 /// thread on a second descriptor of the socket, the rest as an async_write on the strand.
-class DirectBatchWriter final : public WsBatchWriter {
+class DirectBatchWriter final : public StrandBatchWriter<PlainStream> {
  public:
   // `fd`: a second descriptor of the socket, for sends off the strand. Beast may close its
   // own at any time on the strand; this one stays valid (never reused) until destruction.
-  DirectBatchWriter(Stream& ws, WsBatchSource& source, int fd)
-      : WsBatchWriter(ws, source), fd_(fd) {}
+  DirectBatchWriter(WsStream<PlainStream>& ws, WsBatchSource& source, int fd)
+      : StrandBatchWriter<PlainStream>(ws, source), fd_(fd) {}
   ~DirectBatchWriter() override { ::close(fd_); }
   void WriteNow() override {
     if (source_.TakeBatch(batch_)) SendNow();
@@ -183,14 +195,23 @@ class DirectBatchWriter final : public WsBatchWriter {
 
 }  // namespace
 
-std::unique_ptr<WsBatchWriter> WsBatchWriter::Make(bool direct_send, Stream& ws,
+template <class NextLayer>
+std::unique_ptr<WsBatchWriter> WsBatchWriter::Make(bool direct_send, WsStream<NextLayer>& ws,
                                                    WsBatchSource& source) {
-  if (direct_send) {
-    const int fd =
-        ::fcntl(beast::get_lowest_layer(ws).socket().native_handle(), F_DUPFD_CLOEXEC, 0);
-    if (fd >= 0) return std::make_unique<DirectBatchWriter>(ws, source, fd);
+  if constexpr (!kIsTls<NextLayer>) {
+    if (direct_send) {
+      const int fd =
+          ::fcntl(beast::get_lowest_layer(ws).socket().native_handle(), F_DUPFD_CLOEXEC, 0);
+      if (fd >= 0) return std::make_unique<DirectBatchWriter>(ws, source, fd);
+    }
   }
-  return std::make_unique<BeastBatchWriter>(ws, source);
+  return std::make_unique<BeastBatchWriter<NextLayer>>(ws, source);
 }
+
+template std::unique_ptr<WsBatchWriter> WsBatchWriter::Make<PlainStream>(bool,
+                                                                         WsStream<PlainStream>&,
+                                                                         WsBatchSource&);
+template std::unique_ptr<WsBatchWriter> WsBatchWriter::Make<TlsStream>(bool, WsStream<TlsStream>&,
+                                                                       WsBatchSource&);
 
 }  // namespace teleop::server::net

@@ -53,20 +53,21 @@ class WsBatchSource {
 ///   with one non-blocking sendmsg() on a second descriptor of the socket; only what the
 ///   socket does not take goes on as an async_write on the strand. Beast's own frames
 ///   (pong, ping, close) are gated by WsScanningStream so they never interleave.
-/// A TLS stream can only take Beast's path: the direct send writes plain bytes on the TCP
+/// A TLS stream always takes Beast's path: the direct send writes plain bytes on the TCP
 /// socket under the stream.
 class WsBatchWriter {
  public:
-  using Stream = boost::beast::websocket::stream<WsScanningStream>;
-
   /// The writer of `source`'s batches on `ws` (both outlive it): the direct send if
-  /// `direct_send` (and a second descriptor could be made), else Beast's path.
-  static std::unique_ptr<WsBatchWriter> Make(bool direct_send, Stream& ws, WsBatchSource& source);
+  /// `direct_send`, the stream is plain and a second descriptor could be made; else Beast's
+  /// path. Defined for PlainStream and TlsStream.
+  template <class NextLayer>
+  static std::unique_ptr<WsBatchWriter> Make(bool direct_send, WsStream<NextLayer>& ws,
+                                             WsBatchSource& source);
   virtual ~WsBatchWriter() = default;
 
   /// Starts writing on the strand: takes the source's batch there and writes it, then the
   /// next one, until there is none. Thread-safe.
-  void Write();
+  virtual void Write() = 0;
   /// Starts writing from this thread: the direct send takes the source's batch and sends
   /// as much as the socket takes without blocking (the rest from the strand); Beast's path
   /// is Write(). Thread-safe.
@@ -78,7 +79,7 @@ class WsBatchWriter {
   virtual void Shutdown() {}
 
  protected:
-  WsBatchWriter(Stream& ws, WsBatchSource& source) : ws_(ws), source_(source) {}
+  explicit WsBatchWriter(WsBatchSource& source) : source_(source) {}
   void WriteNext();               // strand: takes and writes the next batch, if any
   virtual void WriteBatch() = 0;  // strand: writes batch_
   void Finished();                // batch_ is out: report it, then WriteNext()
@@ -86,7 +87,6 @@ class WsBatchWriter {
   void MarkStarted();
   void MarkIdle() { write_started_ns_.store(0, std::memory_order_relaxed); }
 
-  Stream& ws_;
   WsBatchSource& source_;
   std::vector<WsOutgoing> batch_;  // the write in flight (owned by whoever holds the write)
 

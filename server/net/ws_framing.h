@@ -10,10 +10,13 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <chrono>
 #include <cstdint>
 #include <deque>
 #include <mutex>
+
+#include "server/net/streams.h"
 
 namespace teleop::server::net {
 
@@ -40,21 +43,22 @@ class WsFrameScanner {
   std::deque<bool> was_text_;
 };
 
-/// The stream under a server-side websocket::stream: a beast::tcp_stream whose reads
-/// pass through a WsFrameScanner.
+/// The stream under a server-side websocket::stream: a PlainStream or TlsStream
+/// (server/net/streams.h) whose decrypted reads pass through a WsFrameScanner.
+template <class NextLayer>
 class WsScanningStream {
  public:
-  using executor_type = boost::beast::tcp_stream::executor_type;
+  using executor_type = typename NextLayer::executor_type;
 
-  /// Takes the connected socket.
-  explicit WsScanningStream(boost::asio::ip::tcp::socket&& socket)
-      : next_(std::move(socket)),
+  /// Takes the connected stream.
+  explicit WsScanningStream(NextLayer&& next)
+      : next_(std::move(next)),
         beast_wait_(next_.get_executor()),
         batch_wait_(next_.get_executor()) {}
   /// The executor (the connection's strand).
   executor_type get_executor() noexcept { return next_.get_executor(); }
-  /// The TCP stream below.
-  boost::beast::tcp_stream& next_layer() noexcept { return next_; }
+  /// The stream below (TCP, or TLS over TCP).
+  NextLayer& next_layer() noexcept { return next_; }
   /// The scanner of what was read.
   WsFrameScanner& scanner() noexcept { return scanner_; }
 
@@ -102,7 +106,7 @@ class WsScanningStream {
  private:
   template <class MutableBuffers>
   struct ReadOp {
-    WsScanningStream& stream;
+    WsScanningStream<NextLayer>& stream;
     MutableBuffers buffers;
     bool started = false;
     template <class Self>
@@ -125,7 +129,7 @@ class WsScanningStream {
 
   template <class ConstBuffers>
   struct WriteOp {
-    WsScanningStream& stream;
+    WsScanningStream<NextLayer>& stream;
     ConstBuffers buffers;
     bool started = false;
     template <class Self>
@@ -156,7 +160,7 @@ class WsScanningStream {
     }
   };
 
-  boost::beast::tcp_stream next_;
+  NextLayer next_;
   WsFrameScanner scanner_;
   // The write gate between Beast's frames and the session's batches. The timers are the
   // strand's; the flags are guarded by gate_mutex_, as a batch may start on any thread.
@@ -169,16 +173,25 @@ class WsScanningStream {
   bool batch_writing_ = false;
 };
 
-/// WebSocket teardown of a WsScanningStream: that of its TCP stream.
-template <class Handler>
-void async_teardown(boost::beast::role_type role, WsScanningStream& stream, Handler&& handler) {
-  boost::beast::async_teardown(role, stream.next_layer(), std::forward<Handler>(handler));
+/// WebSocket teardown of a WsScanningStream: that of the stream below (a TLS stream
+/// sends its close_notify first).
+template <class NextLayer, class Handler>
+void async_teardown(boost::beast::role_type role, WsScanningStream<NextLayer>& stream,
+                    Handler&& handler) {
+  using boost::beast::websocket::async_teardown;
+  async_teardown(role, stream.next_layer(), std::forward<Handler>(handler));
 }
 /// Synchronous teardown (unused by the server, required by Beast's interface).
-inline void teardown(boost::beast::role_type role, WsScanningStream& stream,
-                     boost::beast::error_code& ec) {
-  boost::beast::teardown(role, stream.next_layer(), ec);
+template <class NextLayer>
+void teardown(boost::beast::role_type role, WsScanningStream<NextLayer>& stream,
+              boost::beast::error_code& ec) {
+  using boost::beast::websocket::teardown;
+  teardown(role, stream.next_layer(), ec);
 }
+
+/// The server-side WebSocket over `NextLayer` (PlainStream or TlsStream).
+template <class NextLayer>
+using WsStream = boost::beast::websocket::stream<WsScanningStream<NextLayer>>;
 
 /// Longest header of an unmasked (server to client) WebSocket frame.
 inline constexpr size_t kMaxFrameHeader = 10;

@@ -10,9 +10,11 @@
 namespace teleop::server::app {
 namespace {
 
+// The network's own services (lease, audit, sessions) are answered in server/net.
 TEST(ServiceHandlers, EveryTableEntryHasAHandlerAndEveryHandlerAnEntry) {
   std::vector<std::string> table;
-  for (const auto& spec : Services()) table.push_back(spec.name);
+  for (const auto& spec : Services())
+    if (!spec.network) table.push_back(spec.name);
   std::sort(table.begin(), table.end());
   const std::vector<std::string> handled = TeleopSystem::HandledServices();
   EXPECT_TRUE(std::is_sorted(handled.begin(), handled.end()));

@@ -41,16 +41,16 @@ export function StartServer({ port = 0, token = kToken, extra = [], timeoutMs = 
     }, timeoutMs);
     const OnData = (chunk) => {
       output += chunk.toString();
-      const match = output.match(/http:\/\/(127\.0\.0\.1|localhost|\[::1\]):(\d+)/);
+      const match = output.match(/(https?):\/\/(127\.0\.0\.1|localhost|\[::1\]):(\d+)/);
       if (!match) return;
       clearTimeout(timer);
-      const origin = `http://${match[1]}:${match[2]}`;
+      const origin = `${match[1]}://${match[2]}:${match[3]}`;
       resolve({
         process: child,
         origin,
-        port: Number(match[2]),
+        port: Number(match[3]),
         url: `${origin}/`,
-        operatorUrl: `${origin}/?token=${encodeURIComponent(token)}`,
+        operatorUrl: `${origin}/#token=${encodeURIComponent(token)}`,
         output: () => output,
         Stop: () => StopProcess(child),
       });
@@ -74,11 +74,14 @@ export function StopProcess(child) {
   });
 }
 
-/** Launches Debian's chromium through playwright-core (never a downloaded browser). */
-export async function LaunchBrowser() {
+/**
+ * Launches Debian's chromium through playwright-core (never a downloaded browser); `env`
+ * (e.g. a HOME whose NSS store trusts a certificate) replaces the process environment.
+ */
+export async function LaunchBrowser({ env } = {}) {
   const require = createRequire(path.join(kWebDir, 'package.json'));
   const { chromium } = require('playwright-core');
-  return chromium.launch({ executablePath: kChromium, args: kChromiumArgs });
+  return chromium.launch({ executablePath: kChromium, args: kChromiumArgs, ...(env ? { env } : {}) });
 }
 
 /** Opens `url` in a new page; `errors` collects console errors and uncaught exceptions. */

@@ -6,7 +6,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 
-#include "server/net/websocket_session.h"
+#include "server/net/websocket_connection.h"
 #include "tests/fuzz/fuzz_support.h"
 
 namespace {
@@ -24,8 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (messages.size() > kMaxMessages) messages.resize(kMaxMessages);
   {
     boost::asio::io_context io;
-    auto session = std::make_shared<teleop::server::net::WebsocketSession>(
-        boost::asio::ip::tcp::socket(io), server.context, control);
+    auto session = teleop::server::net::MakePlainWebsocketSession(boost::asio::ip::tcp::socket(io),
+                                                                  server.context, control);
     for (const std::string& message : messages) session->HandleMessage(message, was_text);
     server.DrainWorkers();  // service calls answer from the worker pool
     // Contract (websocket_session.h): every client message gets exactly one reply.

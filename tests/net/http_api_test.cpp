@@ -35,14 +35,22 @@ class HttpApi : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(robot_); }
   testing::Reply Call(Verb verb, const std::string& path, const std::string& body = "",
-                      const std::string& token = kToken) {
-    std::map<std::string, std::string> headers = {{"Content-Type", "application/json"}};
+                      const std::string& token = kToken,
+                      std::map<std::string, std::string> headers = {}) {
+    headers["Content-Type"] = "application/json";
     if (!token.empty()) headers["Authorization"] = "Bearer " + token;
     return Request(served_.port(), verb, "/api/v1/" + path, body, headers);
   }
 
   fs::path robot_;
-  testing::FakeServed served_{testing::WithToken(kToken)};
+  // Many wrong tokens on purpose: no attempt limit in these tests (tests/net/control_test.cpp
+  // tests it).
+  static net::ServerOptions Options() {
+    net::ServerOptions options = testing::WithToken(kToken);
+    options.max_failed_auth = 1000000;
+    return options;
+  }
+  testing::FakeServed served_{Options()};
   FakeController& controller_ = served_.controller();
 };
 
@@ -116,8 +124,9 @@ TEST_F(HttpApi, EveryMutatingCallNeedsTheToken) {
 }
 
 TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
-  const std::map<HttpMethod, Verb> verbs = {
-      {HttpMethod::kGet, Verb::get}, {HttpMethod::kPut, Verb::put}, {HttpMethod::kPost, Verb::post}};
+  const std::map<HttpMethod, Verb> verbs = {{HttpMethod::kGet, Verb::get},
+                                            {HttpMethod::kPut, Verb::put},
+                                            {HttpMethod::kPost, Verb::post}};
   std::vector<std::string> expected;
   for (const auto& spec : Services()) {
     const std::string token = spec.role == Role::kOperator ? kToken : "";
@@ -129,9 +138,17 @@ TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
     }
     EXPECT_EQ(SchemaViolation(spec.request_schema, args), "") << spec.name;
     const std::string body = spec.body == BodyKind::kYaml ? "%YAML:1.0\n" : args.dump();
-    const auto reply = Call(verbs.at(spec.method), spec.path, body, token);
-    EXPECT_EQ(reply.status, 200) << spec.name << " " << reply.body;
-    if (spec.name != "stats.get") expected.push_back(spec.name);  // Calls() leaves stats out
+    std::string call_body = body;
+    if (spec.name == "session.login") call_body = nlohmann::json{{"token", kToken}}.dump();
+    const auto reply = spec.name.starts_with("control.") && spec.method == HttpMethod::kPost
+                           ? Call(verbs.at(spec.method), spec.path, call_body, token,
+                                  {{"X-Control-Lease", "http-api-test"}})
+                           : Call(verbs.at(spec.method), spec.path, call_body, token);
+    // control.grant with no one asking to take over is a 409, answered by the network.
+    EXPECT_EQ(reply.status, spec.name == "control.grant" ? 409 : 200)
+        << spec.name << " " << reply.body;
+    // Calls() leaves stats out; the network's own services never reach the controller.
+    if (spec.name != "stats.get" && !spec.network) expected.push_back(spec.name);
   }
   EXPECT_EQ(controller_.Calls(), expected);
   // Allow lists the table's methods at a path, in Beast's verb order.

@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "server/net/http_server.h"
-#include "server/net/websocket_session.h"
+#include "server/net/websocket_connection.h"
 #include "tests/support/http_client_test.h"
 
 namespace teleop::server::net {
@@ -35,7 +35,7 @@ TEST(HubSessions, SessionsDestroyedOnTwoThreadsAtOnceNeverDeadlock) {
       for (int i = 0; i < kPerThread; ++i) {
         for (auto* sessions : {&first, &second}) {
           sessions->push_back(
-              std::make_shared<WebsocketSession>(boost::asio::ip::tcp::socket(io), context, false));
+              MakePlainWebsocketSession(boost::asio::ip::tcp::socket(io), context, false));
           hub.Join(sessions->back());
         }
       }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -61,12 +62,16 @@ TEST(ReadmeServices, TableMatchesTheServiceTable) {
   const size_t end = readme.find(kEnd);
   const std::string expected = RenderServiceTable();
   ASSERT_TRUE(begin != std::string::npos && end != std::string::npos && begin < end)
-      << "README.md needs the service table between " << kBegin << " and " << kEnd
-      << ":\n" << expected;
+      << "README.md needs the service table between " << kBegin << " and " << kEnd << ":\n"
+      << expected;
   const size_t from = begin + kBegin.size() + 1;  // after the marker's line
   const std::string actual = readme.substr(from, end - from);
-  EXPECT_EQ(actual, expected) << "README.md's service table differs; it should read:\n"
-                              << expected;
+  // BH4_UPDATE_README=1 writes the table into README.md (for whoever changed the table).
+  if (const char* update = std::getenv("BH4_UPDATE_README"); update && actual != expected) {
+    std::ofstream out(std::string(TELEOP_SOURCE_DIR) + "/README.md", std::ios::binary);
+    out << readme.substr(0, from) << expected << readme.substr(end);
+  }
+  EXPECT_EQ(actual, expected) << "README.md's service table differs; it should read:\n" << expected;
 }
 
 TEST(ReadmeServices, EveryServiceHasOneRow) {

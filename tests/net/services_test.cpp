@@ -23,7 +23,7 @@ TEST(ServiceTable, NamesRosNamesAndRoutesAreUnique) {
     }
     EXPECT_TRUE(routes.insert({spec.method, spec.path}).second) << spec.path;
   }
-  EXPECT_EQ(names.size(), 20u);
+  EXPECT_EQ(names.size(), 29u);
 }
 
 TEST(ServiceTable, RosNamesFollowTheRule) {
@@ -39,8 +39,11 @@ TEST(ServiceTable, RosNamesFollowTheRule) {
   EXPECT_EQ(FindService("init")->ros_alias, "");
 }
 
+// The network's own services (the lease itself, audit, sessions) are exempt: they are how a
+// caller gets the lease, and a session starts without any role.
 TEST(ServiceTable, EveryMutatingServiceNeedsTheOperatorAndTheLeaseButEstop) {
   for (const auto& spec : Services()) {
+    if (spec.network) continue;
     const bool mutating = spec.method != HttpMethod::kGet;
     EXPECT_EQ(spec.role, mutating ? Role::kOperator : Role::kObserver) << spec.name;
     EXPECT_EQ(spec.needs_lease, mutating && spec.name != "estop") << spec.name;
@@ -116,10 +119,11 @@ TEST(ServiceTable, SchemaViolationNamesTheMissingOrWrongKey) {
   EXPECT_EQ(SchemaViolation(save.request_schema, {{"path", false}}),
             "'path' must be of type string");
   const ServiceSpec& solve = *FindService("calibration.solve");
-  EXPECT_EQ(SchemaViolation(solve.response_schema,
-                            {{"rms", 0.2}, {"epipolar_error", 0.1}, {"baseline_m", 0.06},
-                             {"pairs_used", 12.5}}),
-            "'pairs_used' must be of type integer");
+  EXPECT_EQ(
+      SchemaViolation(
+          solve.response_schema,
+          {{"rms", 0.2}, {"epipolar_error", 0.1}, {"baseline_m", 0.06}, {"pairs_used", 12.5}}),
+      "'pairs_used' must be of type integer");
 }
 
 TEST(ServiceTable, AuditKeepsListedValuesAndReducesBlobsToTheirSize) {

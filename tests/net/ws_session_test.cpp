@@ -178,7 +178,13 @@ TEST_F(WsSession, EveryControlServiceIsRefusedToObservers) {
                                              "record.start",
                                              "record.stop",
                                              "source.put",
-                                             "config.save"};
+                                             "config.save",
+                                             "control.acquire",
+                                             "control.heartbeat",
+                                             "control.release",
+                                             "control.takeover",
+                                             "control.grant",
+                                             "audit.get"};
   for (const auto& spec : Services()) {  // the table agrees with the list above
     const bool listed = std::find(services.begin(), services.end(), spec.name) != services.end();
     EXPECT_EQ(spec.role == Role::kOperator, listed) << spec.name;

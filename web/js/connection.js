@@ -1,9 +1,27 @@
 // WebSocket to /ws (rosbridge-style envelope, DESIGN.md §7) with automatic
 // reconnect, and a REST helper that adds the operator's Bearer token.
 
-/** The operator token from the page URL (?token=...), or '' for an observer. */
+/**
+ * The token the page was opened with: after '#' (#token=..., never sent to a server or a
+ * proxy), or ?token=... of an older link; '' if none.
+ */
 export function tokenFromUrl(location = window.location) {
-  return new URLSearchParams(location.search).get('token') || '';
+  const fragment = new URLSearchParams(location.hash.replace(/^#/, ''));
+  return fragment.get('token') || new URLSearchParams(location.search).get('token') || '';
+}
+
+/**
+ * Exchanges `token` for an HttpOnly session cookie (POST /api/v1/session/login) and takes the
+ * token out of the address bar. Resolves {ok, role, status, message}.
+ */
+export async function startSession(token) {
+  const result = await rest('POST', 'session/login', { token });
+  const url = new URL(window.location.href);
+  url.hash = '';
+  url.searchParams.delete('token');
+  window.history.replaceState(null, '', url.pathname + url.search);
+  const error = result.body && result.body.error;
+  return { ok: result.ok, role: result.ok ? result.body.role : null, status: result.status, message: error ? error.message : '' };
 }
 
 /** Calls REST `method /api/v1/path`; resolves {status, ok, body} (body JSON or text). */

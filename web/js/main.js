@@ -1,5 +1,6 @@
 // Wires the page: one Connection, the hand view, camera panes, panels and plots.
-import { Connection, rest, tokenFromUrl } from './connection.js';
+import { Connection, rest, startSession, tokenFromUrl } from './connection.js';
+import { ControlLease } from './control_lease.js';
 import { HandView } from './hand_view.js';
 import { installTestProbes } from './test_probes.js';
 import { CameraPanes } from './camera_panes.js';
@@ -16,7 +17,15 @@ const $ = (id) => document.getElementById(id);
 const debug = { lastRaw: {}, counts: {}, role: 'observer', connection: 'connecting' };
 window.__bh4 = debug;
 
-const token = tokenFromUrl();
+// A token in the link is exchanged once for a session cookie and leaves the address bar; the
+// cookie then authenticates the REST calls and the WebSocket (it keeps the token only if the
+// exchange failed, e.g. an older server).
+let token = tokenFromUrl();
+if (token) {
+  const session = await startSession(token);
+  debug.session = session;
+  if (session.ok || session.status === 403 || session.status === 429) token = '';
+}
 const connection = new Connection({ token, topics: kTopics });
 // The role comes from the server's hello on the WebSocket; until then, observer.
 const app = {
@@ -39,6 +48,8 @@ const controls = new Controls(app);
 const telemetry = new Telemetry(debug);
 app.onBoard = (msg) => cameras.setBoard(msg);
 controls.setRole(app.role);
+const lease = new ControlLease(app);
+debug.lease = () => lease.state;
 
 function toast(text, isError) {
   const element = $('toast');
@@ -146,6 +157,7 @@ connection.addEventListener('hello', (event) => {
     app.role = event.detail.role;
     debug.role = app.role;
     controls.setRole(app.role);
+    lease.setRole(app.role);
   }
 });
 

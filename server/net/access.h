@@ -1,0 +1,84 @@
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "server/api/services.h"
+
+namespace teleop::server::net {
+
+/// Who may do what (DESIGN.md §7): the operator token, the observer token (when observers
+/// need one), browser sessions (a cookie for a token POSTed once), and the limits on failed
+/// attempts and connections per client address. Thread-safe; stamps are steady-clock ns.
+class Access {
+ public:
+  struct Options {
+    std::string operator_token;                   ///< empty: no one has control
+    std::string observer_token;                   ///< used only if !observers_open
+    bool observers_open = true;                   ///< anyone who reaches the port may read
+    std::chrono::seconds session_ttl{12 * 3600};  ///< a browser session lasts this long
+    int max_failures = 10;                        ///< failed authentications per address per window
+    std::chrono::seconds failure_window{60};
+    int max_connections_per_address = 256;
+  };
+  /// What a credential earns.
+  enum class Grant { kNone, kObserver, kOperator };
+  /// The outcome of checking a request's credentials.
+  struct Check {
+    Grant grant = Grant::kNone;
+    int status = 200;        ///< 200, or 401 (none given and needed), 403 (wrong), 429 (limited)
+    int retry_after_s = 0;   ///< with 429
+    std::string message;     ///< why, for the error reply (never the credential)
+    std::string session_id;  ///< a browser session's public id (not its cookie), or empty
+    bool by_token = false;   ///< a token (not a cookie, not open access) earned the grant
+  };
+
+  explicit Access(Options options);
+
+  /// Checks the credentials of a request from `address`: a `token` (bearer, rosbridge auth
+  /// or query; empty if none) or else a `session` cookie value (empty if none). A wrong one
+  /// counts against `address`; once it has had max_failures in the window every check from
+  /// it is 429 until the window has passed, right token or not.
+  Check Authenticate(const std::string& address, std::string_view token, std::string_view session,
+                     int64_t now_ns);
+  /// Starts a browser session with `grant`; returns the cookie value (32 random hex).
+  std::string StartSession(Grant grant, int64_t now_ns);
+  /// Ends the session with cookie value `session`; returns whether there was one.
+  bool EndSession(std::string_view session);
+  /// Admits one more connection from `address`, or returns false (at the limit).
+  bool AdmitConnection(const std::string& address);
+  /// The connection from `address` closed.
+  void ReleaseConnection(const std::string& address);
+  /// Whether a reader needs a credential (observers by token).
+  bool ObserversNeedToken() const { return !options_.observers_open; }
+  const Options& options() const { return options_; }
+
+  /// The role a grant may act as (kNone: none).
+  static std::optional<Role> RoleOf(Grant grant);
+
+ private:
+  struct Failures {
+    int count = 0;
+    int64_t window_start_ns = 0;
+  };
+  struct Session {
+    Grant grant;
+    int64_t expires_ns;
+    std::string public_id;
+  };
+  bool LimitedLocked(const std::string& address, int64_t now_ns, int& retry_after_s);
+  void CountFailureLocked(const std::string& address, int64_t now_ns);
+
+  const Options options_;
+  std::mutex mutex_;
+  std::map<std::string, Failures> failures_;
+  std::map<std::string, Session, std::less<>> sessions_;
+  std::map<std::string, int> connections_;
+};
+
+}  // namespace teleop::server::net

@@ -1,0 +1,224 @@
+// One operator in control, attempt limits and the audit trail, on the real server over
+// loopback with REST and WebSocket clients.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "tests/support/http_client_test.h"
+
+namespace teleop::server::testing {
+namespace {
+
+constexpr const char* kToken = "control-test-token";
+
+nlohmann::json Call(WsClient& client, const std::string& service, const nlohmann::json& id,
+                    const nlohmann::json& args = nlohmann::json::object()) {
+  client.SendJson({{"op", "call_service"}, {"service", service}, {"args", args}, {"id", id}});
+  const auto reply = client.ReadOp("service_response", id);
+  return reply ? *reply : nlohmann::json();
+}
+
+std::filesystem::path TempAudit(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("bh4_control_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir / "audit.jsonl";
+}
+
+std::vector<nlohmann::json> ReadAudit(const std::filesystem::path& path) {
+  std::vector<nlohmann::json> entries;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) entries.push_back(nlohmann::json::parse(line));
+  return entries;
+}
+
+TEST(ControlLease, OnlyTheHolderCommandsTheOtherIsToldWhoHoldsItAndEstopAlwaysWorks) {
+  net::ServerOptions options = WithToken(kToken);
+  options.audit_path = TempAudit("lease");
+  FakeServed served(options);
+  WsClient first(served.port(), std::string("/ws?token=") + kToken);
+  WsClient second(served.port(), std::string("/ws?token=") + kToken);
+  ASSERT_EQ(first.handshake_status, 101);
+  ASSERT_EQ(second.handshake_status, 101);
+
+  EXPECT_EQ(Call(first, "control.acquire", 1)["status"], 200);
+  EXPECT_EQ(Call(first, "clutch", 2, {{"engaged", true}})["status"], 200);
+  const nlohmann::json refused = Call(second, "clutch", 3, {{"engaged", false}});
+  EXPECT_EQ(refused["status"], 409);
+  const std::string message = refused["result"]["error"]["message"];
+  EXPECT_NE(message.find("ws:"), std::string::npos) << message;        // names the holder
+  EXPECT_EQ(served.controller().LastArgs("clutch")["engaged"], true);  // nothing changed
+
+  // REST with the token but without the lease: refused the same way; e-stop is not.
+  const Reply rest = Request(served.port(), http::verb::post, "/api/v1/init", "{}",
+                             {{"Authorization", std::string("Bearer ") + kToken}});
+  EXPECT_EQ(rest.status, 409);
+  EXPECT_EQ(Call(second, "estop", 4)["status"], 200);
+  EXPECT_TRUE(served.controller().estop());
+
+  // Takeover: asked by the second, granted by the first.
+  EXPECT_EQ(Call(second, "control.takeover", 5)["result"]["you"], false);
+  EXPECT_EQ(Call(first, "control.get", 6)["result"]["takeover_requested_by"].is_string(), true);
+  EXPECT_EQ(Call(first, "control.grant", 7)["status"], 200);
+  EXPECT_EQ(Call(second, "clutch", 8, {{"engaged", false}})["status"], 200);
+  EXPECT_EQ(Call(first, "clutch", 9, {{"engaged", true}})["status"], 409);
+
+  const auto audit = ReadAudit(options.audit_path);
+  bool saw_refusal = false, saw_grant = false;
+  for (const auto& entry : audit) {
+    EXPECT_TRUE(entry.contains("stamp"));
+    if (entry.value("service", "") == "clutch" && entry.value("status", 0) == 409) {
+      saw_refusal = true;
+      EXPECT_EQ(entry["role"], "operator");
+      EXPECT_EQ(entry["transport"], "ws");
+      EXPECT_EQ(entry["client"], "127.0.0.1");
+      EXPECT_TRUE(entry["lease_holder"].is_string());
+      EXPECT_EQ(entry["args"]["values"]["engaged"].is_boolean(), true);
+    }
+    if (entry.value("service", "") == "control.grant") saw_grant = true;
+  }
+  EXPECT_TRUE(saw_refusal);
+  EXPECT_TRUE(saw_grant);
+}
+
+TEST(ControlLease, AHolderThatGoesQuietLosesItAtTheTimeoutAndADroppedOneAtOnce) {
+  net::ServerOptions options = WithToken(kToken);
+  options.lease_timeout = std::chrono::milliseconds(300);
+  FakeServed served(options);
+  WsClient second(served.port(), std::string("/ws?token=") + kToken);
+  {
+    WsClient first(served.port(), std::string("/ws?token=") + kToken);
+    ASSERT_EQ(Call(first, "control.acquire", 1)["status"], 200);
+    EXPECT_EQ(Call(second, "control.acquire", 2)["status"], 409);
+    EXPECT_TRUE(WaitFor([&] { return Call(second, "control.acquire", 3)["status"] == 200; }));
+    EXPECT_EQ(Call(first, "clutch", 4, {{"engaged", true}})["status"], 409);
+    ASSERT_EQ(Call(first, "control.takeover", 5)["status"], 200);
+    EXPECT_EQ(Call(first, "control.grant", 6)["status"], 409);  // not the holder
+  }
+  // `first` held nothing when it left; `second` releases, then a REST script takes a named lease.
+  EXPECT_EQ(Call(second, "control.release", 7)["status"], 200);
+  const std::map<std::string, std::string> auth = {
+      {"Authorization", std::string("Bearer ") + kToken}};
+  const Reply acquired = Request(
+      served.port(), http::verb::post, "/api/v1/control/acquire", "{}",
+      {{"Authorization", std::string("Bearer ") + kToken}, {"X-Control-Lease", "script-7"}});
+  EXPECT_EQ(acquired.status, 200);
+  EXPECT_EQ(acquired.Json()["lease"], "script-7");
+  EXPECT_EQ(Call(second, "clutch", 8, {{"engaged", true}})["status"], 409);
+}
+
+TEST(AttemptLimits, AThousandWrongTokensAreLimitedTheRightOneFromElsewhereWorksAtOnce) {
+  net::ServerOptions options = WithToken(kToken);
+  options.audit_path = TempAudit("limits");
+  FakeServed served(options);
+  int limited = 0, forbidden = 0;
+  std::string retry_after;
+  for (int i = 0; i < 1000; ++i) {
+    const Reply reply = Request(served.port(), http::verb::post, "/api/v1/estop", "{}",
+                                {{"Authorization", "Bearer wrong-" + std::to_string(i)}});
+    if (reply.status == 429) {
+      ++limited;
+      retry_after = reply.headers["Retry-After"];
+    }
+    if (reply.status == 403) ++forbidden;
+  }
+  EXPECT_EQ(forbidden, options.max_failed_auth);
+  EXPECT_EQ(limited, 1000 - options.max_failed_auth);
+  EXPECT_FALSE(retry_after.empty());
+  EXPECT_FALSE(served.controller().estop());
+  // The right token from 127.0.0.1 is limited too; from 127.0.0.2 it works at once.
+  EXPECT_EQ(Request(served.port(), http::verb::post, "/api/v1/estop", "{}",
+                    {{"Authorization", std::string("Bearer ") + kToken}})
+                .status,
+            429);
+  asio::io_context io;
+  beast::tcp_stream stream(io);
+  stream.socket().open(tcp::v4());
+  stream.socket().bind(tcp::endpoint(asio::ip::make_address("127.0.0.2"), 0));
+  stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), served.port()));
+  http::request<http::string_body> request{http::verb::post, "/api/v1/estop", 11};
+  request.set(http::field::host, "127.0.0.1");
+  request.set(http::field::authorization, std::string("Bearer ") + kToken);
+  request.body() = "{}";
+  request.prepare_payload();
+  http::write(stream, request);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> response;
+  http::read(stream, buffer, response);
+  EXPECT_EQ(response.result_int(), 200);
+  EXPECT_TRUE(served.controller().estop());
+
+  // Every refusal is in the audit log, and no token text is.
+  std::ifstream in(options.audit_path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.find("wrong-"), std::string::npos);
+  EXPECT_EQ(text.find(kToken), std::string::npos);
+  size_t refusals = 0;
+  for (const auto& entry : ReadAudit(options.audit_path))
+    if (entry.value("event", "") == "refused") ++refusals;
+  EXPECT_GE(refusals, 1000u);
+}
+
+TEST(Sessions, ATokenBecomesAnHttpOnlyCookieThatWorksUntilLogout) {
+  FakeServed served(WithToken(kToken));
+  const Reply login =
+      Request(served.port(), http::verb::post, "/api/v1/session/login",
+              nlohmann::json{{"token", kToken}}.dump(), {{"Content-Type", "application/json"}});
+  ASSERT_EQ(login.status, 200);
+  const std::string set_cookie = login.headers["Set-Cookie"];
+  EXPECT_NE(set_cookie.find("HttpOnly"), std::string::npos);
+  EXPECT_NE(set_cookie.find("SameSite=Strict"), std::string::npos);
+  EXPECT_EQ(set_cookie.find("Secure"), std::string::npos);  // plain HTTP
+  const std::string cookie = set_cookie.substr(0, set_cookie.find(';'));
+  EXPECT_EQ(cookie.find(kToken), std::string::npos);
+  EXPECT_EQ(
+      Request(served.port(), http::verb::post, "/api/v1/estop", "{}", {{"Cookie", cookie}}).status,
+      200);
+  // The cookie from another origin (another port of this host) is refused.
+  EXPECT_EQ(Request(served.port(), http::verb::post, "/api/v1/resume", "{}",
+                    {{"Cookie", cookie}, {"Origin", "http://127.0.0.1:1"}})
+                .status,
+            403);
+  EXPECT_EQ(
+      Request(served.port(), http::verb::post, "/api/v1/session/logout", "{}", {{"Cookie", cookie}})
+          .Json()["ended"],
+      true);
+  EXPECT_EQ(
+      Request(served.port(), http::verb::post, "/api/v1/resume", "{}", {{"Cookie", cookie}}).status,
+      401);
+}
+
+TEST(Observers, WithObserverTokensNobodyElseSeesAnythingButTheHealthCheck) {
+  net::ServerOptions options = WithToken(kToken);
+  options.observers_open = false;
+  options.observer_token = "observer-token";
+  FakeServed served(options);
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/api/v1/state").status, 401);
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/metrics").status, 401);
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/api/v1/robot/urdf").status, 401);
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/healthz").status, 200);
+  EXPECT_EQ(WsClient(served.port(), "/ws").handshake_status, 401);
+  const std::map<std::string, std::string> observer = {{"Authorization", "Bearer observer-token"}};
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/api/v1/state", "", observer).status, 200);
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/metrics", "", observer).status, 200);
+  EXPECT_EQ(Request(served.port(), http::verb::post, "/api/v1/estop", "{}", observer).status, 403);
+  WsClient reader(served.port(), "/ws?token=observer-token");
+  ASSERT_EQ(reader.handshake_status, 101);
+  EXPECT_EQ(reader.ReadOp("hello")->value("role", ""), "observer");
+}
+
+TEST(SecurityHeaders, EveryResponseCarriesThem) {
+  FakeServed served(WithToken(kToken));
+  for (const std::string target : {"/healthz", "/api/v1/state", "/nope"}) {
+    Reply reply = Request(served.port(), http::verb::get, target);
+    EXPECT_NE(reply.headers["Content-Security-Policy"].find("frame-ancestors 'none'"),
+              std::string::npos)
+        << target;
+    EXPECT_EQ(reply.headers["X-Content-Type-Options"], "nosniff") << target;
+    EXPECT_EQ(reply.headers["Referrer-Policy"], "no-referrer") << target;
+  }
+}
+
+}  // namespace
+}  // namespace teleop::server::testing
