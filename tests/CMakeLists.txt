@@ -31,7 +31,8 @@ teleop_test(vision vision unit LIBS teleop_vision teleop_common)
 teleop_test(mapping mapping unit LIBS teleop_mapping teleop_urdf)
 teleop_test(net net unit
   SOURCES auth_test.cpp http_api_test.cpp http_static_test.cpp hub_test.cpp net_fault_test.cpp
-          readme_services_test.cpp services_test.cpp ws_framing_test.cpp ws_session_test.cpp
+          readme_services_test.cpp rosbridge_protocol_test.cpp services_test.cpp ws_framing_test.cpp
+          ws_session_test.cpp
   LIBS teleop_net)
 teleop_test(net_load net load SOURCES ws_load_test.cpp LIBS teleop_net)
 teleop_test(app app unit LIBS teleop_app)

@@ -80,11 +80,11 @@ nlohmann::json AuditArgs(const ServiceSpec& spec, const nlohmann::json& args);
 
 /// One topic a WebSocket client may subscribe to (DESIGN.md §7).
 struct TopicSpec {
-  std::string name;         ///< e.g. "/hand/joint_states"
-  std::string type;         ///< message type, e.g. "sensor_msgs/JointState"
-  nlohmann::json schema;    ///< JSON schema of msg (of the header line for a binary topic)
-  bool binary = false;      ///< binary frames: a JSON header line, '\n', the payload
-  bool default_on = false;  ///< a new session starts subscribed to it
+  std::string name;       ///< e.g. "/hand/joint_states"
+  std::string type;       ///< message type, e.g. "sensor_msgs/JointState"
+  nlohmann::json schema;  ///< JSON schema of msg (of the header line for a binary topic)
+  bool binary = false;    ///< binary frames: a JSON header line, '\n', the payload
+  bool periodic = false;  ///< published every frame (or second), else only while subscribed
   std::string summary;
 };
 

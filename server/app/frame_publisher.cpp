@@ -19,14 +19,31 @@ FramePublisher::FramePublisher(Publisher& publisher, CameraStreamOptions cameras
 void FramePublisher::PublishResult(const FrameResult& result, nlohmann::json source,
                                    const std::vector<vision::FingerMarker>& markers) {
   last_stamp_ns_ = result.stamp_ns;
-  last_joint_state_ = JointStatesMsg(result);
+  MapToEpoch(result.stamp_ns);
+  last_joint_state_ = JointStatesMsg(result, false, epoch_offset_ns_);
   last_status_ = StatusMsg(result);
   last_status_["source"] = std::move(source);
   std::vector<Publisher::Message> messages = {{"/hand/joint_states", last_joint_state_},
                                               {"/status", last_status_},
                                               {"/scene", SceneMsg(result.mapping.scene)}};
+  if (publisher_.HasSubscribers("/tf"))
+    messages.push_back({"/tf", TfMsg(result, epoch_offset_ns_)});
+  if (publisher_.HasSubscribers("/hand/fingertips"))
+    messages.push_back({"/hand/fingertips", FingertipMarkersMsg(result, epoch_offset_ns_)});
   if (!result.from_tick) messages.push_back({"/vision/markers", MarkersMsg(result, markers)});
   publisher_.PublishFrame(messages, result.stamp_ns);  // each client gets them in one write
+}
+
+int64_t FramePublisher::MapToEpoch(int64_t stamp_ns) {
+  if (last_epoch_ns_ < 0) {
+    const auto wall = std::chrono::system_clock::now().time_since_epoch();
+    epoch_offset_ns_ =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(wall).count() - stamp_ns;
+  } else if (stamp_ns + epoch_offset_ns_ < last_epoch_ns_) {
+    epoch_offset_ns_ = last_epoch_ns_ - stamp_ns;
+  }
+  last_epoch_ns_ = std::max(last_epoch_ns_, stamp_ns + epoch_offset_ns_);
+  return stamp_ns + epoch_offset_ns_;
 }
 
 void FramePublisher::CountFrame(const vision::StereoFrame& frame, const FrameResult& result) {
@@ -58,13 +75,23 @@ void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size b
   for (const auto& [camera, image] :
        {std::pair<std::string, const cv::Mat*>{"left", &frame.left},
         std::pair<std::string, const cv::Mat*>{"right", &frame.right}}) {
-    if (image->empty() || !publisher_.HasSubscribers("/camera/" + camera)) continue;
+    const std::string ros_topic = "/camera/" + camera + "/image_raw/compressed";
+    const bool page = publisher_.HasSubscribers("/camera/" + camera);
+    const bool ros = publisher_.HasSubscribers(ros_topic);
+    if (image->empty() || (!page && !ros)) continue;
     cv::Mat small;
     const double scale = std::min(1.0, static_cast<double>(cameras_.width_px) / image->cols);
     cv::resize(*image, small, cv::Size(), scale, scale, cv::INTER_AREA);
     std::vector<unsigned char> jpeg;
     cv::imencode(".jpg", small, jpeg, {cv::IMWRITE_JPEG_QUALITY, 75});
-    publisher_.PublishImage(camera, std::string(jpeg.begin(), jpeg.end()), frame.stamp_ns);
+    const std::string bytes(jpeg.begin(), jpeg.end());
+    if (page) publisher_.PublishImage(camera, bytes, frame.stamp_ns);
+    if (ros) {
+      publisher_.Publish(ros_topic,
+                         CompressedImageMsg(bytes, frame.stamp_ns + epoch_offset_ns_,
+                                            "camera_" + camera + "_optical_frame"),
+                         frame.stamp_ns);
+    }
   }
   last_camera_ = now;
 }

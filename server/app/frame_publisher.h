@@ -43,9 +43,16 @@ class FramePublisher {
   /// Publishes /stats: `stats` (the system's figures) plus this window's and the network's,
   /// then starts a new window.
   void PublishStats(nlohmann::json stats);
+  /// Maps `stamp_ns` (capture) to the epoch (see epoch_offset_ns), updating the offset.
+  int64_t MapToEpoch(int64_t stamp_ns);
   /// This window's figures: {"fps","timings_us","truth_error_mm"?}.
   nlohmann::json WindowJson() const;
 
+  /// What is added to a capture stamp (ns) to give the Unix-epoch stamp of a published ROS
+  /// message: the wall clock minus the capture stamp at the first frame, raised only if a
+  /// later capture stamp would go back in time (a new source), so published stamps never
+  /// decrease within a run. 0 before the first frame.
+  int64_t epoch_offset_ns() const { return epoch_offset_ns_; }
   /// The last published joint state, status and capture stamp (for state.get).
   const nlohmann::json& last_joint_state() const { return last_joint_state_; }
   const nlohmann::json& last_status() const { return last_status_; }
@@ -59,6 +66,8 @@ class FramePublisher {
   nlohmann::json last_joint_state_ = nlohmann::json::object();
   nlohmann::json last_timings_ = nlohmann::json::object();
   int64_t last_stamp_ns_ = 0;
+  int64_t epoch_offset_ns_ = 0;
+  int64_t last_epoch_ns_ = -1;  // the newest published epoch stamp, -1 before the first
   Clock::time_point last_camera_, last_stats_, window_start_;
   double fps_ = 0.0;
   int64_t window_frames_ = 0;

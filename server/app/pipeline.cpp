@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
-#include "mapping/palm_frame.h"
 #include "common/steady_clock.h"
+#include "mapping/palm_frame.h"
 #include "vision/synthetic_world.h"
 
 namespace teleop::server::app {
@@ -74,6 +74,18 @@ struct Pipeline::Impl {
     r.mimic_positions.resize(static_cast<Eigen::Index>(mimic_joints.size()));
     for (size_t i = 0; i < mimic_joints.size(); ++i)
       r.mimic_positions[static_cast<Eigen::Index>(i)] = full[mimic_joints[i]];
+    // The mimic rule is affine, so the followers' velocities are the rule's linear part.
+    if (out.velocities.size() == out.positions.size()) {
+      const Eigen::VectorXd moved = model.FullPositions(out.positions + out.velocities);
+      r.mimic_velocities.resize(static_cast<Eigen::Index>(mimic_joints.size()));
+      for (size_t i = 0; i < mimic_joints.size(); ++i)
+        r.mimic_velocities[static_cast<Eigen::Index>(i)] =
+            moved[mimic_joints[i]] - full[mimic_joints[i]];
+    }
+    r.root_link = model.links()[static_cast<size_t>(model.root_link())].name;
+    r.link_names.clear();
+    for (const auto& link : model.links()) r.link_names.push_back(link.name);
+    r.link_poses = model.LinkPosesInRoot(full);
     r.mapping = out;
     r.timings.ik_us = out.ik_us;
   }

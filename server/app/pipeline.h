@@ -41,7 +41,12 @@ struct FrameResult {
   std::vector<std::string> joint_names;            ///< independent joints, URDF names
   std::vector<std::string> mimic_joint_names;      ///< mimic joints, URDF names
   Eigen::VectorXd mimic_positions;                 ///< their positions (rule applied)
-  mapping::MapperOutput mapping;                   ///< joint command, finger/hand status, scene
+  Eigen::VectorXd mimic_velocities;                ///< their velocities (rule applied), /s
+  std::string root_link;                           ///< the URDF's root link (robot palm frame R)
+  std::vector<std::string> link_names;             ///< every URDF link, document order
+  /// Pose of each link of link_names in the root frame (FK of the commanded positions).
+  std::vector<Eigen::Isometry3d> link_poses;
+  mapping::MapperOutput mapping;  ///< joint command, finger/hand status, scene
   StageTimings timings;
   std::string
       vision_error;  ///< why this frame's images could not be used (e.g. wrong size), else empty
@@ -171,9 +176,25 @@ std::optional<RecordedJournal> ReadRecordedJournal(const std::string& dir);
 
 /// The DESIGN.md §6 track line: frame, stamp_ns, fingertips, joint_state, status, scene.
 nlohmann::json TrackLine(const FrameResult& result);
-/// /hand/joint_states: header.stamp{sec,nanosec}, name, position, velocity (independent
-/// joints; `include_mimic` appends the mimic joints, velocity omitted then).
-nlohmann::json JointStatesMsg(const FrameResult& result, bool include_mimic = false);
+/// /hand/joint_states, sensor_msgs/msg/JointState: header {stamp{sec,nanosec} = capture stamp +
+/// `epoch_offset_ns` (the Unix epoch when published), frame_id the URDF root link}, name,
+/// position, velocity (independent joints; `include_mimic` appends the mimic joints to each),
+/// effort (always empty: no effort is commanded or measured).
+nlohmann::json JointStatesMsg(const FrameResult& result, bool include_mimic = false,
+                              int64_t epoch_offset_ns = 0);
+/// /tf, tf2_msgs/msg/TFMessage: one transform per link but the root, each from the root link
+/// to that link (metres, unit quaternion), stamped like JointStatesMsg.
+nlohmann::json TfMsg(const FrameResult& result, int64_t epoch_offset_ns);
+/// /hand/fingertips, visualization_msgs/msg/MarkerArray in the root frame: once the mapping
+/// is initialized, per finger i a sphere at the commanded tip (id 2i, green) and one at the
+/// mapped target (id 2i+1, orange), 8 mm; before, one DELETEALL marker.
+nlohmann::json FingertipMarkersMsg(const FrameResult& result, int64_t epoch_offset_ns);
+/// sensor_msgs/msg/CompressedImage as rosbridge sends it: header {stamp from `stamp_ns`,
+/// `frame_id`}, format "jpeg", data the JPEG bytes in base64.
+nlohmann::json CompressedImageMsg(const std::string& jpeg, int64_t stamp_ns,
+                                  const std::string& frame_id);
+/// Standard base64 (RFC 4648, with '=' padding) of `bytes`.
+std::string Base64(const std::string& bytes);
 /// /vision/markers: {"left":[{finger,edges,centroid,outline}],"right":[...],
 /// "matched":[{finger,position_m,epipolar_px}]}.
 nlohmann::json MarkersMsg(const FrameResult& result,

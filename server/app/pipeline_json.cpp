@@ -1,4 +1,6 @@
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include "server/app/pipeline.h"
 
@@ -117,19 +119,112 @@ json TrackLine(const FrameResult& r) {
           {"scene", SceneMsg(r.mapping.scene, false)}};
 }
 
-json JointStatesMsg(const FrameResult& r, bool include_mimic) {
-  json j = {{"header", {{"stamp", Stamp(r.stamp_ns)}, {"frame_id", "palm"}}},
+json JointStatesMsg(const FrameResult& r, bool include_mimic, int64_t epoch_offset_ns) {
+  json j = {{"header", {{"stamp", Stamp(r.stamp_ns + epoch_offset_ns)}, {"frame_id", r.root_link}}},
             {"name", r.joint_names},
-            {"position", Vec(r.mapping.positions)}};
+            {"position", Vec(r.mapping.positions)},
+            {"velocity", Vec(r.mapping.velocities)},
+            {"effort", json::array()}};
   if (include_mimic) {
     for (size_t i = 0; i < r.mimic_joint_names.size(); ++i) {
+      const auto at = static_cast<Eigen::Index>(i);
       j["name"].push_back(r.mimic_joint_names[i]);
-      j["position"].push_back(r.mimic_positions[static_cast<Eigen::Index>(i)]);
+      j["position"].push_back(r.mimic_positions[at]);
+      j["velocity"].push_back(at < r.mimic_velocities.size() ? r.mimic_velocities[at] : 0.0);
     }
-  } else {
-    j["velocity"] = Vec(r.mapping.velocities);
   }
   return j;
+}
+
+json TfMsg(const FrameResult& r, int64_t epoch_offset_ns) {
+  const json header = {{"stamp", Stamp(r.stamp_ns + epoch_offset_ns)}, {"frame_id", r.root_link}};
+  json transforms = json::array();
+  for (size_t i = 0; i < r.link_names.size() && i < r.link_poses.size(); ++i) {
+    if (r.link_names[i] == r.root_link) continue;
+    const Eigen::Vector3d t = r.link_poses[i].translation();
+    const Eigen::Quaterniond q(r.link_poses[i].rotation());
+    transforms.push_back(
+        {{"header", header},
+         {"child_frame_id", r.link_names[i]},
+         {"transform",
+          {{"translation", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}}},
+           {"rotation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}}}});
+  }
+  return {{"transforms", transforms}};
+}
+
+json FingertipMarkersMsg(const FrameResult& r, int64_t epoch_offset_ns) {
+  const json header = {{"stamp", Stamp(r.stamp_ns + epoch_offset_ns)}, {"frame_id", r.root_link}};
+  const auto sphere = [&header](int id, const std::string& ns, const Eigen::Vector3d& p,
+                                json color) {
+    return json{{"header", header},
+                {"ns", ns},
+                {"id", id},
+                {"type", 2},  // SPHERE
+                {"action", 0},
+                {"pose",
+                 {{"position", {{"x", p.x()}, {"y", p.y()}, {"z", p.z()}}},
+                  {"orientation", {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}}}}},
+                {"scale", {{"x", 0.008}, {"y", 0.008}, {"z", 0.008}}},
+                {"color", std::move(color)},
+                {"lifetime", {{"sec", 0}, {"nanosec", 0}}},
+                {"frame_locked", false},
+                {"points", json::array()},
+                {"colors", json::array()},
+                {"text", ""},
+                {"mesh_resource", ""},
+                {"mesh_use_embedded_materials", false}};
+  };
+  json markers = json::array();
+  if (!r.mapping.hand.initialized) {
+    json clear =
+        sphere(0, "fingertips", Eigen::Vector3d::Zero(), {{"r", 0}, {"g", 0}, {"b", 0}, {"a", 0}});
+    clear["action"] = 3;  // DELETEALL
+    markers.push_back(std::move(clear));
+    return {{"markers", markers}};
+  }
+  int i = 0;
+  for (const auto& f : r.mapping.fingers) {
+    markers.push_back(
+        sphere(2 * i, f.name, f.tip_in_palm, {{"r", 0.1}, {"g", 0.8}, {"b", 0.2}, {"a", 1.0}}));
+    markers.push_back(sphere(2 * i + 1, f.name + "_target", f.target_in_palm,
+                             {{"r", 1.0}, {"g", 0.55}, {"b", 0.0}, {"a", 0.8}}));
+    ++i;
+  }
+  return {{"markers", markers}};
+}
+
+std::string Base64(const std::string& bytes) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const uint32_t v = (static_cast<uint8_t>(bytes[i]) << 16) |
+                       (static_cast<uint8_t>(bytes[i + 1]) << 8) |
+                       static_cast<uint8_t>(bytes[i + 2]);
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += kAlphabet[(v >> 6) & 63];
+    out += kAlphabet[v & 63];
+  }
+  if (i < bytes.size()) {
+    const bool two = i + 1 < bytes.size();
+    const uint32_t v = (static_cast<uint8_t>(bytes[i]) << 16) |
+                       (two ? static_cast<uint8_t>(bytes[i + 1]) << 8 : 0);
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += two ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+json CompressedImageMsg(const std::string& jpeg, int64_t stamp_ns, const std::string& frame_id) {
+  return {{"header", {{"stamp", Stamp(stamp_ns)}, {"frame_id", frame_id}}},
+          {"format", "jpeg"},
+          {"data", Base64(jpeg)}};
 }
 
 json MarkersMsg(const FrameResult& r, const std::vector<vision::FingerMarker>& table) {

@@ -21,8 +21,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "server/bench/bench_network.h"
 #include "common/steady_clock.h"
+#include "server/bench/bench_network.h"
 
 namespace teleop::server::bench {
 
@@ -189,6 +189,9 @@ int RunBenchClients(unsigned short port, int observers) {
     ws.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
     ws.next_layer().set_option(tcp::no_delay(true));
     ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+    for (const char* topic :
+         {"/hand/joint_states", "/vision/markers", "/status", "/scene", "/stats"})  // the page's
+      ws.write(asio::buffer(std::string(R"({"op":"subscribe","topic":")") + topic + "\"}"));
     ws.next_layer().non_blocking(true);
     clients[i].fd = ws.next_layer().native_handle();
     const int on = 1;

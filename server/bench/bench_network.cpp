@@ -1,4 +1,3 @@
-#include "common/data_paths.h"
 #include "server/bench/bench_network.h"
 
 #include <algorithm>
@@ -16,9 +15,10 @@
 #include <utility>
 #include <vector>
 
+#include "common/data_paths.h"
+#include "common/steady_clock.h"
 #include "server/bench/bench.h"
 #include "server/net/http_server.h"
-#include "common/steady_clock.h"
 
 namespace teleop::server::bench {
 
@@ -77,6 +77,9 @@ void Connect(websocket::stream<tcp::socket>& ws, unsigned short port, int receiv
     ws.next_layer().set_option(asio::socket_base::receive_buffer_size(receive_buffer));
   ws.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
   ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+  // What a page observer subscribes to (a client receives only what it subscribed to).
+  for (const char* topic : {"/hand/joint_states", "/vision/markers", "/status", "/scene", "/stats"})
+    ws.write(asio::buffer(std::string(R"({"op":"subscribe","topic":")") + topic + "\"}"));
 }
 
 /// The server's own probe (ServerOptions::on_written): for each joint state, the time from

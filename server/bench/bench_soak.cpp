@@ -48,6 +48,7 @@ class Operator {
   explicit Operator(unsigned short port) : ws_(io_), timer_(io_) {
     ws_.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
     ws_.handshake("127.0.0.1:" + std::to_string(port), std::string("/ws?token=") + kToken);
+    ws_.write(asio::buffer(std::string(R"({"op":"subscribe","topic":"/hand/joint_states"})")));
     Read();
     Tick();
     thread_ = std::thread([this] { io_.run(); });

@@ -8,6 +8,8 @@ add_library(teleop_net
   listener.cpp
   metrics.cpp
   rest_routes.cpp
+  rosapi.cpp
+  rosbridge_protocol.cpp
   static_files.cpp
   websocket_session.cpp
   websocket_session_write.cpp

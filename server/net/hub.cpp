@@ -46,16 +46,6 @@ Hub::FrameBatch::~FrameBatch() {
   for (const auto& session : hub_.Sessions()) session->Deliver(held_);
 }
 
-const std::vector<std::string>& Hub::DefaultTopics() {
-  static const std::vector<std::string> kDefault = [] {
-    std::vector<std::string> names;
-    for (const auto& topic : server::Topics())
-      if (topic.default_on) names.push_back(topic.name);
-    return names;
-  }();
-  return kDefault;
-}
-
 void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) {
   const int64_t published_ns = common::SteadyNowNs();
   std::string text = R"({"op":"publish","topic":)";

@@ -38,8 +38,6 @@ class Hub : public Publisher {
   static bool IsTopic(const std::string& topic);
   /// The index of `topic` in Topics(), or -1.
   static int TopicIndex(const std::string& topic);
-  /// Topics a new session starts subscribed to (the table's default_on ones).
-  static const std::vector<std::string>& DefaultTopics();
 
   /// While one lives on a thread, that thread's publishes to this hub are held; when the
   /// outermost one ends, each session gets all of them at once (one lock, one write: one

@@ -6,6 +6,7 @@
 
 #include "server/api/services.h"
 #include "server/net/rest_routes.h"
+#include "server/net/rosapi.h"
 
 namespace teleop::server::net {
 
@@ -18,6 +19,7 @@ namespace {
 
 std::atomic<uint64_t> next_session_id{1};
 constexpr size_t kReadChunk = 16 * 1024;
+constexpr size_t kFragmentedLimitFactor = 16;  // a fragmented message: 16 x the frame limit
 
 }  // namespace
 
@@ -27,10 +29,13 @@ WebsocketSession::WebsocketSession(asio::ip::tcp::socket&& socket,
       context_(std::move(context)),
       control_(control),
       id_(next_session_id++),
+      protocol_(
+          control, [context = context_] { return ReadTextFile(context->controller.RobotUrdfPath()); },
+          context_->options.ws_message_limit * kFragmentedLimitFactor),
       writer_(WsBatchWriter::Make(context_->options.ws_direct_send, ws_, *this)),
-      pending_(Hub::Topics().size()) {
-  for (const auto& topic : Hub::DefaultTopics())
-    subscribed_ |= uint64_t{1} << Hub::TopicIndex(topic);
+      pending_(Hub::Topics().size()),
+      throttle_ns_(Hub::Topics().size(), 0),
+      last_queued_ns_(Hub::Topics().size(), 0) {
   context_->metrics.WsSessionOpened();
 }
 
@@ -79,7 +84,7 @@ void WebsocketSession::OnAccept(beast::error_code ec) {
          {"role", control_ ? "operator" : "observer"},
          {"client", id_},
          {"topics", Hub::Topics()},
-         {"subscribed", Hub::DefaultTopics()}});
+         {"subscribed", nlohmann::json::array()}});
   DoRead();
 }
 
@@ -98,10 +103,11 @@ void WebsocketSession::OnRead(beast::error_code ec, size_t) {
   if (ws_.is_message_done()) {
     const bool was_text = ws_.next_layer().scanner().PopWasText();
     if (oversized_) {
-      context_->metrics.CountBadMessage();
-      ReplyError(
+      CountBadMessage();
+      const nlohmann::json status = protocol_.StatusError(
           nullptr, "too_large",
           "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
+      if (!status.is_null()) Reply(status);
     } else {
       HandleMessage(beast::buffers_to_string(read_buffer_.data()), was_text);
     }
@@ -113,107 +119,39 @@ void WebsocketSession::OnRead(beast::error_code ec, size_t) {
 }
 
 void WebsocketSession::HandleMessage(const std::string& text, bool was_text) {
-  if (!was_text) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(nullptr, "binary_not_supported", "client messages are JSON text frames");
-  }
-  if (!IsValidUtf8(text)) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(nullptr, "bad_utf8", "text message is not valid UTF-8");
-  }
-  if (JsonNestingDepth(text) > kMaxJsonDepth) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(nullptr, "too_deep",
-                      "message nests deeper than " + std::to_string(kMaxJsonDepth) + " levels");
-  }
-  const nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
-  if (request.is_discarded()) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(nullptr, "bad_json", "message is not valid JSON (UTF-8)");
-  }
-  const nlohmann::json id =
-      request.is_object() && request.contains("id") ? request["id"] : nlohmann::json();
-  if (!request.is_object() || !request.contains("op") || !request["op"].is_string()) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(id, "bad_request", "message must be an object with a string 'op'");
-  }
-  const std::string op = request["op"];
-  if (op == "subscribe" || op == "unsubscribe") {
-    if (!request.contains("topic") || !request["topic"].is_string()) {
-      context_->metrics.CountBadMessage();
-      return ReplyError(id, "bad_request", "'" + op + "' needs a string 'topic'");
-    }
-    const std::string topic = request["topic"];
-    const int index = Hub::TopicIndex(topic);
-    if (index < 0) {
-      context_->metrics.CountBadMessage();
-      return ReplyError(id, "unknown_topic", "no topic '" + topic + "'");
-    }
-    {
-      std::lock_guard lock(mutex_);
-      const uint64_t bit = uint64_t{1} << index;
-      if (op == "subscribe") {
-        subscribed_ |= bit;
-      } else {
-        subscribed_ &= ~bit;
-        if (pending_[static_cast<size_t>(index)].buffer) {
-          pending_[static_cast<size_t>(index)] = {};
-          std::erase(order_, static_cast<size_t>(index));
-        }
-      }
-    }
-    nlohmann::json ack = {{"op", op == "subscribe" ? "subscribed" : "unsubscribed"},
-                          {"topic", topic}};
-    if (!id.is_null()) ack["id"] = id;
-    return Reply(ack);
-  }
-  if (op == "call_service") return HandleCall(request, id);
-  context_->metrics.CountBadMessage();
-  ReplyError(id, "unknown_op", "unknown op '" + op + "' (subscribe, unsubscribe, call_service)");
+  protocol_.Handle(text, was_text, *this);
 }
 
-void WebsocketSession::HandleCall(const nlohmann::json& request, const nlohmann::json& id) {
-  if (!request.contains("service") || !request["service"].is_string()) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(id, "bad_request", "'call_service' needs a string 'service'");
+void WebsocketSession::SetSubscription(size_t topic, bool on, int64_t throttle_ns) {
+  std::lock_guard lock(mutex_);
+  if (topic >= pending_.size()) return;
+  const uint64_t bit = uint64_t{1} << topic;
+  throttle_ns_[topic] = throttle_ns;
+  if (on) {
+    subscribed_ |= bit;
+    return;
   }
-  const nlohmann::json args = request.value("args", nlohmann::json::object());
-  if (!args.is_object()) {
-    context_->metrics.CountBadMessage();
-    return ReplyError(id, "bad_request", "'args' must be an object");
+  subscribed_ &= ~bit;
+  if (pending_[topic].buffer) {
+    pending_[topic] = {};
+    std::erase(order_, topic);
   }
-  const std::string service = request["service"];
-  auto respond = [self = shared_from_this(), id, service](const ServiceResult& result) {
-    nlohmann::json response = {{"op", "service_response"},  {"id", id},
-                               {"service", service},        {"status", result.status},
-                               {"ok", result.status < 300}, {"result", result.body}};
-    self->Reply(response);
-  };
-  // The table's names ("estop") and its ROS names ("/estop", "/bh4/state/get") alike.
-  const ServiceSpec* spec = ResolveService(service);
-  if (spec == nullptr)
-    return respond(ServiceResult::Error(404, "unknown_service", "no service '" + service + "'"));
-  if (spec->role == Role::kOperator && !control_) {
-    return respond(ServiceResult::Error(403, "forbidden",
-                                        "service '" + service + "' needs the operator role"));
-  }
-  asio::post(context_->workers, [context = context_, name = spec->name, args, respond]() {
+}
+
+void WebsocketSession::CallService(const std::string& name, const nlohmann::json& args,
+                                   std::function<void(const ServiceResult&)> done) {
+  asio::post(context_->workers, [self = shared_from_this(), name, args, done = std::move(done)] {
     ServiceResult result;
     try {
-      result = context->controller.Call(name, args);
+      result = self->context_->controller.Call(name, args);
     } catch (const std::exception& e) {
       result = ServiceResult::Error(500, "internal", e.what());
     }
-    respond(result);
+    done(result);
   });
 }
 
-void WebsocketSession::ReplyError(const nlohmann::json& id, const std::string& code,
-                                  const std::string& message) {
-  nlohmann::json reply = {{"op", "error"}, {"error", {{"code", code}, {"message", message}}}};
-  if (!id.is_null()) reply["id"] = id;
-  Reply(reply);
-}
+void WebsocketSession::CountBadMessage() { context_->metrics.CountBadMessage(); }
 
 void WebsocketSession::Reply(const nlohmann::json& message) {
   auto buffer = std::make_shared<const std::string>(

@@ -20,6 +20,7 @@
 
 #include "server/net/http_context.h"
 #include "server/net/published_message.h"
+#include "server/net/rosbridge_protocol.h"
 #include "server/net/ws_batch_writer.h"
 #include "server/net/ws_framing.h"
 
@@ -32,14 +33,12 @@ namespace teleop::server::net {
 /// Deliver() starts the write from its own thread if the writer can, a reply from the
 /// strand.
 ///
-/// Client ops (JSON text): {"op":"subscribe","topic":T}, {"op":"unsubscribe","topic":T},
-/// {"op":"call_service","service":S,"args":{...},"id":X} -> {"op":"service_response",
-/// "id":X,"service":S,"status":HTTP,"ok":bool,"result":{...}}; S is a name or ROS name of
-/// the service table (server/api/services.h), whose role an observer's call must allow
-/// (else 403; an unknown S is 404). Any bad message gets
-/// {"op":"error","id":X?,"error":{"code":C,"message":M}} and the connection stays up.
+/// Client messages are rosbridge v2 (RosbridgeProtocol, server/net/rosbridge_protocol.h): a
+/// new session receives nothing until it subscribes; any bad message gets a status error
+/// and the connection stays up.
 class WebsocketSession final : public std::enable_shared_from_this<WebsocketSession>,
-                         private WsBatchSource {
+                               private WsBatchSource,
+                               private RosbridgePeer {
  public:
   static constexpr size_t kMaxReplies = 64;  ///< queued replies kept per client
 
@@ -74,8 +73,12 @@ class WebsocketSession final : public std::enable_shared_from_this<WebsocketSess
   void OnAccept(boost::beast::error_code ec);
   void DoRead();
   void OnRead(boost::beast::error_code ec, size_t bytes);
-  void HandleCall(const nlohmann::json& request, const nlohmann::json& id);
-  void ReplyError(const nlohmann::json& id, const std::string& code, const std::string& message);
+  // The RosbridgePeer part, what protocol_ asks of this session.
+  void Send(const nlohmann::json& message) override { Reply(message); }
+  void SetSubscription(size_t topic, bool on, int64_t throttle_ns) override;
+  void CallService(const std::string& name, const nlohmann::json& args,
+                   std::function<void(const ServiceResult&)> done) override;
+  void CountBadMessage() override;
   // The write side (websocket_session_write.cpp): `writing_` is set while writer_ has a
   // write going on; the WsBatchSource part is what the writer calls.
   void ScheduleWriteLocked();  // starts a write on the strand unless one is going on
@@ -89,6 +92,7 @@ class WebsocketSession final : public std::enable_shared_from_this<WebsocketSess
   std::shared_ptr<ServerContext> context_;
   const bool control_;
   const uint64_t id_;
+  RosbridgeProtocol protocol_;  // used by the reading side only
   boost::beast::flat_buffer read_buffer_;
   bool oversized_ = false;
   std::unique_ptr<WsBatchWriter> writer_;  // after ws_: destroyed before it
@@ -96,6 +100,8 @@ class WebsocketSession final : public std::enable_shared_from_this<WebsocketSess
   mutable std::mutex mutex_;               // guards everything below
   uint64_t subscribed_ = 0;                // bit i: Hub::Topics()[i]
   std::vector<PublishedMessage> pending_;  // by topic index; null buffer: none pending
+  std::vector<int64_t> throttle_ns_;       // by topic index: rosbridge throttle_rate
+  std::vector<int64_t> last_queued_ns_;    // by topic index: published_ns last queued
   std::deque<size_t> order_;               // topic indices with a pending message, oldest first
   std::deque<std::shared_ptr<const std::string>> replies_;
   bool writing_ = false;

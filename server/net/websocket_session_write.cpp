@@ -15,6 +15,10 @@ void WebsocketSession::Deliver(std::span<const PublishedMessage> messages) {
   for (const PublishedMessage& message : messages) {
     if (message.topic >= pending_.size() || (subscribed_ & (uint64_t{1} << message.topic)) == 0)
       continue;
+    // rosbridge throttle_rate: at most one message of the topic per throttle interval.
+    const int64_t throttle = throttle_ns_[message.topic];
+    if (throttle > 0 && message.published_ns - last_queued_ns_[message.topic] < throttle) continue;
+    last_queued_ns_[message.topic] = message.published_ns;
     PublishedMessage& slot = pending_[message.topic];
     if (slot.buffer) {
       ++drops_;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -191,9 +192,74 @@ TEST(PipelineJson, JointStatesStampAndMimicJoints) {
   const json full = JointStatesMsg(r, true);
   EXPECT_EQ(full["name"].size(), msg["name"].size() + 4);  // one mimic distal joint per finger
   EXPECT_EQ(full["name"].back(), "ring_distal");
+  EXPECT_EQ(msg["header"]["frame_id"], "palm");  // bh4.urdf's root link
+  EXPECT_EQ(full["velocity"].size(), full["name"].size());
+  EXPECT_TRUE(full["effort"].is_array());
+  // The mimic rule of bh4.urdf: <f>_distal = 0.8 x <f>_middle, for velocities too.
+  const auto index_of = [&full](const std::string& name) {
+    const auto& names = full["name"];
+    return static_cast<size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  const FrameResult refilled = pipeline->ProcessObservations(1, 3'260'000'000, RestTips());
+  EXPECT_EQ(refilled.mimic_velocities.size(),
+            static_cast<Eigen::Index>(r.mimic_joint_names.size()));
+  const json moved = JointStatesMsg(refilled, true);
+  EXPECT_NEAR(moved["velocity"][index_of("ring_distal")].get<double>(),
+              0.8 * moved["velocity"][index_of("ring_middle")].get<double>(), 1e-12);
   const JointCommand c = CommandFrom(r);
   EXPECT_EQ(c.stamp_ns, 3'250'000'000);
   EXPECT_EQ(c.name.size(), c.position.size());
+}
+
+TEST(PipelineJson, RosShapesFromAHandMadeResult) {
+  FrameResult r;
+  r.stamp_ns = 3'250'000'000;
+  r.root_link = "hand_root";
+  r.joint_names = {"a", "b"};
+  r.mapping.positions = Eigen::Vector2d(0.1, 0.2);
+  r.mapping.velocities = Eigen::Vector2d(1.0, 2.0);
+  r.mimic_joint_names = {"c"};
+  r.mimic_positions = Eigen::VectorXd::Constant(1, 0.16);
+  r.mimic_velocities = Eigen::VectorXd::Constant(1, 1.6);
+  const int64_t offset = 1'700'000'000'000'000'000;
+  const json js = JointStatesMsg(r, true, offset);
+  EXPECT_EQ(js["header"]["stamp"]["sec"], 1'700'000'003);
+  EXPECT_EQ(js["header"]["stamp"]["nanosec"], 250'000'000);
+  EXPECT_EQ(js["header"]["frame_id"], "hand_root");
+  EXPECT_EQ(js["name"], json({"a", "b", "c"}));
+  EXPECT_EQ(js["velocity"], json({1.0, 2.0, 1.6}));
+  EXPECT_EQ(js["effort"], json::array());
+  // /tf: a link a quarter turn about z, 1 cm along x from the root.
+  r.link_names = {"hand_root", "tip"};
+  Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();
+  tip.translate(Eigen::Vector3d(0.01, 0, 0))
+      .rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  r.link_poses = {Eigen::Isometry3d::Identity(), tip};
+  const json tf = TfMsg(r, offset);
+  ASSERT_EQ(tf["transforms"].size(), 1u);
+  const json& one = tf["transforms"][0];
+  EXPECT_EQ(one["header"]["frame_id"], "hand_root");
+  EXPECT_EQ(one["child_frame_id"], "tip");
+  EXPECT_DOUBLE_EQ(one["transform"]["translation"]["x"].get<double>(), 0.01);
+  EXPECT_NEAR(one["transform"]["rotation"]["z"].get<double>(), std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(one["transform"]["rotation"]["w"].get<double>(), std::sqrt(0.5), 1e-12);
+  // Not initialized: the markers are cleared (DELETEALL).
+  EXPECT_EQ(FingertipMarkersMsg(r, offset)["markers"][0]["action"], 3);
+}
+
+TEST(PipelineJson, Base64MatchesRfc4648) {
+  EXPECT_EQ(Base64(""), "");
+  EXPECT_EQ(Base64("f"), "Zg==");
+  EXPECT_EQ(Base64("fo"), "Zm8=");
+  EXPECT_EQ(Base64("foo"), "Zm9v");
+  EXPECT_EQ(Base64("foob"), "Zm9vYg==");
+  EXPECT_EQ(Base64("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(Base64(std::string("\xff\xd8\x00", 3)), "/9gA");
+  const json image = CompressedImageMsg("foo", 5, "cam");
+  EXPECT_EQ(image["data"], "Zm9v");
+  EXPECT_EQ(image["format"], "jpeg");
+  EXPECT_EQ(image["header"]["frame_id"], "cam");
 }
 
 TEST(PipelineControl, MappingEditsAndRejections) {

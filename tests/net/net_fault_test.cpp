@@ -125,7 +125,7 @@ TEST_F(NetFault, InvalidUtf8TextGetsAJsonErrorAndTheConnectionStays) {
                                         "{\"op\":\"subscribe\",\"topic\":\"\xE2\x82\"}"};
   for (const auto& text : bad) {
     client.Send(text);
-    const auto error = client.ReadOp("error");
+    const auto error = client.ReadOp("status");
     ASSERT_TRUE(error) << "connection lost after invalid UTF-8";
     EXPECT_EQ((*error)["error"]["code"], "bad_utf8");
   }
@@ -149,14 +149,14 @@ TEST_F(NetFault, HugeNestingIsRefusedBeforeParsing) {
   };
   for (const auto& text : deep) {
     client.Send(text);
-    const auto error = client.ReadOp("error");
+    const auto error = client.ReadOp("status");
     ASSERT_TRUE(error) << text.substr(0, 40);
     EXPECT_EQ((*error)["error"]["code"], "too_deep");
   }
   // 60 levels are fine: the id comes back (an unknown op).
   const std::string ok_id = std::string(60, '[') + std::string(60, ']');
   client.Send(R"({"op":"nope","id":)" + ok_id + "}");
-  const auto unknown = client.ReadOp("error");
+  const auto unknown = client.ReadOp("status");
   ASSERT_TRUE(unknown);
   EXPECT_EQ((*unknown)["error"]["code"], "unknown_op");
   EXPECT_FALSE(controller_->estop());
@@ -174,16 +174,16 @@ TEST_F(NetFault, OversizedMessagesAreRefusedAndTheConnectionStays) {
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
   client.Send(std::string(1024 * 1024, 'x'));  // one 1 MiB frame
-  auto error = client.ReadOp("error");
+  auto error = client.ReadOp("status");
   ASSERT_TRUE(error);
   EXPECT_EQ((*error)["error"]["code"], "too_large");
   client.Send(std::string(300 * 1024, '\xFF'), true);  // oversized binary
-  error = client.ReadOp("error");
+  error = client.ReadOp("status");
   ASSERT_TRUE(error);
   EXPECT_EQ((*error)["error"]["code"], "too_large");
   // Past Beast's own limits too: 70 MiB is discarded as it arrives, not closed with 1009.
   client.Send(std::string(70 * 1024 * 1024, 'y'));
-  error = client.ReadOp("error");
+  error = client.ReadOp("status");
   ASSERT_TRUE(error);
   EXPECT_EQ((*error)["error"]["code"], "too_large");
   client.SendJson({{"op", "subscribe"}, {"topic", "/status"}, {"id", 7}});
@@ -221,6 +221,7 @@ TEST_F(NetFault, NeverReadingWebSocketIsClosedAtTheWriteTimeoutOthersKeepTheirRa
   stuck.SendJson({{"op", "subscribe"}, {"topic", "/camera/left"}});
   WsClient reader(port(), "/ws");
   ASSERT_TRUE(reader.ReadOp("hello"));
+  ASSERT_TRUE(reader.Subscribe({"/hand/joint_states"}));
   ASSERT_TRUE(
       WaitFor([&] { return hub_->ClientCount() == 2 && hub_->HasSubscribers("/camera/left"); }));
   std::atomic<bool> run{true};
@@ -260,7 +261,8 @@ TEST_F(NetFault, NeverReadingWebSocketIsClosedAtTheWriteTimeoutOthersKeepTheirRa
 TEST_F(NetFault, NeverReadingHttpClientIsClosedAtTheWriteTimeout) {
   asio::io_context io;
   tcp::socket socket = Connect(io, 4096);
-  asio::write(socket, asio::buffer(std::string("GET /big.bin HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")));
+  asio::write(socket,
+              asio::buffer(std::string("GET /big.bin HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")));
   // Open, then closed at the write timeout (0.4 s) while the client reads nothing.
   ASSERT_TRUE(WaitFor([&] { return metrics().http_connections_open() == 1; }));
   EXPECT_TRUE(WaitFor([&] { return metrics().http_connections_open() == 0; }))
@@ -276,19 +278,21 @@ TEST_F(NetFault, NeverReadingHttpClientIsClosedAtTheWriteTimeout) {
 TEST_F(NetFault, ClientsVanishingMidWriteLeaveNothingBehind) {
   WsClient reference(port(), "/ws");
   ASSERT_TRUE(reference.ReadOp("hello"));
+  ASSERT_TRUE(reference.Subscribe({"/hand/joint_states"}));
   asio::io_context io;
   std::vector<std::unique_ptr<websocket::stream<tcp::socket>>> leavers;
   for (int i = 0; i < 30; ++i) {
     leavers.push_back(std::make_unique<websocket::stream<tcp::socket>>(Connect(io, 4096)));
     leavers.back()->handshake("127.0.0.1", "/ws");
-    leavers.back()->write(asio::buffer(std::string(R"({"op":"subscribe","topic":"/camera/left"})")));
+    leavers.back()->write(
+        asio::buffer(std::string(R"({"op":"subscribe","topic":"/camera/left"})")));
   }
   ASSERT_TRUE(WaitFor([&] { return hub_->ClientCount() == 31; }));
   std::vector<tcp::socket> downloads;
   for (int i = 0; i < 10; ++i) {
     downloads.push_back(Connect(io, 4096));
     asio::write(downloads.back(),
-               asio::buffer(std::string("GET /big.bin HTTP/1.1\r\nHost: x\r\n\r\n")));
+                asio::buffer(std::string("GET /big.bin HTTP/1.1\r\nHost: x\r\n\r\n")));
   }
   const std::string jpeg(512 * 1024, 'j');
   for (int frame = 0; frame < 10; ++frame) {
@@ -315,6 +319,7 @@ TEST_F(NetFault, ClientsVanishingMidWriteLeaveNothingBehind) {
 TEST_F(NetFault, AThousandConnectDisconnectCyclesOverHttpAndWebSocket) {
   WsClient reference(port(), "/ws");
   ASSERT_TRUE(reference.ReadOp("hello"));
+  ASSERT_TRUE(reference.Subscribe({"/status"}));
   asio::io_context io;
   for (int i = 0; i < 1000; ++i) {
     tcp::socket socket = Connect(io);

@@ -116,10 +116,11 @@ TEST(ServiceTable, SchemaViolationNamesTheMissingOrWrongKey) {
   EXPECT_EQ(SchemaViolation(save.request_schema, {{"path", false}}),
             "'path' must be of type string");
   const ServiceSpec& solve = *FindService("calibration.solve");
-  EXPECT_EQ(SchemaViolation(solve.response_schema,
-                            {{"rms", 0.2}, {"epipolar_error", 0.1}, {"baseline_m", 0.06},
-                             {"pairs_used", 12.5}}),
-            "'pairs_used' must be of type integer");
+  EXPECT_EQ(
+      SchemaViolation(
+          solve.response_schema,
+          {{"rms", 0.2}, {"epipolar_error", 0.1}, {"baseline_m", 0.06}, {"pairs_used", 12.5}}),
+      "'pairs_used' must be of type integer");
 }
 
 TEST(ServiceTable, AuditKeepsListedValuesAndReducesBlobsToTheirSize) {
@@ -136,24 +137,24 @@ TEST(ServiceTable, AuditKeepsListedValuesAndReducesBlobsToTheirSize) {
   EXPECT_EQ(AuditArgs(*FindService("estop"), json::array()), json({{"keys", json::array()}}));
 }
 
-TEST(TopicTable, NamesTypesAndDefaults) {
+TEST(TopicTable, NamesTypesAndPeriodicTopics) {
   std::set<std::string> names;
-  std::vector<std::string> defaults;
+  std::vector<std::string> periodic;
   for (const auto& topic : Topics()) {
     EXPECT_TRUE(names.insert(topic.name).second) << topic.name;
-    EXPECT_EQ(topic.binary, topic.name.starts_with("/camera/")) << topic.name;
+    EXPECT_EQ(topic.binary, topic.name == "/camera/left" || topic.name == "/camera/right")
+        << topic.name;
     EXPECT_EQ(topic.schema["type"], "object") << topic.name;
     EXPECT_FALSE(topic.type.empty());
-    if (topic.default_on) defaults.push_back(topic.name);
+    if (topic.periodic) periodic.push_back(topic.name);
   }
   EXPECT_LE(Topics().size(), 64u);  // a session's subscriptions are one 64-bit mask
   EXPECT_EQ(Topics()[0].name, "/hand/joint_states");  // the hub's latency probe topic
-  EXPECT_EQ(FindTopic("/hand/joint_states")->type, "sensor_msgs/JointState");
-  EXPECT_EQ(FindTopic("/camera/left")->type, "sensor_msgs/CompressedImage");
+  EXPECT_EQ(FindTopic("/hand/joint_states")->type, "sensor_msgs/msg/JointState");
+  EXPECT_EQ(FindTopic("/camera/left")->type, "bh4_teleop/msg/JpegFrame");
   EXPECT_EQ(FindTopic("/nope"), nullptr);
-  EXPECT_EQ(defaults, (std::vector<std::string>{"/hand/joint_states", "/vision/markers", "/status",
+  EXPECT_EQ(periodic, (std::vector<std::string>{"/hand/joint_states", "/vision/markers", "/status",
                                                 "/scene", "/stats"}));
-  EXPECT_EQ(net::Hub::DefaultTopics(), defaults);
   std::vector<std::string> all;
   for (const auto& topic : Topics()) all.push_back(topic.name);
   EXPECT_EQ(net::Hub::Topics(), all);

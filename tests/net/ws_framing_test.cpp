@@ -69,6 +69,7 @@ TEST_P(WsFramingServer, EveryPayloadLengthArrivesIntact) {
   Start();
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
+  ASSERT_TRUE(client.Subscribe({"/scene", "/status", "/stats"}));
   ASSERT_TRUE(WaitClients(1));
   for (const size_t length : {size_t{0}, size_t{1}, size_t{125}, size_t{126}, size_t{65535},
                               size_t{65536}, size_t{3} << 20}) {
@@ -89,6 +90,7 @@ TEST_P(WsFramingServer, ABatchHoldsItsFrameUntilTheOutermostEnds) {
   Start();
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
+  ASSERT_TRUE(client.Subscribe({"/scene", "/status", "/stats"}));
   ASSERT_TRUE(WaitClients(1));
   // The session's own count (of messages taken for a write: the hub's counts them
   // written, which may lag behind the client's read).
@@ -123,6 +125,7 @@ TEST_P(WsFramingServer, PongsNeverInterleaveWithBatches) {
   Start();
   WsClient client(port(), "/ws", "", 4096);  // a small window: every batch goes out in pieces
   ASSERT_TRUE(client.ReadOp("hello"));
+  ASSERT_TRUE(client.Subscribe({"/scene", "/status", "/stats"}));
   ASSERT_TRUE(WaitClients(1));
   // Three topics, one of them 1 MiB, every 2 ms, while the client pings between reads: a
   // pong written between two pieces of a batch would break the client's frame parser.
@@ -156,8 +159,10 @@ TEST_P(WsFramingServer, QuietObserverIsKeptAliveAndADeadPeerIsClosed) {
   Start(std::chrono::milliseconds(200));
   WsClient quiet(port(), "/ws");  // reads (so answers pings) but never sends
   ASSERT_TRUE(quiet.ReadOp("hello"));
+  ASSERT_TRUE(quiet.Subscribe({"/scene", "/status", "/stats"}));
   WsClient dead(port(), "/ws");  // never reads again: its pings go unanswered
   ASSERT_TRUE(dead.ReadOp("hello"));
+  ASSERT_TRUE(dead.Subscribe({"/scene", "/status", "/stats"}));
   ASSERT_TRUE(WaitClients(2));
   // 1.5 s = 7.5 idle timeouts of messages every 50 ms.
   int received = 0;
@@ -190,6 +195,7 @@ TEST_P(WsFramingServer, OnWrittenReportsEveryPublishedMessageOutOnTheSocket) {
   Start(options);
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));  // a reply: not a published message, not reported
+  ASSERT_TRUE(client.Subscribe({"/scene", "/status", "/stats"}));
   ASSERT_TRUE(WaitClients(1));
   hub_->PublishBuffer("/scene", std::make_shared<const std::string>("{}"), false, 1234);
   hub_->PublishBuffer("/status", std::make_shared<const std::string>("{}"), false, 5678);
@@ -211,7 +217,9 @@ TEST_P(WsFramingServer, AClientThatStopsReadingIsClosedAtTheWriteTimeout) {
   Start(options);
   WsClient stuck(port(), "/ws", "", 4096);  // a small window, and it never reads
   ASSERT_EQ(stuck.handshake_status, 101);
+  stuck.SendJson({{"op", "subscribe"}, {"topic", "/scene"}});
   ASSERT_TRUE(WaitClients(1));
+  ASSERT_TRUE(testing::WaitFor([&] { return hub_->HasSubscribers("/scene"); }));
   const auto big = std::make_shared<const std::string>(256 * 1024, 'j');
   // Publishes until the server gave up on the client (its socket is full after the first).
   EXPECT_TRUE(testing::WaitFor(

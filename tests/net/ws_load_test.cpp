@@ -18,7 +18,8 @@ struct CountingClient {
   void Connect(unsigned short port) {
     ws.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
     ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
-    ws.write(asio::buffer(std::string(R"({"op":"unsubscribe","topic":"/vision/markers"})")));
+    ws.write(asio::buffer(std::string(R"({"op":"subscribe","topic":"/hand/joint_states"})")));
+    ws.write(asio::buffer(std::string(R"({"op":"subscribe","topic":"/status"})")));
   }
   void ReadLoop() {
     ws.async_read(buffer, [this](beast::error_code ec, size_t) {
@@ -46,6 +47,8 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   // The slow client: tiny receive buffer, never reads, subscribed to the big topic.
   WsClient slow(served.port(), "/ws", "", 4096);
   ASSERT_EQ(slow.handshake_status, 101);
+  for (const char* topic : {"/hand/joint_states", "/vision/markers", "/status"})
+    slow.SendJson({{"op", "subscribe"}, {"topic", topic}});
 
   asio::io_context io;
   std::vector<std::unique_ptr<CountingClient>> clients;
@@ -54,15 +57,17 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
     clients.back()->Connect(served.port());
   }
   ASSERT_TRUE(WaitFor([hub] { return hub->ClientCount() == 101; })) << hub->ClientCount();
-  // Until the server has read every client's unsubscribe (the handshake alone does not
+  // Until the server has read every client's subscriptions (the handshake alone does not
   // wait for it; on a busy machine the first markers went out before it, 9 of 20 runs).
-  const auto unsubscribed = [hub] {
+  const auto subscribed_two = [hub] {
     const nlohmann::json stats = hub->Stats();
     int count = 0;
-    for (const auto& one : stats["per_client"]) count += one["subscribed"].size() == 4;
+    for (const auto& one : stats["per_client"]) count += one["subscribed"].size() == 2;
     return count;
   };
-  ASSERT_TRUE(WaitFor([&] { return unsubscribed() == 100; })) << unsubscribed();
+  ASSERT_TRUE(WaitFor([&] { return subscribed_two() == 100; })) << subscribed_two();
+  ASSERT_TRUE(
+      WaitFor([&] { return subscribed_two() == 100 && hub->HasSubscribers("/vision/markers"); }));
   for (auto& client : clients) client->ReadLoop();
   std::thread reader([&io] { io.run(); });
 
@@ -96,7 +101,7 @@ TEST(WsLoad, HundredObserversKeepReceivingBesideOneThatNeverReads) {
   uint64_t slow_drops = 0, others_max_queue = 0;
   for (const auto& one : stats["per_client"]) {
     EXPECT_LE(one["queued"].get<size_t>(), Hub::Topics().size());
-    if (one["subscribed"].size() == 5)
+    if (one["subscribed"].size() == 3)
       slow_drops = std::max<uint64_t>(slow_drops, one["drops"].get<uint64_t>());
     else
       others_max_queue = std::max<uint64_t>(others_max_queue, one["queued"].get<uint64_t>());

@@ -35,6 +35,8 @@ TEST_F(WsSession, ObserverReceivesPublishedTopicsWithStamps) {
   const auto hello = client.ReadOp("hello");
   ASSERT_TRUE(hello);
   EXPECT_EQ((*hello)["role"], "observer");
+  EXPECT_EQ((*hello)["subscribed"], nlohmann::json::array());
+  ASSERT_TRUE(client.Subscribe({"/hand/joint_states"}));
   WaitClients(1);
   hub_->Publish("/hand/joint_states", {{"name", {"j1"}}, {"position", {0.5}}}, 123456789);
   const auto message = client.ReadOp("publish");
@@ -51,6 +53,7 @@ TEST_F(WsSession, CameraFramesGoOnlyToSubscribersAsBinary) {
   ASSERT_TRUE(other.ReadOp("hello"));
   WaitClients(2);
   EXPECT_FALSE(hub_->HasSubscribers("/camera/left"));
+  ASSERT_TRUE(other.Subscribe({"/status"}));
   subscriber.SendJson({{"op", "subscribe"}, {"topic", "/camera/left"}});
   ASSERT_TRUE(subscriber.ReadOp("subscribed"));
   EXPECT_TRUE(hub_->HasSubscribers("/camera/left"));
@@ -77,6 +80,7 @@ TEST_F(WsSession, CameraFramesGoOnlyToSubscribersAsBinary) {
 TEST_F(WsSession, UnsubscribeStopsATopic) {
   WsClient client(port(), "/ws");
   ASSERT_TRUE(client.ReadOp("hello"));
+  ASSERT_TRUE(client.Subscribe({"/scene", "/status"}));
   client.SendJson({{"op", "unsubscribe"}, {"topic", "/scene"}, {"id", 7}});
   const auto ack = client.ReadOp("unsubscribed", 7);
   ASSERT_TRUE(ack);
@@ -85,6 +89,54 @@ TEST_F(WsSession, UnsubscribeStopsATopic) {
   const auto next = client.ReadOp("publish");
   ASSERT_TRUE(next);
   EXPECT_EQ((*next)["topic"], "/status");
+}
+
+TEST_F(WsSession, NothingArrivesUntilSubscribed) {
+  WsClient quiet(port(), "/ws");
+  WsClient listening(port(), "/ws");
+  ASSERT_TRUE(quiet.ReadOp("hello"));
+  ASSERT_TRUE(listening.ReadOp("hello"));
+  ASSERT_TRUE(listening.Subscribe({"/status"}));
+  WaitClients(2);
+  for (const auto& topic : Hub::Topics())
+    if (!FindTopic(topic)->binary) hub_->Publish(topic, {{"x", 1}}, 1);
+  const auto status = listening.ReadOp("publish");
+  ASSERT_TRUE(status);
+  EXPECT_EQ((*status)["topic"], "/status");
+  // A reply to the quiet client comes after anything published before it: none was.
+  quiet.SendJson({{"op", "call_service"}, {"service", "state.get"}, {"id", "after"}});
+  const auto first = quiet.ReadUntil([](const nlohmann::json&) { return true; });
+  ASSERT_TRUE(first);
+  EXPECT_EQ((*first)["op"], "service_response");
+}
+
+TEST_F(WsSession, ThrottleRateDropsMessagesWithinTheInterval) {
+  WsClient throttled(port(), "/ws");
+  WsClient full(port(), "/ws");
+  ASSERT_TRUE(throttled.ReadOp("hello"));
+  ASSERT_TRUE(full.ReadOp("hello"));
+  throttled.SendJson({{"op", "subscribe"},
+                      {"topic", "/scene"},
+                      {"throttle_rate", 5000},
+                      {"queue_length", 1},
+                      {"id", "t"}});
+  ASSERT_TRUE(throttled.ReadOp("subscribed", "t"));
+  ASSERT_TRUE(throttled.Subscribe({"/status"}));
+  ASSERT_TRUE(full.Subscribe({"/scene"}));
+  WaitClients(2);
+  for (int i = 1; i <= 5; ++i) hub_->Publish("/scene", {{"n", i}}, i);  // well within 5 s
+  hub_->Publish("/status", {{"end", true}}, 6);
+  std::vector<int> seen;
+  const auto end = throttled.ReadUntil([&seen](const nlohmann::json& m) {
+    if (m.value("topic", "") == "/scene") seen.push_back(m["msg"]["n"]);
+    return m.value("topic", "") == "/status";
+  });
+  ASSERT_TRUE(end);
+  EXPECT_EQ(seen, std::vector<int>{1});
+  const auto last = full.ReadUntil([](const nlohmann::json& m) {
+    return m.value("topic", "") == "/scene" && m["msg"]["n"] == 5;
+  });
+  EXPECT_TRUE(last);
 }
 
 TEST_F(WsSession, OperatorCallsTakeEffectObserverCallsAreRefused) {
@@ -97,8 +149,8 @@ TEST_F(WsSession, OperatorCallsTakeEffectObserverCallsAreRefused) {
   const auto refused = observer.ReadOp("service_response", "o1");
   ASSERT_TRUE(refused);
   EXPECT_EQ((*refused)["status"], 403);
-  EXPECT_EQ((*refused)["ok"], false);
-  EXPECT_EQ((*refused)["result"]["error"]["code"], "forbidden");
+  EXPECT_EQ((*refused)["result"], false);
+  EXPECT_EQ((*refused)["error"]["code"], "forbidden");
   EXPECT_FALSE(controller_.estop());
   observer.SendJson({{"op", "call_service"}, {"service", "state.get"}, {"id", 2}});
   const auto state = observer.ReadOp("service_response", 2);
@@ -131,7 +183,7 @@ TEST_F(WsSession, RosNamesReachTheSameServices) {
   const auto refused = observer.ReadOp("service_response", "o");
   ASSERT_TRUE(refused);
   EXPECT_EQ((*refused)["status"], 403);
-  EXPECT_EQ((*refused)["result"]["error"]["code"], "forbidden");
+  EXPECT_EQ((*refused)["error"]["code"], "forbidden");
   observer.SendJson({{"op", "call_service"}, {"service", "/bh4/state/get"}, {"id", "s"}});
   const auto state = observer.ReadOp("service_response", "s");
   ASSERT_TRUE(state);
@@ -157,7 +209,7 @@ TEST_F(WsSession, RosNamesReachTheSameServices) {
     const auto reply = operator_client.ReadOp("service_response", unknown);
     ASSERT_TRUE(reply) << unknown;
     EXPECT_EQ((*reply)["status"], 404) << unknown;
-    EXPECT_EQ((*reply)["result"]["error"]["code"], "unknown_service") << unknown;
+    EXPECT_EQ((*reply)["error"]["code"], "unknown_service") << unknown;
   }
   EXPECT_EQ(controller_.Calls(), (std::vector<std::string>{"state.get", "estop", "resume"}));
 }
@@ -233,13 +285,13 @@ TEST_F(WsSession, BadMessagesGetErrorRepliesAndTheConnectionStays) {
   };
   for (const auto& [text, code] : bad) {
     client.Send(text);
-    const auto error = client.ReadOp("error");
+    const auto error = client.ReadOp("status");
     ASSERT_TRUE(error) << text.substr(0, 40);
     EXPECT_EQ((*error)["error"]["code"], code) << text.substr(0, 40);
     EXPECT_TRUE((*error)["error"]["message"].is_string());
   }
   client.Send(std::string("\x00\xff\xfe garbage", 11), true);
-  const auto binary_error = client.ReadOp("error");
+  const auto binary_error = client.ReadOp("status");
   ASSERT_TRUE(binary_error);
   EXPECT_EQ((*binary_error)["error"]["code"], "binary_not_supported");
   client.SendJson({{"op", "call_service"}, {"service", "resume"}, {"id", "still"}});

@@ -283,6 +283,17 @@ class WsClient {
     });
   }
 
+  /// Subscribes to each of `topics` (rosbridge subscribe) and reads up to each one's
+  /// acknowledgement; false if one does not come.
+  bool Subscribe(const std::vector<std::string>& topics) {
+    for (const auto& topic : topics) {
+      const std::string id = "subscribe:" + topic;
+      SendJson({{"op", "subscribe"}, {"topic", topic}, {"id", id}});
+      if (!ReadOp("subscribed", id)) return false;
+    }
+    return true;
+  }
+
   bool open() const { return open_; }
   /// Whether a read gave up at its timeout (rather than ending with the connection).
   bool timed_out() const { return timed_out_; }

@@ -125,7 +125,7 @@ TEST_F(ServiceSchemas, AnswersAndTopicsMatchTheTables) {
     seen.insert(topic);
   }
   for (const auto& topic : Topics()) {
-    if (topic.default_on) {
+    if (topic.periodic) {
       EXPECT_TRUE(seen.contains(topic.name)) << topic.name;
     }
   }

@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
-#include "server/net/http_server.h"
 #include "server/app/teleop_system.h"
+#include "server/net/http_server.h"
 #include "tests/support/http_client_test.h"
 #include "tests/support/served_system_test.h"
 #include "tests/support/wait.h"
@@ -68,9 +70,10 @@ TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {
   ASSERT_GT(Api(Verb::get, "source", "", false).Json()["fps"].get<double>(), 0.0);
   WsClient observer(server_->port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
+  ASSERT_TRUE(observer.Subscribe({"/hand/joint_states"}));
   constexpr int kJointStates = 30;
   const int64_t frames_before = system_->frames();
-  int64_t last_stamp = -1;
+  int64_t last_stamp = -1, offset_ns = 0;
   bool stamps_increase = true;
   for (int joint_states = 0; joint_states < kJointStates; ++joint_states) {
     const auto message = observer.ReadUntil(
@@ -81,9 +84,18 @@ TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {
     EXPECT_FALSE(msg["name"].empty());
     EXPECT_EQ(msg["name"].size(), msg["position"].size());
     const int64_t stamp = (*message)["stamp_ns"];
-    EXPECT_EQ(msg["header"]["stamp"]["sec"].get<int64_t>() * 1000000000 +
-                  msg["header"]["stamp"]["nanosec"].get<int64_t>(),
-              stamp);
+    // The header is on the Unix epoch: the capture stamp plus one offset for the run.
+    const int64_t epoch_ns = msg["header"]["stamp"]["sec"].get<int64_t>() * 1000000000 +
+                             msg["header"]["stamp"]["nanosec"].get<int64_t>();
+    if (joint_states == 0) offset_ns = epoch_ns - stamp;
+    EXPECT_EQ(epoch_ns - stamp, offset_ns);
+    const int64_t wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                std::chrono::system_clock::now().time_since_epoch())
+                                .count();
+    EXPECT_LT(std::llabs(wall_ns - epoch_ns), int64_t{60} * 1000000000) << epoch_ns;
+    EXPECT_EQ(msg["header"]["frame_id"], "palm");  // bh4.urdf's root link
+    EXPECT_EQ(msg["velocity"].size(), msg["name"].size());
+    EXPECT_TRUE(msg["effort"].is_array());
     if (stamp <= last_stamp) stamps_increase = false;
     last_stamp = stamp;
   }
@@ -92,6 +104,37 @@ TEST_F(SystemServe, ObserverReceivesJointStatesAtTheSourceRate) {
   EXPECT_LE(frames, 2 * kJointStates)
       << "the observer got " << kJointStates << " joint states of " << frames << " frames";
   EXPECT_TRUE(stamps_increase);
+}
+
+TEST_F(SystemServe, RosTopicsTfAndCompressedImagesOnSubscription) {
+  Launch("synthetic:pinch");
+  WsClient observer(server_->port(), "/ws");
+  ASSERT_TRUE(observer.ReadOp("hello"));
+  ASSERT_TRUE(observer.Subscribe({"/tf", "/camera/left/image_raw/compressed"}));
+  const auto tf =
+      observer.ReadUntil([](const nlohmann::json& m) { return m.value("topic", "") == "/tf"; },
+                         std::chrono::seconds(10));
+  ASSERT_TRUE(tf);
+  // bh4.urdf has 21 links: one transform from the root (palm) to each of the other 20.
+  const auto& transforms = (*tf)["msg"]["transforms"];
+  EXPECT_EQ(transforms.size(), 20u);
+  for (const auto& one : transforms) {
+    EXPECT_EQ(one["header"]["frame_id"], "palm");
+    const auto& q = one["transform"]["rotation"];
+    double norm = 0;
+    for (const char* axis : {"x", "y", "z", "w"})
+      norm += q[axis].get<double>() * q[axis].get<double>();
+    EXPECT_NEAR(norm, 1.0, 1e-9);
+  }
+  const auto image = observer.ReadUntil(
+      [](const nlohmann::json& m) {
+        return m.value("topic", "") == "/camera/left/image_raw/compressed";
+      },
+      std::chrono::seconds(10));
+  ASSERT_TRUE(image);
+  EXPECT_EQ((*image)["msg"]["format"], "jpeg");
+  // A JPEG starts with FF D8 FF: "/9j/" in base64.
+  EXPECT_EQ((*image)["msg"]["data"].get<std::string>().substr(0, 4), "/9j/");
 }
 
 TEST_F(SystemServe, OperatorCommandsTakeEffectObserverCommandsAreRefused) {
@@ -117,6 +160,7 @@ TEST_F(SystemServe, OperatorCommandsTakeEffectObserverCommandsAreRefused) {
 
   WsClient operator_client(server_->port(), std::string("/ws?token=") + kToken);
   ASSERT_TRUE(operator_client.ReadOp("hello"));
+  ASSERT_TRUE(operator_client.Subscribe({"/status"}));
   operator_client.SendJson({{"op", "call_service"}, {"service", "estop"}, {"id", 1}});
   const auto reply = operator_client.ReadOp("service_response", 1);
   ASSERT_TRUE(reply);
@@ -131,6 +175,7 @@ TEST_F(SystemServe, StatsCarryTheErrorAgainstTruthAndStatusTheTargets) {
   Launch("synthetic:idle");
   WsClient observer(server_->port(), "/ws");
   ASSERT_TRUE(observer.ReadOp("hello"));
+  ASSERT_TRUE(observer.Subscribe({"/stats", "/status"}));
   const auto stats = observer.ReadUntil(
       [](const nlohmann::json& m) {
         return m.value("topic", "") == "/stats" && m["msg"].contains("truth_error_mm");

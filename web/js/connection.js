@@ -1,5 +1,5 @@
-// WebSocket to /ws (rosbridge-style envelope, DESIGN.md §7) with automatic
-// reconnect, and a REST helper that adds the operator's Bearer token.
+// WebSocket to /ws (rosbridge v2, DESIGN.md §7: the page subscribes to each topic it shows)
+// with automatic reconnect, and a REST helper that adds the operator's Bearer token.
 
 /** The operator token from the page URL (?token=...), or '' for an observer. */
 export function tokenFromUrl(location = window.location) {
@@ -38,7 +38,7 @@ export function serviceToRest(service) {
  *  'state'   detail {state: 'connecting'|'open'|'closed', attempts}
  *  'publish' detail {topic, msg, raw}
  *  'binary'  detail {data: ArrayBuffer}
- *  'error'   detail {error}  (an unsolicited error reply from the server)
+ *  'error'   detail {error}  (an unsolicited rosbridge status error from the server)
  */
 export class Connection extends EventTarget {
   constructor({ token = '', topics = [], path = '/ws' } = {}) {
@@ -137,9 +137,9 @@ export class Connection extends EventTarget {
     try { message = JSON.parse(data); } catch { return; }
     if (message.op === 'publish') {
       this.dispatchEvent(new CustomEvent('publish', { detail: { topic: message.topic, msg: message.msg, raw: data } }));
-    } else if (message.op === 'service_response' || (message.op === 'error' && message.id != null)) {
+    } else if (message.op === 'service_response' || (message.op === 'status' && this.pending.has(message.id))) {
       this._resolve(message);
-    } else if (message.op === 'error') {
+    } else if (message.op === 'status' && message.level === 'error') {
       this.dispatchEvent(new CustomEvent('error', { detail: { error: message.error } }));
     } else {
       this.dispatchEvent(new CustomEvent(message.op || 'message', { detail: message }));
@@ -151,12 +151,14 @@ export class Connection extends EventTarget {
     if (!entry) return;
     clearTimeout(entry.timer);
     this.pending.delete(message.id);
-    if (message.op === 'error') {
-      entry.resolve({ status: message.status || 400, ok: false, body: { error: message.error } });
+    if (message.op === 'status') {
+      entry.resolve({ status: 400, ok: false, body: { error: message.error || { code: 'error', message: message.msg } } });
+    } else if (message.result === true) {
+      entry.resolve({ status: message.status || 200, ok: true, body: message.values ?? {} });
     } else {
-      const failed = message.result && message.result.error;
-      const status = message.status || (failed ? 400 : 200);
-      entry.resolve({ status, ok: !failed && status < 400, body: message.result ?? {} });
+      // rosbridge: result false, values the reason; the server adds the error code beside it.
+      const error = message.error || { code: 'failed', message: String(message.values) };
+      entry.resolve({ status: message.status || 400, ok: false, body: { error } });
     }
   }
 }

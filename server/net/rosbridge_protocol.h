@@ -1,0 +1,93 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "server/api/controller.h"
+
+namespace teleop::server::net {
+
+/// What a WebSocket session does for the rosbridge protocol (implemented by
+/// WebsocketSession; a fake in tests). Every method returns quickly.
+class RosbridgePeer {
+ public:
+  virtual ~RosbridgePeer() = default;
+  /// Queues one JSON message to the client.
+  virtual void Send(const nlohmann::json& message) = 0;
+  /// Topic `topic` (index into Hub::Topics()) goes to the client (`on`) or no longer; while
+  /// on, at most one message every `throttle_ns` (0: every one).
+  virtual void SetSubscription(size_t topic, bool on, int64_t throttle_ns) = 0;
+  /// Runs table service `name` (the role already checked) off the socket thread, then
+  /// calls `done` with its result, on any thread; the peer lives until `done` has run.
+  virtual void CallService(const std::string& name, const nlohmann::json& args,
+                           std::function<void(const ServiceResult&)> done) = 0;
+  /// Counts one client message refused with an error.
+  virtual void CountBadMessage() = 0;
+};
+
+/// The client side of rosbridge v2 (RobotWebTools/rosbridge_suite ROSBRIDGE_PROTOCOL.md) on
+/// /ws, one per session: subscribe (type, throttle_rate, queue_length, id) and unsubscribe,
+/// call_service -> service_response {values, result: bool}, the rosapi services, fragment
+/// reassembly, set_level; advertise/publish/unadvertise are refused (no topic takes input).
+/// Errors are {"op":"status","level":"error","msg":M,"id"?,"error":{"code","message"}};
+/// service_response also carries "status" (HTTP) and, on failure, "error" for the page.
+/// Names may come with or without the leading '/'. Not thread-safe: one reader calls it.
+class RosbridgeProtocol {
+ public:
+  /// Fragments kept at once; the bytes of one reassembled message are capped at `limit`.
+  static constexpr size_t kMaxFragmentedMessages = 4;
+
+  /// `control`: the client holds the operator token. `robot_description` gives the URDF
+  /// text (rosapi get_param). `message_limit` caps a reassembled fragmented message.
+  RosbridgeProtocol(bool control, std::function<std::string()> robot_description,
+                    size_t message_limit);
+
+  /// Handles one complete client message (`was_text`: a text frame), answering through
+  /// `peer`.
+  void Handle(const std::string& text, bool was_text, RosbridgePeer& peer);
+  /// The status error message (the client's level permitting, else null).
+  nlohmann::json StatusError(const nlohmann::json& id, const std::string& code,
+                             const std::string& message) const;
+
+ private:
+  void Dispatch(const nlohmann::json& request, RosbridgePeer& peer, int depth);
+  void Subscribe(const nlohmann::json& request, const nlohmann::json& id, RosbridgePeer& peer);
+  void Unsubscribe(const nlohmann::json& request, const nlohmann::json& id, RosbridgePeer& peer);
+  void Call(const nlohmann::json& request, const nlohmann::json& id, RosbridgePeer& peer);
+  void Fragment(const nlohmann::json& request, const nlohmann::json& id, RosbridgePeer& peer,
+                int depth);
+  void Fail(RosbridgePeer& peer, const nlohmann::json& id, const std::string& code,
+            const std::string& message);
+  void Apply(size_t topic, RosbridgePeer& peer);
+
+  struct Assembly {
+    size_t total = 0;
+    size_t bytes = 0;
+    std::map<size_t, std::string> parts;
+  };
+
+  const bool control_;
+  std::function<std::string()> robot_description_;
+  const size_t message_limit_;
+  int level_ = 3;  // set_level: 0 none, 1 error, 2 warning, 3 info
+  // topic index -> subscription id -> throttle (ns); a topic is on while it has an id.
+  std::map<size_t, std::map<std::string, int64_t>> subscriptions_;
+  std::map<std::string, Assembly> fragments_;
+};
+
+/// The reply to call_service `service` (as the client named it) with result `result`:
+/// {"op":"service_response","id","service","status":HTTP,"result":ok,"values":V}; V is the
+/// body on success (plus "success" and "message" for a std_srvs/Trigger service), else the
+/// reason as a string, with "error":{"code","message"} beside it.
+nlohmann::json ServiceResponse(const nlohmann::json& id, const std::string& service,
+                               const ServiceResult& result, bool trigger);
+
+/// `name` with exactly one leading '/' ("rosapi/topics" -> "/rosapi/topics").
+std::string RosName(std::string_view name);
+
+}  // namespace teleop::server::net
