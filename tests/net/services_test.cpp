@@ -159,7 +159,8 @@ TEST(TopicTable, NamesTypesAndPeriodicTopics) {
   for (const auto& topic : Topics()) all.push_back(topic.name);
   EXPECT_EQ(net::Hub::Topics(), all);
   EXPECT_TRUE(net::Hub::IsTopic("/calibration/board"));
-  EXPECT_FALSE(net::Hub::IsTopic("/tf"));
+  EXPECT_TRUE(net::Hub::IsTopic("/tf"));
+  EXPECT_FALSE(net::Hub::IsTopic("/tf_static"));
 }
 
 }  // namespace
