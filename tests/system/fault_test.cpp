@@ -126,7 +126,7 @@ TEST_F(Faults, SourceThatDisappearsHoldsTheHandReportsWhyAndIsPickedUpAgain) {
   EXPECT_EQ(Get("/healthz").status, 200);  // the server stays up
   EXPECT_NE(State()["status"]["source"]["error"].get<std::string>().find("reopen failed"),
             std::string::npos);
-  EXPECT_NE(Get("/metrics").body.find("teleop_source_reopens "), std::string::npos);
+  EXPECT_NE(Get("/metrics").body.find("teleop_source_reopens_total "), std::string::npos);
 
   // It comes back: reopened (with backoff), frames flow again, no jump.
   fs::rename(root / "gone", root / "images");
@@ -209,7 +209,7 @@ TEST_F(Faults, ExceptionInOneFrameIsLoggedCountedAndTheNextFrameGoesOn) {
   EXPECT_EQ(State()["status"]["source"]["state"], "ok");
   const testing::Reply metrics = Get("/metrics");
   EXPECT_EQ(metrics.status, 200);
-  EXPECT_NE(metrics.body.find("teleop_frame_errors "), std::string::npos) << metrics.body;
+  EXPECT_NE(metrics.body.find("teleop_frame_errors_total "), std::string::npos) << metrics.body;
   const json rest = Get("/api/v1/stats").Json();
   EXPECT_GE(rest.value("frame_errors", 0), 5) << rest.dump();
   EXPECT_EQ(Get("/healthz").status, 200);
