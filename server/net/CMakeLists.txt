@@ -13,6 +13,8 @@ add_library(teleop_net
   metrics.cpp
   rest_auth.cpp
   rest_routes.cpp
+  rosapi.cpp
+  rosbridge_protocol.cpp
   security_headers.cpp
   service_calls.cpp
   static_files.cpp

@@ -20,6 +20,7 @@
 
 #include "server/net/http_context.h"
 #include "server/net/published_message.h"
+#include "server/net/rosbridge_protocol.h"
 #include "server/net/service_calls.h"
 #include "server/net/ws_batch_writer.h"
 
@@ -33,14 +34,13 @@ namespace teleop::server::net {
 /// a publisher's Deliver() starts the write from its own thread if the writer can, a reply
 /// from the strand.
 ///
-/// Client ops (JSON text): {"op":"subscribe","topic":T}, {"op":"unsubscribe","topic":T},
-/// {"op":"call_service","service":S,"args":{...},"id":X} -> {"op":"service_response",
-/// "id":X,"service":S,"status":HTTP,"ok":bool,"result":{...}}; S is a name or ROS name of
-/// the service table (server/api/services.h), whose role an observer's call must allow
-/// (else 403; an unknown S is 404). Any bad message gets
-/// {"op":"error","id":X?,"error":{"code":C,"message":M}} and the connection stays up.
+/// Client messages are rosbridge v2 (RosbridgeProtocol, server/net/rosbridge_protocol.h): a
+/// new session receives nothing until it subscribes; any bad message gets a status error
+/// and the connection stays up. Service calls go through CallService (server/net/
+/// service_calls.h): role, control lease, audit.
 class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
-                         protected WsBatchSource {
+                         protected WsBatchSource,
+                         private RosbridgePeer {
  public:
   static constexpr size_t kMaxReplies = 64;  ///< queued replies kept per client
 
@@ -78,8 +78,8 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   void Fail(boost::beast::error_code ec, const char* what);
   /// Joins the hub and greets the client (after the handshake, on the strand).
   void Start();
-  /// Queues {"op":"error","id":id (unless null),"error":{"code","message"}}.
-  void ReplyError(const nlohmann::json& id, const std::string& code, const std::string& message);
+  /// Answers a client message over the size limit (read and discarded as it arrived).
+  void RefuseOversized();
   /// Closes the socket now (posted to the strand; a stalled writer).
   virtual void CloseSocket() = 0;
 
@@ -88,7 +88,12 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   std::unique_ptr<WsBatchWriter> writer_;
 
  private:
-  void HandleCall(const nlohmann::json& request, const nlohmann::json& id);
+  // The RosbridgePeer part, what protocol_ asks of this session.
+  void Send(const nlohmann::json& message) override { Reply(message); }
+  void SetSubscription(size_t topic, bool on, int64_t throttle_ns) override;
+  void CallService(const std::string& name, const nlohmann::json& args,
+                   std::function<void(const ServiceResult&)> done) override;
+  void CountBadMessage() override;
   // The write side (websocket_session_write.cpp): `writing_` is set while writer_ has a
   // write going on; the WsBatchSource part is what the writer calls.
   void ScheduleWriteLocked();  // starts a write on the strand unless one is going on
@@ -98,10 +103,13 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   std::shared_ptr<void> KeepAlive() override { return shared_from_this(); }
 
   const uint64_t id_;
-  Caller caller_;                          // for the lease and the audit log
+  Caller caller_;               // for the lease and the audit log
+  RosbridgeProtocol protocol_;  // used by the reading side only
   mutable std::mutex mutex_;               // guards everything below
   uint64_t subscribed_ = 0;                // bit i: Hub::Topics()[i]
   std::vector<PublishedMessage> pending_;  // by topic index; null buffer: none pending
+  std::vector<int64_t> throttle_ns_;       // by topic index: rosbridge throttle_rate
+  std::vector<int64_t> last_queued_ns_;    // by topic index: published_ns last queued
   std::deque<size_t> order_;               // topic indices with a pending message, oldest first
   std::deque<std::shared_ptr<const std::string>> replies_;
   bool writing_ = false;

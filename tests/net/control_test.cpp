@@ -46,7 +46,7 @@ TEST(ControlLease, OnlyTheHolderCommandsTheOtherIsToldWhoHoldsItAndEstopAlwaysWo
   EXPECT_EQ(Call(first, "clutch", 2, {{"engaged", true}})["status"], 200);
   const nlohmann::json refused = Call(second, "clutch", 3, {{"engaged", false}});
   EXPECT_EQ(refused["status"], 409);
-  const std::string message = refused["result"]["error"]["message"];
+  const std::string message = refused["error"]["message"];
   EXPECT_NE(message.find("ws:"), std::string::npos) << message;        // names the holder
   EXPECT_EQ(served.controller().LastArgs("clutch")["engaged"], true);  // nothing changed
 
@@ -58,8 +58,8 @@ TEST(ControlLease, OnlyTheHolderCommandsTheOtherIsToldWhoHoldsItAndEstopAlwaysWo
   EXPECT_TRUE(served.controller().estop());
 
   // Takeover: asked by the second, granted by the first.
-  EXPECT_EQ(Call(second, "control.takeover", 5)["result"]["you"], false);
-  EXPECT_EQ(Call(first, "control.get", 6)["result"]["takeover_requested_by"].is_string(), true);
+  EXPECT_EQ(Call(second, "control.takeover", 5)["values"]["you"], false);
+  EXPECT_EQ(Call(first, "control.get", 6)["values"]["takeover_requested_by"].is_string(), true);
   EXPECT_EQ(Call(first, "control.grant", 7)["status"], 200);
   EXPECT_EQ(Call(second, "clutch", 8, {{"engaged", false}})["status"], 200);
   EXPECT_EQ(Call(first, "clutch", 9, {{"engaged", true}})["status"], 409);
