@@ -70,10 +70,11 @@ FingerChain::FingerChain(const urdf::HandModel& model, int finger) {
   lower_.resize(size());
   upper_.resize(size());
   for (int k = 0; k < size(); ++k) {
-    const int joint_index = model.independent_joints().at(static_cast<size_t>(variables_[k]));
-    const urdf::Joint& joint = model.joints().at(static_cast<size_t>(joint_index));
-    lower_[k] = joint.lower;
-    upper_[k] = joint.upper;
+    // The mimic followers' limits are part of the leader's bounds.
+    const urdf::IndependentBounds& bounds =
+        model.independent_bounds().at(static_cast<size_t>(variables_[k]));
+    lower_[k] = bounds.lower;
+    upper_[k] = bounds.upper;
   }
 
   Eigen::Isometry3d pending = Eigen::Isometry3d::Identity();

@@ -28,7 +28,8 @@ class FingerChain {
   int size() const { return static_cast<int>(variables_.size()); }
   /// Independent-vector index of each local variable, ascending.
   const std::vector<int>& variables() const { return variables_; }
-  /// Position limits of the local variables (continuous joints: +-inf).
+  /// Position limits of the local variables, mimic followers' limits included
+  /// (HandModel::independent_bounds(); continuous joints: +-inf).
   const FingerVector& lower() const { return lower_; }
   const FingerVector& upper() const { return upper_; }
 

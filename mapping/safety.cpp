@@ -26,11 +26,12 @@ JointLimiter::JointLimiter(const urdf::HandModel& model, const SafetyOptions& op
   lower_.resize(n);
   upper_.resize(n);
   for (int i = 0; i < n; ++i) {
-    const urdf::Joint& joint = model.joints()[independent[i]];
-    const double v = joint.velocity_limit > 0 ? joint.velocity_limit : options_.default_velocity;
+    // Bounds include every mimic follower's position and velocity limit through its rule.
+    const urdf::IndependentBounds& b = model.independent_bounds()[static_cast<size_t>(i)];
+    const double v = b.velocity_limit > 0 ? b.velocity_limit : options_.default_velocity;
     velocity_[i] = v * options_.velocity_scale;
-    lower_[i] = joint.lower;
-    upper_[i] = joint.upper;
+    lower_[i] = b.lower;
+    upper_[i] = b.upper;
   }
 }
 

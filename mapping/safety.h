@@ -20,7 +20,8 @@ struct SafetyOptions {
 };
 
 /// Enforces the URDF position limits and a per-frame step of at most
-/// velocity_limit * velocity_scale * dt on the independent joint vector.
+/// velocity_limit * velocity_scale * dt on the independent joint vector; both include the
+/// mimic followers' limits (HandModel::independent_bounds()).
 class JointLimiter {
  public:
   /// Throws std::invalid_argument if a timeout or scale is not positive.

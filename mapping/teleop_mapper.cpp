@@ -23,14 +23,8 @@ Eigen::VectorXd ResolvedHome(const urdf::HandModel& model, const Eigen::VectorXd
   if (home.size() != static_cast<Eigen::Index>(independent.size()))
     throw std::invalid_argument("home: " + std::to_string(home.size()) + " positions for " +
                                 std::to_string(independent.size()) + " independent joints");
-  for (size_t i = 0; i < independent.size(); ++i) {
-    const urdf::Joint& j = model.joints()[independent[i]];
-    const double q = home[static_cast<Eigen::Index>(i)];
-    if (!(q >= j.lower && q <= j.upper))
-      throw std::invalid_argument("home: " + j.name + " = " + std::to_string(q) +
-                                  " is outside its limits [" + std::to_string(j.lower) + ", " +
-                                  std::to_string(j.upper) + "]");
-  }
+  const std::string problem = model.LimitProblem(home);
+  if (!problem.empty()) throw std::invalid_argument("home: " + problem);
   return home;
 }
 
@@ -279,6 +273,7 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s,
   out.velocities = Eigen::VectorXd::Zero(commanded_.size());
   if (dt_s > 0) out.velocities = (commanded_ - previous) / dt_s;
   out.ik_us = last_ik_us_;
+  out.limit_violations = model_.CountLimitViolations(commanded_, out.velocities);
 
   HandStatus& h = out.hand;
   h.initialized = initialized_;

@@ -92,6 +92,9 @@ struct MapperOutput {
   HandStatus hand;
   SceneState scene;
   double ik_us = 0.0;  ///< time spent in IK for this output, microseconds
+  /// Joints (mimic followers included) outside their URDF position limits or faster than
+  /// their velocity limit in this output (HandModel::CountLimitViolations); 0 when safe.
+  int limit_violations = 0;
 };
 
 /// The paper's incremental master-slave mapping with initialization, smoothing, IK and

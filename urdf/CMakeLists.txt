@@ -1,4 +1,5 @@
 add_library(teleop_urdf
+  hand_limits.cpp
   hand_model.cpp
   hand_validation.cpp
   urdf_loader.cpp)

@@ -72,7 +72,9 @@ int IndexByName(const std::vector<T>& items, const std::string& name) {
 }  // namespace
 
 std::vector<FingerSpec> HandModel::DefaultFingers() {
-  return {{"thumb", "thumb_tip"}, {"index", "index_tip"}, {"middle", "middle_tip"},
+  return {{"thumb", "thumb_tip"},
+          {"index", "index_tip"},
+          {"middle", "middle_tip"},
           {"ring", "ring_tip"}};
 }
 
@@ -88,9 +90,8 @@ Eigen::VectorXd HandModel::Clamp(const Eigen::VectorXd& independent) const {
   CheckSize(independent, independent_.size(), "HandModel::Clamp");
   Eigen::VectorXd clamped = independent;
   for (std::size_t i = 0; i < independent_.size(); ++i) {
-    const Joint& joint = joints_[independent_[i]];
     const auto k = static_cast<Eigen::Index>(i);
-    clamped[k] = std::clamp(clamped[k], joint.lower, joint.upper);
+    clamped[k] = std::clamp(clamped[k], bounds_[i].lower, bounds_[i].upper);
   }
   return clamped;
 }
@@ -101,8 +102,7 @@ Eigen::VectorXd HandModel::FullPositions(const Eigen::VectorXd& independent) con
   return full;
 }
 
-void HandModel::FullPositionsInto(const Eigen::VectorXd& independent,
-                                  Eigen::VectorXd* full) const {
+void HandModel::FullPositionsInto(const Eigen::VectorXd& independent, Eigen::VectorXd* full) const {
   CheckSize(independent, independent_.size(), "HandModel::FullPositionsInto");
   const auto n = static_cast<Eigen::Index>(joints_.size());
   if (full->size() != n) full->resize(n);
@@ -170,15 +170,39 @@ Eigen::Vector3d HandModel::TipJacobian(int finger, const Eigen::VectorXd& full,
   return p;
 }
 
+std::vector<int> HandModel::OwnedVariables(int finger) const {
+  const Finger& f = fingers_.at(static_cast<std::size_t>(finger));
+  std::vector<int> owned;
+  for (int v : f.variables) {
+    bool shared = false;
+    for (std::size_t other = 0; other < fingers_.size(); ++other) {
+      if (static_cast<int>(other) == finger) continue;
+      const std::vector<int>& vars = fingers_[other].variables;
+      shared = shared || std::binary_search(vars.begin(), vars.end(), v);
+    }
+    if (!shared) owned.push_back(v);
+  }
+  return owned;
+}
+
 double HandModel::FingerLength(int finger) const {
   const Finger& f = fingers_.at(static_cast<std::size_t>(finger));
   const std::vector<Eigen::Isometry3d> poses = LinkPosesInRoot(FullPositions(HomePositions()));
+  std::vector<int> owned = OwnedVariables(finger);
+  if (owned.empty()) owned = f.variables;  // every joint shared: measure from the first one
+  // The variable that moves chain joint j (-1: fixed or none), through mimic rules.
+  const auto variable_of = [&](int j) {
+    while (joints_[j].mimic) j = joints_[j].mimic->source;
+    return joints_[j].type == JointType::kFixed ? -1 : joints_[j].independent_index;
+  };
   double length = 0.0;
   bool started = false;
   Eigen::Vector3d previous = Eigen::Vector3d::Zero();
   for (int j : f.chain) {
     const Joint& joint = joints_[j];
-    if (!started && joint.type == JointType::kFixed) continue;
+    const int v = variable_of(j);
+    // Shared joints (a wrist) and fixed joints before the finger's own first joint do not count.
+    if (!started && (v < 0 || !std::binary_search(owned.begin(), owned.end(), v))) continue;
     // The joint frame origin equals the child link origin (the motion keeps it for rotations).
     const Eigen::Vector3d origin =
         (poses[joint.parent_link] * joint.parent_from_joint).translation();

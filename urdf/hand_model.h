@@ -25,9 +25,9 @@ struct Joint {
   int child_link = -1;   ///< index in HandModel::links()
   Eigen::Isometry3d parent_from_joint = Eigen::Isometry3d::Identity();  ///< URDF <origin>
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  ///< unit axis in the joint frame
-  double lower = 0.0;         ///< position limit (continuous: -inf)
-  double upper = 0.0;         ///< position limit (continuous: +inf)
-  double velocity_limit = 0;  ///< rad/s or m/s; 0 when the URDF gives none
+  double lower = 0.0;                               ///< position limit (continuous: -inf)
+  double upper = 0.0;                               ///< position limit (continuous: +inf)
+  double velocity_limit = 0;                        ///< rad/s or m/s; 0 when the URDF gives none
   double effort_limit = 0;
   std::optional<Mimic> mimic;  ///< set when this joint follows another
   int independent_index = -1;  ///< index in the independent vector, -1 if fixed or mimic
@@ -49,8 +49,20 @@ struct FingerSpec {
 struct Finger {
   std::string name;
   int tip_link = -1;
-  std::vector<int> chain;  ///< joint indices from the root to the tip link, in order (fixed included)
+  std::vector<int>
+      chain;  ///< joint indices from the root to the tip link, in order (fixed included)
   std::vector<int> variables;  ///< independent-vector indices that move this tip, ascending
+};
+
+/// Bounds of one independent joint that keep it and every mimic follower (through the
+/// follower's multiplier and offset) inside their URDF limits.
+struct IndependentBounds {
+  double lower = 0.0;           ///< rad or m (-inf when unbounded)
+  double upper = 0.0;           ///< rad or m (+inf when unbounded)
+  double velocity_limit = 0.0;  ///< smallest own or follower limit / |multiplier|; 0: none given
+  std::string lower_by;         ///< joint whose limit sets `lower` (this joint or a follower)
+  std::string upper_by;         ///< joint whose limit sets `upper`
+  std::string velocity_by;      ///< joint whose limit sets `velocity_limit`, empty if none
 };
 
 /// A kinematic hand model loaded from URDF. Immutable after loading; cheap to copy.
@@ -74,6 +86,8 @@ class HandModel {
   const std::vector<Finger>& fingers() const { return fingers_; }
   /// Indices into joints() of the independent (commanded) joints, in URDF document order.
   const std::vector<int>& independent_joints() const { return independent_; }
+  /// Per independent joint: limits including its mimic followers', same order.
+  const std::vector<IndependentBounds>& independent_bounds() const { return bounds_; }
   /// The root link (robot palm frame R).
   int root_link() const { return root_link_; }
 
@@ -81,9 +95,9 @@ class HandModel {
   int JointIndex(const std::string& name) const;   ///< -1 if absent
   int FingerIndex(const std::string& name) const;  ///< -1 if absent
 
-  /// Independent positions of the home pose: 0 clamped into each joint's limits.
+  /// Independent positions of the home pose: 0 clamped into independent_bounds().
   Eigen::VectorXd HomePositions() const;
-  /// Clamps independent positions into their limits.
+  /// Clamps independent positions into independent_bounds() (followers' limits included).
   Eigen::VectorXd Clamp(const Eigen::VectorXd& independent) const;
   /// Expands independent positions to the full vector (mimic rules applied).
   Eigen::VectorXd FullPositions(const Eigen::VectorXd& independent) const;
@@ -103,8 +117,21 @@ class HandModel {
   Eigen::Vector3d TipJacobian(int finger, const Eigen::VectorXd& full,
                               Eigen::Matrix3Xd* jacobian) const;
   /// Chain length of a finger at home: sum of joint-to-joint distances from the first
-  /// moving joint to the tip, metres (the robot finger length used for k_i).
+  /// moving joint the finger owns alone (not moved for another finger too, e.g. a wrist)
+  /// to the tip, metres (the robot finger length used for k_i).
   double FingerLength(int finger) const;
+  /// Independent-vector indices that move this finger and no other finger, ascending.
+  std::vector<int> OwnedVariables(int finger) const;
+
+  /// Empty when independent positions `independent` keep every joint, mimic followers
+  /// included, inside its position limits; otherwise a sentence naming the first joint
+  /// that leaves them (for a follower: its rule and the leader's value).
+  std::string LimitProblem(const Eigen::VectorXd& independent) const;
+  /// Number of joints (followers included) outside their position limits, plus those
+  /// faster than their URDF velocity limit, for independent positions and velocities
+  /// (rad/s or m/s; empty velocities: positions only). Tolerance 1e-9 rad, 1e-6 relative.
+  int CountLimitViolations(const Eigen::VectorXd& independent,
+                           const Eigen::VectorXd& independent_velocity) const;
 
  private:
   /// Resolves mimic rules, the independent vector, joint order and the finger table;
@@ -115,12 +142,14 @@ class HandModel {
   void ResolveMimics(const std::vector<std::string>& mimic_sources);
   void ResolveJointOrder();
   void ResolveFingers(const std::vector<FingerSpec>& fingers);
+  void ResolveBounds();
 
   std::string name_;
   std::vector<Link> links_;
   std::vector<Joint> joints_;
   std::vector<Finger> fingers_;
   std::vector<int> independent_;
+  std::vector<IndependentBounds> bounds_;
   int root_link_ = -1;
   std::vector<int> joint_order_;  ///< joints, parents before children
   std::vector<int> mimic_order_;  ///< mimic joints, sources before followers

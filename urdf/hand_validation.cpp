@@ -24,6 +24,7 @@ void HandModel::Finalize(const std::vector<std::string>& mimic_sources,
     independent_.push_back(static_cast<int>(j));
   }
   ResolveJointOrder();
+  ResolveBounds();
   ResolveFingers(fingers);
 }
 

@@ -261,6 +261,8 @@ Eigen::VectorXd RobotHome(const TeleopConfig& config, const urdf::HandModel& mod
     }
     home[joint.independent_index] = q;
   }
+  const std::string problem = model.LimitProblem(home);
+  if (!problem.empty()) Fail("robot.home", "would put " + problem);
   return home;
 }
 

@@ -179,7 +179,7 @@ nlohmann::json JointStatesMsg(const FrameResult& result, bool include_mimic = fa
 nlohmann::json MarkersMsg(const FrameResult& result,
                           const std::vector<vision::FingerMarker>& table);
 /// /status: calibrated, initialized, initializing, init_progress, init_refusal, estop,
-/// clutch, stale, hold_reason, fingers [{finger,state,detected,out_of_workspace,
+/// clutch, stale, hold_reason, limit_violations (this frame, any joint), fingers [{finger,state,detected,out_of_workspace,
 /// clamp_distance_m,k}].
 nlohmann::json StatusMsg(const FrameResult& result);
 /// /scene: {"button":{"pressed","by"(null if none),"depression_m"},

@@ -103,6 +103,7 @@ json StatusMsg(const FrameResult& r) {
           {"clutch", h.clutch},
           {"stale", h.stale},
           {"hold_reason", h.hold_reason.empty() ? json(nullptr) : json(h.hold_reason)},
+          {"limit_violations", r.mapping.limit_violations},
           {"fingers", fingers}};
 }
 

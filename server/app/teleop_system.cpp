@@ -107,6 +107,7 @@ void TeleopSystem::OnFrame(vision::StereoFrame& frame) {
   }
   const FrameResult result = pipeline_->Process(frame);
   ++frames_;
+  limit_violations_ += result.mapping.limit_violations;
   if (!result.vision_error.empty()) ++vision_errors_;
   if (options_.frame_hook) options_.frame_hook(frame);
   if (recorder_.recording() && !recorder_.Write(frame, TrackLine(result))) {
@@ -129,6 +130,7 @@ nlohmann::json TeleopSystem::StatsJson() const {
                           {"frame_errors", frame_errors_.load()},
                           {"last_frame_error", last_frame_error_},
                           {"vision_errors", vision_errors_},
+                          {"limit_violations", limit_violations_},
                           {"source_state", source_.state()},
                           {"source_failures", source_.failures()},
                           {"source_reopens", source_.reopens()},

@@ -122,6 +122,7 @@ class TeleopSystem : public Controller {
   std::chrono::steady_clock::time_point last_frame_time_;
   std::string last_frame_error_;
   int64_t vision_errors_ = 0;
+  int64_t limit_violations_ = 0;  ///< joint limit violations (followers included), every frame
   std::atomic<int64_t> frame_errors_{0};
   std::atomic<int64_t> frames_{0};
 

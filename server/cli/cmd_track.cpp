@@ -9,11 +9,11 @@
 
 #include "common/data_paths.h"
 #include "common/progress.h"
-#include "server/cli/args.h"
-#include "server/cli/commands.h"
 #include "server/app/config.h"
 #include "server/app/pipeline.h"
 #include "server/app/robot_output.h"
+#include "server/cli/args.h"
+#include "server/cli/commands.h"
 #include "vision/stereo_frame.h"
 
 namespace teleop::server::cli {
@@ -35,12 +35,8 @@ struct TrackSummary {
       tips_detected += f.detected ? 1 : 0;
     }
     for (const auto& f : r.mapping.fingers) out_of_workspace += f.out_of_workspace ? 1 : 0;
-    const auto& ind = model.independent_joints();
-    for (size_t i = 0; i < ind.size(); ++i) {
-      const double q = r.mapping.positions[static_cast<Eigen::Index>(i)];
-      const auto& j = model.joints()[ind[i]];
-      if (!(q >= j.lower && q <= j.upper)) ++limit_violations;
-    }
+    // Every joint, mimic followers included, against its position and velocity limits.
+    limit_violations += model.CountLimitViolations(r.mapping.positions, r.mapping.velocities);
     if (initialized_at < 0 && r.mapping.hand.initialized) initialized_at = r.frame;
     if (!r.mapping.hand.init_refusal.empty()) refusal = r.mapping.hand.init_refusal;
     const auto& scene = r.mapping.scene;
@@ -108,10 +104,10 @@ int RunTrack(const std::vector<std::string>& words) {
   const std::optional<vision::StereoCalibration> calibration = ChooseCalibration(args, *source);
   const std::optional<app::RecordedJournal> journal = ExactJournal(args.Require("source"));
   // A recording replays with the config its session started with (the journal applies later edits).
-  const app::TeleopConfig config = args.Has("config") ? app::LoadConfigFile(args.Get("config"))
-                              : journal
-                                  ? ApplyConfigJson(app::DefaultConfig(), journal->header.at("config"))
-                                  : app::DefaultConfig();
+  const app::TeleopConfig config =
+      args.Has("config") ? app::LoadConfigFile(args.Get("config"))
+      : journal          ? ApplyConfigJson(app::DefaultConfig(), journal->header.at("config"))
+                         : app::DefaultConfig();
   const std::unique_ptr<app::Pipeline> pipeline =
       app::Pipeline::Create(args.Get("hand", common::DefaultUrdfPath()), calibration, config);
   const std::unique_ptr<app::RobotOutput> robot =
@@ -131,8 +127,9 @@ int RunTrack(const std::vector<std::string>& words) {
 
   TrackSummary summary;
   // On a terminal only, and not when the JSON lines go to that terminal too.
-  common::Progress progress("track", source->frame_count(), "frames", std::cerr,
-                            common::StderrIsTerminal() && (args.Has("output") || !common::StdoutIsTerminal()));
+  common::Progress progress(
+      "track", source->frame_count(), "frames", std::cerr,
+      common::StderrIsTerminal() && (args.Has("output") || !common::StdoutIsTerminal()));
   vision::StereoFrame frame;
   int failures_in_a_row = 0;
   for (;;) {
