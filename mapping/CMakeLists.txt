@@ -1,6 +1,7 @@
 add_library(teleop_mapping
   ik.cpp
   ik_chain.cpp
+  ik_group.cpp
   initializer.cpp
   one_euro_filter.cpp
   palm_frame.cpp

@@ -73,8 +73,7 @@ bool ActiveSetStep(const FingerChain& chain, const FingerVector& q, const Finger
 
 }  // namespace
 
-HandIk::HandIk(const urdf::HandModel& model, IkOptions options)
-    : model_(model), options_(options) {
+HandIk::HandIk(const urdf::HandModel& model, IkOptions options) : model_(model), options_(options) {
   if (options_.max_iterations < 1) throw std::invalid_argument("IK: max_iterations must be >= 1");
   if (!(options_.tolerance_m > 0.0)) throw std::invalid_argument("IK: tolerance_m must be > 0");
   if (!(options_.damping > 0.0)) throw std::invalid_argument("IK: damping must be > 0");
@@ -84,20 +83,27 @@ HandIk::HandIk(const urdf::HandModel& model, IkOptions options)
     throw std::invalid_argument("IK: residual_damping must be >= 0");
   }
   if (options_.restarts < 0 || options_.restarts > kMaxRestarts) {
-    throw std::invalid_argument("IK: restarts must be in [0, " + std::to_string(kMaxRestarts) + "]");
+    throw std::invalid_argument("IK: restarts must be in [0, " + std::to_string(kMaxRestarts) +
+                                "]");
   }
   if (options_.seed_samples < 0) throw std::invalid_argument("IK: seed_samples must be >= 0");
   if (!(options_.restart_skip_m >= 0.0)) {
     throw std::invalid_argument("IK: restart_skip_m must be >= 0");
   }
-  std::vector<bool> owned(model_.independent_joints().size(), false);
+  const size_t variables = model_.independent_joints().size();
+  std::vector<bool> locked(variables, false);
+  for (int v : options_.locked_variables) {
+    if (v < 0 || static_cast<size_t>(v) >= variables) {
+      throw std::invalid_argument("IK: locked variable " + std::to_string(v) +
+                                  " out of range [0, " + std::to_string(variables) + ")");
+    }
+    locked[static_cast<size_t>(v)] = true;
+  }
   for (int f = 0; f < static_cast<int>(model_.fingers().size()); ++f) {
     const FingerChain& chain = chains_.emplace_back(model_, f);
     unsigned mask = 0;
     for (int k = 0; k < chain.size(); ++k) {
-      const auto v = static_cast<size_t>(chain.variables()[k]);
-      if (!owned.at(v)) mask |= 1u << k;
-      owned[v] = true;
+      if (!locked[static_cast<size_t>(chain.variables()[k])]) mask |= 1u << k;
     }
     owned_mask_.push_back(mask);
     memory_.emplace_back();
@@ -116,6 +122,50 @@ HandIk::HandIk(const urdf::HandModel& model, IkOptions options)
       tips.push_back(chain.Tip(sample, nullptr));
     }
   }
+  GroupSharedFingers(locked);
+}
+
+void HandIk::GroupSharedFingers(const std::vector<bool>& locked) {
+  // Union-find over fingers: two fingers join when a free variable is on both chains.
+  const int fingers = static_cast<int>(chains_.size());
+  std::vector<int> parent(static_cast<size_t>(fingers));
+  for (int f = 0; f < fingers; ++f) parent[static_cast<size_t>(f)] = f;
+  const auto root = [&](int f) {
+    while (parent[static_cast<size_t>(f)] != f) f = parent[static_cast<size_t>(f)];
+    return f;
+  };
+  std::vector<int> first_finger(locked.size(), -1);
+  for (int f = 0; f < fingers; ++f) {
+    for (int v : chains_[static_cast<size_t>(f)].variables()) {
+      if (locked[static_cast<size_t>(v)]) continue;
+      int& first = first_finger[static_cast<size_t>(v)];
+      if (first < 0) {
+        first = f;
+      } else {
+        parent[static_cast<size_t>(root(f))] = root(first);
+      }
+    }
+  }
+  std::vector<int> free_variables;
+  for (size_t v = 0; v < locked.size(); ++v) {
+    if (!locked[v]) free_variables.push_back(static_cast<int>(v));
+  }
+  group_of_.assign(static_cast<size_t>(fingers), -1);
+  for (int f = 0; f < fingers; ++f) {
+    std::vector<int> members;
+    for (int g = 0; g < fingers; ++g) {
+      if (root(g) == root(f)) members.push_back(g);
+    }
+    if (members.size() < 2 || members.front() != f) continue;
+    for (int g : members) group_of_[static_cast<size_t>(g)] = static_cast<int>(groups_.size());
+    groups_.emplace_back(chains_, members, free_variables);
+  }
+  for (int f = 0; f < fingers; ++f) {
+    const int g = root(f);
+    if (group_of_[static_cast<size_t>(f)] < 0 && g != f) {
+      group_of_[static_cast<size_t>(f)] = group_of_[static_cast<size_t>(g)];
+    }
+  }
 }
 
 void HandIk::CheckSize(const Eigen::VectorXd& independent) const {
@@ -129,11 +179,11 @@ void HandIk::CheckSize(const Eigen::VectorXd& independent) const {
 FingerIkResult HandIk::SolveFinger(int finger, const Eigen::Vector3d& target_in_palm,
                                    Eigen::VectorXd& independent) {
   if (finger < 0 || finger >= static_cast<int>(chains_.size())) {
-    throw std::invalid_argument("IK: finger index " + std::to_string(finger) + " out of range [0, " +
-                                std::to_string(chains_.size()) + ")");
+    throw std::invalid_argument("IK: finger index " + std::to_string(finger) +
+                                " out of range [0, " + std::to_string(chains_.size()) + ")");
   }
   CheckSize(independent);
-  return Solve(finger, target_in_palm, ~0u, independent);
+  return Solve(finger, target_in_palm, owned_mask_[static_cast<size_t>(finger)], independent);
 }
 
 std::vector<FingerIkResult> HandIk::SolveHand(const std::vector<Eigen::Vector3d>& targets_in_palm,
@@ -153,7 +203,13 @@ void HandIk::SolveHand(const std::vector<Eigen::Vector3d>& targets_in_palm,
   CheckSize(independent);
   results.resize(chains_.size());
   for (size_t f = 0; f < chains_.size(); ++f) {
-    results[f] = Solve(static_cast<int>(f), targets_in_palm[f], owned_mask_[f], independent);
+    const int group = group_of_[f];
+    if (group < 0) {
+      results[f] = Solve(static_cast<int>(f), targets_in_palm[f], owned_mask_[f], independent);
+    } else if (groups_[static_cast<size_t>(group)].members().front() == static_cast<int>(f)) {
+      groups_[static_cast<size_t>(group)].Solve(chains_, targets_in_palm, options_, independent,
+                                                results);
+    }
   }
 }
 
@@ -222,8 +278,8 @@ void HandIk::Restart(int finger, const Eigen::Vector3d& target, unsigned free_ma
   }
   const FingerChain& chain = chains_[static_cast<size_t>(finger)];
   for (int r = 0; r < count && best_error > options_.tolerance_m; ++r) {
-    const FingerVector& seed =
-        sample_q_[static_cast<size_t>(finger)][static_cast<size_t>(nearest[static_cast<size_t>(r)])];
+    const FingerVector& seed = sample_q_[static_cast<size_t>(finger)]
+                                        [static_cast<size_t>(nearest[static_cast<size_t>(r)])];
     FingerVector q = start;
     for (int k = 0; k < chain.size(); ++k) {
       if (IsFree(free_mask, k)) q[k] = seed[k];
@@ -269,8 +325,7 @@ FingerIkResult HandIk::Solve(int finger, const Eigen::Vector3d& target, unsigned
     memory.clamped = best_error > options_.tolerance_m;
     memory.output = best;
     result.error_m = best_error;
-    result.status =
-        best_error <= options_.tolerance_m ? IkStatus::kConverged : IkStatus::kClamped;
+    result.status = best_error <= options_.tolerance_m ? IkStatus::kConverged : IkStatus::kClamped;
   }
   for (int k = 0; k < n; ++k) {
     if (IsFree(free_mask, k)) independent[chain.variables()[k]] = best[k];

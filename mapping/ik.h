@@ -4,48 +4,11 @@
 #include <vector>
 
 #include "mapping/ik_chain.h"
+#include "mapping/ik_group.h"
+#include "mapping/ik_types.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::mapping {
-
-/// Options of the per-finger damped least squares solver. HandIk's constructor throws
-/// std::invalid_argument for an impossible value (non-positive tolerance, damping, step
-/// or iteration count, negative stall, residual_damping, seed_samples or restart_skip_m, restarts outside [0, 64]).
-struct IkOptions {
-  int max_iterations = 100;       ///< per finger per solve (and per restart)
-  double tolerance_m = 1e-5;      ///< stop when the tip is this close to the target
-  double damping = 1e-3;          ///< DLS damping lambda (m)
-  /// Extra damping per metre of tip error: lambda^2 = damping^2 + (residual_damping * error)^2,
-  /// so out-of-reach targets descend robustly toward the nearest reachable point.
-  double residual_damping = 0.2;
-  double max_step_rad = 0.2;      ///< largest joint change in one iteration
-  double stall_m = 1e-9;          ///< stop when one iteration improves less than this
-  /// When a solve ends farther than tolerance_m, this many extra solves start from the
-  /// sampled configurations (below) whose tips are nearest the target; the best is kept
-  /// if it beats the first result by more than tolerance_m (or converges). 0: none.
-  int restarts = 6;
-  /// Configurations per finger sampled over the joint limits at construction (Halton
-  /// sequence plus mid-range), with their tips: the restart seeds.
-  int seed_samples = 1024;
-  /// Restarts are skipped while a finger stays out of reach: when its previous solve ended
-  /// clamped, it starts from that solve's output and the target moved less than this (m)
-  /// since the last restarted solve. 0: always restart.
-  double restart_skip_m = 0.005;
-};
-
-/// How a finger's solve ended. Expected outcomes are values, never exceptions.
-enum class IkStatus {
-  kConverged,  ///< tip within tolerance of the target
-  kClamped,    ///< target out of reach (or not finite): tip at the nearest reachable point found
-};
-
-/// Result for one finger.
-struct FingerIkResult {
-  IkStatus status = IkStatus::kConverged;
-  Eigen::Vector3d tip_in_palm = Eigen::Vector3d::Zero();  ///< reached tip position, m
-  double error_m = 0.0;  ///< distance from reached tip to the target, m (+inf: target not finite)
-  int iterations = 0;    ///< DLS iterations, restarts included
-};
 
 /// Inverse kinematics for every finger of a hand: fingertip targets in the palm
 /// frame -> independent joint positions, within limits, mimic rules respected.
@@ -63,15 +26,18 @@ class HandIk {
   explicit HandIk(const urdf::HandModel& model, IkOptions options = {});
 
   /// Solves finger `finger` for `target_in_palm` (m), starting from and writing into
-  /// `independent` (only this finger's variables change). Never NaN, never outside limits.
+  /// `independent` (only this finger's unlocked variables change, shared ones included).
+  /// Never NaN, never outside limits.
   /// Throws std::invalid_argument for a finger out of range or a wrong vector size.
   FingerIkResult SolveFinger(int finger, const Eigen::Vector3d& target_in_palm,
                              Eigen::VectorXd& independent);
 
   /// Solves all fingers; targets indexed like model.fingers(). Warm-starts from `independent`.
-  /// Fingers are solved in model order; a variable shared by several fingers is moved only
-  /// by the first finger listing it and held by the later ones, so every result describes
-  /// the returned vector. Throws std::invalid_argument for wrong sizes.
+  /// Fingers that share no free variable are solved one by one (per-finger descent with
+  /// restarts); fingers whose chains share a free variable (a wrist) form a group solved in
+  /// one damped least squares step over all their tasks (FingerGroupIk), so a shared joint
+  /// is never moved for one finger alone. Every result describes the returned vector.
+  /// Throws std::invalid_argument for wrong sizes.
   std::vector<FingerIkResult> SolveHand(const std::vector<Eigen::Vector3d>& targets_in_palm,
                                         Eigen::VectorXd& independent);
   /// As above, writing into `results` (resized to the finger count): no allocation once sized.
@@ -80,6 +46,8 @@ class HandIk {
 
   const urdf::HandModel& model() const { return model_; }
   const IkOptions& options() const { return options_; }
+  /// True when some free variable lies on several fingers' chains (SolveHand groups them).
+  bool has_shared_joints() const { return !groups_.empty(); }
   /// The compact chain of finger `finger` (its variables and limits); index must be valid.
   const FingerChain& chain(int finger) const { return chains_.at(static_cast<size_t>(finger)); }
 
@@ -94,11 +62,15 @@ class HandIk {
   FingerIkResult Solve(int finger, const Eigen::Vector3d& target, unsigned free_mask,
                        Eigen::VectorXd& independent);
   void CheckSize(const Eigen::VectorXd& independent) const;
+  /// Builds groups_ and group_of_ from the chains and the locked variables.
+  void GroupSharedFingers(const std::vector<bool>& locked);
 
   urdf::HandModel model_;
   IkOptions options_;
   std::vector<FingerChain> chains_;
-  std::vector<unsigned> owned_mask_;              ///< per finger: variables SolveHand moves
+  std::vector<unsigned> owned_mask_;  ///< per finger: free (unlocked) local variables
+  std::vector<int> group_of_;         ///< per finger: index into groups_, -1 if solved alone
+  std::vector<FingerGroupIk> groups_;
   /// Per finger: sampled configurations and their tips (palm frame, m), restart seeds.
   std::vector<std::vector<FingerVector>> sample_q_;
   std::vector<std::vector<Eigen::Vector3d>> sample_tip_;

@@ -166,6 +166,14 @@ void TeleopMapper::SetHome(const Eigen::VectorXd& home) {
   }
 }
 
+void TeleopMapper::SetLockedJoints(const std::vector<int>& variables) {
+  IkOptions options = options_.ik;
+  options.locked_variables = variables;
+  ik_ = HandIk(model_, options);
+  options_.ik = std::move(options);
+  Reanchor();
+}
+
 void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
   FingerTrack& t = tracks_[finger];
   t.anchor_h = observed_h;
@@ -192,12 +200,26 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
                               const HandObservation& obs, Eigen::VectorXd& desired) {
   const std::vector<double> ratios = k();
   const auto t0 = std::chrono::steady_clock::now();
+  // A finger not seen holds: its target is where its tip is (which matters when it shares a
+  // joint, e.g. a wrist, with a finger that moves).
+  const Eigen::VectorXd full = model_.FullPositions(desired);
+  targets_.resize(tracks_.size());
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];
-    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;  // holds its last command
+    if (!(i < obs.tips.size() && obs.tips[i].detected)) {
+      targets_[i] = model_.TipInPalm(static_cast<int>(i), full);
+      continue;
+    }
     if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
     t.target = t.anchor_r + ratios[i] * options_.robot_from_human * (filtered[i] - t.anchor_h);
-    const FingerIkResult r = ik_.SolveFinger(static_cast<int>(i), t.target, desired);
+    targets_[i] = t.target;
+  }
+  ik_.SolveHand(targets_, desired, ik_results_);
+  for (int v : options_.ik.locked_variables) desired[v] = options_.home[v];  // held at home
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;
+    FingerTrack& t = tracks_[i];
+    const FingerIkResult& r = ik_results_[i];
     t.clamped = r.status == IkStatus::kClamped && r.error_m > options_.safety.workspace_tolerance_m;
     t.clamp_distance_m = t.clamped ? r.error_m : 0.0;
   }

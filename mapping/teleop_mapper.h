@@ -31,7 +31,7 @@ struct MapperOptions {
   FilterOptions filter;
   SafetyOptions safety;
   SceneOptions scene;
-  IkOptions ik;
+  IkOptions ik;  ///< ik.locked_variables: joints held at their home value (robot.locked_joints)
   /// Robot start pose r_iR(0): independent joints in model.independent_joints() order.
   /// Empty: the model's HomePositions(). Initialization returns to it; the scene is placed
   /// from it. Must lie within the joint limits.
@@ -137,6 +137,10 @@ class TeleopMapper {
   /// an initialized hand returns to it (velocity-limited) and re-anchors. Throws
   /// std::invalid_argument on a wrong size or a position outside the joint limits.
   void SetHome(const Eigen::VectorXd& home);
+  /// Holds the independent joints `variables` at their home value from now on (the IK
+  /// no longer moves them; they return home velocity-limited). Throws
+  /// std::invalid_argument for an index out of range.
+  void SetLockedJoints(const std::vector<int>& variables);
   /// Every finger re-anchors at its next observation (e.g. the palm frame changed).
   void Reanchor();
 
@@ -182,6 +186,8 @@ class TeleopMapper {
   std::vector<FingerTrack> tracks_;
   MapperOutput last_;
   double last_ik_us_ = 0.0;
+  std::vector<Eigen::Vector3d> targets_;    ///< MapFingers' IK targets (reused)
+  std::vector<FingerIkResult> ik_results_;  ///< MapFingers' IK results (reused)
 };
 
 }  // namespace teleop::mapping

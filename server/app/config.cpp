@@ -229,7 +229,14 @@ void ApplyScene(mapping::SceneOptions& o, const json& j) {
 }
 
 void ApplyRobot(TeleopConfig& c, const json& j) {
-  CheckKeys(j, "robot", {"home"});
+  CheckKeys(j, "robot", {"home", "locked_joints"});
+  if (j.contains("locked_joints")) {
+    const json& locked = j["locked_joints"];
+    if (!locked.is_array()) Fail("robot.locked_joints", "must be an array of joint names");
+    c.locked_joints.clear();
+    for (size_t i = 0; i < locked.size(); ++i)
+      c.locked_joints.push_back(String(locked[i], "robot.locked_joints[" + std::to_string(i) + "]"));
+  }
   if (!j.contains("home")) return;
   const json& home = j["home"];
   if (!home.is_object()) Fail("robot.home", "must be an object: joint name -> position (rad)");
@@ -376,7 +383,9 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
             {"pinch",
              {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
               {"threshold_m", c.scene.pinch.threshold_m}}}}},
-          {"robot", {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)}}}};
+          {"robot",
+           {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)},
+            {"locked_joints", c.locked_joints}}}};
 }
 
 std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {
@@ -406,6 +415,16 @@ mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::
   o.safety = config.safety;
   o.scene = config.scene;
   o.home = RobotHome(config, model);
+  for (size_t i = 0; i < config.locked_joints.size(); ++i) {
+    const std::string where = "robot.locked_joints[" + std::to_string(i) + "]";
+    const int index = model.JointIndex(config.locked_joints[i]);
+    if (index < 0)
+      Fail(where, "'" + config.locked_joints[i] + "' names no joint of the hand model '" +
+                      model.name() + "'");
+    const int variable = model.joints()[index].independent_index;
+    if (variable < 0) Fail(where, "'" + config.locked_joints[i] + "' is not an independent joint");
+    o.ik.locked_variables.push_back(variable);
+  }
   return o;
 }
 

@@ -33,7 +33,7 @@ struct FingerConfig {
 ///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
 ///           "pinch":{"fingers":[A,B],"threshold_m"}},
-///  "robot":{"home":{JOINT:rad|null}}}
+///  "robot":{"home":{JOINT:rad|null},"locked_joints":[JOINT,...]}}
 struct TeleopConfig {
   std::vector<FingerConfig> fingers;  ///< in order; default: the BH4 table
   /// Human palm frame H. Unset: the synthetic operator's palm (the demo works as is).
@@ -47,6 +47,8 @@ struct TeleopConfig {
   /// not listed start at the URDF home (0 clamped into the limits). Checked against the
   /// model by MapperOptionsFor.
   std::map<std::string, double> robot_home;
+  /// robot.locked_joints: independent joints held at their home value (e.g. a wrist).
+  std::vector<std::string> locked_joints;
 };
 
 /// The built-in defaults: thumb/index/middle/ring, <f>_tip, edges 3/4/5/6, human lengths

@@ -262,6 +262,8 @@ void Pipeline::SetConfig(const json& patch) {
   s.mapper.SetInitOptions(options.init);
   s.mapper.SetSceneOptions(options.scene);
   if (next.robot_home != s.config.robot_home) s.mapper.SetHome(options.home);
+  if (next.locked_joints != s.config.locked_joints)
+    s.mapper.SetLockedJoints(options.ik.locked_variables);
   if (next.palm_from_camera && (!s.config.palm_from_camera ||
                                 !next.palm_from_camera->isApprox(*s.config.palm_from_camera))) {
     ApplyPalm(*next.palm_from_camera);

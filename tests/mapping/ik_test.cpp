@@ -367,7 +367,7 @@ TEST(IkOddHand, PrismaticContinuousAndMimicJointsRoundTrip) {
   }
 }
 
-TEST(IkOddHand, SharedVariableIsMovedOnlyByTheFirstFingerInSolveHand) {
+TEST(IkOddHand, SharedVariableIsSolvedForBothFingersInSolveHand) {
   const urdf::HandModel model = OddHand();
   HandIk ik(model);
   const int wrist = model.joints()[model.JointIndex("wrist_roll")].independent_index;
@@ -383,12 +383,14 @@ TEST(IkOddHand, SharedVariableIsMovedOnlyByTheFirstFingerInSolveHand) {
     Eigen::VectorXd alone = model.HomePositions();
     EXPECT_EQ(ik.SolveFinger(1, targets[1], alone).status, IkStatus::kConverged);
   }
-  // With finger a's target at its current tip, SolveHand keeps the wrist for finger b.
+  // Targets from one configuration are reachable together: both fingers converge, the
+  // shared wrist serving both tasks at once (one least-squares problem).
   Eigen::VectorXd q = model.HomePositions();
-  std::vector<Eigen::Vector3d> targets = Tips(model, q);
-  targets[1] = Tips(model, RandomWithinLimits(model, rng))[1];
-  ik.SolveHand(targets, q);
-  EXPECT_EQ(q[wrist], model.HomePositions()[wrist]);
+  const std::vector<Eigen::Vector3d> targets = Tips(model, RandomWithinLimits(model, rng));
+  const std::vector<FingerIkResult> results = ik.SolveHand(targets, q);
+  ExpectConsistent(model, q, targets, results);
+  EXPECT_EQ(results[0].status, IkStatus::kConverged);
+  EXPECT_EQ(results[1].status, IkStatus::kConverged);
 }
 
 TEST(IkPreconditions, MisuseThrowsInvalidArgument) {
