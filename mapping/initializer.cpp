@@ -47,13 +47,16 @@ double Initializer::progress() const {
 void Initializer::Feed(const std::vector<TipSample>& tips) {
   if (phase_ != InitPhase::kCollecting) return;
   for (size_t i = 0; i < names_.size(); ++i) {
-    if (i >= tips.size() || !tips[i].detected) {
+    const bool optional = i < optional_.size() && optional_[i];
+    if (!optional && (i >= tips.size() || !tips[i].detected)) {
       phase_ = InitPhase::kRefused;
       refusal_ = "finger missing: " + names_[i];
       return;
     }
   }
-  for (size_t i = 0; i < names_.size(); ++i) samples_[i].push_back(tips[i].position_m);
+  for (size_t i = 0; i < names_.size(); ++i) {
+    if (i < tips.size() && tips[i].detected) samples_[i].push_back(tips[i].position_m);
+  }
   if (++collected_ >= options_.frames) Finish();
 }
 
@@ -62,6 +65,7 @@ void Initializer::Finish() {
   double worst_m = 0.0;
   size_t worst_finger = 0;
   for (size_t i = 0; i < names_.size(); ++i) {
+    if (samples_[i].empty()) continue;  // an optional finger that was not seen
     for (const auto& p : samples_[i]) mean_[i] += p;
     mean_[i] /= static_cast<double>(samples_[i].size());
     for (const auto& p : samples_[i]) {

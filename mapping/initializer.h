@@ -9,8 +9,8 @@ namespace teleop::mapping {
 
 /// Options of the initialization window (the operator holds still).
 struct InitOptions {
-  int frames = 15;             ///< frames averaged (about 0.5 s at 30 Hz)
-  double max_spread_m = 0.003; ///< refuse if a tip strays farther than this from its mean (m)
+  int frames = 15;              ///< frames averaged (about 0.5 s at 30 Hz)
+  double max_spread_m = 0.003;  ///< refuse if a tip strays farther than this from its mean (m)
 };
 
 /// Where an initialization stands.
@@ -30,6 +30,10 @@ class Initializer {
   /// `finger_names` index the samples fed later. Throws std::invalid_argument if
   /// options.frames < 1 or max_spread_m <= 0.
   Initializer(std::vector<std::string> finger_names, InitOptions options = {});
+  /// Marks which fingers may be missing (fingers with no marker of their own, which hold):
+  /// they never refuse an initialization; indexed like finger_names (shorter: the rest
+  /// required). A missing optional finger's mean() entry is zero.
+  void set_optional(std::vector<bool> optional) { optional_ = std::move(optional); }
 
   /// Begins a new window (discards any previous result).
   void Start();
@@ -53,6 +57,7 @@ class Initializer {
   void Finish();
 
   std::vector<std::string> names_;
+  std::vector<bool> optional_;
   InitOptions options_;
   InitPhase phase_ = InitPhase::kIdle;
   std::vector<std::vector<Eigen::Vector3d>> samples_;

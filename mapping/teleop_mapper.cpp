@@ -31,7 +31,7 @@ Eigen::VectorXd ResolvedHome(const urdf::HandModel& model, const Eigen::VectorXd
 MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
   const auto& fingers = model.fingers();
   for (size_t i = options.fingers.size(); i < fingers.size(); ++i) {
-    options.fingers.push_back({DefaultHumanLength(fingers[i].name), std::nullopt});
+    options.fingers.push_back({DefaultHumanLength(fingers[i].name), std::nullopt, -1, true});
   }
   if (options.fingers.size() != fingers.size())
     throw std::invalid_argument("mapping options list more fingers than the hand model has");
@@ -40,6 +40,13 @@ MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
       throw std::invalid_argument("fingers." + fingers[i].name + ".human_length_m must be > 0");
     if (options.fingers[i].k && !(*options.fingers[i].k > 0))
       throw std::invalid_argument("fingers." + fingers[i].name + ".k must be > 0");
+    const int follow = options.fingers[i].follow;
+    if (follow >= static_cast<int>(fingers.size()) || follow == static_cast<int>(i) ||
+        (follow >= 0 && (options.fingers[static_cast<size_t>(follow)].follow >= 0 ||
+                         !options.fingers[static_cast<size_t>(follow)].marker)) ||
+        follow < -1)
+      throw std::invalid_argument("fingers." + fingers[i].name +
+                                  ".follow must name another finger that has its own marker");
   }
   CheckRotation(options.robot_from_human, "R_RH");
   options.home = ResolvedHome(model, options.home);
@@ -80,6 +87,9 @@ TeleopMapper::TeleopMapper(const urdf::HandModel& model, MapperOptions options)
       tracks_(model_.fingers().size()) {
   for (size_t i = 0; i < model_.fingers().size(); ++i)
     robot_length_m_.push_back(model_.FingerLength(static_cast<int>(i)));
+  std::vector<bool> optional;
+  for (const auto& f : options_.fingers) optional.push_back(!f.marker && f.follow < 0);
+  initializer_.set_optional(std::move(optional));
   commanded_ = options_.home;
   last_ = MakeOutput(0, 0.0, commanded_);
 }
@@ -227,7 +237,20 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
-MapperOutput TeleopMapper::Update(const HandObservation& obs) {
+MapperOutput TeleopMapper::Update(const HandObservation& observed) {
+  // Followers take the observation of the finger they follow; markerless fingers hold.
+  HandObservation obs = observed;
+  obs.tips.resize(tracks_.size());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    const FingerMappingOptions& f = options_.fingers[i];
+    if (f.follow >= 0) {
+      obs.tips[i] = static_cast<size_t>(f.follow) < observed.tips.size()
+                        ? observed.tips[static_cast<size_t>(f.follow)]
+                        : TipSample{};
+    } else if (!f.marker) {
+      obs.tips[i] = TipSample{};
+    }
+  }
   double dt_s = 0.0;
   if (have_stamp_) dt_s = std::max<int64_t>(0, obs.stamp_ns - last_stamp_ns_) * 1e-9;
   if (!have_stamp_ || obs.stamp_ns > last_stamp_ns_) last_stamp_ns_ = obs.stamp_ns;

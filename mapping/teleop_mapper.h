@@ -19,6 +19,12 @@ namespace teleop::mapping {
 struct FingerMappingOptions {
   double human_length_m = 0.075;  ///< operator's finger length (m)
   std::optional<double> k;        ///< unset: robot finger length / human_length_m
+  /// Model finger index whose observation this finger uses (a `little` finger following
+  /// the `ring` marker); -1: its own observation.
+  int follow = -1;
+  /// False for a finger with no marker of its own: it is never observed (unless it
+  /// follows another) and never blocks initialization; it holds its home.
+  bool marker = true;
 };
 
 /// Everything the mapper needs besides the hand model.

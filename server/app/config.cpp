@@ -82,9 +82,13 @@ json MatrixJson(const Eigen::Matrix3d& m) {
 }
 
 void ApplyFinger(FingerConfig& f, const json& j, const std::string& where) {
-  CheckKeys(j, where, {"tip_link", "marker_edges", "human_length_m", "k"});
+  CheckKeys(j, where, {"tip_link", "marker_edges", "human_length_m", "k", "follow"});
   if (j.contains("tip_link")) f.tip_link = String(j["tip_link"], where + ".tip_link");
-  if (j.contains("marker_edges")) {
+  if (j.contains("follow"))
+    f.follow = j["follow"].is_null() ? "" : String(j["follow"], where + ".follow");
+  if (j.contains("marker_edges") && j["marker_edges"].is_null()) {
+    f.marker_edges = 0;
+  } else if (j.contains("marker_edges")) {
     f.marker_edges = Integer(j["marker_edges"], where + ".marker_edges");
     if (f.marker_edges < 3 || f.marker_edges > 8) Fail(where + ".marker_edges", "must be 3..8");
   }
@@ -109,16 +113,17 @@ void ApplyFingers(TeleopConfig& c, const json& j) {
     for (auto& existing : c.fingers)
       if (existing.name == name) f = &existing;
     if (!f) {
-      if (!value.is_object() || !value.contains("tip_link") || !value.contains("marker_edges"))
-        Fail(where, "is a new finger: it needs tip_link and marker_edges");
-      c.fingers.push_back({name, "", 0, mapping::DefaultHumanLength(name), std::nullopt});
+      if (!value.is_object() || !value.contains("tip_link"))
+        Fail(where, "is a new finger: it needs tip_link (and marker_edges, or follow, or neither "
+                    "to hold)");
+      c.fingers.push_back({name, "", 0, mapping::DefaultHumanLength(name), std::nullopt, ""});
       f = &c.fingers.back();
     }
     ApplyFinger(*f, value, where);
   }
   std::set<int> edges;
   for (const auto& f : c.fingers)
-    if (!edges.insert(f.marker_edges).second)
+    if (f.marker_edges > 0 && f.follow.empty() && !edges.insert(f.marker_edges).second)
       Fail("fingers." + f.name + ".marker_edges", "is used by two fingers");
 }
 
@@ -307,7 +312,7 @@ TeleopConfig DefaultConfig() {
   TeleopConfig c;
   for (const auto& m : vision::DefaultFingerMarkers()) {
     c.fingers.push_back({m.finger, m.finger + "_tip", m.edges,
-                         mapping::DefaultHumanLength(m.finger), std::nullopt});
+                         mapping::DefaultHumanLength(m.finger), std::nullopt, ""});
   }
   return c;
 }
@@ -348,7 +353,8 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
   json fingers = json::object();
   for (const auto& f : c.fingers) {
     fingers[f.name] = {{"tip_link", f.tip_link},
-                       {"marker_edges", f.marker_edges},
+                       {"marker_edges", f.marker_edges > 0 ? json(f.marker_edges) : json(nullptr)},
+                       {"follow", f.follow.empty() ? json(nullptr) : json(f.follow)},
                        {"human_length_m", f.human_length_m},
                        {"k", f.k ? json(*f.k) : json(nullptr)}};
   }
@@ -396,16 +402,22 @@ std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {
 
 std::vector<vision::FingerMarker> FingerMarkers(const TeleopConfig& config) {
   std::vector<vision::FingerMarker> markers;
-  for (const auto& f : config.fingers) markers.push_back({f.name, f.marker_edges});
+  for (const auto& f : config.fingers) {
+    if (f.marker_edges > 0 && f.follow.empty()) markers.push_back({f.name, f.marker_edges});
+  }
   return markers;
 }
 
 mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::HandModel& model) {
   mapping::MapperOptions o;
   for (const auto& finger : model.fingers()) {
-    mapping::FingerMappingOptions m{mapping::DefaultHumanLength(finger.name), std::nullopt};
+    mapping::FingerMappingOptions m{mapping::DefaultHumanLength(finger.name), std::nullopt, -1, true};
     for (const auto& f : config.fingers) {
-      if (f.name == finger.name) m = {f.human_length_m, f.k};
+      if (f.name != finger.name) continue;
+      m = {f.human_length_m, f.k, -1, f.marker_edges > 0 && f.follow.empty()};
+      if (f.follow.empty()) continue;
+      m.follow = model.FingerIndex(f.follow);
+      if (m.follow < 0) Fail("fingers." + f.name + ".follow", "names no finger: '" + f.follow + "'");
     }
     o.fingers.push_back(m);
   }

@@ -17,13 +17,15 @@ namespace teleop::server::app {
 struct FingerConfig {
   std::string name;      ///< "thumb", "index", ...
   std::string tip_link;  ///< URDF link of the fingertip
-  int marker_edges = 0;  ///< edge count of its marker (3..8)
+  int marker_edges = 0;  ///< edge count of its marker (3..8); 0: no marker (follows or holds)
   double human_length_m = 0.075;
   std::optional<double> k;  ///< unset (null): robot length / human length
+  /// Finger whose marker this one follows (e.g. "ring" for "little"); empty: none.
+  std::string follow;
 };
 
 /// The --config file of DESIGN.md §6, resolved. Every key is optional:
-/// {"fingers":{NAME:{"tip_link","marker_edges","human_length_m","k"}},
+/// {"fingers":{NAME:{"tip_link","marker_edges"|null,"human_length_m","k","follow"|null}},
 ///  "palm":{"palm_from_camera"|"camera_from_palm":{"translation_m":[x,y,z],
 ///          "rotation":[[3x3]] | "rpy":[r,p,y]}, "R_RH":[[3x3]] | {"rpy":[r,p,y]}},
 ///  "init":{"frames","max_spread_m"},
