@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,19 @@ struct IndependentBounds {
   std::string velocity_by;      ///< joint whose limit sets `velocity_limit`, empty if none
 };
 
+/// The finger table (configuration), not the URDF, is wrong: a tip link that is no link
+/// of the URDF, or that no joint moves. Not wrapped as "invalid URDF" by the loaders.
+class FingerTableError : public std::runtime_error {
+ public:
+  /// `leaf_links`: the URDF's links that carry no joint, the likely fingertips.
+  FingerTableError(const std::string& message, std::vector<std::string> leaf_links)
+            : std::runtime_error(message), leaf_links_(std::move(leaf_links)) {}
+  const std::vector<std::string>& leaf_links() const { return leaf_links_; }
+
+ private:
+  std::vector<std::string> leaf_links_;
+};
+
 /// A kinematic hand model loaded from URDF. Immutable after loading; cheap to copy.
 /// Positions come in two forms: the independent vector (one entry per non-fixed,
 /// non-mimic joint, in the order of independent_joints()) and the full vector (one
@@ -92,6 +106,8 @@ class HandModel {
   int root_link() const { return root_link_; }
 
   int LinkIndex(const std::string& name) const;    ///< -1 if absent
+  /// Links that are no joint's parent (fingertip candidates), in URDF document order.
+  std::vector<std::string> LeafLinks() const;
   int JointIndex(const std::string& name) const;   ///< -1 if absent
   int FingerIndex(const std::string& name) const;  ///< -1 if absent
 

@@ -65,6 +65,16 @@ void HandModel::ResolveMimics(const std::vector<std::string>& mimic_sources) {
   }
 }
 
+std::vector<std::string> HandModel::LeafLinks() const {
+  std::vector<bool> parent(links_.size(), false);
+  for (const Joint& joint : joints_) parent[static_cast<std::size_t>(joint.parent_link)] = true;
+  std::vector<std::string> leaves;
+  for (std::size_t l = 0; l < links_.size(); ++l) {
+    if (!parent[l] && links_[l].parent_joint >= 0) leaves.push_back(links_[l].name);
+  }
+  return leaves;
+}
+
 void HandModel::ResolveJointOrder() {
   joint_order_.clear();
   std::vector<int> frontier = {root_link_};
@@ -100,8 +110,13 @@ void HandModel::ResolveFingers(const std::vector<FingerSpec>& specs) {
     finger.name = spec.name;
     finger.tip_link = LinkIndex(spec.tip_link);
     if (finger.tip_link < 0) {
-      Fail("tip link '" + spec.tip_link + "' of finger '" + spec.name +
-           "' is not a link of the URDF");
+      std::string leaves;
+      for (const std::string& leaf : LeafLinks()) leaves += (leaves.empty() ? "" : ", ") + leaf;
+      throw FingerTableError(
+          "configuration fingers." + spec.name + ".tip_link: '" + spec.tip_link +
+              "' is not a link of the URDF '" + name_ +
+              "' (the finger table is wrong, not the URDF); its leaf links: " + leaves,
+          LeafLinks());
     }
     for (int link = finger.tip_link; links_[link].parent_joint >= 0;) {
       const int j = links_[link].parent_joint;
@@ -133,9 +148,10 @@ void HandModel::ResolveFingers(const std::vector<FingerSpec>& specs) {
           finger.variables.begin());
     }
     if (finger.variables.empty()) {
-      Fail("tip link '" + spec.tip_link + "' of finger '" + spec.name +
-           "' is not moved by any joint on its chain from the root link '" +
-           links_[root_link_].name + "'");
+      throw FingerTableError("configuration fingers." + spec.name + ".tip_link: '" + spec.tip_link +
+                                 "' is not moved by any joint on its chain from the root link '" +
+                                 links_[root_link_].name + "'",
+                             LeafLinks());
     }
     fingers_.push_back(std::move(finger));
     chain_columns_.push_back(std::move(columns));

@@ -93,9 +93,10 @@ class XmlScanner {
   using Attributes = std::vector<std::pair<std::string, std::string>>;
 
   [[noreturn]] void Error(const std::string& what) const {
-    const auto line = 1 + std::count(xml_.begin(), xml_.begin() + static_cast<std::ptrdiff_t>(
-                                                                      std::min(pos_, xml_.size())),
-                                     '\n');
+    const auto line =
+        1 + std::count(xml_.begin(),
+                       xml_.begin() + static_cast<std::ptrdiff_t>(std::min(pos_, xml_.size())),
+                       '\n');
     Fail("not well-formed XML: " + what + " (line " + std::to_string(line) + ")");
   }
   bool StartsWith(const char* s) const { return xml_.compare(pos_, std::strlen(s), s) == 0; }
@@ -267,8 +268,8 @@ Joint ConvertJoint(const ::urdf::Joint& in, const HandModel& model_links,
   out.parent_link = model_links.LinkIndex(in.parent_link_name);
   out.child_link = model_links.LinkIndex(in.child_link_name);
   const ::urdf::Pose& pose = in.parent_to_joint_origin_transform;
-  out.parent_from_joint.translation() = Eigen::Vector3d(pose.position.x, pose.position.y,
-                                                        pose.position.z);
+  out.parent_from_joint.translation() =
+      Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
   out.parent_from_joint.linear() =
       Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
           .normalized()
@@ -331,6 +332,8 @@ HandModel HandModel::FromString(const std::string& xml, const std::vector<Finger
     model.root_link_ = model.LinkIndex(parsed->getRoot()->name);
     model.Finalize(mimic_sources, fingers);
     return model;
+  } catch (const FingerTableError&) {
+    throw;  // the configuration is wrong, not the URDF
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string("invalid URDF: ") + e.what());
   }
@@ -347,6 +350,8 @@ HandModel HandModel::FromFile(const std::string& path, const std::vector<FingerS
   text << in.rdbuf();
   try {
     return FromString(text.str(), fingers);
+  } catch (const FingerTableError& e) {
+    throw FingerTableError(std::string(e.what()) + " (URDF file '" + path + "')", e.leaf_links());
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("URDF file '" + path + "': " + e.what());
   }

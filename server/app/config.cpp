@@ -109,6 +109,10 @@ void ApplyFingers(TeleopConfig& c, const json& j) {
   if (!j.is_object()) Fail("fingers", "must be an object keyed by finger name");
   for (const auto& [name, value] : j.items()) {
     const std::string where = "fingers." + name;
+    if (value.is_null()) {  // a hand without this finger
+      std::erase_if(c.fingers, [&](const FingerConfig& f) { return f.name == name; });
+      continue;
+    }
     FingerConfig* f = nullptr;
     for (auto& existing : c.fingers)
       if (existing.name == name) f = &existing;

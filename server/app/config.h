@@ -25,7 +25,8 @@ struct FingerConfig {
 };
 
 /// The --config file of DESIGN.md §6, resolved. Every key is optional:
-/// {"fingers":{NAME:{"tip_link","marker_edges"|null,"human_length_m","k","follow"|null}},
+/// {"fingers":{NAME:{"tip_link","marker_edges"|null,"human_length_m","k","follow"|null}|null},
+///  (a finger set to null is removed from the table)
 ///  "palm":{"palm_from_camera"|"camera_from_palm":{"translation_m":[x,y,z],
 ///          "rotation":[[3x3]] | "rpy":[r,p,y]}, "R_RH":[[3x3]] | {"rpy":[r,p,y]}},
 ///  "init":{"frames","max_spread_m"},

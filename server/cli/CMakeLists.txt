@@ -3,6 +3,7 @@ add_library(teleop_cli
   args.cpp
   cmd_bench.cpp
   cmd_calibrate.cpp
+  cmd_hand.cpp
   cmd_markers.cpp
   cmd_render.cpp
   cmd_serve.cpp

@@ -13,5 +13,8 @@ int RunTrack(const std::vector<std::string>& words);
 int RunRender(const std::vector<std::string>& words);
 int RunMarkers(const std::vector<std::string>& words);
 int RunBench(const std::vector<std::string>& words);
+/// `hand check --hand URDF [--config FILE]`: the fingers, palm frame and tasks of a hand
+/// under a configuration, and each problem with the key that fixes it (exit 1 if any).
+int RunHand(const std::vector<std::string>& words);
 
 }  // namespace teleop::server::cli

@@ -23,7 +23,8 @@ constexpr const char* kUsage =
     "FILE.jsonl]\n"
     "  render     --scenario NAME [--frames N] [--size WxH] --output DIR\n"
     "  markers    --output FILE\n"
-    "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n";
+    "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n"
+    "  hand check --hand URDF [--config FILE]\n";
 
 /// Raises the soft limit of open descriptors towards the hard one (at most 65536): every
 /// WebSocket client holds two of the server's (its socket and the copy that sends off the
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands = {
       {"serve", cli::RunServe},   {"calibrate", cli::RunCalibrate}, {"track", cli::RunTrack},
       {"render", cli::RunRender}, {"markers", cli::RunMarkers},     {"bench", cli::RunBench},
+      {"hand", cli::RunHand},
   };
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;

@@ -98,7 +98,13 @@ TEST(UrdfValidation, NotAUrdf) {
 
 TEST(UrdfValidation, UnknownTipLink) {
   EXPECT_THAT(LoadError(Robot("", ""), {{"f", "nail"}}),
-              HasSubstr("tip link 'nail' of finger 'f' is not a link of the URDF"));
+              HasSubstr("configuration fingers.f.tip_link: 'nail' is not a link of the URDF"));
+  try {
+    HandModel::FromString(Robot("", ""), {{"f", "nail"}});
+  } catch (const FingerTableError& e) {
+    EXPECT_THAT(std::string(e.what()), ::testing::Not(HasSubstr("invalid URDF")));
+    EXPECT_EQ(e.leaf_links(), std::vector<std::string>{"tip"});
+  }
 }
 
 TEST(UrdfValidation, MimicOfUnknownJoint) {
@@ -158,9 +164,9 @@ TEST(UrdfValidation, FingerTableProblems) {
       R"(<joint name="js" type="fixed"><parent link="base"/><child link="side"/></joint>)");
   EXPECT_EQ(LoadError(xml), "");
   EXPECT_THAT(LoadError(xml, {{"f", "side"}}),
-              HasSubstr("tip link 'side' of finger 'f' is not moved by any joint"));
+              HasSubstr("fingers.f.tip_link: 'side' is not moved by any joint"));
   EXPECT_THAT(LoadError(xml, {{"f", "base"}}),
-              HasSubstr("tip link 'base' of finger 'f' is not moved by any joint"));
+              HasSubstr("fingers.f.tip_link: 'base' is not moved by any joint"));
   EXPECT_THAT(LoadError(xml, {{"f", ""}}), HasSubstr("finger 'f' has an empty tip link"));
   EXPECT_THAT(LoadError(xml, {{"", "tip"}}), HasSubstr("entry 0 has an empty finger name"));
   EXPECT_THAT(LoadError(xml, {{"f", "tip"}, {"f", "l1"}}),

@@ -1,0 +1,76 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct CheckRun {
+  int exit_code = -1;
+  std::string out;
+};
+
+/// Runs `bh4-teleop hand check` with `extra` arguments; stdout and stderr together.
+CheckRun HandCheck(const std::string& name, const std::string& extra) {
+  const std::string file = ::testing::TempDir() + "hand_check_" + name + ".txt";
+  const std::string cmd =
+      std::string(TELEOP_BINARY) + " hand check " + extra + " > " + file + " 2>&1";
+  CheckRun run;
+  run.exit_code = std::system(cmd.c_str());
+  std::ifstream in(file);
+  run.out.assign(std::istreambuf_iterator<char>(in), {});
+  std::remove(file.c_str());
+  return run;
+}
+
+std::string WriteConfig(const std::string& name, const std::string& json) {
+  const std::string path = ::testing::TempDir() + "hand_check_" + name + ".json";
+  std::ofstream(path) << json;
+  return path;
+}
+
+const std::string kData = TELEOP_TEST_DATA_DIR;
+const std::string kBh4 = std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf";
+
+TEST(HandCheck, WrongTipLinkNamesTheConfigurationAndSuggestsATable) {
+  const CheckRun run = HandCheck("tips", "--hand " + kData + "/wrist_hand.urdf");
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.out.find("fingers.ring.tip_link"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("the finger table is wrong, not the URDF"), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("invalid URDF"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("suggested finger table"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("\"tip_link\": \"middle_tip\""), std::string::npos) << run.out;
+}
+
+TEST(HandCheck, ListsFingersMimicRulesAndThePalmFrame) {
+  const CheckRun run = HandCheck("bh4", "--hand " + kBh4);
+  EXPECT_NE(run.out.find("root link 'palm'"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("finger index: tip link 'index_tip'"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("index_distal = 0.8 x index_middle"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("pinch thumb-index"), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("problem: palm.R_RH"), std::string::npos) << run.out;
+}
+
+TEST(HandCheck, WrongPalmRotationIsAProblemNamingRRH) {
+  const std::string config = WriteConfig("rrh", R"({"palm": {"R_RH": {"rpy": [0, -1.5708, 0]}}})");
+  const CheckRun run = HandCheck("rrh", "--hand " + kBh4 + " --config " + config);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.out.find("problem: palm.R_RH"), std::string::npos) << run.out;
+  std::remove(config.c_str());
+}
+
+TEST(HandCheck, HomeThatPushesAMimicFollowerOutIsRefusedNamingIt) {
+  // index_j2 = 1.5 index_j1 leaves its [0, 1.2] limits at index_j1 = 1.0 (inside [0, 1.5]).
+  const std::string config = WriteConfig(
+      "home",
+      R"({"fingers": {"middle": null, "ring": null}, "robot": {"home": {"index_j1": 1.0}}})");
+  const CheckRun run = HandCheck("home", "--hand " + kData + "/mimic_hand.urdf --config " + config);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.out.find("robot.home"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("mimic joint 'index_j2'"), std::string::npos) << run.out;
+  std::remove(config.c_str());
+}
+
+}  // namespace
