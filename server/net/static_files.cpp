@@ -20,7 +20,8 @@ std::string MimeType(std::string_view path) {
       {".urdf", "application/xml"}, {".xml", "application/xml"}, {".xacro", "application/xml"},
       {".dae", "model/vnd.collada+xml"}, {".obj", "model/obj"}, {".mtl", "model/mtl"},
       {".stl", "model/stl"}, {".wasm", "application/wasm"}, {".yml", "application/yaml"},
-      {".yaml", "application/yaml"},
+      {".yaml", "application/yaml"}, {".glb", "model/gltf-binary"}, {".gltf", "model/gltf+json"},
+      {".bin", "application/octet-stream"},
   };
   const size_t dot = path.rfind('.');
   const size_t slash = path.rfind('/');

@@ -57,6 +57,10 @@ TEST(HttpMime, TypesByExtension) {
   EXPECT_EQ(MimeType("index.html"), "text/html; charset=utf-8");
   EXPECT_EQ(MimeType("a.png"), "image/png");
   EXPECT_EQ(MimeType("a.svg"), "image/svg+xml");
+  EXPECT_EQ(MimeType("meshes/palm.glb"), "model/gltf-binary");
+  EXPECT_EQ(MimeType("meshes/palm.gltf"), "model/gltf+json");
+  EXPECT_EQ(MimeType("meshes/palm.dae"), "model/vnd.collada+xml");
+  EXPECT_EQ(MimeType("meshes/palm.STL"), "model/stl");
   EXPECT_EQ(MimeType("a.json"), "application/json");
   EXPECT_EQ(MimeType("bh4.urdf"), "application/xml");
   EXPECT_EQ(MimeType("a.xml"), "application/xml");

@@ -6,6 +6,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { OBJLoader } from 'three/addons/loaders/OBJLoader.js';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { CSS2DRenderer, CSS2DObject } from 'three/addons/renderers/CSS2DRenderer.js';
 import URDFLoader from 'urdf-loader';
 
@@ -14,8 +15,15 @@ const kFingerHues = { thumb: 0x4ea1ff, index: 0x3ecf8e, middle: 0xf5b942, ring: 
 const kFilesPrefix = '/api/v1/robot/files/';
 const kCapThicknessM = 0.004;
 
-/** Loads OBJ meshes with three's OBJLoader, everything else with urdf-loader's default. */
+/**
+ * Loads OBJ meshes with three's OBJLoader, glTF/GLB with its GLTFLoader (their own
+ * materials kept), STL and DAE with urdf-loader's default.
+ */
 function loadMesh(loader, path, manager, material, done) {
+  if (/\.(glb|gltf)$/i.test(path)) {
+    new GLTFLoader(manager).load(path, (gltf) => done(gltf.scene), undefined, (error) => done(null, error));
+    return;
+  }
   if (!/\.obj$/i.test(path)) {
     loader.defaultMeshLoader(path, manager, material, done);
     return;

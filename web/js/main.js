@@ -149,6 +149,15 @@ connection.addEventListener('hello', (event) => {
   }
 });
 
+/** Titles the page and its logo after the driven hand (the URDF's robot name). */
+function nameTheHand(name) {
+  if (!name) return;
+  const label = /^bh4$/i.test(name) ? 'BH4' : name;
+  document.title = `${label} teleoperation`;
+  const logo = document.querySelector('.logo');
+  if (logo) logo.textContent = label;
+}
+
 async function start() {
   const [config, state] = await Promise.all([rest('GET', 'config'), rest('GET', 'state')].map((p) => p.catch(() => null)));
   const body = config && config.ok ? config.body : null;
@@ -158,7 +167,8 @@ async function start() {
   if (state && state.ok && state.body) hand.applyJointState(state.body.joint_state);
   connection.connect();
   try {
-    await hand.loadRobot('/api/v1/robot/urdf', fingers);
+    const robot = await hand.loadRobot('/api/v1/robot/urdf', fingers);
+    nameTheHand(robot && robot.robotName);
   } catch (error) {
     toast(String(error.message || error), true);
   }
