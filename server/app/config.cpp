@@ -110,7 +110,8 @@ void ApplyFingers(TeleopConfig& c, const json& j) {
   for (const auto& [name, value] : j.items()) {
     const std::string where = "fingers." + name;
     if (value.is_null()) {  // a hand without this finger
-      std::erase_if(c.fingers, [&](const FingerConfig& f) { return f.name == name; });
+      const std::string removed = name;
+      std::erase_if(c.fingers, [&](const FingerConfig& f) { return f.name == removed; });
       continue;
     }
     FingerConfig* f = nullptr;
@@ -118,8 +119,9 @@ void ApplyFingers(TeleopConfig& c, const json& j) {
       if (existing.name == name) f = &existing;
     if (!f) {
       if (!value.is_object() || !value.contains("tip_link"))
-        Fail(where, "is a new finger: it needs tip_link (and marker_edges, or follow, or neither "
-                    "to hold)");
+        Fail(where,
+             "is a new finger: it needs tip_link (and marker_edges, or follow, or neither "
+             "to hold)");
       c.fingers.push_back({name, "", 0, mapping::DefaultHumanLength(name), std::nullopt, ""});
       f = &c.fingers.back();
     }
@@ -244,7 +246,8 @@ void ApplyRobot(TeleopConfig& c, const json& j) {
     if (!locked.is_array()) Fail("robot.locked_joints", "must be an array of joint names");
     c.locked_joints.clear();
     for (size_t i = 0; i < locked.size(); ++i)
-      c.locked_joints.push_back(String(locked[i], "robot.locked_joints[" + std::to_string(i) + "]"));
+      c.locked_joints.push_back(
+          String(locked[i], "robot.locked_joints[" + std::to_string(i) + "]"));
   }
   if (!j.contains("home")) return;
   const json& home = j["home"];
@@ -415,13 +418,15 @@ std::vector<vision::FingerMarker> FingerMarkers(const TeleopConfig& config) {
 mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::HandModel& model) {
   mapping::MapperOptions o;
   for (const auto& finger : model.fingers()) {
-    mapping::FingerMappingOptions m{mapping::DefaultHumanLength(finger.name), std::nullopt, -1, true};
+    mapping::FingerMappingOptions m{mapping::DefaultHumanLength(finger.name), std::nullopt, -1,
+                                    true};
     for (const auto& f : config.fingers) {
       if (f.name != finger.name) continue;
       m = {f.human_length_m, f.k, -1, f.marker_edges > 0 && f.follow.empty()};
       if (f.follow.empty()) continue;
       m.follow = model.FingerIndex(f.follow);
-      if (m.follow < 0) Fail("fingers." + f.name + ".follow", "names no finger: '" + f.follow + "'");
+      if (m.follow < 0)
+        Fail("fingers." + f.name + ".follow", "names no finger: '" + f.follow + "'");
     }
     o.fingers.push_back(m);
   }

@@ -81,7 +81,8 @@ TEST(ConfigApply, ErrorsNameTheKey) {
   EXPECT_EQ(ErrorOf(json::parse(R"({"fingers":{"index":{"marker_edges":3}}})")),
             "config: fingers.index.marker_edges is used by two fingers");
   EXPECT_EQ(ErrorOf(json::parse(R"({"fingers":{"little":{"human_length_m":0.05}}})")),
-            "config: fingers.little is a new finger: it needs tip_link and marker_edges");
+            "config: fingers.little is a new finger: it needs tip_link (and marker_edges, or "
+            "follow, or neither to hold)");
   EXPECT_NE(ErrorOf(json::parse(R"({"palm":{"R_RH":[[1,0,0],[0,1,0],[0,0,2]]}})"))
                 .find("palm.R_RH must be a rotation"),
             std::string::npos);
@@ -185,6 +186,41 @@ TEST(ConfigRobotHome, ErrorsNameTheKey) {
   EXPECT_EQ(HomeErrorOf(json::parse(R"({"joint_3.0_tip":0.0})")),
             "config: robot.home.joint_3.0_tip is not an independent joint (fixed or mimic)");
   EXPECT_EQ(HomeErrorOf(json::parse(R"({"joint_1.0":0.5})")), "");
+}
+
+}  // namespace
+}  // namespace teleop::server::app
+
+namespace teleop::server::app {
+namespace {
+
+TEST(ConfigHandTable, LockedJointsFollowAndRemovedFingers) {
+  TeleopConfig c = ApplyConfigJson(
+      DefaultConfig(),
+      json::parse(R"({"fingers":{"ring":null,"little":{"tip_link":"ring_tip","follow":"middle"}},
+                      "robot":{"locked_joints":["index_abduction"]}})"));
+  ASSERT_EQ(c.fingers.size(), 4u);  // ring removed, little added
+  EXPECT_EQ(c.fingers.back().follow, "middle");
+  EXPECT_EQ(FingerMarkers(c).size(), 3u);  // little has no marker of its own
+  const urdf::HandModel model =
+      urdf::HandModel::FromFile(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", FingerSpecs(c));
+  const mapping::MapperOptions o = MapperOptionsFor(c, model);
+  EXPECT_EQ(o.fingers[3].follow, model.FingerIndex("middle"));
+  EXPECT_FALSE(o.fingers[3].marker);
+  ASSERT_EQ(o.ik.locked_variables.size(), 1u);
+  EXPECT_EQ(o.ik.locked_variables[0],
+            model.joints()[model.JointIndex("index_abduction")].independent_index);
+  const json round = ConfigToJson(c);
+  EXPECT_EQ(round["robot"]["locked_joints"], json::array({"index_abduction"}));
+  EXPECT_EQ(round["fingers"]["little"]["follow"], "middle");
+  EXPECT_TRUE(round["fingers"]["little"]["marker_edges"].is_null());
+  c = ApplyConfigJson(c, json::parse(R"({"robot":{"locked_joints":["nope"]}})"));
+  try {
+    MapperOptionsFor(c, model);
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("robot.locked_joints[0]"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
