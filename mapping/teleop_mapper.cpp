@@ -23,21 +23,15 @@ Eigen::VectorXd ResolvedHome(const urdf::HandModel& model, const Eigen::VectorXd
   if (home.size() != static_cast<Eigen::Index>(independent.size()))
     throw std::invalid_argument("home: " + std::to_string(home.size()) + " positions for " +
                                 std::to_string(independent.size()) + " independent joints");
-  for (size_t i = 0; i < independent.size(); ++i) {
-    const urdf::Joint& j = model.joints()[independent[i]];
-    const double q = home[static_cast<Eigen::Index>(i)];
-    if (!(q >= j.lower && q <= j.upper))
-      throw std::invalid_argument("home: " + j.name + " = " + std::to_string(q) +
-                                  " is outside its limits [" + std::to_string(j.lower) + ", " +
-                                  std::to_string(j.upper) + "]");
-  }
+  const std::string problem = model.LimitProblem(home);
+  if (!problem.empty()) throw std::invalid_argument("home: " + problem);
   return home;
 }
 
 MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
   const auto& fingers = model.fingers();
   for (size_t i = options.fingers.size(); i < fingers.size(); ++i) {
-    options.fingers.push_back({DefaultHumanLength(fingers[i].name), std::nullopt});
+    options.fingers.push_back({DefaultHumanLength(fingers[i].name), std::nullopt, -1, true});
   }
   if (options.fingers.size() != fingers.size())
     throw std::invalid_argument("mapping options list more fingers than the hand model has");
@@ -46,6 +40,13 @@ MapperOptions Completed(const urdf::HandModel& model, MapperOptions options) {
       throw std::invalid_argument("fingers." + fingers[i].name + ".human_length_m must be > 0");
     if (options.fingers[i].k && !(*options.fingers[i].k > 0))
       throw std::invalid_argument("fingers." + fingers[i].name + ".k must be > 0");
+    const int follow = options.fingers[i].follow;
+    if (follow >= static_cast<int>(fingers.size()) || follow == static_cast<int>(i) ||
+        (follow >= 0 && (options.fingers[static_cast<size_t>(follow)].follow >= 0 ||
+                         !options.fingers[static_cast<size_t>(follow)].marker)) ||
+        follow < -1)
+      throw std::invalid_argument("fingers." + fingers[i].name +
+                                  ".follow must name another finger that has its own marker");
   }
   CheckRotation(options.robot_from_human, "R_RH");
   options.home = ResolvedHome(model, options.home);
@@ -86,6 +87,9 @@ TeleopMapper::TeleopMapper(const urdf::HandModel& model, MapperOptions options)
       tracks_(model_.fingers().size()) {
   for (size_t i = 0; i < model_.fingers().size(); ++i)
     robot_length_m_.push_back(model_.FingerLength(static_cast<int>(i)));
+  std::vector<bool> optional;
+  for (const auto& f : options_.fingers) optional.push_back(!f.marker && f.follow < 0);
+  initializer_.set_optional(std::move(optional));
   commanded_ = options_.home;
   last_ = MakeOutput(0, 0.0, commanded_);
 }
@@ -172,6 +176,14 @@ void TeleopMapper::SetHome(const Eigen::VectorXd& home) {
   }
 }
 
+void TeleopMapper::SetLockedJoints(const std::vector<int>& variables) {
+  IkOptions options = options_.ik;
+  options.locked_variables = variables;
+  ik_ = HandIk(model_, options);
+  options_.ik = std::move(options);
+  Reanchor();
+}
+
 void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
   FingerTrack& t = tracks_[finger];
   t.anchor_h = observed_h;
@@ -198,12 +210,26 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
                               const HandObservation& obs, Eigen::VectorXd& desired) {
   const std::vector<double> ratios = k();
   const auto t0 = std::chrono::steady_clock::now();
+  // A finger not seen holds: its target is where its tip is (which matters when it shares a
+  // joint, e.g. a wrist, with a finger that moves).
+  const Eigen::VectorXd full = model_.FullPositions(desired);
+  targets_.resize(tracks_.size());
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];
-    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;  // holds its last command
+    if (!(i < obs.tips.size() && obs.tips[i].detected)) {
+      targets_[i] = model_.TipInPalm(static_cast<int>(i), full);
+      continue;
+    }
     if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
     t.target = t.anchor_r + ratios[i] * options_.robot_from_human * (filtered[i] - t.anchor_h);
-    const FingerIkResult r = ik_.SolveFinger(static_cast<int>(i), t.target, desired);
+    targets_[i] = t.target;
+  }
+  ik_.SolveHand(targets_, desired, ik_results_);
+  for (int v : options_.ik.locked_variables) desired[v] = options_.home[v];  // held at home
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;
+    FingerTrack& t = tracks_[i];
+    const FingerIkResult& r = ik_results_[i];
     t.clamped = r.status == IkStatus::kClamped && r.error_m > options_.safety.workspace_tolerance_m;
     t.clamp_distance_m = t.clamped ? r.error_m : 0.0;
   }
@@ -211,7 +237,20 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
-MapperOutput TeleopMapper::Update(const HandObservation& obs) {
+MapperOutput TeleopMapper::Update(const HandObservation& observed) {
+  // Followers take the observation of the finger they follow; markerless fingers hold.
+  HandObservation obs = observed;
+  obs.tips.resize(tracks_.size());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    const FingerMappingOptions& f = options_.fingers[i];
+    if (f.follow >= 0) {
+      obs.tips[i] = static_cast<size_t>(f.follow) < observed.tips.size()
+                        ? observed.tips[static_cast<size_t>(f.follow)]
+                        : TipSample{};
+    } else if (!f.marker) {
+      obs.tips[i] = TipSample{};
+    }
+  }
   double dt_s = 0.0;
   if (have_stamp_) dt_s = std::max<int64_t>(0, obs.stamp_ns - last_stamp_ns_) * 1e-9;
   if (!have_stamp_ || obs.stamp_ns > last_stamp_ns_) last_stamp_ns_ = obs.stamp_ns;
@@ -279,6 +318,7 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s,
   out.velocities = Eigen::VectorXd::Zero(commanded_.size());
   if (dt_s > 0) out.velocities = (commanded_ - previous) / dt_s;
   out.ik_us = last_ik_us_;
+  out.limit_violations = model_.CountLimitViolations(commanded_, out.velocities);
 
   HandStatus& h = out.hand;
   h.initialized = initialized_;

@@ -19,6 +19,12 @@ namespace teleop::mapping {
 struct FingerMappingOptions {
   double human_length_m = 0.075;  ///< operator's finger length (m)
   std::optional<double> k;        ///< unset: robot finger length / human_length_m
+  /// Model finger index whose observation this finger uses (a `little` finger following
+  /// the `ring` marker); -1: its own observation.
+  int follow = -1;
+  /// False for a finger with no marker of its own: it is never observed (unless it
+  /// follows another) and never blocks initialization; it holds its home.
+  bool marker = true;
 };
 
 /// Everything the mapper needs besides the hand model.
@@ -31,7 +37,7 @@ struct MapperOptions {
   FilterOptions filter;
   SafetyOptions safety;
   SceneOptions scene;
-  IkOptions ik;
+  IkOptions ik;  ///< ik.locked_variables: joints held at their home value (robot.locked_joints)
   /// Robot start pose r_iR(0): independent joints in model.independent_joints() order.
   /// Empty: the model's HomePositions(). Initialization returns to it; the scene is placed
   /// from it. Must lie within the joint limits.
@@ -92,6 +98,9 @@ struct MapperOutput {
   HandStatus hand;
   SceneState scene;
   double ik_us = 0.0;  ///< time spent in IK for this output, microseconds
+  /// Joints (mimic followers included) outside their URDF position limits or faster than
+  /// their velocity limit in this output (HandModel::CountLimitViolations); 0 when safe.
+  int limit_violations = 0;
 };
 
 /// The paper's incremental master-slave mapping with initialization, smoothing, IK and
@@ -134,6 +143,10 @@ class TeleopMapper {
   /// an initialized hand returns to it (velocity-limited) and re-anchors. Throws
   /// std::invalid_argument on a wrong size or a position outside the joint limits.
   void SetHome(const Eigen::VectorXd& home);
+  /// Holds the independent joints `variables` at their home value from now on (the IK
+  /// no longer moves them; they return home velocity-limited). Throws
+  /// std::invalid_argument for an index out of range.
+  void SetLockedJoints(const std::vector<int>& variables);
   /// Every finger re-anchors at its next observation (e.g. the palm frame changed).
   void Reanchor();
 
@@ -179,6 +192,8 @@ class TeleopMapper {
   std::vector<FingerTrack> tracks_;
   MapperOutput last_;
   double last_ik_us_ = 0.0;
+  std::vector<Eigen::Vector3d> targets_;    ///< MapFingers' IK targets (reused)
+  std::vector<FingerIkResult> ik_results_;  ///< MapFingers' IK results (reused)
 };
 
 }  // namespace teleop::mapping

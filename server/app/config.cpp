@@ -82,9 +82,13 @@ json MatrixJson(const Eigen::Matrix3d& m) {
 }
 
 void ApplyFinger(FingerConfig& f, const json& j, const std::string& where) {
-  CheckKeys(j, where, {"tip_link", "marker_edges", "human_length_m", "k"});
+  CheckKeys(j, where, {"tip_link", "marker_edges", "human_length_m", "k", "follow"});
   if (j.contains("tip_link")) f.tip_link = String(j["tip_link"], where + ".tip_link");
-  if (j.contains("marker_edges")) {
+  if (j.contains("follow"))
+    f.follow = j["follow"].is_null() ? "" : String(j["follow"], where + ".follow");
+  if (j.contains("marker_edges") && j["marker_edges"].is_null()) {
+    f.marker_edges = 0;
+  } else if (j.contains("marker_edges")) {
     f.marker_edges = Integer(j["marker_edges"], where + ".marker_edges");
     if (f.marker_edges < 3 || f.marker_edges > 8) Fail(where + ".marker_edges", "must be 3..8");
   }
@@ -105,20 +109,27 @@ void ApplyFingers(TeleopConfig& c, const json& j) {
   if (!j.is_object()) Fail("fingers", "must be an object keyed by finger name");
   for (const auto& [name, value] : j.items()) {
     const std::string where = "fingers." + name;
+    if (value.is_null()) {  // a hand without this finger
+      const std::string removed = name;
+      std::erase_if(c.fingers, [&](const FingerConfig& f) { return f.name == removed; });
+      continue;
+    }
     FingerConfig* f = nullptr;
     for (auto& existing : c.fingers)
       if (existing.name == name) f = &existing;
     if (!f) {
-      if (!value.is_object() || !value.contains("tip_link") || !value.contains("marker_edges"))
-        Fail(where, "is a new finger: it needs tip_link and marker_edges");
-      c.fingers.push_back({name, "", 0, mapping::DefaultHumanLength(name), std::nullopt});
+      if (!value.is_object() || !value.contains("tip_link"))
+        Fail(where,
+             "is a new finger: it needs tip_link (and marker_edges, or follow, or neither "
+             "to hold)");
+      c.fingers.push_back({name, "", 0, mapping::DefaultHumanLength(name), std::nullopt, ""});
       f = &c.fingers.back();
     }
     ApplyFinger(*f, value, where);
   }
   std::set<int> edges;
   for (const auto& f : c.fingers)
-    if (!edges.insert(f.marker_edges).second)
+    if (f.marker_edges > 0 && f.follow.empty() && !edges.insert(f.marker_edges).second)
       Fail("fingers." + f.name + ".marker_edges", "is used by two fingers");
 }
 
@@ -229,7 +240,15 @@ void ApplyScene(mapping::SceneOptions& o, const json& j) {
 }
 
 void ApplyRobot(TeleopConfig& c, const json& j) {
-  CheckKeys(j, "robot", {"home"});
+  CheckKeys(j, "robot", {"home", "locked_joints"});
+  if (j.contains("locked_joints")) {
+    const json& locked = j["locked_joints"];
+    if (!locked.is_array()) Fail("robot.locked_joints", "must be an array of joint names");
+    c.locked_joints.clear();
+    for (size_t i = 0; i < locked.size(); ++i)
+      c.locked_joints.push_back(
+          String(locked[i], "robot.locked_joints[" + std::to_string(i) + "]"));
+  }
   if (!j.contains("home")) return;
   const json& home = j["home"];
   if (!home.is_object()) Fail("robot.home", "must be an object: joint name -> position (rad)");
@@ -261,6 +280,8 @@ Eigen::VectorXd RobotHome(const TeleopConfig& config, const urdf::HandModel& mod
     }
     home[joint.independent_index] = q;
   }
+  const std::string problem = model.LimitProblem(home);
+  if (!problem.empty()) Fail("robot.home", "would put " + problem);
   return home;
 }
 
@@ -298,7 +319,7 @@ TeleopConfig DefaultConfig() {
   TeleopConfig c;
   for (const auto& m : vision::DefaultFingerMarkers()) {
     c.fingers.push_back({m.finger, m.finger + "_tip", m.edges,
-                         mapping::DefaultHumanLength(m.finger), std::nullopt});
+                         mapping::DefaultHumanLength(m.finger), std::nullopt, ""});
   }
   return c;
 }
@@ -339,7 +360,8 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
   json fingers = json::object();
   for (const auto& f : c.fingers) {
     fingers[f.name] = {{"tip_link", f.tip_link},
-                       {"marker_edges", f.marker_edges},
+                       {"marker_edges", f.marker_edges > 0 ? json(f.marker_edges) : json(nullptr)},
+                       {"follow", f.follow.empty() ? json(nullptr) : json(f.follow)},
                        {"human_length_m", f.human_length_m},
                        {"k", f.k ? json(*f.k) : json(nullptr)}};
   }
@@ -374,7 +396,9 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
             {"pinch",
              {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
               {"threshold_m", c.scene.pinch.threshold_m}}}}},
-          {"robot", {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)}}}};
+          {"robot",
+           {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)},
+            {"locked_joints", c.locked_joints}}}};
 }
 
 std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {
@@ -385,16 +409,24 @@ std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {
 
 std::vector<vision::FingerMarker> FingerMarkers(const TeleopConfig& config) {
   std::vector<vision::FingerMarker> markers;
-  for (const auto& f : config.fingers) markers.push_back({f.name, f.marker_edges});
+  for (const auto& f : config.fingers) {
+    if (f.marker_edges > 0 && f.follow.empty()) markers.push_back({f.name, f.marker_edges});
+  }
   return markers;
 }
 
 mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::HandModel& model) {
   mapping::MapperOptions o;
   for (const auto& finger : model.fingers()) {
-    mapping::FingerMappingOptions m{mapping::DefaultHumanLength(finger.name), std::nullopt};
+    mapping::FingerMappingOptions m{mapping::DefaultHumanLength(finger.name), std::nullopt, -1,
+                                    true};
     for (const auto& f : config.fingers) {
-      if (f.name == finger.name) m = {f.human_length_m, f.k};
+      if (f.name != finger.name) continue;
+      m = {f.human_length_m, f.k, -1, f.marker_edges > 0 && f.follow.empty()};
+      if (f.follow.empty()) continue;
+      m.follow = model.FingerIndex(f.follow);
+      if (m.follow < 0)
+        Fail("fingers." + f.name + ".follow", "names no finger: '" + f.follow + "'");
     }
     o.fingers.push_back(m);
   }
@@ -404,6 +436,16 @@ mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::
   o.safety = config.safety;
   o.scene = config.scene;
   o.home = RobotHome(config, model);
+  for (size_t i = 0; i < config.locked_joints.size(); ++i) {
+    const std::string where = "robot.locked_joints[" + std::to_string(i) + "]";
+    const int index = model.JointIndex(config.locked_joints[i]);
+    if (index < 0)
+      Fail(where, "'" + config.locked_joints[i] + "' names no joint of the hand model '" +
+                      model.name() + "'");
+    const int variable = model.joints()[index].independent_index;
+    if (variable < 0) Fail(where, "'" + config.locked_joints[i] + "' is not an independent joint");
+    o.ik.locked_variables.push_back(variable);
+  }
   return o;
 }
 

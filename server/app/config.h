@@ -17,13 +17,16 @@ namespace teleop::server::app {
 struct FingerConfig {
   std::string name;      ///< "thumb", "index", ...
   std::string tip_link;  ///< URDF link of the fingertip
-  int marker_edges = 0;  ///< edge count of its marker (3..8)
+  int marker_edges = 0;  ///< edge count of its marker (3..8); 0: no marker (follows or holds)
   double human_length_m = 0.075;
   std::optional<double> k;  ///< unset (null): robot length / human length
+  /// Finger whose marker this one follows (e.g. "ring" for "little"); empty: none.
+  std::string follow;
 };
 
 /// The --config file of DESIGN.md §6, resolved. Every key is optional:
-/// {"fingers":{NAME:{"tip_link","marker_edges","human_length_m","k"}},
+/// {"fingers":{NAME:{"tip_link","marker_edges"|null,"human_length_m","k","follow"|null}|null},
+///  (a finger set to null is removed from the table)
 ///  "palm":{"palm_from_camera"|"camera_from_palm":{"translation_m":[x,y,z],
 ///          "rotation":[[3x3]] | "rpy":[r,p,y]}, "R_RH":[[3x3]] | {"rpy":[r,p,y]}},
 ///  "init":{"frames","max_spread_m"},
@@ -33,7 +36,7 @@ struct FingerConfig {
 ///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
 ///           "pinch":{"fingers":[A,B],"threshold_m"}},
-///  "robot":{"home":{JOINT:rad|null}}}
+///  "robot":{"home":{JOINT:rad|null},"locked_joints":[JOINT,...]}}
 struct TeleopConfig {
   std::vector<FingerConfig> fingers;  ///< in order; default: the BH4 table
   /// Human palm frame H. Unset: the synthetic operator's palm (the demo works as is).
@@ -47,6 +50,8 @@ struct TeleopConfig {
   /// not listed start at the URDF home (0 clamped into the limits). Checked against the
   /// model by MapperOptionsFor.
   std::map<std::string, double> robot_home;
+  /// robot.locked_joints: independent joints held at their home value (e.g. a wrist).
+  std::vector<std::string> locked_joints;
 };
 
 /// The built-in defaults: thumb/index/middle/ring, <f>_tip, edges 3/4/5/6, human lengths

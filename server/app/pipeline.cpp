@@ -23,7 +23,8 @@ bool SameFingerTable(const TeleopConfig& a, const TeleopConfig& b) {
   if (a.fingers.size() != b.fingers.size()) return false;
   for (size_t i = 0; i < a.fingers.size(); ++i) {
     if (a.fingers[i].name != b.fingers[i].name || a.fingers[i].tip_link != b.fingers[i].tip_link ||
-        a.fingers[i].marker_edges != b.fingers[i].marker_edges)
+        a.fingers[i].marker_edges != b.fingers[i].marker_edges ||
+        a.fingers[i].follow != b.fingers[i].follow)
       return false;
   }
   return true;
@@ -274,6 +275,8 @@ void Pipeline::SetConfig(const json& patch) {
   s.mapper.SetInitOptions(options.init);
   s.mapper.SetSceneOptions(options.scene);
   if (next.robot_home != s.config.robot_home) s.mapper.SetHome(options.home);
+  if (next.locked_joints != s.config.locked_joints)
+    s.mapper.SetLockedJoints(options.ik.locked_variables);
   if (next.palm_from_camera && (!s.config.palm_from_camera ||
                                 !next.palm_from_camera->isApprox(*s.config.palm_from_camera))) {
     ApplyPalm(*next.palm_from_camera);

@@ -25,7 +25,8 @@ constexpr const char* kUsage =
     "  render     --scenario NAME [--frames N] [--size WxH] --output DIR\n"
     "  markers    --output FILE\n"
     "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n"
-    "  cert       --output DIR [--host NAME]... [--days 365]\n";
+    "  cert       --output DIR [--host NAME]... [--days 365]\n"
+    "  hand check --hand URDF [--config FILE]\n";
 
 /// Raises the soft limit of open descriptors towards the hard one (at most 65536): every
 /// WebSocket client holds two of the server's (its socket and the copy that sends off the
@@ -49,6 +50,7 @@ int main(int argc, char** argv) {
       {"serve", cli::RunServe},   {"calibrate", cli::RunCalibrate}, {"track", cli::RunTrack},
       {"render", cli::RunRender}, {"markers", cli::RunMarkers},     {"bench", cli::RunBench},
       {"cert", cli::RunCert},
+      {"hand", cli::RunHand},
   };
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;
