@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <opencv2/imgproc.hpp>
 
 #include "vision/marker_coarse.h"
 
@@ -28,7 +27,8 @@ MarkerDetectorOptions MarkerDetector::Checked(const MarkerDetectorOptions& optio
   if (!(o.min_marker_px >= 6.0) || !(o.max_marker_px > o.min_marker_px)) {
     fail("need 6 <= min_marker_px < max_marker_px");
   }
-  if (o.min_edges < 3 || o.max_edges > 8 || o.min_edges > o.max_edges) fail("need 3 <= min_edges <= max_edges <= 8");
+  if (o.min_edges < 3 || o.max_edges > 8 || o.min_edges > o.max_edges)
+    fail("need 3 <= min_edges <= max_edges <= 8");
   if (!(o.min_contrast > 0.0 && o.min_contrast < 255.0)) fail("min_contrast must be in (0, 255)");
   if (!(o.min_relative_contrast >= 0.0 && o.min_relative_contrast < 1.0)) {
     fail("min_relative_contrast must be in [0, 1)");
@@ -43,16 +43,34 @@ MarkerDetectorOptions MarkerDetector::Checked(const MarkerDetectorOptions& optio
   if (o.ray_count < 32 || o.ray_count > 256 || (o.ray_count & (o.ray_count - 1)) != 0) {
     fail("ray_count must be a power of two in [32, 256]");
   }
-  if (o.centroid_dilate_px < 0 || o.centroid_dilate_px > 3) fail("centroid_dilate_px must be in [0, 3]");
+  if (o.centroid_dilate_px < 0 || o.centroid_dilate_px > 3)
+    fail("centroid_dilate_px must be in [0, 3]");
   if (o.coarse_factor != 2 && o.coarse_factor != 4) fail("coarse_factor must be 2 or 4");
-  if (!(o.min_harmonic >= 0.0) || !(o.max_shape_residual > 0.0)) fail("need min_harmonic >= 0, max_shape_residual > 0");
+  if (!(o.min_harmonic >= 0.0) || !(o.max_shape_residual > 0.0))
+    fail("need min_harmonic >= 0, max_shape_residual > 0");
+  if (!(o.patch_drop > 0.0 && o.patch_drop < 1.0 - o.white_fraction)) {
+    fail("patch_drop must be in (0, 1 - white_fraction)");
+  }
+  if (!(o.max_patch_ratio >= o.white_ring_ratio && o.max_patch_ratio <= 4.0)) {
+    fail("max_patch_ratio must be in [white_ring_ratio, 4]");
+  }
+  if (!(o.min_patch_rays_fraction > 0.5 && o.min_patch_rays_fraction <= 1.0)) {
+    fail("min_patch_rays_fraction must be in (0.5, 1]");
+  }
+  if (!(o.max_patch_spread > 0.0 && o.max_patch_spread < 1.0) || !(o.max_outline_deviation > 0.0) ||
+      !(o.max_outline_deviation_px > 0.0)) {
+    fail(
+        "need 0 < max_patch_spread < 1, max_outline_deviation > 0 and max_outline_deviation_px > "
+        "0");
+  }
   return options;
 }
 
 MarkerList MarkerDetector::Detect(const cv::Mat& image) {
   if (image.empty() || image.depth() != CV_8U ||
       (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
-    throw std::invalid_argument("MarkerDetector::Detect: need a non-empty 8-bit grey, BGR or BGRA image");
+    throw std::invalid_argument(
+        "MarkerDetector::Detect: need a non-empty 8-bit grey, BGR or BGRA image");
   }
   const cv::Mat* grey = &image;
   if (image.channels() != 1) {
@@ -60,17 +78,23 @@ MarkerList MarkerDetector::Detect(const cv::Mat& image) {
     grey = &grey_;
   }
   MarkerList markers;
-  if (grey->cols < 4 * options_.coarse_factor || grey->rows < 4 * options_.coarse_factor) return markers;
+  refused_.clear();
+  if (grey->cols < 4 * options_.coarse_factor || grey->rows < 4 * options_.coarse_factor)
+    return markers;
   CoarsePass(*grey);
   blobs_.clear();
-  const int max_side = static_cast<int>(std::ceil(options_.max_marker_px / options_.coarse_factor)) + 2;
+  const int max_side =
+      static_cast<int>(std::ceil(options_.max_marker_px / options_.coarse_factor)) + 2;
   FindMaskBlobs(dark_, coarse_, max_side, blob_work_, blobs_);
   for (const MaskBlob& blob : blobs_) {
     MarkerDetection marker;
-    if (!Refine(*grey, blob, marker)) continue;
-    const bool duplicate = std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& m) {
-      return cv::norm(m.centroid_px - marker.centroid_px) < 0.5 * std::sqrt(m.area_px);
-    });
+    const RefineOutcome outcome = Refine(*grey, blob, marker);
+    if (outcome == RefineOutcome::kRefused) refused_.push_back(refiner_.refused());
+    if (outcome != RefineOutcome::kMarker) continue;
+    const bool duplicate =
+        std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& m) {
+          return cv::norm(m.centroid_px - marker.centroid_px) < 0.5 * std::sqrt(m.area_px);
+        });
     if (!duplicate) markers.push_back(std::move(marker));
   }
   return markers;
@@ -84,7 +108,8 @@ void MarkerDetector::CoarsePass(const cv::Mat& grey) {
   // its patch.
   const double reach = 0.5 * options_.max_marker_px * options_.white_ring_ratio + 2.0 * f;
   const int radius = static_cast<int>(std::ceil(reach / (kTile * f)));
-  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {2 * radius + 1, 2 * radius + 1});
+  const cv::Mat kernel =
+      cv::getStructuringElement(cv::MORPH_RECT, {2 * radius + 1, 2 * radius + 1});
   cv::dilate(tile_max_, tile_max_, kernel);
   cv::erode(tile_min_, tile_min_, kernel);
 
@@ -99,7 +124,8 @@ void MarkerDetector::CoarsePass(const cv::Mat& grey) {
       const uint8_t* lo = tile_min_.ptr<uint8_t>(y / kTile);
       for (int x = 0; x < coarse_.cols; ++x) {
         const int t = x / kTile;
-        threshold_row_[x] = static_cast<uint8_t>(hi[t] - lo[t] >= min_contrast ? (hi[t] + lo[t] + 1) / 2 : 0);
+        threshold_row_[x] =
+            static_cast<uint8_t>(hi[t] - lo[t] >= min_contrast ? (hi[t] + lo[t] + 1) / 2 : 0);
       }
     }
     const uint8_t* __restrict in = coarse_.ptr<uint8_t>(y);
@@ -110,19 +136,22 @@ void MarkerDetector::CoarsePass(const cv::Mat& grey) {
   }
 }
 
-bool MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker) {
+RefineOutcome MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob,
+                                     MarkerDetection& marker) {
   const int f = options_.coarse_factor;
   // Provisional white: the brightest coarse pixel just around the blob (corners skipped).
   int white0 = 0;
   for (int x = blob.x0; x <= blob.x1; ++x) {
-    white0 = std::max({white0, int(coarse_.at<uint8_t>(blob.y0 - 1, x)), int(coarse_.at<uint8_t>(blob.y1 + 1, x))});
+    white0 = std::max({white0, int(coarse_.at<uint8_t>(blob.y0 - 1, x)),
+                       int(coarse_.at<uint8_t>(blob.y1 + 1, x))});
   }
   for (int y = blob.y0; y <= blob.y1; ++y) {
-    white0 = std::max({white0, int(coarse_.at<uint8_t>(y, blob.x0 - 1)), int(coarse_.at<uint8_t>(y, blob.x1 + 1))});
+    white0 = std::max({white0, int(coarse_.at<uint8_t>(y, blob.x0 - 1)),
+                       int(coarse_.at<uint8_t>(y, blob.x1 + 1))});
   }
   // Cheap rejection of faint blobs (noise, mid-grey background) before full resolution;
   // coarse averaging halves a small marker's contrast.
-  if (white0 - blob.darkest < 0.5 * options_.min_contrast) return false;
+  if (white0 - blob.darkest < 0.5 * options_.min_contrast) return RefineOutcome::kNothing;
   // Seed: the pixel of the darkest coarse pixel with the darkest 3x3 neighbourhood (the
   // blob does not touch the coarse border, so the neighbourhood is inside the image).
   int seed_x = blob.darkest_x * f, seed_y = blob.darkest_y * f, seed_sum = 9 * 256;
@@ -144,11 +173,15 @@ bool MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDet
   input.seed_px = {seed_x, seed_y};
   input.white0 = white0;
   const double half = 0.5 * f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1);
-  const double reach = half * options_.white_ring_ratio + options_.white_ring_min_px + f + 2.0;
+  // Far enough for the patch border (max_patch_ratio radii) of a polygon a little larger
+  // than its coarse blob.
+  const double reach = (half + f) * options_.max_patch_ratio + options_.white_ring_min_px + 2.0;
   const cv::Point2d centre(0.5 * f * (blob.x0 + blob.x1 + 1), 0.5 * f * (blob.y0 + blob.y1 + 1));
-  input.roi = cv::Rect(cv::Point(static_cast<int>(centre.x - reach), static_cast<int>(centre.y - reach)),
-                       cv::Point(static_cast<int>(centre.x + reach) + 1, static_cast<int>(centre.y + reach) + 1)) &
-              cv::Rect(0, 0, grey.cols, grey.rows);
+  input.roi =
+      cv::Rect(cv::Point(static_cast<int>(centre.x - reach), static_cast<int>(centre.y - reach)),
+               cv::Point(static_cast<int>(centre.x + reach) + 1,
+                         static_cast<int>(centre.y + reach) + 1)) &
+      cv::Rect(0, 0, grey.cols, grey.rows);
   return refiner_.Refine(grey, input, marker);
 }
 

@@ -1,9 +1,8 @@
 #pragma once
 
 #include <cstdint>
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "vision/fingertip.h"
 #include "vision/marker_coarse.h"
@@ -16,9 +15,10 @@ namespace teleop::vision {
 /// 8-bit image. A coarse pass over a decimated copy finds dark blobs; full-resolution
 /// work is done only in small regions around them: a local black/white level, the
 /// paper's tests (centre and its 8-neighbourhood dark, surrounded by a larger white
-/// area), a sub-pixel radial outline whose dominant harmonic gives the edge count
-/// (after removing the affine distortion of a tilted marker), and a grey-level weighted
-/// centroid. Keeps work buffers: not thread-safe, use one detector per thread.
+/// area, whole and brighter than what surrounds it), a sub-pixel radial outline whose
+/// dominant harmonic gives the edge count (after removing the affine distortion of a
+/// tilted marker), and a grey-level weighted centroid. Keeps work buffers: not thread-safe, use one
+/// detector per thread.
 class MarkerDetector {
  public:
   /// Throws std::invalid_argument on impossible options.
@@ -28,23 +28,28 @@ class MarkerDetector {
   /// Throws std::invalid_argument on an empty image or another type.
   MarkerList Detect(const cv::Mat& image);
 
+  /// The candidates the last Detect refused after finding a white ring around them
+  /// (dark clutter on grey, partly covered markers, non-polygons), with the reason.
+  const std::vector<RefusedMarker>& refused() const { return refused_; }
+
   /// The options in use.
   const MarkerDetectorOptions& options() const { return options_; }
 
  private:
   static MarkerDetectorOptions Checked(const MarkerDetectorOptions& options);
   void CoarsePass(const cv::Mat& grey);
-  bool Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker);
+  RefineOutcome Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker);
 
   MarkerDetectorOptions options_;
   MarkerRefiner refiner_;
-  cv::Mat coarse_;                 // decimated grey
-  cv::Mat tile_max_, tile_min_;    // local white / black per tile of coarse pixels
-  cv::Mat dark_;                   // coarse dark mask
-  cv::Mat grey_;                   // converted input when it is colour
+  cv::Mat coarse_;               // decimated grey
+  cv::Mat tile_max_, tile_min_;  // local white / black per tile of coarse pixels
+  cv::Mat dark_;                 // coarse dark mask
+  cv::Mat grey_;                 // converted input when it is colour
   std::vector<uint8_t> threshold_row_;
   MaskBlobWorkspace blob_work_;
   std::vector<MaskBlob> blobs_;
+  std::vector<RefusedMarker> refused_;
 };
 
 }  // namespace teleop::vision

@@ -25,6 +25,25 @@ struct MarkerDetectorOptions {
   double white_fraction = 0.7;
   /// Fraction of the rays that must find white around the polygon.
   double min_ring_rays_fraction = 0.95;
+  /// Position test, "surrounded by a larger white area": along each ray the white patch
+  /// must end (a sample below white - patch_drop * (white - black)) within
+  /// max_patch_ratio polygon circumradii of the centre, so the patch is brighter than
+  /// what surrounds it. A dark polygon on a grey background has no patch and is refused.
+  double patch_drop = 0.2;
+  /// See patch_drop: the largest patch radius / polygon circumradius looked for.
+  double max_patch_ratio = 2.5;
+  /// Occlusion test: at most 1 - min_patch_rays_fraction of the rays may meet the patch
+  /// border early (closer than 1 - max_patch_spread times the median border distance):
+  /// the patch whole, all the way round. Half the rays must find the border at all.
+  double min_patch_rays_fraction = 0.9;
+  /// See min_patch_rays_fraction.
+  double max_patch_spread = 0.2;
+  /// Occlusion test: one ray of the outline may be off the fitted regular polygon by at
+  /// most max(max_outline_deviation * circumradius, max_outline_deviation_px) (a cut
+  /// corner or a bitten edge; blur rounds a small polygon's corners by about a pixel).
+  double max_outline_deviation = 0.12;
+  /// See max_outline_deviation, px.
+  double max_outline_deviation_px = 1.5;
   /// Rays cast from the centroid to find the sub-pixel outline (power of two, 32..256).
   int ray_count = 64;
   /// Shape test: the edge-count harmonic of the outline's radial profile, relative to

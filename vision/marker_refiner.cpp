@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
 #include <opencv2/imgproc.hpp>
 
 #include "vision/marker_shape.h"
@@ -38,21 +37,30 @@ MarkerRefiner::MarkerRefiner(const MarkerDetectorOptions& options) : options_(op
   radii_.resize(options_.ray_count);
   ring_white_.resize(options_.ray_count);
   ring_at_.resize(options_.ray_count);
+  patch_radii_.resize(options_.ray_count);
 }
 
-bool MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDetection& marker) {
+RefineOutcome MarkerRefiner::Refuse(MarkerRefusal reason) {
+  refused_ = {{centre_x_, centre_y_}, reason};
+  return RefineOutcome::kRefused;
+}
+
+RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
+                                    MarkerDetection& marker) {
+  constexpr RefineOutcome kNothing = RefineOutcome::kNothing;
   const cv::Point s = seed.seed_px;
-  if (s.x < 1 || s.y < 1 || s.x >= grey.cols - 1 || s.y >= grey.rows - 1) return false;
+  if (s.x < 1 || s.y < 1 || s.x >= grey.cols - 1 || s.y >= grey.rows - 1) return kNothing;
   double black0 = 0;
   for (int dy = -1; dy <= 1; ++dy) {
     for (int dx = -1; dx <= 1; ++dx) black0 += grey.at<uint8_t>(s.y + dy, s.x + dx);
   }
   black0 /= 9.0;
-  if (seed.white0 - black0 < options_.min_contrast) return false;
+  if (seed.white0 - black0 < options_.min_contrast) return kNothing;
   // Cheap early rejection of dark blobs on a grey background (before the flood).
-  if (seed.white0 - black0 < options_.min_relative_contrast * (seed.white0 + black0)) return false;
+  if (seed.white0 - black0 < options_.min_relative_contrast * (seed.white0 + black0))
+    return kNothing;
   const double threshold0 = 0.5 * (black0 + seed.white0);
-  if (!FloodRegion(grey, seed, threshold0)) return false;
+  if (!FloodRegion(grey, seed, threshold0)) return kNothing;
   // Black level: the lower quartile of the region (its edge pixels are partly white).
   double black = 0;
   for (int v = 0, seen = 0; v < 256; ++v) {
@@ -62,34 +70,68 @@ bool MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDe
       break;
     }
   }
-  if (!CastRays(grey, threshold0, true)) return false;
+  if (!CastRays(grey, threshold0, true)) return kNothing;
 
   // White level: median of the brightest ring sample of every ray.
   std::vector<float> whites(ring_white_);
   std::nth_element(whites.begin(), whites.begin() + whites.size() / 2, whites.end());
   const double white = whites[whites.size() / 2];
-  if (white - black < options_.min_contrast) return false;
-  if (white - black < options_.min_relative_contrast * (white + black)) return false;
+  if (white - black < options_.min_contrast) return kNothing;
+  if (white - black < options_.min_relative_contrast * (white + black)) return kNothing;
   const double white_enough = black + options_.white_fraction * (white - black);
-  const auto ring_rays = std::count_if(ring_white_.begin(), ring_white_.end(), [&](float w) { return w >= white_enough; });
-  if (ring_rays < options_.min_ring_rays_fraction * options_.ray_count) return false;
+  const auto ring_rays = std::count_if(ring_white_.begin(), ring_white_.end(),
+                                       [&](float w) { return w >= white_enough; });
+  if (ring_rays < options_.min_ring_rays_fraction * options_.ray_count) {
+    // Mostly ringed by white: a marker with something over part of it.
+    return 4 * ring_rays >= 3 * options_.ray_count ? Refuse(MarkerRefusal::kOccluded) : kNothing;
+  }
 
   const double threshold = 0.5 * (black + white);
-  if (std::abs(threshold - threshold0) > 0.03 * (white - black) && !CastRays(grey, threshold, false)) return false;
+  if (std::abs(threshold - threshold0) > 0.03 * (white - black) &&
+      !CastRays(grey, threshold, false))
+    return kNothing;
 
   const PolygonFit fit = FitRegularPolygon(radii_, options_.min_edges, options_.max_edges);
-  if (fit.edges == 0 || fit.harmonic < options_.min_harmonic || fit.residual > options_.max_shape_residual) {
-    return false;
+  if (fit.edges == 0 || fit.harmonic < options_.min_harmonic ||
+      fit.residual > options_.max_shape_residual) {
+    return Refuse(MarkerRefusal::kNotPolygon);
+  }
+  // The paper's "surrounded by a larger white area": the ring must be a patch brighter
+  // than what lies beyond it, whole and concentric (else something covers part of it).
+  const int borders =
+      FindPatchBorder(grey, white - options_.patch_drop * (white - black),
+                      static_cast<float>(options_.max_patch_ratio * fit.circumradius));
+  if (2 * borders < options_.ray_count) return Refuse(MarkerRefusal::kNotOnPatch);
+  // Rays that meet the border early: something darker than the patch cuts into it
+  // (white beyond the usual border is only another patch touching this one).
+  std::vector<float> found;
+  for (float r : patch_radii_) {
+    if (r > 0.0f) found.push_back(r);
+  }
+  std::nth_element(found.begin(), found.begin() + found.size() / 2, found.end());
+  const double early = (1.0 - options_.max_patch_spread) * found[found.size() / 2];
+  const auto bitten = std::count_if(patch_radii_.begin(), patch_radii_.end(),
+                                    [&](float r) { return r < 0.0f || (r > 0.0f && r < early); });
+  if (bitten > (1.0 - options_.min_patch_rays_fraction) * options_.ray_count)
+    return Refuse(MarkerRefusal::kOccluded);
+  // A cut outline: one ray off the polygon by more than a fraction of its size, or than
+  // the rounding blur gives a small polygon's corners.
+  const double circumradius_px = fit.circumradius * std::sqrt(l11_ * l22_);
+  const double deviation_px = fit.max_deviation * circumradius_px;
+  if (deviation_px > std::max(options_.max_outline_deviation * circumradius_px,
+                              options_.max_outline_deviation_px)) {
+    return Refuse(MarkerRefusal::kOccluded);
   }
 
   double area = 0;
   const cv::Point2d centroid = WeightedCentroid(grey, black, white, &area);
   // The paper's position test: the centre and its 8-neighbourhood are dark.
-  const int cx = static_cast<int>(std::lround(centroid.x)), cy = static_cast<int>(std::lround(centroid.y));
-  if (cx < 1 || cy < 1 || cx >= grey.cols - 1 || cy >= grey.rows - 1) return false;
+  const int cx = static_cast<int>(std::lround(centroid.x)),
+            cy = static_cast<int>(std::lround(centroid.y));
+  if (cx < 1 || cy < 1 || cx >= grey.cols - 1 || cy >= grey.rows - 1) return kNothing;
   for (int dy = -1; dy <= 1; ++dy) {
     for (int dx = -1; dx <= 1; ++dx) {
-      if (grey.at<uint8_t>(cy + dy, cx + dx) >= threshold) return false;
+      if (grey.at<uint8_t>(cy + dy, cx + dx) >= threshold) return kNothing;
     }
   }
 
@@ -103,7 +145,7 @@ bool MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDe
     marker.outline.emplace_back(static_cast<float>(centre_x_ + l11_ * qx),
                                 static_cast<float>(centre_y_ + l21_ * qx + l22_ * qy));
   }
-  return true;
+  return RefineOutcome::kMarker;
 }
 
 bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, double threshold) {
@@ -115,7 +157,8 @@ bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, dou
   mask_.assign(static_cast<size_t>(w) * h, 0);
   histogram_.fill(0);
   const int limit = static_cast<int>(std::ceil(threshold));  // value < threshold <=> value < limit
-  const double max_area = 0.8 * options_.max_marker_px * options_.max_marker_px;  // a disc is 0.785 d^2
+  const double max_area =
+      0.8 * options_.max_marker_px * options_.max_marker_px;  // a disc is 0.785 d^2
   // Scanline flood fill (4-connected); moments relative to the seed.
   int64_t count = 0, sum_x = 0, sum_y = 0, sum_xx = 0, sum_xy = 0, sum_yy = 0;
   int x0 = sx, x1 = sx, y0 = sy, y1 = sy;
@@ -194,7 +237,8 @@ bool MarkerRefiner::CastRays(const cv::Mat& grey, double threshold, bool with_ri
   auto inside = [&](float x, float y) { return x >= lo_x && y >= lo_y && x < hi_x && y < hi_y; };
   for (int k = 0; k < options_.ray_count; ++k) {
     const float vx = static_cast<float>(l11_) * ray_cos_[k];
-    const float vy = static_cast<float>(l21_) * ray_cos_[k] + static_cast<float>(l22_) * ray_sin_[k];
+    const float vy =
+        static_cast<float>(l21_) * ray_cos_[k] + static_cast<float>(l22_) * ray_sin_[k];
     const float len = std::sqrt(vx * vx + vy * vy);
     const float dx = vx / len, dy = vy / len;
     float s_in = kRayStart * len, s_out = -1.0f;
@@ -211,7 +255,7 @@ bool MarkerRefiner::CastRays(const cv::Mat& grey, double threshold, bool with_ri
       s_in = s;
       v_in = v;
     }
-    if (s_out < 0.0f) return false;  // no edge: not a closed polygon
+    if (s_out < 0.0f) return false;              // no edge: not a closed polygon
     if (s_out == kRayStart * len) return false;  // the start is already outside
     for (int i = 0; i < 3 && s_out - s_in > 0.15f; ++i) {
       const float s = 0.5f * (s_in + s_out);
@@ -246,7 +290,46 @@ bool MarkerRefiner::CastRays(const cv::Mat& grey, double threshold, bool with_ri
   return true;
 }
 
-cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, double white, double* area) {
+int MarkerRefiner::FindPatchBorder(const cv::Mat& grey, double exit_level, float reach) {
+  const float lo_x = roi_.x, lo_y = roi_.y;
+  const float hi_x = roi_.x + roi_.width - 1.001f, hi_y = roi_.y + roi_.height - 1.001f;
+  const float cx = static_cast<float>(centre_x_), cy = static_cast<float>(centre_y_);
+  const float out = static_cast<float>(exit_level);
+  int borders = 0;
+  for (int k = 0; k < options_.ray_count; ++k) {
+    const float vx = static_cast<float>(l11_) * ray_cos_[k];
+    const float vy =
+        static_cast<float>(l21_) * ray_cos_[k] + static_cast<float>(l22_) * ray_sin_[k];
+    const float len = std::sqrt(vx * vx + vy * vy);
+    const float dx = vx / len, dy = vy / len;
+    // The patch is what stays within patch_drop of white; a ray that does not get there
+    // within the white ring's reach (the blurred edge) meets something else first.
+    patch_radii_[k] = 0.0f;
+    const float edge = radii_[k] * len;
+    const float ramp = std::max(edge * static_cast<float>(options_.white_ring_ratio),
+                                edge + static_cast<float>(options_.white_ring_min_px));
+    bool on_patch = false;
+    for (float s = edge + 1.0f; s <= reach * len; s += 1.0f) {
+      const float x = cx + s * dx, y = cy + s * dy;
+      if (!(x >= lo_x && y >= lo_y && x < hi_x && y < hi_y)) break;  // cut by the region: no border
+      const float v = Bilinear(grey, x, y);
+      if (v >= out) {
+        on_patch = true;
+      } else if (on_patch) {
+        patch_radii_[k] = s / len;
+        ++borders;
+        break;
+      } else if (s > ramp + 1e-3f) {
+        patch_radii_[k] = -1.0f;
+        break;
+      }
+    }
+  }
+  return borders;
+}
+
+cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, double white,
+                                            double* area) {
   // White level as a plane through the white ring samples (lighting gradients).
   const double white_enough = black + options_.white_fraction * (white - black);
   cv::Matx33d normal = cv::Matx33d::zeros();
@@ -262,7 +345,8 @@ cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, d
 
   const int d = options_.centroid_dilate_px;
   const cv::Rect box = cv::Rect(region_box_.x - d, region_box_.y - d, region_box_.width + 2 * d,
-                                region_box_.height + 2 * d) & roi_;
+                                region_box_.height + 2 * d) &
+                       roi_;
   const cv::Mat mask(roi_.height, roi_.width, CV_8UC1, mask_.data());
   const cv::Mat sub = mask(cv::Rect(box.x - roi_.x, box.y - roi_.y, box.width, box.height));
   if (d > 0) {

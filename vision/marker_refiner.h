@@ -2,9 +2,8 @@
 
 #include <array>
 #include <cstdint>
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "vision/fingertip.h"
 #include "vision/marker_options.h"
@@ -18,6 +17,13 @@ struct MarkerSeed {
   cv::Rect roi;       ///< region that holds the polygon and its white ring
 };
 
+/// What MarkerRefiner::Refine made of a seed.
+enum class RefineOutcome {
+  kMarker,   ///< a marker (filled in)
+  kNothing,  ///< no marker-like candidate (faint, not closed, no white ring, too big)
+  kRefused,  ///< a dark candidate with a white ring, refused: see MarkerRefiner::refused()
+};
+
 /// Full-resolution identification of one marker around a seed: local black/white levels,
 /// the dark region, the paper's tests, the sub-pixel radial outline and its edge count,
 /// and the grey-level weighted centroid. Keeps work buffers: not thread-safe.
@@ -26,13 +32,18 @@ class MarkerRefiner {
   /// `options` must already be valid (MarkerDetector checks them).
   explicit MarkerRefiner(const MarkerDetectorOptions& options);
 
-  /// Fills `marker` and returns true when `seed` holds a marker; false otherwise.
-  /// `grey` is 8-bit single channel; `seed.roi` must lie inside it.
-  bool Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDetection& marker);
+  /// Fills `marker` when `seed` holds a marker. `grey` is 8-bit single channel;
+  /// `seed.roi` must lie inside it and reach max_patch_ratio polygon radii around it.
+  RefineOutcome Refine(const cv::Mat& grey, const MarkerSeed& seed, MarkerDetection& marker);
+
+  /// Where and why the last Refine that returned kRefused refused its candidate.
+  const RefusedMarker& refused() const { return refused_; }
 
  private:
   bool FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, double threshold);
   bool CastRays(const cv::Mat& grey, double threshold, bool with_ring);
+  RefineOutcome Refuse(MarkerRefusal reason);
+  int FindPatchBorder(const cv::Mat& grey, double exit_level, float reach);
   cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, double* area);
 
   MarkerDetectorOptions options_;
@@ -42,13 +53,17 @@ class MarkerRefiner {
   std::vector<int32_t> stack_;
   std::array<int, 256> histogram_{};  // grey levels of the region
   int region_count_ = 0;
-  cv::Rect region_box_;        // bounding box of the region, image px
+  cv::Rect region_box_;                 // bounding box of the region, image px
   double centre_x_ = 0, centre_y_ = 0;  // region centroid, image px
   double l11_ = 1, l21_ = 0, l22_ = 1;  // Cholesky factor of the region covariance
   double step_px_ = 1;
-  std::vector<float> radii_;            // whitened radius of the outline per ray
-  std::vector<float> ring_white_;       // brightest ring sample per ray
-  std::vector<cv::Point2f> ring_at_;    // where it was
+  std::vector<float> radii_;          // whitened radius of the outline per ray
+  std::vector<float> ring_white_;     // brightest ring sample per ray
+  std::vector<cv::Point2f> ring_at_;  // where it was
+  // Whitened radius of the patch border per ray; 0: none within reach; -1: no patch at all
+  // (the ray leaves the outline into something darker than the patch).
+  std::vector<float> patch_radii_;
+  RefusedMarker refused_;
   cv::Mat dilated_;
 };
 

@@ -85,11 +85,13 @@ PolygonFit FitRegularPolygon(const std::vector<float>& radii, int min_edges, int
     sum_gg += ideal[k] * ideal[k];
   }
   fit.circumradius = sum_rg / sum_gg;
-  double sum_sq = 0.0;
+  double sum_sq = 0.0, max_abs = 0.0;
   for (int k = 0; k < count; ++k) {
     const double d = radii[k] - fit.circumradius * ideal[k];
     sum_sq += d * d;
+    max_abs = std::max(max_abs, std::abs(d));
   }
+  fit.max_deviation = max_abs / fit.circumradius;
   fit.residual = std::sqrt(sum_sq / count) / fit.circumradius;
   return fit;
 }

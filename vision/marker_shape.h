@@ -6,11 +6,12 @@ namespace teleop::vision {
 
 /// A regular polygon fitted to a radial profile (see FitRegularPolygon).
 struct PolygonFit {
-  int edges = 0;             ///< 0 when no edge count in range fits
-  double harmonic = 0.0;     ///< amplitude of the edge-count harmonic / mean radius
-  double residual = 1.0;     ///< RMS(profile - fitted polygon) / circumradius
-  double vertex_angle = 0.0; ///< angle of one vertex, rad, same origin as the profile
-  double circumradius = 0.0; ///< same unit as the profile
+  int edges = 0;               ///< 0 when no edge count in range fits
+  double harmonic = 0.0;       ///< amplitude of the edge-count harmonic / mean radius
+  double residual = 1.0;       ///< RMS(profile - fitted polygon) / circumradius
+  double vertex_angle = 0.0;   ///< angle of one vertex, rad, same origin as the profile
+  double circumradius = 0.0;   ///< same unit as the profile
+  double max_deviation = 1.0;  ///< max |profile - fitted polygon| / circumradius over the rays
 };
 
 /// Fits a regular polygon to `radii[k]`, the distance from the centre to the outline

@@ -1,0 +1,246 @@
+// The paper's position identification ("surrounded by a larger white area") and the
+// occlusion tests of MarkerDetector, on images the tests draw.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "vision/marker_detector.h"
+#include "vision/marker_drawing.h"
+
+namespace teleop::vision {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+// The printed marker: a polygon 15 mm across its vertices on a 22 mm patch.
+constexpr double kPolygonMm = 15.0, kPatchRatio = 22.0 / 15.0;
+
+// Draws a marker `diameter_px` across its vertices; returns its area centroid.
+cv::Point2d AddMarker(cv::Mat& image, cv::Point2d centre, double diameter_px, int edges,
+                      double rotation) {
+  const auto polygon = RegularPolygon(centre, diameter_px / 2, edges, rotation);
+  DrawMarker(image, polygon, RegularPolygon(centre, diameter_px / 2 * kPatchRatio, 96));
+  return PolygonCentroid(polygon);
+}
+
+// Blur and seeded noise, like a camera.
+void Finish(cv::Mat& image, double blur_sigma, double noise_sigma, uint64_t seed) {
+  cv::Mat f;
+  image.convertTo(f, CV_32F);
+  if (blur_sigma > 0) cv::GaussianBlur(f, f, {0, 0}, blur_sigma);
+  cv::Mat noise(f.size(), f.type());
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0, noise_sigma);
+  f += noise;
+  f.convertTo(image, CV_8U);
+}
+
+// The detection nearest to `at` within `radius` px, or nullptr.
+const MarkerDetection* Near(const MarkerList& markers, cv::Point2d at, double radius) {
+  const MarkerDetection* best = nullptr;
+  for (const auto& m : markers) {
+    if (cv::norm(m.centroid_px - at) < radius &&
+        (!best || cv::norm(m.centroid_px - at) < cv::norm(best->centroid_px - at))) {
+      best = &m;
+    }
+  }
+  return best;
+}
+
+// The refusal nearest to `at` within `radius` px, or nullptr.
+const RefusedMarker* RefusedNear(const MarkerDetector& detector, cv::Point2d at, double radius) {
+  for (const RefusedMarker& r : detector.refused()) {
+    if (cv::norm(r.centre_px - at) < radius) return &r;
+  }
+  return nullptr;
+}
+
+TEST(MarkerPositionTest, DarkPolygonOnGreyIsRefusedHoweverDark) {
+  MarkerDetector detector;
+  for (const double background : {110.0, 128.0, 150.0}) {
+    // Ink 0..25 on these greys: a relative contrast of 0.63..1, past the 0.6 that
+    // let such clutter through before the patch test (the case was 0.68).
+    for (const double ink : {0.0, 15.0, 25.0}) {
+      cv::Mat image(240, 320, CV_8UC1, cv::Scalar(background));
+      // Clutter: dark hexagons (and a square) of marker size straight on the grey.
+      const cv::Point2d clutter[] = {{60, 60}, {160, 60}, {60, 180}};
+      DrawMarker(image, RegularPolygon(clutter[0], 15, 6, 0.2), {}, ink, 0);
+      DrawMarker(image, RegularPolygon(clutter[1], 12, 6, 0.7), {}, ink, 0);
+      DrawMarker(image, RegularPolygon(clutter[2], 18, 4, 0.4), {}, ink, 0);
+      const cv::Point2d truth = AddMarker(image, {250.3, 160.6}, 30.0, 6, 0.3);
+      Finish(image, 0.8, 4.0, static_cast<uint64_t>(background + ink));
+      const MarkerList markers = detector.Detect(image);
+      ASSERT_EQ(markers.size(), 1u) << "background " << background << " ink " << ink;
+      EXPECT_EQ(markers[0].edges, 6);
+      EXPECT_LT(cv::norm(markers[0].centroid_px - truth), 0.15);
+      // Those refused after the white ring test (a grey ring counts) say why.
+      int named = 0;
+      for (const cv::Point2d& c : clutter) {
+        const RefusedMarker* refused = RefusedNear(detector, c, 3.0);
+        if (!refused) continue;
+        ++named;
+        EXPECT_EQ(refused->reason, MarkerRefusal::kNotOnPatch)
+            << MarkerRefusalName(refused->reason);
+      }
+      EXPECT_GE(named, 2) << "background " << background << " ink " << ink;
+    }
+  }
+}
+
+TEST(MarkerPositionTest, MarkerOnItsPatchIsFoundOnDarkAndBrightSurroundings) {
+  MarkerDetector detector;
+  // Sleeve (18), wall (145) and skin (168) around the patch (238), as the synthetic hand.
+  for (const double surround : {18.0, 145.0, 168.0}) {
+    cv::Mat image(160, 160, CV_8UC1, cv::Scalar(surround));
+    const auto polygon = RegularPolygon({80.4, 79.7}, 16.0, 3, 0.5);
+    DrawMarker(image, polygon, RegularPolygon({80.4, 79.7}, 16.0 * kPatchRatio, 96), 22.0, 238.0);
+    Finish(image, 0.8, 4.0, 3);
+    const MarkerList markers = detector.Detect(image);
+    ASSERT_EQ(markers.size(), 1u) << "surround " << surround;
+    EXPECT_EQ(markers[0].edges, 3);
+    EXPECT_LT(cv::norm(markers[0].centroid_px - PolygonCentroid(polygon)), 0.15);
+  }
+}
+
+// What an occluder did to one marker.
+struct OcclusionCase {
+  std::string what;
+  bool found = false;
+  double error_mm = 0.0;
+  std::string reason;  ///< of the refusal when not found
+};
+
+TEST(MarkerOcclusionTest, PartlyCoveredMarkersAreRefusedOrAccurate) {
+  MarkerDetector detector;
+  const double diameter = 36.0, mm_per_px = kPolygonMm / diameter;
+  std::vector<OcclusionCase> cases;
+  int refused_occluded = 0, seed = 0;
+  for (int edges = 3; edges <= 6; ++edges) {
+    for (int direction = 0; direction < 4; ++direction) {
+      const double angle = 2.0 * kPi * direction / 4 + 0.4 * edges;
+      const cv::Point2d u(std::cos(angle), std::sin(angle));
+      // Another marker's white patch (as in a pinch) and a finger of skin grey coming in
+      // from `u`, covering 10..40 % of the polygon's radius.
+      for (const double cover : {0.1, 0.25, 0.4}) {
+        for (const int occluder : {0, 1}) {
+          cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
+          const cv::Point2d centre(100.3, 99.8);
+          const cv::Point2d truth = AddMarker(image, centre, diameter, edges, 0.2 * direction);
+          const double r = diameter / 2;
+          if (occluder == 0) {
+            const double patch_r = r * kPatchRatio;
+            const cv::Point2d other = centre + u * (r * (1.0 - cover) + patch_r);
+            DrawMarker(image, RegularPolygon(other, r, 4, 0.3), RegularPolygon(other, patch_r, 96));
+          } else {
+            const cv::Point2d tip = centre + u * (r * (1.0 - cover));
+            const cv::Point2d normal(-u.y, u.x);
+            DrawMarker(image,
+                       {tip + normal * 8.0, tip - normal * 8.0, tip - normal * 8.0 + u * 120.0,
+                        tip + normal * 8.0 + u * 120.0},
+                       {}, 168.0, 0.0);
+          }
+          Finish(image, 0.8, 4.0, 40 + seed++);
+          const MarkerList markers = detector.Detect(image);
+          OcclusionCase c;
+          c.what = "edges " + std::to_string(edges) + " direction " + std::to_string(direction) +
+                   " cover " + std::to_string(cover) +
+                   (occluder == 0 ? " by a patch" : " by a finger");
+          const MarkerDetection* m = Near(markers, truth, r);
+          c.found = m != nullptr && m->edges == edges;
+          if (m) c.error_mm = cv::norm(m->centroid_px - truth) * mm_per_px;
+          if (!m) {
+            const RefusedMarker* refused = RefusedNear(detector, truth, r);
+            c.reason = refused ? MarkerRefusalName(refused->reason) : "nothing";
+            if (refused && refused->reason == MarkerRefusal::kOccluded) ++refused_occluded;
+          }
+          cases.push_back(c);
+        }
+      }
+    }
+  }
+  int found = 0;
+  double max_error_mm = 0.0;
+  for (const OcclusionCase& c : cases) {
+    if (!c.found) {
+      std::printf("%s: %s\n", c.what.c_str(), c.reason.c_str());
+      continue;
+    }
+    ++found;
+    max_error_mm = std::max(max_error_mm, c.error_mm);
+    EXPECT_LT(c.error_mm, 1.0) << c.what;
+  }
+  std::printf("found %d max %.3f mm, refused occluded %d of %zu\n", found, max_error_mm,
+              refused_occluded, cases.size());
+  // Every covered marker not found is refused with a reason, most often the occlusion.
+  for (const OcclusionCase& c : cases) {
+    if (!c.found) {
+      EXPECT_NE(c.reason, "nothing") << c.what;
+    }
+  }
+  EXPECT_GT(refused_occluded, (static_cast<int>(cases.size()) - found) / 2);
+}
+
+// A marker smeared by a straight motion during the exposure (a line kernel of `length`
+// px at `angle`): its centre is the centre at mid-exposure.
+TEST(MarkerOcclusionTest, MotionBlurIsNotTakenForOcclusion) {
+  MarkerDetector detector;
+  int seed = 0;
+  for (int edges = 3; edges <= 6; ++edges) {
+    for (const double length : {4.0, 8.0, 12.0}) {
+      const double angle = 0.7 * edges + 0.3 * length;
+      cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
+      const cv::Point2d truth = AddMarker(image, {100.2, 99.6}, 40.0, edges, 0.4 * edges);
+      const int size = static_cast<int>(std::ceil(length)) | 1;
+      cv::Mat kernel(size, size, CV_32F, cv::Scalar(0));
+      const cv::Point2d mid(size / 2, size / 2), d(std::cos(angle), std::sin(angle));
+      for (int i = 0; i <= 64; ++i) {
+        const cv::Point2d p = mid + d * (length * (i / 64.0 - 0.5));
+        kernel.at<float>(static_cast<int>(std::lround(p.y)), static_cast<int>(std::lround(p.x))) +=
+            1.0f;
+      }
+      kernel /= cv::sum(kernel)[0];
+      // A symmetric kernel about its middle keeps the centroid at mid-exposure.
+      cv::Mat flipped;
+      cv::flip(kernel, flipped, -1);
+      kernel = 0.5 * (kernel + flipped);
+      cv::filter2D(image, image, -1, kernel);
+      Finish(image, 0.6, 3.0, 300 + seed++);
+      const MarkerList markers = detector.Detect(image);
+      std::string why;
+      for (const RefusedMarker& r : detector.refused())
+        why += std::string(" ") + MarkerRefusalName(r.reason);
+      ASSERT_EQ(markers.size(), 1u) << "edges " << edges << " smear " << length << why;
+      EXPECT_EQ(markers[0].edges, edges) << "smear " << length;
+      // The weighted centroid's mask is the thresholded region: a long smear of a triangle
+      // (asymmetric about its centre) pulls it by up to ~1.2 px (0.45 mm) here.
+      EXPECT_LT(cv::norm(markers[0].centroid_px - truth) * kPolygonMm / 40.0, 0.5)
+          << "edges " << edges << " smear " << length;
+    }
+  }
+}
+
+TEST(MarkerOcclusionTest, RefusesBadPatchOptions) {
+  auto with = [](auto change) {
+    MarkerDetectorOptions options;
+    change(options);
+    return options;
+  };
+  EXPECT_THROW(MarkerDetector(with([](auto& o) { o.patch_drop = 0.0; })), std::invalid_argument);
+  EXPECT_THROW(MarkerDetector(with([](auto& o) { o.patch_drop = 0.5; })), std::invalid_argument);
+  EXPECT_THROW(MarkerDetector(with([](auto& o) { o.max_patch_ratio = 1.0; })),
+               std::invalid_argument);
+  EXPECT_THROW(MarkerDetector(with([](auto& o) { o.min_patch_rays_fraction = 0.4; })),
+               std::invalid_argument);
+  EXPECT_THROW(MarkerDetector(with([](auto& o) { o.max_patch_spread = 0.0; })),
+               std::invalid_argument);
+  EXPECT_THROW(MarkerDetector(with([](auto& o) { o.max_outline_deviation = -1.0; })),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace teleop::vision
