@@ -55,11 +55,14 @@ find_package(Boost 1.81 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Qhull REQUIRED)
+find_package(fcl REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(urdf)
 add_subdirectory(vision)
 add_subdirectory(mapping)
+add_subdirectory(grasp)
 add_subdirectory(server)
 
 # The dependency rules of docs/architecture.md, checked on every build.

@@ -3,6 +3,7 @@
 #   server/api  : nlohmann only (the interfaces both sides share)
 #   server/app  : never the network (server/net/), the CLI or the benchmarks
 #   mapping/    : never OpenCV;  vision/, mapping/, urdf/, common/ : never server/
+#   grasp/      : never OpenCV, vision/, mapping/ or server/ (urdf, Eigen, FCL, Qhull)
 # Run as: cmake -DROOT=<source dir> -P check_dependencies.cmake
 set(violations "")
 
@@ -29,8 +30,9 @@ check_folder(server/api "opencv" "[<\"]Eigen" "boost" "\"(vision|mapping|urdf|co
 check_folder(server/app "\"server/(net|cli|bench)/")
 check_folder(mapping "opencv" "\"(vision|server)/")
 check_folder(vision "\"(server|mapping)/")
-check_folder(urdf "opencv" "\"(server|vision|mapping)/")
-check_folder(common "opencv" "[<\"]Eigen" "\"(server|vision|mapping|urdf)/")
+check_folder(grasp "opencv" "\"(server|vision|mapping)/")
+check_folder(urdf "opencv" "\"(server|vision|mapping|grasp)/")
+check_folder(common "opencv" "[<\"]Eigen" "\"(server|vision|mapping|urdf|grasp)/")
 
 if(violations)
   list(JOIN violations "\n  " text)
