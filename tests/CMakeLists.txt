@@ -29,7 +29,7 @@ teleop_test(common common unit LIBS teleop_common)
 teleop_test(urdf urdf unit LIBS teleop_urdf)
 teleop_test(vision vision unit LIBS teleop_vision teleop_common)
 teleop_test(mapping mapping unit LIBS teleop_mapping teleop_urdf)
-teleop_test(grasp grasp unit LIBS teleop_grasp nlohmann_json::nlohmann_json)
+teleop_test(grasp grasp unit LIBS teleop_grasp teleop_urdf nlohmann_json::nlohmann_json)
 teleop_test(net net unit
   SOURCES auth_test.cpp http_api_test.cpp http_static_test.cpp hub_test.cpp net_fault_test.cpp
           readme_services_test.cpp services_test.cpp ws_framing_test.cpp ws_session_test.cpp

@@ -1,0 +1,205 @@
+#include "grasp/hand_collision.h"
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace teleop::grasp {
+namespace {
+
+Eigen::Isometry3d FromUrdfPose(const ::urdf::Pose& pose) {
+  double x = 0, y = 0, z = 0, w = 1;
+  pose.rotation.getQuaternion(x, y, z, w);
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(w, x, y, z).normalized().toRotationMatrix();
+  out.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return out;
+}
+
+// Radius of a ball about the shape's origin that holds it (m).
+double BoundingRadius(const fcl::CollisionGeometryd& g) {
+  if (const auto* s = dynamic_cast<const fcl::Sphered*>(&g)) return s->radius;
+  if (const auto* b = dynamic_cast<const fcl::Boxd*>(&g)) return 0.5 * b->side.norm();
+  if (const auto* c = dynamic_cast<const fcl::Cylinderd*>(&g)) {
+    return std::hypot(c->radius, 0.5 * c->lz);
+  }
+  return 1e9;
+}
+
+}  // namespace
+
+struct HandCollision::Impl {
+  struct Shape {
+    int link = -1;
+    Eigen::Isometry3d link_from_shape = Eigen::Isometry3d::Identity();
+    std::shared_ptr<fcl::CollisionGeometryd> geometry;
+    double bounding_radius_m = 0.0;
+  };
+  std::vector<Shape> shapes;
+  std::vector<double> tip_radius_m;  ///< per link
+};
+
+struct ContactFinder::Geometry {
+  std::shared_ptr<fcl::CollisionGeometryd> shape;
+  double bounding_radius_m = 0.0;
+};
+
+HandCollision::HandCollision() : impl_(std::make_unique<Impl>()) {}
+HandCollision::~HandCollision() = default;
+
+std::shared_ptr<const HandCollision> HandCollision::FromString(const std::string& xml,
+                                                               const urdf::HandModel& model) {
+  const ::urdf::ModelInterfaceSharedPtr parsed = ::urdf::parseURDF(xml);
+  if (!parsed) throw std::runtime_error("hand collision: the URDF does not parse");
+  std::shared_ptr<HandCollision> out(new HandCollision());
+  Impl& impl = *out->impl_;
+  impl.tip_radius_m.assign(model.links().size(), 0.0);
+  for (size_t l = 0; l < model.links().size(); ++l) {
+    const ::urdf::LinkConstSharedPtr link = parsed->getLink(model.links()[l].name);
+    if (!link) continue;
+    for (const ::urdf::CollisionSharedPtr& c : link->collision_array) {
+      if (!c || !c->geometry) continue;
+      Impl::Shape shape;
+      shape.link = static_cast<int>(l);
+      shape.link_from_shape = FromUrdfPose(c->origin);
+      switch (c->geometry->type) {
+        case ::urdf::Geometry::SPHERE: {
+          const double r = static_cast<const ::urdf::Sphere&>(*c->geometry).radius;
+          shape.geometry = std::make_shared<fcl::Sphered>(r);
+          if (shape.link_from_shape.translation().norm() < 1e-9) {
+            impl.tip_radius_m[l] = std::max(impl.tip_radius_m[l], r);
+          }
+          break;
+        }
+        case ::urdf::Geometry::BOX: {
+          const auto& d = static_cast<const ::urdf::Box&>(*c->geometry).dim;
+          shape.geometry = std::make_shared<fcl::Boxd>(d.x, d.y, d.z);
+          break;
+        }
+        case ::urdf::Geometry::CYLINDER: {
+          const auto& cyl = static_cast<const ::urdf::Cylinder&>(*c->geometry);
+          shape.geometry = std::make_shared<fcl::Cylinderd>(cyl.radius, cyl.length);
+          break;
+        }
+        default:
+          ++out->skipped_meshes_;
+          continue;
+      }
+      shape.geometry->computeLocalAABB();
+      shape.bounding_radius_m = BoundingRadius(*shape.geometry);
+      impl.shapes.push_back(std::move(shape));
+    }
+  }
+  return out;
+}
+
+std::shared_ptr<const HandCollision> HandCollision::FromFile(const std::string& path,
+                                                             const urdf::HandModel& model) {
+  std::ifstream file(path);
+  if (!file) throw std::runtime_error("hand collision: cannot read " + path);
+  std::stringstream text;
+  text << file.rdbuf();
+  return FromString(text.str(), model);
+}
+
+int HandCollision::shape_count() const { return static_cast<int>(impl_->shapes.size()); }
+
+double HandCollision::TipRadius(int link) const {
+  if (link < 0 || link >= static_cast<int>(impl_->tip_radius_m.size())) return 0.0;
+  return impl_->tip_radius_m[link];
+}
+
+ContactFinder::ContactFinder(std::shared_ptr<const HandCollision> hand, std::vector<Object> objects,
+                             double margin_m)
+    : hand_(std::move(hand)), objects_(std::move(objects)), margin_m_(margin_m) {
+  if (!hand_) throw std::invalid_argument("contact finder: no hand collision geometry");
+  if (!(margin_m >= 0.0) || !std::isfinite(margin_m)) {
+    throw std::invalid_argument("contact finder: margin_m must be a non-negative number");
+  }
+  for (const Object& o : objects_) {
+    CheckObject(o);
+    auto g = std::make_shared<Geometry>();
+    switch (o.shape) {
+      case ShapeType::kSphere:
+        g->shape = std::make_shared<fcl::Sphered>(o.radius_m);
+        break;
+      case ShapeType::kBox:
+        g->shape =
+            std::make_shared<fcl::Boxd>(o.box_size_m.x(), o.box_size_m.y(), o.box_size_m.z());
+        break;
+      case ShapeType::kCylinder:
+        g->shape = std::make_shared<fcl::Cylinderd>(o.radius_m, o.length_m);
+        break;
+      case ShapeType::kMesh: {
+        auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+        std::vector<fcl::Triangle> triangles;
+        for (const Eigen::Vector3i& t : o.mesh->triangles) triangles.emplace_back(t[0], t[1], t[2]);
+        bvh->beginModel();
+        bvh->addSubModel(o.mesh->vertices, triangles);
+        bvh->endModel();
+        g->shape = bvh;
+        break;
+      }
+    }
+    g->shape->computeLocalAABB();
+    g->bounding_radius_m = CharacteristicLength(o);
+    geometry_.push_back(std::move(g));
+  }
+}
+
+ContactFinder::~ContactFinder() = default;
+
+std::vector<HandContact> ContactFinder::Find(
+    const std::vector<Eigen::Isometry3d>& link_in_palm) const {
+  std::vector<HandContact> contacts;
+  const auto& shapes = hand_->impl().shapes;
+  for (size_t o = 0; o < objects_.size(); ++o) {
+    const Object& object = objects_[o];
+    const Geometry& g = *geometry_[o];
+    const Eigen::Isometry3d& palm_from_object = object.palm_from_object;
+    for (const auto& shape : shapes) {
+      if (shape.link >= static_cast<int>(link_in_palm.size())) continue;
+      const Eigen::Isometry3d palm_from_shape = link_in_palm[shape.link] * shape.link_from_shape;
+      const double centres =
+          (palm_from_shape.translation() - palm_from_object.translation()).norm();
+      if (centres > shape.bounding_radius_m + g.bounding_radius_m + margin_m_) continue;
+
+      fcl::DistanceRequestd distance_request(true);
+      fcl::DistanceResultd distance;
+      fcl::distance(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object,
+                    distance_request, distance);
+      if (distance.min_distance > margin_m_) continue;
+      HandContact contact;
+      contact.link = shape.link;
+      contact.object = static_cast<int>(o);
+      Eigen::Vector3d probe = distance.nearest_points[0];
+      if (distance.min_distance > 0.0) {
+        contact.depth_m = -distance.min_distance;
+      } else {
+        fcl::CollisionRequestd collision_request(1, true);
+        fcl::CollisionResultd collision;
+        fcl::collide(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object,
+                     collision_request, collision);
+        if (collision.numContacts() > 0) {
+          probe = collision.getContact(0).pos;
+          contact.depth_m = collision.getContact(0).penetration_depth;
+        }
+      }
+      const SurfacePoint surface = ClosestSurfacePoint(object, probe);
+      contact.point_m = surface.point_m;
+      contact.normal = surface.normal;
+      contacts.push_back(contact);
+    }
+  }
+  return contacts;
+}
+
+}  // namespace teleop::grasp
