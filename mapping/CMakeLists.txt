@@ -8,4 +8,4 @@ add_library(teleop_mapping
   scene.cpp
   teleop_mapper.cpp)
 target_include_directories(teleop_mapping PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(teleop_mapping PUBLIC teleop_urdf Eigen3::Eigen PRIVATE teleop_options)
+target_link_libraries(teleop_mapping PUBLIC teleop_urdf teleop_grasp Eigen3::Eigen PRIVATE teleop_options)

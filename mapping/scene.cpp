@@ -74,10 +74,46 @@ Scene::Scene(const urdf::HandModel& model, const SceneOptions& options,
   geometry->pinch_finger_a = options_.pinch.finger_a;
   geometry->pinch_finger_b = options_.pinch.finger_b;
   geometry->pinch_threshold_m = options_.pinch.threshold_m;
+  if (!(options_.contact_margin_m >= 0.0) || !std::isfinite(options_.contact_margin_m))
+    throw std::invalid_argument("scene.contact_margin_m must be >= 0");
+  geometry->contact_margin_m = options_.contact_margin_m;
+  const Eigen::VectorXd home_full = model.FullPositions(home);
+  for (const ObjectOptions& o : options_.objects) {
+    grasp::Object object = o.object;
+    if (o.center_m) {
+      object.palm_from_object.translation() = *o.center_m;
+    } else {
+      if (o.between.empty()) throw std::invalid_argument("scene.objects: between names no finger");
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (const std::string& f : o.between)
+        sum += model.TipInPalm(RequireFinger(model, f, "scene.objects.between"), home_full);
+      object.palm_from_object.translation() =
+          sum / static_cast<double>(o.between.size()) + o.offset_m;
+    }
+    grasp::CheckObject(object);
+    geometry->objects.push_back(std::move(object));
+  }
   for (int j : model.independent_joints())
     geometry->home_joint_names.push_back(model.joints()[static_cast<size_t>(j)].name);
   geometry->home = home;
   geometry_ = std::move(geometry);
+}
+
+SurfaceTarget Scene::ConstrainToSurface(const Eigen::Vector3d& target, double tip_radius_m) const {
+  SurfaceTarget out;
+  out.target_m = target;
+  const auto& objects = geometry_->objects;
+  // Two passes: a target pushed out of one object into a neighbour is pushed once more.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t o = 0; o < objects.size(); ++o) {
+      const grasp::SurfacePoint s = grasp::ClosestSurfacePoint(objects[o], out.target_m);
+      if (s.signed_distance_m >= tip_radius_m) continue;
+      if (out.object < 0) out.squeeze_m = tip_radius_m - s.signed_distance_m;
+      out.target_m = s.point_m + tip_radius_m * s.normal;
+      out.object = static_cast<int>(o);
+    }
+  }
+  return out;
 }
 
 SceneState Scene::Evaluate(const std::vector<Eigen::Vector3d>& tips) const {

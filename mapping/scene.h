@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "grasp/object.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::mapping {
@@ -34,10 +35,28 @@ struct PinchOptions {
   double threshold_m = 0.015;  ///< closed when the tips are closer than this (m)
 };
 
+/// An object to grasp (grasp::Object) and where it goes. Unset center_m: placed at the
+/// centroid of the home fingertips of `between`, plus offset_m, so a scene works on any hand.
+struct ObjectOptions {
+  grasp::Object object;                     ///< shape, size, friction; its pose's rotation is kept
+  std::optional<Eigen::Vector3d> center_m;  ///< object origin, robot palm frame (m)
+  std::vector<std::string> between = {"thumb", "index", "middle"};
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();  ///< automatic placement shift (m)
+};
+
 /// Options of the virtual scene.
 struct SceneOptions {
   ButtonOptions button;
   PinchOptions pinch;
+  std::vector<ObjectOptions> objects;  ///< none by default
+  double contact_margin_m = 0.001;     ///< a link this close to an object touches it (m)
+};
+
+/// A fingertip target after the objects pushed it out to their surface.
+struct SurfaceTarget {
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  ///< robot palm frame (m)
+  double squeeze_m = 0.0;  ///< how far the given target was inside an object (m)
+  int object = -1;         ///< the object that moved it, -1 if none
 };
 
 /// Button state of one frame.
@@ -68,6 +87,8 @@ struct ButtonGeometry {
 /// button, the pinch rule, and the start pose the button was placed from.
 struct SceneGeometry {
   ButtonGeometry button;
+  std::vector<grasp::Object> objects;  ///< placed objects, robot palm frame
+  double contact_margin_m = 0.001;     ///< contact margin (m)
   std::string pinch_finger_a, pinch_finger_b;
   double pinch_threshold_m = 0.015;           ///< closed below this tip distance (m)
   std::vector<std::string> home_joint_names;  ///< independent joints, URDF names
@@ -87,13 +108,17 @@ struct SceneState {
 class Scene {
  public:
   /// Resolves the geometry against `model` at the start pose `home` (independent joints;
-  /// empty: model.HomePositions()). Throws std::invalid_argument on an unknown finger name,
-  /// a non-positive size or a `home` of the wrong size.
+  /// empty: model.HomePositions()), placing the objects. Throws std::invalid_argument on an
+  /// unknown finger name, a non-positive size, a bad object or a `home` of the wrong size.
   Scene(const urdf::HandModel& model, const SceneOptions& options,
         const Eigen::VectorXd& home = {});
 
   /// Scene state for tips indexed like model.fingers() (robot palm frame, m).
   SceneState Evaluate(const std::vector<Eigen::Vector3d>& tips_in_palm) const;
+  /// Moves a fingertip target (palm frame, m) whose tip ball of radius `tip_radius_m` would
+  /// enter an object out to touch its surface, along the surface normal: the step before IK.
+  SurfaceTarget ConstrainToSurface(const Eigen::Vector3d& target_in_palm,
+                                   double tip_radius_m) const;
 
   const ButtonGeometry& button() const { return geometry_->button; }
   /// The resolved geometry, shared with every SceneState Evaluate returns.

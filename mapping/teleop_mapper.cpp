@@ -203,7 +203,11 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
     if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;  // holds its last command
     if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
     t.target = t.anchor_r + ratios[i] * options_.robot_from_human * (filtered[i] - t.anchor_h);
-    const FingerIkResult r = ik_.SolveFinger(static_cast<int>(i), t.target, desired);
+    // Objects first, its own step: the IK gets a target on the surface, never inside.
+    const double tip_radius = i < options_.tip_radius_m.size() ? options_.tip_radius_m[i] : 0.0;
+    const SurfaceTarget surface = scene_.ConstrainToSurface(t.target, tip_radius);
+    t.squeeze_m = surface.squeeze_m;
+    const FingerIkResult r = ik_.SolveFinger(static_cast<int>(i), surface.target_m, desired);
     t.clamped = r.status == IkStatus::kClamped && r.error_m > options_.safety.workspace_tolerance_m;
     t.clamp_distance_m = t.clamped ? r.error_m : 0.0;
   }
@@ -321,6 +325,7 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s,
     s.target_in_palm = t.anchored ? t.target : s.tip_in_palm;
     s.out_of_workspace = t.clamped && initialized_;
     s.clamp_distance_m = s.out_of_workspace ? t.clamp_distance_m : 0.0;
+    s.squeeze_m = t.anchored ? t.squeeze_m : 0.0;
     if (!s.detected && (!t.seen_ever || stamp_ns - t.last_seen_ns > lost_ns)) {
       s.state = FingerState::kLost;
     } else if (!s.detected || hand_holds) {

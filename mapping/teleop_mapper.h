@@ -32,6 +32,9 @@ struct MapperOptions {
   SafetyOptions safety;
   SceneOptions scene;
   IkOptions ik;
+  /// Per finger: radius of its fingertip's collision ball (m), the clearance scene objects
+  /// keep the tip target at (missing: 0).
+  std::vector<double> tip_radius_m;
   /// Robot start pose r_iR(0): independent joints in model.independent_joints() order.
   /// Empty: the model's HomePositions(). Initialization returns to it; the scene is placed
   /// from it. Must lie within the joint limits.
@@ -68,7 +71,9 @@ struct FingerStatus {
   double clamp_distance_m = 0.0;  ///< target to reached tip, when out of workspace (m)
   double k = 1.0;                 ///< the mapping ratio in use
   Eigen::Vector3d target_in_palm = Eigen::Vector3d::Zero();  ///< mapped target r_iR(t), m
-  Eigen::Vector3d tip_in_palm = Eigen::Vector3d::Zero();     ///< commanded tip (FK), m
+  /// How far the mapped target is inside a scene object (m): the grip, 0 when free.
+  double squeeze_m = 0.0;
+  Eigen::Vector3d tip_in_palm = Eigen::Vector3d::Zero();  ///< commanded tip (FK), m
 };
 
 /// Hand status of one frame.
@@ -175,6 +180,7 @@ class TeleopMapper {
     bool detected = false;
     bool clamped = false;
     double clamp_distance_m = 0.0;
+    double squeeze_m = 0.0;
   };
   std::vector<FingerTrack> tracks_;
   MapperOutput last_;

@@ -5,17 +5,19 @@ add_library(teleop_app
   command_queue.cpp
   config.cpp
   frame_publisher.cpp
+  grasp_monitor.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp
   recorder.cpp
   robot_output.cpp
+  scene_objects_json.cpp
   source_supervisor.cpp
   teleop_system.cpp
   teleop_system_recording.cpp
   teleop_system_services.cpp)
 target_include_directories(teleop_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_app
-  PUBLIC teleop_api teleop_common teleop_urdf teleop_vision teleop_mapping Eigen3::Eigen ${OpenCV_LIBS}
+  PUBLIC teleop_api teleop_common teleop_urdf teleop_vision teleop_mapping teleop_grasp Eigen3::Eigen ${OpenCV_LIBS}
          nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE teleop_options)

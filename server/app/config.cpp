@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "mapping/palm_frame.h"
+#include "server/app/scene_objects_json.h"
 
 namespace teleop::server::app {
 namespace {
@@ -212,8 +213,13 @@ void ApplyButton(mapping::ButtonOptions& b, const json& j) {
 }
 
 void ApplyScene(mapping::SceneOptions& o, const json& j) {
-  CheckKeys(j, "scene", {"button", "pinch"});
+  CheckKeys(j, "scene", {"button", "pinch", "objects", "contact_margin_m"});
   if (j.contains("button")) ApplyButton(o.button, j["button"]);
+  if (j.contains("objects")) o.objects = ParseSceneObjects(j["objects"], "scene.objects");
+  if (j.contains("contact_margin_m")) {
+    o.contact_margin_m = Number(j["contact_margin_m"], "scene.contact_margin_m");
+    if (!(o.contact_margin_m >= 0)) Fail("scene.contact_margin_m", "must be >= 0");
+  }
   if (j.contains("pinch")) {
     const json& p = j["pinch"];
     CheckKeys(p, "scene.pinch", {"fingers", "threshold_m"});
@@ -373,7 +379,9 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
            {{"button", button},
             {"pinch",
              {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
-              {"threshold_m", c.scene.pinch.threshold_m}}}}},
+              {"threshold_m", c.scene.pinch.threshold_m}}},
+            {"objects", SceneObjectsJson(c.scene.objects)},
+            {"contact_margin_m", c.scene.contact_margin_m}}},
           {"robot", {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)}}}};
 }
 

@@ -24,7 +24,7 @@ void FramePublisher::PublishResult(const FrameResult& result, nlohmann::json sou
   last_status_["source"] = std::move(source);
   std::vector<Publisher::Message> messages = {{"/hand/joint_states", last_joint_state_},
                                               {"/status", last_status_},
-                                              {"/scene", SceneMsg(result.mapping.scene)}};
+                                              {"/scene", FrameSceneMsg(result)}};
   if (!result.from_tick) messages.push_back({"/vision/markers", MarkersMsg(result, markers)});
   publisher_.PublishFrame(messages, result.stamp_ns);  // each client gets them in one write
 }

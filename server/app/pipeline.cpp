@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
-#include "mapping/palm_frame.h"
 #include "common/steady_clock.h"
+#include "mapping/palm_frame.h"
 #include "vision/synthetic_world.h"
 
 namespace teleop::server::app {
@@ -31,14 +31,27 @@ bool SameFingerTable(const TeleopConfig& a, const TeleopConfig& b) {
 
 }  // namespace
 
+// The fingertip ball radii of the hand's collision geometry, per finger (objects keep the
+// tip targets that far out).
+static mapping::MapperOptions WithTipRadii(mapping::MapperOptions options,
+                                           const grasp::HandCollision* collision,
+                                           const urdf::HandModel& model) {
+  if (!collision) return options;
+  for (const auto& finger : model.fingers())
+    options.tip_radius_m.push_back(collision->TipRadius(finger.tip_link));
+  return options;
+}
+
 struct Pipeline::Impl {
-  Impl(urdf::HandModel m, std::optional<vision::StereoCalibration> calib, TeleopConfig c)
+  Impl(urdf::HandModel m, std::optional<vision::StereoCalibration> calib, TeleopConfig c,
+       std::shared_ptr<const grasp::HandCollision> collision)
       : model(std::move(m)),
         calibration(std::move(calib)),
         config(std::move(c)),
         palm_from_camera(config.palm_from_camera ? *config.palm_from_camera
                                                  : vision::SyntheticPalmFromCamera()),
-        mapper(model, MapperOptionsFor(config, model)),
+        mapper(model, WithTipRadii(MapperOptionsFor(config, model), collision.get(), model)),
+        grasp_monitor(std::move(collision), model),
         markers(FingerMarkers(config)),
         tracker(markers) {
     if (calibration) tracker.SetCalibration(*calibration);
@@ -58,6 +71,7 @@ struct Pipeline::Impl {
   TeleopConfig config;
   Eigen::Isometry3d palm_from_camera;
   mapping::TeleopMapper mapper;
+  mutable GraspMonitor grasp_monitor;
   std::vector<vision::FingerMarker> markers;
   std::vector<std::string> joint_names, mimic_names;
   std::vector<int> mimic_joints;
@@ -76,18 +90,22 @@ struct Pipeline::Impl {
       r.mimic_positions[static_cast<Eigen::Index>(i)] = full[mimic_joints[i]];
     r.mapping = out;
     r.timings.ik_us = out.ik_us;
+    r.grasp = grasp_monitor.Evaluate(out.scene.geometry, out.positions);
   }
 };
 
 Pipeline::Pipeline(urdf::HandModel model, std::optional<vision::StereoCalibration> calibration,
-                   TeleopConfig config)
-    : impl_(std::make_unique<Impl>(std::move(model), std::move(calibration), std::move(config))) {}
+                   TeleopConfig config, std::shared_ptr<const grasp::HandCollision> collision)
+    : impl_(std::make_unique<Impl>(std::move(model), std::move(calibration), std::move(config),
+                                   std::move(collision))) {}
 
 std::unique_ptr<Pipeline> Pipeline::Create(const std::string& urdf_path,
                                            std::optional<vision::StereoCalibration> calibration,
                                            TeleopConfig config) {
   urdf::HandModel model = urdf::HandModel::FromFile(urdf_path, FingerSpecs(config));
-  return std::make_unique<Pipeline>(std::move(model), std::move(calibration), std::move(config));
+  auto collision = grasp::HandCollision::FromFile(urdf_path, model);
+  return std::make_unique<Pipeline>(std::move(model), std::move(calibration), std::move(config),
+                                    std::move(collision));
 }
 
 Pipeline::~Pipeline() = default;

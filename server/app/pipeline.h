@@ -11,6 +11,7 @@
 
 #include "mapping/teleop_mapper.h"
 #include "server/app/config.h"
+#include "server/app/grasp_monitor.h"
 #include "server/app/robot_output.h"
 #include "urdf/hand_model.h"
 #include "vision/fingertip.h"
@@ -42,6 +43,7 @@ struct FrameResult {
   std::vector<std::string> mimic_joint_names;      ///< mimic joints, URDF names
   Eigen::VectorXd mimic_positions;                 ///< their positions (rule applied)
   mapping::MapperOutput mapping;                   ///< joint command, finger/hand status, scene
+  GraspState grasp;  ///< contacts and grasp quality (active only when the scene has objects)
   StageTimings timings;
   std::string
       vision_error;  ///< why this frame's images could not be used (e.g. wrong size), else empty
@@ -86,9 +88,11 @@ class Pipeline {
   /// `model` loaded with FingerSpecs(config); `calibration` may be absent (nothing is
   /// triangulated until SetCalibration). Unset config.palm_from_camera: the synthetic
   /// operator's palm frame. Throws std::invalid_argument on a bad config.
+  /// `collision`: the hand's collision geometry for contacts with scene objects (null: none).
   Pipeline(urdf::HandModel model, std::optional<vision::StereoCalibration> calibration,
-           TeleopConfig config);
-  /// Loads the URDF at `urdf_path` with the config's finger table, then as above.
+           TeleopConfig config, std::shared_ptr<const grasp::HandCollision> collision = nullptr);
+  /// Loads the URDF at `urdf_path` (and its collision geometry) with the config's finger
+  /// table, then as above.
   static std::unique_ptr<Pipeline> Create(const std::string& urdf_path,
                                           std::optional<vision::StereoCalibration> calibration,
                                           TeleopConfig config);
@@ -188,12 +192,16 @@ nlohmann::json StatusMsg(const FrameResult& result);
 /// tests it and needs no copy of the defaults. `include_geometry` false leaves it out (the
 /// DESIGN.md §6 track line's "scene").
 nlohmann::json SceneMsg(const mapping::SceneState& scene, bool include_geometry = true);
+/// SceneMsg of a frame plus, when its scene has objects, GraspStateJson's contacts,
+/// squeeze_m and quality.
+nlohmann::json FrameSceneMsg(const FrameResult& result, bool include_geometry = true);
 /// The resolved scene geometry, robot palm frame (the URDF root), metres:
 /// {"button":{"top_center_m":[x,y,z] (top face centre at rest),"push_axis":[x,y,z] (unit,
 /// into the button),"half_width_m" (radius of the round top face around the axis),
 /// "travel_m" (spring travel),"threshold_m" (pressed at this depression),"placed_for"
 /// (the finger whose home tip placed it; null when configured)},
 /// "pinch":{"fingers":[A,B],"threshold_m" (closed below this tip distance)},
+/// "objects":[PlacedObjectJson...],"contact_margin_m",
 /// "home":{"name":[...],"position":[...]} (the start pose the scene was placed from:
 /// independent joints, rad or m)}.
 nlohmann::json SceneGeometryJson(const mapping::SceneGeometry& geometry);

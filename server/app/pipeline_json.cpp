@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "server/app/pipeline.h"
+#include "server/app/scene_objects_json.h"
 
 namespace teleop::server::app {
 namespace {
@@ -54,7 +55,11 @@ json MarkerListJson(const vision::MarkerList& list,
 
 json SceneGeometryJson(const mapping::SceneGeometry& g) {
   const mapping::ButtonGeometry& b = g.button;
-  return {{"button",
+  json objects = json::array();
+  for (const grasp::Object& o : g.objects) objects.push_back(PlacedObjectJson(o));
+  return {{"objects", objects},
+          {"contact_margin_m", g.contact_margin_m},
+          {"button",
            {{"top_center_m", {b.top_center_m.x(), b.top_center_m.y(), b.top_center_m.z()}},
             {"push_axis", {b.push_axis.x(), b.push_axis.y(), b.push_axis.z()}},
             {"half_width_m", b.half_width_m},
@@ -75,6 +80,19 @@ json SceneMsg(const mapping::SceneState& scene, bool include_geometry) {
             {"pinch", {{"closed", scene.pinch.closed}, {"distance_m", scene.pinch.distance_m}}}};
   if (include_geometry)
     j["geometry"] = scene.geometry ? SceneGeometryJson(*scene.geometry) : json(nullptr);
+  return j;
+}
+
+json FrameSceneMsg(const FrameResult& r, bool include_geometry) {
+  json j = SceneMsg(r.mapping.scene, include_geometry);
+  if (!r.grasp.active) return j;
+  std::vector<std::string> names;
+  std::vector<double> squeeze;
+  for (const auto& f : r.mapping.fingers) {
+    names.push_back(f.name);
+    squeeze.push_back(f.squeeze_m);
+  }
+  j.update(GraspStateJson(r.grasp, names, squeeze));
   return j;
 }
 
@@ -114,7 +132,7 @@ json TrackLine(const FrameResult& r) {
           {"fingertips", tips},
           {"joint_state", {{"name", r.joint_names}, {"position", Vec(r.mapping.positions)}}},
           {"status", StatusMsg(r)},
-          {"scene", SceneMsg(r.mapping.scene, false)}};
+          {"scene", FrameSceneMsg(r, false)}};
 }
 
 json JointStatesMsg(const FrameResult& r, bool include_mimic) {
