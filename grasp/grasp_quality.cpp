@@ -1,6 +1,7 @@
 #include "grasp/grasp_quality.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -71,22 +72,30 @@ GraspQuality GraspQualityMeasure::Evaluate(const std::vector<Contact>& contacts)
   return WrenchHullQuality(ContactWrenches(contacts));
 }
 
-GraspQuality WrenchHullQuality(const std::vector<Wrench>& wrenches) {
-  GraspQuality quality;
-  quality.wrenches = static_cast<int>(wrenches.size());
-  // A 6D hull needs at least 7 points in general position.
-  if (wrenches.size() < 7) return quality;
-  std::vector<coordT> points;
-  points.reserve(wrenches.size() * 6);
-  for (const Wrench& w : wrenches) points.insert(points.end(), w.data(), w.data() + 6);
+namespace {
 
+// True when the wrenches' affine span is all of 6D (else the hull is flat: no volume, no
+// interior, no force closure).
+bool FullDimensional(const std::vector<Wrench>& wrenches) {
+  Eigen::Matrix<double, 6, Eigen::Dynamic> spread(6, wrenches.size() - 1);
+  for (size_t i = 1; i < wrenches.size(); ++i)
+    spread.col(static_cast<Eigen::Index>(i - 1)) = wrenches[i] - wrenches[0];
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(spread);
+  const auto& sigma = svd.singularValues();
+  return sigma[5] > 1e-9 * std::max(1.0, sigma[0]);
+}
+
+// One Qhull run with `options`; false when Qhull gave up (a precision error).
+bool RunQhull(const std::vector<coordT>& points, const char* options, GraspQuality* quality) {
   qhT state;
   qhT* qh = &state;
   std::FILE* quiet = QuietStream();
   qh_zero(qh, quiet);
-  char command[] = "qhull Qt FA";
-  const int exit_code = qh_new_qhull(qh, 6, static_cast<int>(wrenches.size()), points.data(), False,
-                                     command, nullptr, quiet);
+  char command[32];
+  std::snprintf(command, sizeof command, "%s", options);
+  const int exit_code =
+      qh_new_qhull(qh, 6, static_cast<int>(points.size() / 6), const_cast<coordT*>(points.data()),
+                   False, command, nullptr, quiet);
   if (exit_code == 0) {
     double nearest = std::numeric_limits<double>::infinity();
     facetT* facet;
@@ -95,15 +104,36 @@ GraspQuality WrenchHullQuality(const std::vector<Wrench>& wrenches) {
       // distance to the facet's plane is -offset.
       nearest = std::min(nearest, -facet->offset);
     }
-    quality.volume = qh->totvol;
+    quality->volume = qh->totvol;
     if (nearest > kInsideTolerance && std::isfinite(nearest)) {
-      quality.force_closure = true;
-      quality.epsilon = nearest;
+      quality->force_closure = true;
+      quality->epsilon = nearest;
     }
   }
   qh_freeqhull(qh, !qh_ALL);
   int still_long = 0, total_long = 0;
   qh_memfreeshort(qh, &still_long, &total_long);
+  return exit_code == 0;
+}
+
+}  // namespace
+
+GraspQuality WrenchHullQuality(const std::vector<Wrench>& wrenches) {
+  GraspQuality quality;
+  quality.wrenches = static_cast<int>(wrenches.size());
+  // A 6D hull needs at least 7 points spanning all six dimensions.
+  if (wrenches.size() < 7 || !FullDimensional(wrenches)) return quality;
+  std::vector<coordT> points;
+  points.reserve(wrenches.size() * 6);
+  for (const Wrench& w : wrenches) points.insert(points.end(), w.data(), w.data() + 6);
+  // Without pre-merging (Q0) a 6D hull of a few friction cones takes about a millisecond;
+  // Qhull's default merging takes 10-20 ms on the same (each cone's edges are coplanar). If
+  // Q0 meets a precision problem, the joggled hull (QJ) is the fallback.
+  if (!RunQhull(points, "qhull Q0 FA", &quality)) {
+    quality = GraspQuality{};
+    quality.wrenches = static_cast<int>(wrenches.size());
+    RunQhull(points, "qhull QJ FA", &quality);
+  }
   return quality;
 }
 

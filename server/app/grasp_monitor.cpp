@@ -18,10 +18,25 @@ grasp::GraspQuality ObjectQuality(const grasp::Object& object,
   grasp::QualityOptions options;
   options.center_m = object.palm_from_object.translation();
   options.torque_scale_m = grasp::CharacteristicLength(object);
-  std::vector<grasp::Contact> on_object;
+  // Contacts within kMergeDistance of one another (a fingertip ball and its distal link on
+  // the same spot) are one contact, the deepest: near-duplicate friction cones add no
+  // quality and make the 6D hull many times slower.
+  constexpr double kMergeDistance = 0.005;
+  std::vector<const grasp::HandContact*> kept;
   for (const grasp::HandContact& c : contacts) {
-    if (c.object == index) on_object.push_back({c.point_m, c.normal, object.friction});
+    if (c.object != index) continue;
+    bool merged = false;
+    for (const grasp::HandContact*& k : kept) {
+      if ((k->point_m - c.point_m).norm() >= kMergeDistance) continue;
+      if (c.depth_m > k->depth_m) k = &c;
+      merged = true;
+      break;
+    }
+    if (!merged) kept.push_back(&c);
   }
+  std::vector<grasp::Contact> on_object;
+  for (const grasp::HandContact* c : kept)
+    on_object.push_back({c->point_m, c->normal, object.friction});
   return grasp::GraspQualityMeasure(options).Evaluate(on_object);
 }
 

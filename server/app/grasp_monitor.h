@@ -46,8 +46,9 @@ class GraspMonitor {
   std::vector<grasp::GraspQualityMeasure> measures_;
 };
 
-/// The quality of contacts on `object`: wrench space about the object's origin, torques over
-/// its characteristic length, its friction at every contact.
+/// The quality of the contacts on object `index` (contacts closer than 5 mm count once, the
+/// deepest): wrench space about the object's origin, torques over its characteristic length,
+/// its friction at every contact.
 grasp::GraspQuality ObjectQuality(const grasp::Object& object,
                                   const std::vector<grasp::HandContact>& contacts, int index);
 

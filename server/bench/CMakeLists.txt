@@ -2,6 +2,7 @@
 add_library(teleop_bench
   bench_accuracy.cpp
   bench_clients.cpp
+  bench_grasp.cpp
   bench_ik.cpp
   bench_loopback.cpp
   bench_network.cpp

@@ -5,9 +5,9 @@
 #include <string>
 #include <thread>
 
-#include "server/cli/args.h"
 #include "server/bench/bench.h"
 #include "server/bench/bench_network.h"
+#include "server/cli/args.h"
 #include "server/cli/commands.h"
 
 namespace teleop::server::cli {
@@ -40,16 +40,18 @@ void PrintTable(const nlohmann::json& figures) {
 
 int RunBench(const std::vector<std::string>& words) {
   const Args args(words, {"soak", "observers", "ws-clients", "port", "ws-write"},
-                  {"json", "accuracy", "network"});
+                  {"json", "accuracy", "network", "grasp"});
   if (args.Has("ws-clients"))
     return bench::RunBenchClients(static_cast<unsigned short>(args.GetInt("port", 0)),
-                           args.GetInt("ws-clients", 1));
+                                  args.GetInt("ws-clients", 1));
   nlohmann::json figures;
   figures["machine"] = {{"cpu", CpuModel()}, {"cores", std::thread::hardware_concurrency()}};
   if (args.Has("soak")) {
     figures.update(bench::RunSoak(args.GetDouble("soak", 600.0), args.GetInt("observers", 200)));
   } else if (args.Has("accuracy")) {
     figures.update(bench::BenchAccuracy());
+  } else if (args.Has("grasp")) {
+    figures.update(bench::BenchGrasp());
   } else if (args.Has("network")) {
     // --ws-write direct|beast: the WebSocket write path (ServerOptions::ws_direct_send).
     const std::string path = args.Get("ws-write", "default");
@@ -59,6 +61,7 @@ int RunBench(const std::vector<std::string>& words) {
                                      : bench::BenchNetwork(path == "direct"));
   } else {
     figures.update(bench::BenchIk());
+    figures.update(bench::BenchGrasp());
     figures.update(bench::BenchVision());
     figures.update(bench::BenchNetwork());
   }
