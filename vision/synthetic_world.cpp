@@ -51,6 +51,10 @@ const std::map<std::string, FingerRest>& Rest() {
 // positions, while the markers stay ~20 mm apart across the view (patches 22 mm).
 const cv::Vec3d kIndexPinched(0.0767, 0.0423, -0.0373);
 const cv::Vec3d kThumbPinched(0.0623, 0.0555, -0.0289);
+// Grasp closure (palm frame, m): thumb and index close as in the pinch, the middle curls
+// beside them, so the three robot tips close around a ball placed between them.
+const cv::Vec3d kMiddleGrasped(0.083, 0.0, -0.038);
+constexpr int64_t kGraspStillFrames = 45, kGraspCloseFrames = 30;
 
 /// Smooth 0 -> 1 ramp of u over [0, 1], clamped outside.
 double Smoothstep(double u) {
@@ -83,7 +87,7 @@ cv::Vec3d Tremor(int finger_seed, double t) {
 }
 
 
-enum class Action { kIdle, kPress, kPinch };
+enum class Action { kIdle, kPress, kPinch, kGrasp };
 
 MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action action, double level,
                        double t) {
@@ -104,6 +108,12 @@ MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action ac
   } else if (action == Action::kPinch && finger == "thumb") {
     tip += level * (kThumbPinched - rest.tip);
     roll -= 8.0 * level;
+  } else if (action == Action::kGrasp && finger != "ring") {
+    const cv::Vec3d closed = finger == "thumb"   ? kThumbPinched
+                             : finger == "index" ? kIndexPinched
+                                                 : kMiddleGrasped;
+    tip += level * (closed - rest.tip);
+    pitch += 20.0 * level;
   }
   const double p = pitch * kDeg, r = roll * kDeg;
   const cv::Vec3d normal_palm(std::sin(p) * std::cos(r), std::sin(r), std::cos(p) * std::cos(r));
@@ -124,7 +134,10 @@ SyntheticScene HandScene(Action action, int64_t local, int64_t global,
                          const std::vector<FingerMarker>& markers) {
   SyntheticScene scene;
   const double t = global / kSyntheticFps;
-  const double level = action == Action::kIdle ? 0.0 : ActionLevel(local);
+  double level = action == Action::kIdle ? 0.0 : ActionLevel(local);
+  if (action == Action::kGrasp) {
+    level = Smoothstep(static_cast<double>(local - kGraspStillFrames) / kGraspCloseFrames);
+  }
   int seed = 0;
   for (const FingerMarker& m : markers) {
     ++seed;
@@ -155,7 +168,7 @@ Eigen::Isometry3d SyntheticPalmFromCamera() {
 }
 
 std::vector<std::string> SyntheticScenarioNames() {
-  return {"idle", "button-press", "pinch", "calibration", "demo"};
+  return {"idle", "button-press", "pinch", "grasp", "calibration", "demo"};
 }
 
 void CheckSyntheticScenario(const std::string& scenario) {
@@ -204,6 +217,7 @@ SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index, cv::
   if (scenario == "idle") return HandScene(Action::kIdle, local, index, markers);
   if (scenario == "button-press") return HandScene(Action::kPress, local, index, markers);
   if (scenario == "pinch") return HandScene(Action::kPinch, local, index, markers);
+  if (scenario == "grasp") return HandScene(Action::kGrasp, local, index, markers);
   // demo: idle, button-press, pinch.
   if (local < kIdleFrames) return HandScene(Action::kIdle, local, index, markers);
   if (local < kIdleFrames + kActionFrames) {

@@ -52,12 +52,13 @@ struct SyntheticScene {
   std::optional<SyntheticBoardPose> board;   ///< set in the calibration scenario
 };
 
-/// Scenario names: idle, button-press, pinch, calibration, demo.
+/// Scenario names: idle, button-press, pinch, grasp, calibration, demo.
 std::vector<std::string> SyntheticScenarioNames();
 
 /// Frames of one play of a scenario at kSyntheticFps: idle 90 (3 s), button-press 150
 /// (1.5 s still, then two 1.5 s presses of the index 25 mm along -z of H, 0.5 s still),
-/// pinch 150 (1.5 s still, two 1.5 s thumb-index closures, 0.5 s still), calibration 300
+/// pinch 150 (1.5 s still, two 1.5 s thumb-index closures, 0.5 s still), grasp 150 (1.5 s
+/// still, thumb, index and middle close in 1 s and hold), calibration 300
 /// (20 board poses, each held 10 frames then 5 frames moving to the next), demo 390
 /// (idle, button-press, pinch). Throws std::invalid_argument listing the scenarios.
 int64_t SyntheticScenarioFrames(const std::string& scenario);

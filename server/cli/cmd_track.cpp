@@ -27,6 +27,9 @@ struct TrackSummary {
   bool pinch_closed = false;
   double min_pinch_m = std::numeric_limits<double>::infinity();
   std::string refusal;
+  bool grasp_active = false;
+  int64_t closure_at = -1;
+  double best_epsilon = 0.0;
 
   void Add(const app::FrameResult& r, const urdf::HandModel& model) {
     ++frames;
@@ -50,6 +53,11 @@ struct TrackSummary {
     }
     pinch_closed = pinch_closed || scene.pinch.closed;
     if (scene.pinch.distance_m >= 0) min_pinch_m = std::min(min_pinch_m, scene.pinch.distance_m);
+    grasp_active = grasp_active || r.grasp.active;
+    for (const auto& q : r.grasp.quality) {
+      if (q.force_closure && closure_at < 0) closure_at = r.frame;
+      best_epsilon = std::max(best_epsilon, q.epsilon);
+    }
   }
 
   std::string Text() const {
@@ -68,7 +76,13 @@ struct TrackSummary {
         by.empty() ? "no" : ("by " + by).c_str(), static_cast<long long>(press_frames),
         pinch_closed ? "yes" : "no", std::isfinite(min_pinch_m) ? min_pinch_m * 1e3 : -1.0,
         static_cast<long long>(out_of_workspace), static_cast<long long>(limit_violations));
-    return text;
+    std::string out = text;
+    if (grasp_active) {
+      out += closure_at >= 0 ? ", force closure: at frame " + std::to_string(closure_at) +
+                                   " (best epsilon " + std::to_string(best_epsilon) + ")"
+                             : std::string(", force closure: no");
+    }
+    return out;
   }
 };
 

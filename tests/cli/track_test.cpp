@@ -140,3 +140,52 @@ TEST(TrackErrors, BadArgumentsFailCleanly) {
 }
 
 }  // namespace
+
+namespace {
+
+// The last line's quality of the grasp scenario's one object.
+json LastQuality(const TrackRun& run) {
+  if (run.lines.empty() || !run.lines.back()["scene"].contains("quality")) return json();
+  return run.lines.back()["scene"]["quality"][0];
+}
+
+}  // namespace
+
+// synthetic:grasp closes thumb, index and middle around the ball of bh4_grasp_config.json.
+TEST(TrackBh4, GraspReachesForceClosure) {
+  const TrackRun run = Track("bh4_grasp", "--source synthetic:grasp --config " TELEOP_TEST_DATA_DIR
+                                          "/bh4_grasp_config.json");
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  const json q = LastQuality(run);
+  ASSERT_TRUE(q.is_object()) << run.summary;
+  EXPECT_TRUE(q["force_closure"].get<bool>()) << q.dump();
+  EXPECT_GT(q["epsilon"].get<double>(), 0.05) << q.dump();
+  EXPECT_GE(q["contacts"].get<int>(), 3) << q.dump();
+  // Open hand at the start: no force closure before the fingers close.
+  EXPECT_FALSE(run.lines.front()["scene"]["quality"][0]["force_closure"].get<bool>());
+  EXPECT_NE(run.summary.find("force closure: at frame"), std::string::npos) << run.summary;
+  EXPECT_GT(CheckLimits(run, Bh4()), 0u);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
+TEST(TrackAllegro, GraspReachesForceClosure) {
+  const TrackRun run =
+      Track("allegro_grasp",
+            "--source synthetic:grasp --hand " TELEOP_TEST_DATA_DIR
+            "/allegro_hand_right.urdf --config " TELEOP_TEST_DATA_DIR "/allegro_grasp_config.json");
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  const json q = LastQuality(run);
+  ASSERT_TRUE(q.is_object()) << run.summary;
+  EXPECT_TRUE(q["force_closure"].get<bool>()) << q.dump();
+  EXPECT_GT(q["epsilon"].get<double>(), 0.05) << q.dump();
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
+// Without objects nothing grasp-related is computed or printed (button and pinch scenes).
+TEST(TrackBh4, NoObjectsNoGraspOutput) {
+  const TrackRun run = Track("bh4_grasp_none", "--source synthetic:grasp");
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  ASSERT_FALSE(run.lines.empty());
+  EXPECT_FALSE(run.lines.back()["scene"].contains("quality"));
+  EXPECT_EQ(run.summary.find("force closure"), std::string::npos) << run.summary;
+}

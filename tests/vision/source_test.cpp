@@ -243,7 +243,7 @@ TEST(SourceSpec, SyntheticSpecs) {
     OpenSource("synthetic:juggle", false);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("scenarios: idle, button-press, pinch, calibration, demo"),
+    EXPECT_NE(std::string(e.what()).find("scenarios: idle, button-press, pinch, grasp, calibration, demo"),
               std::string::npos)
         << e.what();
   }

@@ -345,6 +345,11 @@ export class HandView extends EventTarget {
     }
   }
 
+  /** Asks for a redraw on the next animation frame (for components drawing under root). */
+  invalidate() {
+    this._dirty = true;
+  }
+
   /** Shows a /scene message: its geometry, the button (pressed, by, depression_m), the pinch. */
   setScene(scene) {
     if (scene.geometry) this._setGeometry(scene.geometry);

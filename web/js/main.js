@@ -1,6 +1,7 @@
 // Wires the page: one Connection, the hand view, camera panes, panels and plots.
 import { Connection, rest, tokenFromUrl } from './connection.js';
 import { HandView } from './hand_view.js';
+import { GraspView } from './grasp_view.js';
 import { installTestProbes } from './test_probes.js';
 import { CameraPanes } from './camera_panes.js';
 import { CalibrationWizard } from './calibration_wizard.js';
@@ -31,6 +32,8 @@ debug.role = app.role;
 debug.call = app.call;
 
 const hand = new HandView($('hand-view'));
+const grasp = new GraspView(hand);
+debug.grasp = grasp;
 installTestProbes(debug, hand);
 const cameras = new CameraPanes($('cam-left'), $('cam-right'), $('match-table'), debug);
 const wizard = new CalibrationWizard(app);
@@ -89,7 +92,7 @@ function onPublish({ topic, msg, raw }) {
   switch (topic) {
     case '/hand/joint_states': hand.applyJointState(msg); break;
     case '/vision/markers': cameras.setMarkers(msg); break;
-    case '/scene': debug.scene = msg; hand.setScene(msg); showScene(msg); break;
+    case '/scene': debug.scene = msg; hand.setScene(msg); grasp.setScene(msg); showScene(msg); break;
     case '/stats': telemetry.setStats(msg); break;
     case '/calibration/board':
       if (!wizard.open) break;
