@@ -25,7 +25,7 @@ void FramePublisher::PublishResult(const FrameResult& result, nlohmann::json sou
   last_status_["source"] = std::move(source);
   std::vector<Publisher::Message> messages = {{"/hand/joint_states", last_joint_state_},
                                               {"/status", last_status_},
-                                              {"/scene", SceneMsg(result.mapping.scene)}};
+                                              {"/scene", FrameSceneMsg(result)}};
   if (publisher_.HasSubscribers("/tf"))
     messages.push_back({"/tf", TfMsg(result, epoch_offset_ns_)});
   if (publisher_.HasSubscribers("/hand/fingertips"))

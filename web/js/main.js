@@ -2,6 +2,7 @@
 import { Connection, rest, startSession, tokenFromUrl } from './connection.js';
 import { ControlLease } from './control_lease.js';
 import { HandView } from './hand_view.js';
+import { GraspView } from './grasp_view.js';
 import { installTestProbes } from './test_probes.js';
 import { CameraPanes } from './camera_panes.js';
 import { CalibrationWizard } from './calibration_wizard.js';
@@ -40,6 +41,8 @@ debug.role = app.role;
 debug.call = app.call;
 
 const hand = new HandView($('hand-view'));
+const grasp = new GraspView(hand);
+debug.grasp = grasp;
 installTestProbes(debug, hand);
 const cameras = new CameraPanes($('cam-left'), $('cam-right'), $('match-table'), debug);
 const wizard = new CalibrationWizard(app);
@@ -100,7 +103,7 @@ function onPublish({ topic, msg, raw }) {
   switch (topic) {
     case '/hand/joint_states': hand.applyJointState(msg); break;
     case '/vision/markers': cameras.setMarkers(msg); break;
-    case '/scene': debug.scene = msg; hand.setScene(msg); showScene(msg); break;
+    case '/scene': debug.scene = msg; hand.setScene(msg); grasp.setScene(msg); showScene(msg); break;
     case '/stats': telemetry.setStats(msg); break;
     case '/calibration/board':
       if (!wizard.open) break;
