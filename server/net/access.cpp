@@ -1,5 +1,8 @@
 #include "server/net/access.h"
 
+#include <openssl/evp.h>
+#include <openssl/hmac.h>
+
 #include "server/net/auth.h"
 
 namespace teleop::server::net {
@@ -11,7 +14,7 @@ int64_t ToNs(std::chrono::seconds seconds) {
 }
 
 constexpr size_t kMaxTrackedAddresses = 4096;  // bounds the failure table under a flood
-constexpr size_t kMaxSessions = 1024;
+constexpr size_t kMaxSessions = 4096;          // ended sessions remembered
 
 }  // namespace
 
@@ -80,14 +83,12 @@ Access::Check Access::Authenticate(const std::string& address, std::string_view 
     return check;
   }
   if (!session.empty()) {
-    const auto it = sessions_.find(session);
-    if (it != sessions_.end() && it->second.expires_ns > now_ns) {
-      check.grant = it->second.grant;
-      check.session_id = it->second.public_id;
+    if (const auto verified = VerifySessionLocked(session, now_ns)) {
+      check.grant = verified->grant;
+      check.session_id = verified->nonce;
       return check;
     }
-    if (it != sessions_.end()) sessions_.erase(it);
-    // An expired or unknown cookie is no credential: fall through to what anyone gets.
+    // An expired, ended or forged cookie is no credential: fall through to what anyone gets.
   }
   if (options_.observers_open) {
     check.grant = Grant::kObserver;
@@ -98,23 +99,65 @@ Access::Check Access::Authenticate(const std::string& address, std::string_view 
   return check;
 }
 
-std::string Access::StartSession(Grant grant, int64_t now_ns) {
-  std::string value = GenerateToken();
-  std::lock_guard lock(mutex_);
-  if (sessions_.size() >= kMaxSessions) {
-    std::erase_if(sessions_,
-                  [now_ns](const auto& entry) { return entry.second.expires_ns <= now_ns; });
-    if (sessions_.size() >= kMaxSessions) sessions_.erase(sessions_.begin());
+std::string Access::SessionMac(std::string_view payload) const {
+  // The key is both tokens: a server restarted with the same tokens keeps its sessions, a
+  // new token ends them all.
+  const std::string key =
+      "bh4-session\n" + options_.operator_token + "\n" + options_.observer_token;
+  unsigned char mac[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()),
+       reinterpret_cast<const unsigned char*>(payload.data()), payload.size(), mac, &length);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[mac[i] >> 4];
+    hex += kHex[mac[i] & 0xF];
   }
-  sessions_[value] = {grant, now_ns + ToNs(options_.session_ttl), GenerateToken().substr(0, 12)};
-  return value;
+  return hex;
 }
 
-bool Access::EndSession(std::string_view session) {
+std::optional<Access::SessionCookie> Access::VerifySessionLocked(std::string_view cookie,
+                                                                 int64_t now_ns) const {
+  // GRANT.EXPIRES_S.NONCE.MAC
+  const size_t last_dot = cookie.rfind('.');
+  if (last_dot == std::string_view::npos || cookie.size() > 256) return std::nullopt;
+  const std::string_view payload = cookie.substr(0, last_dot);
+  if (!TokensEqual(cookie.substr(last_dot + 1), SessionMac(payload))) return std::nullopt;
+  const size_t first = payload.find('.');
+  const size_t second = payload.find('.', first + 1);
+  if (first != 1 || second == std::string_view::npos) return std::nullopt;
+  SessionCookie parsed;
+  if (payload[0] == 'o')
+    parsed.grant = Grant::kOperator;
+  else if (payload[0] == 'r')
+    parsed.grant = Grant::kObserver;
+  else
+    return std::nullopt;
+  int64_t expires_s = 0;
+  try {
+    expires_s = std::stoll(std::string(payload.substr(2, second - 2)));
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  parsed.nonce = std::string(payload.substr(second + 1));
+  if (expires_s * 1000000000 <= now_ns || revoked_.count(parsed.nonce)) return std::nullopt;
+  return parsed;
+}
+
+std::string Access::StartSession(Grant grant, int64_t now_ns) {
+  const int64_t expires_s = (now_ns + ToNs(options_.session_ttl)) / 1000000000;
+  const std::string payload = std::string(grant == Grant::kOperator ? "o" : "r") + "." +
+                              std::to_string(expires_s) + "." + GenerateToken().substr(0, 16);
+  return payload + "." + SessionMac(payload);
+}
+
+bool Access::EndSession(std::string_view session, int64_t now_ns) {
   std::lock_guard lock(mutex_);
-  const auto it = sessions_.find(session);
-  if (it == sessions_.end()) return false;
-  sessions_.erase(it);
+  const auto verified = VerifySessionLocked(session, now_ns);
+  if (!verified) return false;
+  if (revoked_.size() >= kMaxSessions) revoked_.erase(revoked_.begin());
+  revoked_.insert(verified->nonce);
   return true;
 }
 

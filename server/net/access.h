@@ -5,6 +5,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 
@@ -40,16 +41,20 @@ class Access {
 
   explicit Access(Options options);
 
-  /// Checks the credentials of a request from `address`: a `token` (bearer, rosbridge auth
+  /// Checks the credentials of a request from `address` at `now_ns` (wall clock, Unix epoch
+  /// ns): a `token` (bearer, rosbridge auth
   /// or query; empty if none) or else a `session` cookie value (empty if none). A wrong one
   /// counts against `address`; once it has had max_failures in the window every check from
   /// it is 429 until the window has passed, right token or not.
   Check Authenticate(const std::string& address, std::string_view token, std::string_view session,
                      int64_t now_ns);
-  /// Starts a browser session with `grant`; returns the cookie value (32 random hex).
+  /// Starts a browser session with `grant`; returns the cookie value, signed with the tokens
+  /// (HMAC-SHA256): GRANT.EXPIRES.NONCE.MAC, so a server restarted with the same tokens
+  /// keeps its sessions and a new token ends them. `now_ns`: wall clock (Unix epoch ns).
   std::string StartSession(Grant grant, int64_t now_ns);
-  /// Ends the session with cookie value `session`; returns whether there was one.
-  bool EndSession(std::string_view session);
+  /// Ends the session with cookie value `session` (remembered until restart); returns
+  /// whether it was a valid one.
+  bool EndSession(std::string_view session, int64_t now_ns);
   /// Admits one more connection from `address`, or returns false (at the limit).
   bool AdmitConnection(const std::string& address);
   /// The connection from `address` closed.
@@ -66,18 +71,19 @@ class Access {
     int count = 0;
     int64_t window_start_ns = 0;
   };
-  struct Session {
-    Grant grant;
-    int64_t expires_ns;
-    std::string public_id;
+  struct SessionCookie {
+    Grant grant = Grant::kNone;
+    std::string nonce;
   };
+  std::string SessionMac(std::string_view payload) const;
+  std::optional<SessionCookie> VerifySessionLocked(std::string_view cookie, int64_t now_ns) const;
   bool LimitedLocked(const std::string& address, int64_t now_ns, int& retry_after_s);
   void CountFailureLocked(const std::string& address, int64_t now_ns);
 
   const Options options_;
   std::mutex mutex_;
   std::map<std::string, Failures> failures_;
-  std::map<std::string, Session, std::less<>> sessions_;
+  std::set<std::string> revoked_;  // nonces of ended sessions
   std::map<std::string, int> connections_;
 };
 

@@ -1,6 +1,7 @@
 #include "server/net/rest_auth.h"
 
-#include "common/steady_clock.h"
+#include <chrono>
+
 #include "server/net/auth.h"
 
 namespace teleop::server::net {
@@ -21,6 +22,12 @@ std::string SessionCookieHeader(ServerContext& context, const ClientInfo& client
                        (clear ? "0" : std::to_string(context.options.session_ttl.count()));
   if (client.tls) cookie += "; Secure";
   return cookie;
+}
+
+int64_t WallNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 }  // namespace
@@ -51,8 +58,7 @@ Access::Check Authenticate(const HttpRequest& request, ServerContext& context,
     token = QueryValue(QueryOf(request.target()), "token");
   const std::string session =
       token.empty() ? CookieValue(request[http::field::cookie], kSessionCookie) : std::string();
-  Access::Check check =
-      context.access.Authenticate(client.address, token, session, common::SteadyNowNs());
+  Access::Check check = context.access.Authenticate(client.address, token, session, WallNowNs());
   if (!check.session_id.empty() &&
       !OriginAllowed(request[http::field::origin], request[http::field::host],
                      context.options.allowed_origins)) {
@@ -112,7 +118,7 @@ HttpResponse HandleSession(const HttpRequest& request, const ServiceSpec& spec,
                            ServerContext& context, const ClientInfo& client) {
   if (spec.name == "session.logout") {
     const std::string session = CookieValue(request[http::field::cookie], kSessionCookie);
-    const bool ended = !session.empty() && context.access.EndSession(session);
+    const bool ended = !session.empty() && context.access.EndSession(session, WallNowNs());
     if (ended) context.audit.Append({{"event", "logout"}, {"client", client.address}});
     auto response = JsonResponse(request, 200, {{"ended", ended}});
     response.set(http::field::set_cookie, SessionCookieHeader(context, client, "", true));
@@ -130,7 +136,7 @@ HttpResponse HandleSession(const HttpRequest& request, const ServiceSpec& spec,
         "session refused from Origin " + std::string(request[http::field::origin]));
   }
   const std::string token = body["token"];
-  const int64_t now = common::SteadyNowNs();
+  const int64_t now = WallNowNs();
   const Access::Check check = context.access.Authenticate(client.address, token, "", now);
   if (check.status != 200 || !check.by_token)
     return Refuse(request, context, client, spec.name, check, false);

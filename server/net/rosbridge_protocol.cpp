@@ -232,7 +232,13 @@ void RosbridgeProtocol::Call(const json& request, const json& id, RosbridgePeer&
         false));
   }
   const bool trigger = spec->ros_type == "std_srvs/Trigger";
-  // The role, the control lease and the audit log are the peer's (net::CallService).
+  if (spec->role == Role::kOperator && !control_) {
+    return peer.Send(ServiceResponse(
+        id, service,
+        ServiceResult::Error(403, "forbidden", "service '" + service + "' needs the operator role"),
+        trigger));
+  }
+  // The control lease and the audit log are the peer's (net::CallService).
   peer.CallService(spec->name, args, [&peer, id, service, trigger](const ServiceResult& result) {
     peer.Send(ServiceResponse(id, service, result, trigger));
   });

@@ -74,10 +74,7 @@ void WebsocketConnection<NextLayer>::OnRead(beast::error_code ec, size_t) {
   if (ws_.is_message_done()) {
     const bool was_text = ws_.next_layer().scanner().PopWasText();
     if (oversized_) {
-      context_->metrics.CountBadMessage();
-      ReplyError(
-          nullptr, "too_large",
-          "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
+      RefuseOversized();
     } else {
       HandleMessage(beast::buffers_to_string(read_buffer_.data()), was_text);
     }

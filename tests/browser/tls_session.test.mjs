@@ -58,7 +58,7 @@ test('over https the token leaves the address bar for an HttpOnly cookie; contro
 
     await page.click('#btn-logout');
     await page.waitForURL((url) => !url.hash.includes('token'));
-    await WaitForDebug(page, () => window.__bh4.hello && window.__bh4.role === 'observer');
+    await WaitForDebug(page, () => window.__bh4 && window.__bh4.hello && window.__bh4.role === 'observer');
     assert.equal((await page.context().cookies()).some((cookie) => cookie.name === 'bh4_session' && cookie.value), false);
     const refused = await page.evaluate(() => window.__bh4.call('clutch', { engaged: false }));
     assert.equal(refused.status, 403);

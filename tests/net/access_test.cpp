@@ -66,14 +66,23 @@ TEST(Access, SessionsCarryTheirGrantUntilEndedOrExpired) {
   options.session_ttl = std::chrono::seconds(10);
   Access access(options);
   const std::string cookie = access.StartSession(Access::Grant::kOperator, 0);
-  EXPECT_EQ(cookie.size(), 32u);
+  EXPECT_EQ(cookie.find("operator-secret"), std::string::npos);
   const Access::Check check = access.Authenticate("10.0.0.1", "", cookie, kSecond);
   EXPECT_EQ(check.grant, Access::Grant::kOperator);
   EXPECT_FALSE(check.session_id.empty());
-  EXPECT_EQ(cookie.find(check.session_id), std::string::npos);  // the public id is not the cookie
   EXPECT_EQ(access.Authenticate("10.0.0.1", "", cookie, 11 * kSecond).status, 401);  // expired
+  // Forged: an observer cookie turned into an operator one, or a changed expiry.
+  std::string forged = access.StartSession(Access::Grant::kObserver, 0);
+  forged[0] = 'o';
+  EXPECT_EQ(access.Authenticate("10.0.0.1", "", forged, kSecond).status, 401);
+  // A server restarted with the same tokens knows the cookie; one with another token does not.
+  EXPECT_EQ(Access(TokenOptions()).Authenticate("10.0.0.1", "", cookie, kSecond).grant,
+            Access::Grant::kOperator);
+  Access::Options other_token = TokenOptions();
+  other_token.operator_token = "new-secret";
+  EXPECT_EQ(Access(other_token).Authenticate("10.0.0.1", "", cookie, kSecond).status, 401);
   const std::string other = access.StartSession(Access::Grant::kObserver, 0);
-  EXPECT_TRUE(access.EndSession(other));
+  EXPECT_TRUE(access.EndSession(other, kSecond));
   EXPECT_EQ(access.Authenticate("10.0.0.1", "", other, kSecond).status, 401);
 }
 

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "tests/support/http_client_test.h"
 
@@ -218,6 +220,50 @@ TEST(SecurityHeaders, EveryResponseCarriesThem) {
     EXPECT_EQ(reply.headers["X-Content-Type-Options"], "nosniff") << target;
     EXPECT_EQ(reply.headers["Referrer-Policy"], "no-referrer") << target;
   }
+}
+
+}  // namespace
+}  // namespace teleop::server::testing
+
+namespace teleop::server::testing {
+namespace {
+
+TEST(AuditTrail, EveryMutatingServiceOverRestAndWebSocketIsRecordedWithItsFields) {
+  net::ServerOptions options = WithToken(kToken);
+  options.audit_path = TempAudit("every");
+  FakeServed served(options);
+  WsClient client(served.port(), std::string("/ws?token=") + kToken);
+  ASSERT_EQ(client.handshake_status, 101);
+  std::vector<std::string> called;
+  int id = 0;
+  for (const auto& spec : Services()) {
+    if (spec.role != Role::kOperator || spec.network) continue;
+    nlohmann::json args = nlohmann::json::object();
+    for (const auto& key : spec.request_schema.value("required", nlohmann::json::array())) {
+      const std::string type = spec.request_schema["properties"][key.get<std::string>()]["type"];
+      args[key.get<std::string>()] = type == "boolean" ? nlohmann::json(true) : nlohmann::json("x");
+    }
+    // Over the WebSocket (the connection then holds the lease), then over REST as the same
+    // operator would from a script with no lease: refused while the socket holds it.
+    EXPECT_FALSE(Call(client, spec.name, ++id, args).is_null()) << spec.name;
+    const std::string path = "/api/v1/" + spec.path;
+    const auto verb = spec.method == HttpMethod::kPut ? http::verb::put : http::verb::post;
+    const std::string body = spec.body == BodyKind::kYaml ? "%YAML:1.0\n" : args.dump();
+    Request(
+        served.port(), verb, path, body,
+        {{"Authorization", std::string("Bearer ") + kToken}, {"Content-Type", "application/json"}});
+    called.push_back(spec.name);
+  }
+  std::map<std::string, std::set<std::string>> transports;
+  for (const auto& entry : ReadAudit(options.audit_path)) {
+    if (entry.value("event", "") != "call") continue;
+    for (const char* field : {"stamp", "stamp_ns", "service", "args", "role", "caller", "client",
+                              "transport", "lease_holder", "status", "ok"})
+      EXPECT_TRUE(entry.contains(field)) << field << " in " << entry.dump();
+    transports[entry["service"]].insert(entry["transport"].get<std::string>());
+  }
+  for (const auto& name : called)
+    EXPECT_EQ(transports[name], (std::set<std::string>{"rest", "ws"})) << name;
 }
 
 }  // namespace

@@ -87,8 +87,9 @@ TEST_F(ServiceSchemas, AnswersAndTopicsMatchTheTables) {
   while (std::chrono::steady_clock::now() < end &&
          !system_->Call("state.get", json::object()).body["status"].value("initialized", false))
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // The network's own services (lease, audit, sessions) are not the system's: tests/net.
   for (const auto& spec : Services()) {
-    if (spec.role == Role::kObserver) {
+    if (spec.role == Role::kObserver && !spec.network) {
       EXPECT_EQ(Checked(spec.name).status, 200) << spec.name;
     }
   }
@@ -110,7 +111,8 @@ TEST_F(ServiceSchemas, AnswersAndTopicsMatchTheTables) {
   EXPECT_EQ(Checked("record.stop").status, 200);
   EXPECT_EQ(Checked("source.put", {{"source", "synthetic:idle@640x480"}}).status, 200);
   std::set<std::string> all;
-  for (const auto& spec : Services()) all.insert(spec.name);
+  for (const auto& spec : Services())
+    if (!spec.network) all.insert(spec.name);
   all.erase("calibration.solve");
   EXPECT_EQ(checked_, all);
 
