@@ -560,12 +560,16 @@ json AuditArgs(const ServiceSpec& spec, const json& args) {
     const auto listed = [&key](const std::vector<std::string>& keys) {
       return std::find(keys.begin(), keys.end(), key) != keys.end();
     };
-    const bool small = value.is_primitive() && (!value.is_string() || value.dump().size() <= 256);
+    // Never a strict dump: args may hold invalid UTF-8 (the audit log must not throw on it).
+    const auto dumped_size = [](const json& v) {
+      return v.dump(-1, ' ', false, json::error_handler_t::replace).size();
+    };
+    const bool small = value.is_primitive() && (!value.is_string() || dumped_size(value) <= 256);
     if (listed(spec.audit.keep) && small) {
       summary["values"][key] = value;
     } else if (listed(spec.audit.keep) || listed(spec.audit.size)) {
       summary["bytes"][key] =
-          value.is_string() ? value.get_ref<const std::string&>().size() : value.dump().size();
+          value.is_string() ? value.get_ref<const std::string&>().size() : dumped_size(value);
     }
   }
   return summary;
