@@ -204,8 +204,8 @@ std::string Base64(const std::string& bytes);
 nlohmann::json MarkersMsg(const FrameResult& result,
                           const std::vector<vision::FingerMarker>& table);
 /// /status: calibrated, initialized, initializing, init_progress, init_refusal, estop,
-/// clutch, stale, hold_reason, limit_violations (this frame, any joint), fingers [{finger,state,detected,out_of_workspace,
-/// clamp_distance_m,k}].
+/// clutch, stale, hold_reason, limit_violations (this frame, any joint), fingers
+/// [{finger,state,detected,out_of_workspace, clamp_distance_m,k}].
 nlohmann::json StatusMsg(const FrameResult& result);
 /// /scene: {"button":{"pressed","by"(null if none),"depression_m"},
 /// "pinch":{"closed","distance_m"},"geometry":SceneGeometryJson (null if the state has none)}.

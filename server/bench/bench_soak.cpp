@@ -15,9 +15,9 @@
 #include <thread>
 
 #include "common/data_paths.h"
+#include "common/steady_clock.h"
 #include "server/bench/bench_network.h"
 #include "server/net/http_server.h"
-#include "common/steady_clock.h"
 
 namespace teleop::server::bench {
 
@@ -98,7 +98,8 @@ class Operator {
         const int64_t id = next_id_++;
         sent_[id] = common::SteadyNowNs();
         out_ = nlohmann::json{{"op", "call_service"}, {"service", "state.get"}, {"id", id}}.dump();
-        ws_.async_write(asio::buffer(out_), [this](beast::error_code, size_t) { writing_ = false; });
+        ws_.async_write(asio::buffer(out_),
+                        [this](beast::error_code, size_t) { writing_ = false; });
       }
       Tick();
     });
@@ -130,7 +131,8 @@ std::unique_ptr<websocket::stream<tcp::socket>> NeverReader(asio::io_context& io
 
 void PublishFrame(net::Hub& hub, int64_t frame, const std::string& jpeg) {
   const int64_t stamp = common::SteadyNowNs();
-  std::optional<net::Hub::FrameBatch> batch(std::in_place, hub);  // as app::TeleopSystem publishes a frame
+  std::optional<net::Hub::FrameBatch> batch(std::in_place,
+                                            hub);  // as app::TeleopSystem publishes a frame
   hub.Publish("/hand/joint_states", BenchJointStates(frame), stamp);
   nlohmann::json markers = nlohmann::json::array();
   for (int finger = 0; finger < 5; ++finger) {

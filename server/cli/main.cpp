@@ -49,8 +49,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands = {
       {"serve", cli::RunServe},   {"calibrate", cli::RunCalibrate}, {"track", cli::RunTrack},
       {"render", cli::RunRender}, {"markers", cli::RunMarkers},     {"bench", cli::RunBench},
-      {"cert", cli::RunCert},
-      {"hand", cli::RunHand},
+      {"cert", cli::RunCert},     {"hand", cli::RunHand},
   };
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;

@@ -11,16 +11,33 @@ namespace fs = std::filesystem;
 
 std::string MimeType(std::string_view path) {
   static const std::map<std::string, std::string, std::less<>> kTypes = {
-      {".html", "text/html; charset=utf-8"}, {".htm", "text/html; charset=utf-8"},
-      {".js", "text/javascript; charset=utf-8"}, {".mjs", "text/javascript; charset=utf-8"},
-      {".css", "text/css; charset=utf-8"}, {".json", "application/json"},
-      {".map", "application/json"}, {".png", "image/png"}, {".jpg", "image/jpeg"},
-      {".jpeg", "image/jpeg"}, {".gif", "image/gif"}, {".svg", "image/svg+xml"},
-      {".ico", "image/vnd.microsoft.icon"}, {".webp", "image/webp"}, {".txt", "text/plain; charset=utf-8"},
-      {".urdf", "application/xml"}, {".xml", "application/xml"}, {".xacro", "application/xml"},
-      {".dae", "model/vnd.collada+xml"}, {".obj", "model/obj"}, {".mtl", "model/mtl"},
-      {".stl", "model/stl"}, {".wasm", "application/wasm"}, {".yml", "application/yaml"},
-      {".yaml", "application/yaml"}, {".glb", "model/gltf-binary"}, {".gltf", "model/gltf+json"},
+      {".html", "text/html; charset=utf-8"},
+      {".htm", "text/html; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"},
+      {".mjs", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},
+      {".json", "application/json"},
+      {".map", "application/json"},
+      {".png", "image/png"},
+      {".jpg", "image/jpeg"},
+      {".jpeg", "image/jpeg"},
+      {".gif", "image/gif"},
+      {".svg", "image/svg+xml"},
+      {".ico", "image/vnd.microsoft.icon"},
+      {".webp", "image/webp"},
+      {".txt", "text/plain; charset=utf-8"},
+      {".urdf", "application/xml"},
+      {".xml", "application/xml"},
+      {".xacro", "application/xml"},
+      {".dae", "model/vnd.collada+xml"},
+      {".obj", "model/obj"},
+      {".mtl", "model/mtl"},
+      {".stl", "model/stl"},
+      {".wasm", "application/wasm"},
+      {".yml", "application/yaml"},
+      {".yaml", "application/yaml"},
+      {".glb", "model/gltf-binary"},
+      {".gltf", "model/gltf+json"},
       {".bin", "application/octet-stream"},
   };
   const size_t dot = path.rfind('.');
@@ -29,7 +46,8 @@ std::string MimeType(std::string_view path) {
     return "application/octet-stream";
   }
   std::string ext(path.substr(dot));
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   const auto it = kTypes.find(ext);
   return it == kTypes.end() ? "application/octet-stream" : it->second;
 }
@@ -80,8 +98,8 @@ std::optional<fs::path> ResolveUnder(const fs::path& root, std::string_view url_
   const fs::path resolved = fs::weakly_canonical(candidate, ec);
   if (ec || !fs::is_regular_file(resolved, ec)) return std::nullopt;
   // The resolved file (symlinks followed) must still lie under the root.
-  const auto [root_end, unused] = std::mismatch(canonical_root.begin(), canonical_root.end(), resolved.begin(),
-                                                resolved.end());
+  const auto [root_end, unused] =
+      std::mismatch(canonical_root.begin(), canonical_root.end(), resolved.begin(), resolved.end());
   if (root_end != canonical_root.end()) return std::nullopt;
   return resolved;
 }
@@ -102,9 +120,11 @@ std::optional<fs::path> StaticFiles::Resolve(std::string_view url_path) const {
   constexpr std::string_view kModules = "/node_modules";
   if (normal.compare(0, kModules.size(), kModules) == 0 &&
       (normal.size() == kModules.size() || normal[kModules.size()] == '/')) {
-    const std::string rest = normal.size() > kModules.size() + 1 ? normal.substr(kModules.size() + 1) : "";
+    const std::string rest =
+        normal.size() > kModules.size() + 1 ? normal.substr(kModules.size() + 1) : "";
     const std::string package = rest.substr(0, rest.find('/'));
-    if (std::find(allowed_packages_.begin(), allowed_packages_.end(), package) == allowed_packages_.end() ||
+    if (std::find(allowed_packages_.begin(), allowed_packages_.end(), package) ==
+            allowed_packages_.end() ||
         rest.find('/') == std::string::npos) {
       return std::nullopt;
     }
@@ -112,8 +132,10 @@ std::optional<fs::path> StaticFiles::Resolve(std::string_view url_path) const {
   // Decode once only: pass the already-decoded text on with '%' re-escaped.
   std::string reencoded;
   for (char c : normal) {
-    if (c == '%') reencoded += "%25";
-    else reencoded += c;
+    if (c == '%')
+      reencoded += "%25";
+    else
+      reencoded += c;
   }
   return ResolveUnder(web_dir_, reencoded);
 }
