@@ -29,6 +29,8 @@ TEST(BenchClients, ReaderCountsEveryFrameOfEveryLengthAndAnswersPings) {
   std::streambuf* const saved = std::cout.rdbuf(out.rdbuf());
   std::thread clients([&] { RunBenchClients(served.port(), 3); });
   EXPECT_TRUE(served.WaitClients(3));
+  // The last of each client's subscriptions (the bench's clients subscribe as the page does).
+  EXPECT_TRUE(served.WaitSubscribed("/stats", 3));
   // Beside each joint state a /scene message with a 16-bit or a 64-bit length field.
   const auto medium = std::make_shared<const std::string>(300, 'm');
   const auto large = std::make_shared<const std::string>(70000, 'l');

@@ -22,6 +22,7 @@
 
 #include "server/api/controller.h"
 #include "server/net/http_server.h"
+#include "server/net/hub.h"
 #include "tests/support/wait.h"
 
 namespace teleop::server::testing {
@@ -121,6 +122,17 @@ class FakeServed {
   /// Waits (up to 5 s) until exactly `count` WebSocket sessions are in the hub.
   bool WaitClients(size_t count) const {
     return WaitFor([&] { return hub_->ClientCount() == count; });
+  }
+  /// Waits (up to 5 s) until exactly `count` sessions are subscribed to `topic` (a client's
+  /// subscribe is read after the hub counts it: a frame published between is not its).
+  bool WaitSubscribed(const std::string& topic, size_t count) const {
+    return WaitFor([&] {
+      size_t subscribed = 0;
+      const nlohmann::json stats = hub_->Stats();
+      for (const auto& client : stats["per_client"])
+        for (const auto& name : client["subscribed"]) subscribed += name == topic ? 1 : 0;
+      return subscribed == count;
+    });
   }
   unsigned short port() const { return server_->port(); }
   FakeController& controller() { return controller_; }
