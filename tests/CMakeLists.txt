@@ -2,11 +2,12 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One gtest binary per library: tests/<folder>/*.cpp (or the files given) -> <name>_test.
-#   teleop_test(NAME FOLDER LABEL [SOURCES a.cpp...] LIBS lib...)
+#   teleop_test(NAME FOLDER LABEL [RUNS_BINARY] [SOURCES a.cpp...] LIBS lib...)
 # LABEL: unit (fast, no server), system (the real server on loopback, the CLI) or load
-# (many clients); `ctest -L unit` picks the fast ones.
+# (many clients); `ctest -L unit` picks the fast ones. RUNS_BINARY: the suite runs bh4-teleop
+# (TELEOP_BINARY), so building it builds the executable too; the others build without it.
 function(teleop_test name folder label)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "RUNS_BINARY" "" "SOURCES;LIBS" ${ARGN})
   if(T_SOURCES)
     list(TRANSFORM T_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/)
   else()
@@ -16,9 +17,11 @@ function(teleop_test name folder label)
   target_link_libraries(${name}_test PRIVATE ${T_LIBS} GTest::gtest_main teleop_options)
   target_compile_definitions(${name}_test PRIVATE
     TELEOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    TELEOP_BINARY="$<TARGET_FILE:bh4-teleop>")
-  add_dependencies(${name}_test bh4-teleop)
+    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(T_RUNS_BINARY)
+    target_compile_definitions(${name}_test PRIVATE TELEOP_BINARY="$<TARGET_FILE:bh4-teleop>")
+    add_dependencies(${name}_test bh4-teleop)
+  endif()
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${label})
 endfunction()
 
@@ -38,8 +41,8 @@ teleop_test(net net unit
   LIBS teleop_net)
 teleop_test(net_load net load SOURCES ws_load_test.cpp LIBS teleop_net)
 teleop_test(app app unit LIBS teleop_app)
-teleop_test(system system system LIBS teleop_app teleop_net)
-teleop_test(cli cli system LIBS teleop_cli)
+teleop_test(system system system RUNS_BINARY LIBS teleop_app teleop_net)
+teleop_test(cli cli system RUNS_BINARY LIBS teleop_cli)
 teleop_test(bench bench system LIBS teleop_bench)
 foreach(target app_test system_test cli_test bench_test)
   target_sources(${target} PRIVATE ${opencv_env})

@@ -1,5 +1,6 @@
 #include "server/net/access.h"
 
+#include <cctype>
 #include <openssl/evp.h>
 #include <openssl/hmac.h>
 
@@ -96,6 +97,61 @@ Access::Check Access::Authenticate(const std::string& address, std::string_view 
     check.status = 401;
     check.message = "this server needs a token (observer or operator)";
   }
+  return check;
+}
+
+namespace {
+
+// Lower-case hex of SHA-512(text), as rosauth computes a MAC.
+std::string Sha512Hex(const std::string& text) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha512(), nullptr);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[digest[i] >> 4];
+    hex += kHex[digest[i] & 15];
+  }
+  return hex;
+}
+
+std::string RosAuthMac(const std::string& secret, const Access::RosAuth& auth) {
+  return Sha512Hex(secret + auth.client + auth.dest + auth.rand + std::to_string(auth.t_s) +
+                   auth.level + std::to_string(auth.end_s));
+}
+
+}  // namespace
+
+Access::Check Access::AuthenticateRosAuth(const std::string& address, const RosAuth& auth,
+                                          int64_t now_ns) {
+  std::lock_guard lock(mutex_);
+  Check check;
+  if (LimitedLocked(address, now_ns, check.retry_after_s)) {
+    check.status = 429;
+    check.message = "too many failed attempts from " + address + ": retry in " +
+                    std::to_string(check.retry_after_s) + " s";
+    return check;
+  }
+  const int64_t now_s = now_ns / 1000000000;
+  std::string mac = auth.mac;
+  for (char& c : mac) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool in_time = auth.t_s <= now_s + kRosAuthSkew.count() && now_s <= auth.end_s;
+  if (in_time && !options_.operator_token.empty() &&
+      TokensEqual(mac, RosAuthMac(options_.operator_token, auth))) {
+    check.grant = Grant::kOperator;
+  } else if (in_time && !options_.observers_open && !options_.observer_token.empty() &&
+             TokensEqual(mac, RosAuthMac(options_.observer_token, auth))) {
+    check.grant = Grant::kObserver;
+  } else {
+    CountFailureLocked(address, now_ns);
+    check.status = 403;
+    check.message = in_time ? "wrong MAC: not made with a token of this server"
+                            : "expired MAC: now (" + std::to_string(now_s) +
+                                  " s) is outside t..end";
+    return check;
+  }
+  check.by_token = true;
   return check;
 }
 

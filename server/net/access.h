@@ -39,6 +39,17 @@ class Access {
     bool by_token = false;   ///< a token (not a cookie, not open access) earned the grant
   };
 
+  /// rosbridge's `auth` op as rosauth defines it: `mac` is the hex SHA-512 of
+  /// secret + client + dest + rand + t + level + end (t and end in whole seconds of the Unix
+  /// epoch), the secret being the operator token or (when observers need one) the observer
+  /// token. Valid from t - kRosAuthSkew to end.
+  struct RosAuth {
+    std::string mac, client, dest, rand, level;
+    int64_t t_s = 0, end_s = 0;
+  };
+  /// How far a rosauth `t` may be ahead of this server's clock (clients' clocks drift).
+  static constexpr std::chrono::seconds kRosAuthSkew{60};
+
   explicit Access(Options options);
 
   /// Checks the credentials of a request from `address` at `now_ns` (wall clock, Unix epoch
@@ -48,6 +59,10 @@ class Access {
   /// it is 429 until the window has passed, right token or not.
   Check Authenticate(const std::string& address, std::string_view token, std::string_view session,
                      int64_t now_ns);
+  /// Checks a rosbridge `auth` op from `address` at `now_ns` (wall clock): the grant of the
+  /// token its MAC was made with; a wrong or expired one counts against `address` as a wrong
+  /// token does (403), and a limited address gets 429.
+  Check AuthenticateRosAuth(const std::string& address, const RosAuth& auth, int64_t now_ns);
   /// Starts a browser session with `grant`; returns the cookie value, signed with the tokens
   /// (HMAC-SHA256): GRANT.EXPIRES.NONCE.MAC, so a server restarted with the same tokens
   /// keeps its sessions and a new token ends them. `now_ns`: wall clock (Unix epoch ns).

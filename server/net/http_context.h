@@ -57,6 +57,9 @@ struct ServerOptions {
   std::chrono::milliseconds write_timeout{10000};
   /// A WebSocket with nothing received for this long is closed (pings go out at half).
   std::chrono::milliseconds ws_idle_timeout{300000};
+  /// A WebSocket upgraded without a credential where one is needed must authenticate
+  /// (rosbridge's auth op) within this, else it is closed.
+  std::chrono::milliseconds ws_auth_deadline{10000};
   /// How WebSocket batches are written (WsBatchWriter): true, the publisher's thread sends
   /// each client's batch with one non-blocking sendmsg() (the rest from the strand); false,
   /// Beast's async_write of each message on the strand. A TLS stream can only take false.

@@ -147,8 +147,12 @@ void HttpSession<Stream>::HandleUpgrade(Request request) {
   if (PathOf(target) != "/ws")
     return Send(ErrorResponse(request, 404, "not_found", "WebSocket endpoint is /ws"));
   const Access::Check check = Authenticate(request, *context_, client_);
-  if (check.status != 200) return Send(Refuse(request, *context_, client_, "/ws", check, false));
-  const bool control = check.grant == Access::Grant::kOperator;
+  // No credential where one is needed (401): the connection may still authenticate with
+  // rosbridge's auth op; until then it receives nothing.
+  if (check.status != 200 && check.status != 401)
+    return Send(Refuse(request, *context_, client_, "/ws", check, false));
+  const Access::Grant grant = check.status == 401 ? Access::Grant::kNone : check.grant;
+  const bool control = grant == Access::Grant::kOperator;
   if (control && !OriginAllowed(request[http::field::origin], request[http::field::host],
                                 context_->options.allowed_origins)) {
     return Send(ErrorResponse(
@@ -157,7 +161,7 @@ void HttpSession<Stream>::HandleUpgrade(Request request) {
   }
   context_->metrics.CountResponse(101);
   beast::get_lowest_layer(stream_).expires_never();
-  std::make_shared<WebsocketConnection<Stream>>(std::move(stream_), context_, control,
+  std::make_shared<WebsocketConnection<Stream>>(std::move(stream_), context_, grant,
                                                 client_.address, check.session_id, std::move(slot_))
       ->Run(std::move(request));
 }

@@ -61,9 +61,10 @@ json ServiceResponse(const json& id, const std::string& service, const ServiceRe
   return response;
 }
 
-RosbridgeProtocol::RosbridgeProtocol(bool control, std::function<std::string()> robot_description,
+RosbridgeProtocol::RosbridgeProtocol(Access::Grant grant,
+                                     std::function<std::string()> robot_description,
                                      size_t message_limit)
-    : control_(control),
+    : grant_(grant),
       robot_description_(std::move(robot_description)),
       message_limit_(message_limit) {}
 
@@ -104,6 +105,12 @@ void RosbridgeProtocol::Dispatch(const json& request, RosbridgePeer& peer, int d
   if (!request.is_object() || !request.contains("op") || !request["op"].is_string())
     return Fail(peer, id, "bad_request", "message must be an object with a string 'op'");
   const std::string op = request["op"];
+  if (op == "auth") return Auth(request, id, peer);
+  if (grant_ == Access::Grant::kNone && op != "set_level") {
+    return Fail(peer, id, "unauthenticated",
+                "authenticate first: this server needs a token; send {\"op\":\"auth\"} with "
+                "rosauth's MAC of it (mac, client, dest, rand, t, level, end)");
+  }
   if (op == "subscribe") return Subscribe(request, id, peer);
   if (op == "unsubscribe") return Unsubscribe(request, id, peer);
   if (op == "call_service") return Call(request, id, peer);
@@ -126,13 +133,50 @@ void RosbridgeProtocol::Dispatch(const json& request, RosbridgePeer& peer, int d
     level_ = level->second;
     return;
   }
-  if (op == "auth")
-    return Fail(peer, id, "unsupported",
-                "'auth' is not used: connect with ?token=TOKEN for control");
   if (op == "advertise_service" || op == "unadvertise_service" || op == "service_response")
     return Fail(peer, id, "unsupported", "'" + op + "' refused: clients cannot provide services");
   Fail(peer, id, "unknown_op",
-       "unknown op '" + op + "' (subscribe, unsubscribe, call_service, fragment, set_level)");
+       "unknown op '" + op +
+           "' (subscribe, unsubscribe, call_service, fragment, set_level, auth)");
+}
+
+void RosbridgeProtocol::Auth(const json& request, const json& id, RosbridgePeer& peer) {
+  Access::RosAuth auth;
+  const auto text = [&request](const char* key, std::string& out) {
+    if (!request.contains(key) || !request[key].is_string()) return false;
+    out = request[key].get<std::string>();
+    return true;
+  };
+  // t and end: seconds, as a number or as ROS time {"secs"|"sec", "nsecs"|"nanosec"}.
+  const auto seconds = [&request](const char* key, int64_t& out) {
+    if (!request.contains(key)) return false;
+    json value = request[key];
+    if (value.is_object()) value = value.contains("secs") ? value["secs"] : value.value("sec", json());
+    if (!value.is_number() || value.get<double>() < 0 || value.get<double>() > 1e12) return false;
+    out = static_cast<int64_t>(value.get<double>());
+    return true;
+  };
+  if (!text("mac", auth.mac) || !text("client", auth.client) || !text("dest", auth.dest) ||
+      !text("rand", auth.rand) || !text("level", auth.level) || !seconds("t", auth.t_s) ||
+      !seconds("end", auth.end_s)) {
+    return Fail(peer, id, "bad_request",
+                "'auth' needs strings mac, client, dest, rand, level and times t, end (s)");
+  }
+  const Access::Check check = peer.Authenticate(auth);
+  if (check.status != 200 || check.grant == Access::Grant::kNone) {
+    return Fail(peer, id, check.status == 429 ? "rate_limited" : "unauthorized", check.message);
+  }
+  // A credential never lowers what the connection already has.
+  if (grant_ != Access::Grant::kOperator) grant_ = check.grant;
+  if (level_ >= 3) {
+    const char* role = grant_ == Access::Grant::kOperator ? "operator" : "observer";
+    json status = {{"op", "status"},
+                   {"level", "info"},
+                   {"msg", std::string("authenticated: ") + role},
+                   {"role", role}};
+    if (!id.is_null()) status["id"] = id;
+    peer.Send(status);
+  }
 }
 
 void RosbridgeProtocol::Apply(size_t topic, RosbridgePeer& peer) {
@@ -232,7 +276,7 @@ void RosbridgeProtocol::Call(const json& request, const json& id, RosbridgePeer&
         false));
   }
   const bool trigger = spec->ros_type == "std_srvs/Trigger";
-  if (spec->role == Role::kOperator && !control_) {
+  if (spec->role == Role::kOperator && grant_ != Access::Grant::kOperator) {
     return peer.Send(ServiceResponse(
         id, service,
         ServiceResult::Error(403, "forbidden", "service '" + service + "' needs the operator role"),

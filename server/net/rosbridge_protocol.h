@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "server/api/controller.h"
+#include "server/net/access.h"
 
 namespace teleop::server::net {
 
@@ -28,12 +29,17 @@ class RosbridgePeer {
                            std::function<void(const ServiceResult&)> done) = 0;
   /// Counts one client message refused with an error.
   virtual void CountBadMessage() = 0;
+  /// Checks an `auth` op's MAC (Access::AuthenticateRosAuth) and, if it earns a grant, gives
+  /// the session that grant's role; returns the check.
+  virtual Access::Check Authenticate(const Access::RosAuth& auth) = 0;
 };
 
 /// The client side of rosbridge v2 (RobotWebTools/rosbridge_suite ROSBRIDGE_PROTOCOL.md) on
 /// /ws, one per session: subscribe (type, throttle_rate, queue_length, id) and unsubscribe,
 /// call_service -> service_response {values, result: bool}, the rosapi services, fragment
-/// reassembly, set_level; advertise/publish/unadvertise are refused (no topic takes input).
+/// reassembly, set_level, auth (rosauth's MAC of a token: Access::RosAuth); advertise/
+/// publish/unadvertise are refused (no topic takes input). A session without a grant
+/// (observers need a token and it gave none) may only send auth and set_level.
 /// Errors are {"op":"status","level":"error","msg":M,"id"?,"error":{"code","message"}};
 /// service_response also carries "status" (HTTP) and, on failure, "error" for the page.
 /// Names may come with or without the leading '/'. Not thread-safe: one reader calls it.
@@ -42,9 +48,10 @@ class RosbridgeProtocol {
   /// Fragments kept at once; the bytes of one reassembled message are capped at `limit`.
   static constexpr size_t kMaxFragmentedMessages = 4;
 
-  /// `control`: the client holds the operator token. `robot_description` gives the URDF
-  /// text (rosapi get_param). `message_limit` caps a reassembled fragmented message.
-  RosbridgeProtocol(bool control, std::function<std::string()> robot_description,
+  /// `grant`: what the client's credentials earned at the upgrade (kNone: none yet).
+  /// `robot_description` gives the URDF text (rosapi get_param). `message_limit` caps a
+  /// reassembled fragmented message.
+  RosbridgeProtocol(Access::Grant grant, std::function<std::string()> robot_description,
                     size_t message_limit);
 
   /// Handles one complete client message (`was_text`: a text frame), answering through
@@ -64,6 +71,7 @@ class RosbridgeProtocol {
   void Fail(RosbridgePeer& peer, const nlohmann::json& id, const std::string& code,
             const std::string& message);
   void Apply(size_t topic, RosbridgePeer& peer);
+  void Auth(const nlohmann::json& request, const nlohmann::json& id, RosbridgePeer& peer);
 
   struct Assembly {
     size_t total = 0;
@@ -71,7 +79,7 @@ class RosbridgeProtocol {
     std::map<size_t, std::string> parts;
   };
 
-  const bool control_;
+  Access::Grant grant_;
   std::function<std::string()> robot_description_;
   const size_t message_limit_;
   int level_ = 3;  // set_level: 0 none, 1 error, 2 warning, 3 info

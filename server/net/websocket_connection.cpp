@@ -18,10 +18,10 @@ constexpr size_t kReadChunk = 16 * 1024;
 template <class NextLayer>
 WebsocketConnection<NextLayer>::WebsocketConnection(NextLayer&& stream,
                                                     std::shared_ptr<ServerContext> context,
-                                                    bool control, std::string address,
+                                                    Access::Grant grant, std::string address,
                                                     const std::string& session_id,
                                                     std::shared_ptr<void> slot)
-    : WebsocketSession(std::move(context), control, std::move(address), session_id),
+    : WebsocketSession(std::move(context), grant, std::move(address), session_id),
       ws_(std::move(stream)),
       slot_(std::move(slot)) {
   writer_ = WsBatchWriter::Make(context_->options.ws_direct_send, ws_, *this);
@@ -103,7 +103,8 @@ std::shared_ptr<WebsocketSession> MakePlainWebsocketSession(asio::ip::tcp::socke
                                                             std::shared_ptr<ServerContext> context,
                                                             bool control) {
   return std::make_shared<WebsocketConnection<PlainStream>>(PlainStream(std::move(socket)),
-                                                            std::move(context), control);
+                                                            std::move(context),
+      control ? Access::Grant::kOperator : Access::Grant::kObserver);
 }
 
 }  // namespace teleop::server::net

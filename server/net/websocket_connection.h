@@ -18,10 +18,11 @@ namespace teleop::server::net {
 template <class NextLayer>
 class WebsocketConnection final : public WebsocketSession {
  public:
-  /// Takes the stream of an upgraded HTTP connection; `control` grants operator services;
-  /// `address` and `session_id` as for WebsocketSession; `slot` is released with it (the
-  /// connection's count against its address).
-  WebsocketConnection(NextLayer&& stream, std::shared_ptr<ServerContext> context, bool control,
+  /// Takes the stream of an upgraded HTTP connection; `grant`, `address` and `session_id`
+  /// as for WebsocketSession; `slot` is released with it (the connection's count against
+  /// its address).
+  WebsocketConnection(NextLayer&& stream, std::shared_ptr<ServerContext> context,
+                      Access::Grant grant,
                       std::string address = "", const std::string& session_id = "",
                       std::shared_ptr<void> slot = nullptr);
   ~WebsocketConnection() override;

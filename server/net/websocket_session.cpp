@@ -3,12 +3,14 @@
 #include <atomic>
 #include <boost/asio/post.hpp>
 #include <boost/asio/ssl/error.hpp>
+#include <chrono>
 #include <iostream>
 
 #include "common/steady_clock.h"
 #include "server/api/services.h"
 #include "server/net/rest_routes.h"
 #include "server/net/rosapi.h"
+#include "server/net/service_calls.h"
 
 namespace teleop::server::net {
 
@@ -24,18 +26,19 @@ constexpr size_t kFragmentedLimitFactor = 16;  // a fragmented message: 16 x the
 
 }  // namespace
 
-WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, bool control,
+WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, Access::Grant grant,
                                    std::string address, const std::string& session_id)
     : context_(std::move(context)),
-      control_(control),
       id_(next_session_id++),
+      opened_ns_(common::SteadyNowNs()),
       protocol_(
-          control, [context = context_] { return ReadTextFile(context->controller.RobotUrdfPath()); },
+          grant, [context = context_] { return ReadTextFile(context->controller.RobotUrdfPath()); },
           context_->options.ws_message_limit * kFragmentedLimitFactor),
+      grant_(grant),
       pending_(Hub::Topics().size()),
       throttle_ns_(Hub::Topics().size(), 0),
       last_queued_ns_(Hub::Topics().size(), 0) {
-  caller_.role = control ? Role::kOperator : Role::kObserver;
+  caller_.role = grant == Access::Grant::kOperator ? Role::kOperator : Role::kObserver;
   caller_.address = std::move(address);
   caller_.id = session_id.empty() ? "ws:" + std::to_string(id_) : "session:" + session_id;
   caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
@@ -65,11 +68,28 @@ void WebsocketSession::Fail(beast::error_code ec, const char* what) {
   std::cerr << "ws client " << id_ << ": " << what << ": " << ec.message() << "\n";
 }
 
+const char* WebsocketSession::RoleNameLocked() const {
+  switch (grant_) {
+    case Access::Grant::kOperator:
+      return "operator";
+    case Access::Grant::kObserver:
+      return "observer";
+    case Access::Grant::kNone:
+      break;
+  }
+  return "unauthenticated";
+}
+
 void WebsocketSession::Start() {
-  context_->metrics.CountUpgrade(control_);
+  std::string role;
+  {
+    std::lock_guard lock(mutex_);
+    role = RoleNameLocked();
+  }
+  context_->metrics.CountUpgrade(role == "operator");
   context_->hub->Join(shared_from_this());
   Reply({{"op", "hello"},
-         {"role", control_ ? "operator" : "observer"},
+         {"role", role},
          {"client", id_},
          {"topics", Hub::Topics()},
          {"subscribed", nlohmann::json::array()}});
@@ -108,12 +128,31 @@ void WebsocketSession::CallService(const std::string& name, const nlohmann::json
   const ServiceSpec* spec = FindService(name);
   if (spec == nullptr)
     return done(ServiceResult::Error(404, "unknown_service", "no service '" + name + "'"));
-  asio::post(context_->workers, [self = shared_from_this(), spec, args, done = std::move(done)] {
-    done(net::CallService(*spec, args, self->caller_, *self->context_));
-  });
+  // The caller as it is now (an auth op may change it while the call waits for a worker).
+  asio::post(context_->workers,
+             [self = shared_from_this(), spec, args, caller = caller_, done = std::move(done)] {
+               done(net::CallService(*spec, args, caller, *self->context_));
+             });
 }
 
 void WebsocketSession::CountBadMessage() { context_->metrics.CountBadMessage(); }
+
+Access::Check WebsocketSession::Authenticate(const Access::RosAuth& auth) {
+  const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count();
+  const Access::Check check = context_->access.AuthenticateRosAuth(caller_.address, auth, now_ns);
+  if (check.status != 200) {
+    AuditRefusal(*context_, caller_.address, "auth", "ws", check.status, check.message);
+    return check;
+  }
+  std::lock_guard lock(mutex_);
+  if (grant_ != Access::Grant::kOperator) grant_ = check.grant;
+  caller_.role = grant_ == Access::Grant::kOperator ? Role::kOperator : Role::kObserver;
+  caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
+                  (caller_.address.empty() ? "local" : caller_.address) + ")";
+  return check;
+}
 
 void WebsocketSession::Reply(const nlohmann::json& message) {
   auto buffer = std::make_shared<const std::string>(
@@ -142,7 +181,7 @@ nlohmann::json WebsocketSession::Stats() const {
     if ((subscribed_ & (uint64_t{1} << i)) != 0) subscribed.push_back(Hub::Topics()[i]);
   }
   return {{"id", id_},
-          {"role", control_ ? "operator" : "observer"},
+          {"role", RoleNameLocked()},
           {"subscribed", subscribed},
           {"sent", sent_},
           {"drops", drops_},

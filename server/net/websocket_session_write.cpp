@@ -1,5 +1,6 @@
 // The write side of a WebsocketSession: its queue and what its WsBatchWriter takes from it.
 #include <boost/asio/post.hpp>
+#include <chrono>
 
 #include "server/net/hub.h"
 #include "server/net/websocket_session.h"
@@ -71,6 +72,17 @@ void WebsocketSession::BatchWritten(const std::vector<WsOutgoing>& batch) {
 void WebsocketSession::WriteFailed(beast::error_code ec) { Fail(ec, "write"); }
 
 bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {
+  bool overdue = false;
+  {
+    std::lock_guard lock(mutex_);
+    overdue = grant_ == Access::Grant::kNone && !closed_ &&
+              now_ns - opened_ns_ > std::chrono::nanoseconds(context_->options.ws_auth_deadline).count();
+    if (overdue) closed_ = true;
+  }
+  if (overdue) {
+    CloseSocket();  // it never authenticated
+    return false;
+  }
   if (!writer_->TakeStall(now_ns, limit_ns)) return false;
   context_->hub->CountWriteTimeout();
   CloseSocket();

@@ -2,10 +2,11 @@
 // part a roslib application uses, as its users would call it.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { StartServer, kToken, kWebDir } from './helpers.mjs';
+import { Eventually, StartServer, kToken, kWebDir } from './helpers.mjs';
 
 // roslib lives in web/node_modules (a devDependency of the page's package).
 const { Ros, Topic, Service, Param } = await import(
@@ -120,4 +121,45 @@ test('a CompressedImage arrives as base64 JSON and decodes as a JPEG', async () 
   assert.deepEqual([...bytes.subarray(0, 3)], [0xff, 0xd8, 0xff]);  // SOI + a marker
   assert.deepEqual([...bytes.subarray(-2)], [0xff, 0xd9]);  // EOI
   ros.close();
+});
+
+test("Ros.authenticate() with rosauth's MAC of a token opens a server whose observers need one", async () => {
+  const guarded = await StartServer({
+    extra: ['--source', 'synthetic:pinch', '--observers', 'token', '--observer-token', 'roslib-observer-token'],
+  });
+  try {
+    const ros = new Ros({ url: `ws://127.0.0.1:${guarded.port}/ws` });
+    await new Promise((resolve, reject) => { ros.on('connection', resolve); ros.on('error', reject); });
+    const statuses = [];
+    const original = ros.handleMessage.bind(ros);
+    ros.handleMessage = (message) => { if (message.op === 'status') statuses.push(message); original(message); };
+    // rosauth: sha512(secret + client + dest + rand + t + level + end), in hex.
+    const Authenticate = (secret) => {
+      const t = Math.floor(Date.now() / 1000), end = t + 60;
+      const [client, dest, rand, level] = ['10.0.0.7', '127.0.0.1', crypto.randomUUID(), 'admin'];
+      const mac = crypto.createHash('sha512').update(secret + client + dest + rand + t + level + end).digest('hex');
+      ros.authenticate(mac, client, dest, rand, t, level, end);
+    };
+    const estop = () => Call(ros, '/estop', 'std_srvs/srv/Trigger');
+    // Before authenticating nothing answers but a status error.
+    const joints = new Topic({ ros, name: '/hand/joint_states', messageType: 'sensor_msgs/msg/JointState' });
+    joints.subscribe(() => {});
+    await Eventually(() => statuses.some((s) => s.error && s.error.code === 'unauthenticated'), { what: 'unauthenticated' });
+    joints.unsubscribe();
+    Authenticate('a wrong secret');
+    await Eventually(() => statuses.some((s) => s.error && s.error.code === 'unauthorized'), { what: 'unauthorized' });
+    Authenticate(kToken);
+    await Eventually(() => statuses.some((s) => s.role === 'operator'), { what: 'operator' });
+    const received = await new Promise((resolve) => {
+      const topic = new Topic({ ros, name: '/hand/joint_states', messageType: 'sensor_msgs/msg/JointState' });
+      topic.subscribe((msg) => { topic.unsubscribe(); resolve(msg); });
+    });
+    assert.ok(received.name.length > 0);
+    const stopped = await estop();
+    assert.equal(stopped.ok, true);
+    assert.equal(stopped.value.success, true);
+    ros.close();
+  } finally {
+    await guarded.Stop();
+  }
 });

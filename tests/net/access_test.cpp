@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 
@@ -84,6 +85,53 @@ TEST(Access, SessionsCarryTheirGrantUntilEndedOrExpired) {
   const std::string other = access.StartSession(Access::Grant::kObserver, 0);
   EXPECT_TRUE(access.EndSession(other, kSecond));
   EXPECT_EQ(access.Authenticate("10.0.0.1", "", other, kSecond).status, 401);
+}
+
+// rosbridge's auth op: rosauth's MAC, sha512(secret + client + dest + rand + t + level + end)
+// in hex; these two were computed with Python's hashlib, as rosauth does.
+TEST(Access, RosAuthMacsOfEitherTokenEarnTheirRoleWhileValid) {
+  Access access(TokenOptions());
+  Access::RosAuth auth{"", "192.168.1.101", "192.168.1.111", "xyzzy", "admin", 1700000000,
+                       1700003600};
+  const int64_t now = 1700000100 * kSecond;
+  auth.mac =
+      "03c4e2709d13f6f1c4b67276856886d2e361b551bc9c2029cca51ae9ac5352e6d260d4d18a1121f865514bc3e80c"
+      "cd218f9151c3cf3d5dfaf9f1b4d74b26cb26";
+  Access::Check check = access.AuthenticateRosAuth("10.0.0.1", auth, now);
+  EXPECT_EQ(check.status, 200);
+  EXPECT_EQ(check.grant, Access::Grant::kOperator);
+  Access::RosAuth upper = auth;  // hex digits in either case
+  for (char& c : upper.mac) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.1", upper, now).grant, Access::Grant::kOperator);
+  Access::RosAuth observer = auth;
+  observer.mac =
+      "56e13f49b45556f3846b04c68af2b4e813bde19488d2b6ad0fa3e04e218e95403fb9fd3a239a69cde52d0c63bb1c"
+      "84a6074be6f36da87fdc297b6a773260e460";
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.1", observer, now).grant, Access::Grant::kObserver);
+
+  // Past `end`, before `t` (beyond the allowed skew), another field changed, a wrong secret.
+  check = access.AuthenticateRosAuth("10.0.0.2", auth, 1700003601 * kSecond);
+  EXPECT_EQ(check.status, 403);
+  EXPECT_NE(check.message.find("expired"), std::string::npos);
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.2", auth, 1699999000 * kSecond).status, 403);
+  Access::RosAuth tampered = auth;
+  tampered.level = "user";
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.2", tampered, now).status, 403);
+  tampered = auth;
+  tampered.mac[0] = tampered.mac[0] == '0' ? '1' : '0';
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.2", tampered, now).status, 403);
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.2", Access::RosAuth{}, now).status, 403);
+  // Failures count as wrong tokens do: the fifth limits the address, the right MAC included.
+  check = access.AuthenticateRosAuth("10.0.0.2", auth, now);
+  EXPECT_EQ(check.status, 429);
+  EXPECT_GT(check.retry_after_s, 0);
+  EXPECT_EQ(access.AuthenticateRosAuth("10.0.0.1", auth, now).status, 200);
+
+  // Open observers: the observer token means nothing, its MAC neither.
+  Access::Options open = TokenOptions();
+  open.observers_open = true;
+  Access open_access(open);
+  EXPECT_EQ(open_access.AuthenticateRosAuth("10.0.0.3", observer, now).status, 403);
 }
 
 TEST(Access, ConnectionsPerAddressAreBounded) {

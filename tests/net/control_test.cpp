@@ -2,6 +2,9 @@
 // loopback with REST and WebSocket clients.
 #include <gtest/gtest.h>
 
+#include <openssl/evp.h>
+
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -200,7 +203,12 @@ TEST(Observers, WithObserverTokensNobodyElseSeesAnythingButTheHealthCheck) {
   EXPECT_EQ(Request(served.port(), http::verb::get, "/metrics").status, 401);
   EXPECT_EQ(Request(served.port(), http::verb::get, "/api/v1/robot/urdf").status, 401);
   EXPECT_EQ(Request(served.port(), http::verb::get, "/healthz").status, 200);
-  EXPECT_EQ(WsClient(served.port(), "/ws").handshake_status, 401);
+  // A WebSocket without a credential is kept only to authenticate: it receives nothing.
+  WsClient anonymous(served.port(), "/ws");
+  ASSERT_EQ(anonymous.handshake_status, 101);
+  EXPECT_EQ(anonymous.ReadOp("hello")->value("role", ""), "unauthenticated");
+  anonymous.SendJson({{"op", "subscribe"}, {"id", "s"}, {"topic", "/hand/joint_states"}});
+  EXPECT_EQ(anonymous.ReadOp("status", "s")->at("error").value("code", ""), "unauthenticated");
   const std::map<std::string, std::string> observer = {{"Authorization", "Bearer observer-token"}};
   EXPECT_EQ(Request(served.port(), http::verb::get, "/api/v1/state", "", observer).status, 200);
   EXPECT_EQ(Request(served.port(), http::verb::get, "/metrics", "", observer).status, 200);
@@ -264,6 +272,83 @@ TEST(AuditTrail, EveryMutatingServiceOverRestAndWebSocketIsRecordedWithItsFields
   }
   for (const auto& name : called)
     EXPECT_EQ(transports[name], (std::set<std::string>{"rest", "ws"})) << name;
+}
+
+}  // namespace
+}  // namespace teleop::server::testing
+
+namespace teleop::server::testing {
+namespace {
+
+// rosbridge's auth op as roslib's Ros.authenticate() sends it: rosauth's MAC of `secret`.
+nlohmann::json RosAuthOp(const std::string& secret, const std::string& id) {
+  const int64_t now = std::chrono::duration_cast<std::chrono::seconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
+  const std::string client = "10.1.1.1", dest = "127.0.0.1", rand = "r4nd", level = "admin";
+  const std::string text = secret + client + dest + rand + std::to_string(now) + level +
+                           std::to_string(now + 60);
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha512(), nullptr);
+  std::string mac;
+  for (unsigned int i = 0; i < length; ++i) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    mac += kHex[digest[i] >> 4];
+    mac += kHex[digest[i] & 15];
+  }
+  return {{"op", "auth"}, {"id", id},       {"mac", mac},         {"client", client},
+          {"dest", dest}, {"rand", rand},   {"t", now},           {"level", level},
+          {"end", now + 60}};
+}
+
+TEST(RosbridgeAuth, AnUnauthenticatedWebSocketEarnsTheRoleOfTheTokenItsMacWasMadeWith) {
+  net::ServerOptions options = WithToken(kToken);
+  options.observers_open = false;
+  options.observer_token = "observer-token";
+  FakeServed served(options);
+  WsClient client(served.port(), "/ws");
+  ASSERT_EQ(client.handshake_status, 101);
+  ASSERT_EQ(client.ReadOp("hello")->value("role", ""), "unauthenticated");
+  // A MAC of another secret: refused, and the connection is still unauthenticated.
+  client.SendJson(RosAuthOp("not-the-token", "a1"));
+  EXPECT_EQ(client.ReadOp("status", "a1")->at("error").value("code", ""), "unauthorized");
+  client.SendJson({{"op", "call_service"}, {"id", "c1"}, {"service", "/estop"}});
+  EXPECT_EQ(client.ReadOp("status", "c1")->at("error").value("code", ""), "unauthenticated");
+  EXPECT_FALSE(served.controller().estop());
+
+  client.SendJson(RosAuthOp("observer-token", "a2"));
+  EXPECT_EQ(client.ReadOp("status", "a2")->value("role", ""), "observer");
+  ASSERT_TRUE(client.Subscribe({"/status"}));
+  client.SendJson({{"op", "call_service"}, {"id", "c2"}, {"service", "/estop"}});
+  EXPECT_EQ(client.ReadOp("service_response", "c2")->value("status", 0), 403);
+
+  client.SendJson(RosAuthOp(kToken, "a3"));
+  EXPECT_EQ(client.ReadOp("status", "a3")->value("role", ""), "operator");
+  client.SendJson({{"op", "call_service"}, {"id", "c3"}, {"service", "/estop"}});
+  EXPECT_EQ(client.ReadOp("service_response", "c3")->value("result", false), true);
+  EXPECT_TRUE(served.controller().estop());
+}
+
+TEST(RosbridgeAuth, AWebSocketThatNeverAuthenticatesIsClosedAtTheDeadline) {
+  net::ServerOptions options = WithToken(kToken);
+  options.observers_open = false;
+  options.observer_token = "observer-token";
+  options.ws_auth_deadline = std::chrono::milliseconds(300);
+  options.write_timeout = std::chrono::milliseconds(200);  // swept every 50 ms
+  FakeServed served(options);
+  WsClient client(served.port(), "/ws");
+  ASSERT_EQ(client.handshake_status, 101);
+  ASSERT_TRUE(client.ReadOp("hello"));
+  EXPECT_FALSE(client.Read(std::chrono::seconds(3)));  // closed, not timed out
+  EXPECT_FALSE(client.timed_out());
+  EXPECT_TRUE(served.WaitClients(0));
+  // One that authenticated in time stays.
+  WsClient authenticated(served.port(), "/ws");
+  authenticated.SendJson(RosAuthOp("observer-token", "a"));
+  EXPECT_EQ(authenticated.ReadOp("status", "a")->value("role", ""), "observer");
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  EXPECT_TRUE(served.WaitClients(1));
 }
 
 }  // namespace

@@ -26,6 +26,10 @@ class FakePeer : public RosbridgePeer {
     done(answer);
   }
   void CountBadMessage() override { ++bad; }
+  Access::Check Authenticate(const Access::RosAuth& auth) override {
+    auths.push_back(auth);
+    return auth_answer;
+  }
 
   struct Subscription {
     size_t topic;
@@ -36,6 +40,8 @@ class FakePeer : public RosbridgePeer {
   std::vector<Subscription> subscriptions;
   std::vector<std::pair<std::string, json>> calls;
   ServiceResult answer = ServiceResult::Ok({{"estop", true}});
+  std::vector<Access::RosAuth> auths;
+  Access::Check auth_answer;
   int bad = 0;
 };
 
@@ -44,7 +50,7 @@ class Rosbridge : public ::testing::Test {
   void Handle(const json& message) { protocol_.Handle(message.dump(), true, peer_); }
   size_t Index(const std::string& topic) { return static_cast<size_t>(Hub::TopicIndex(topic)); }
 
-  RosbridgeProtocol observer_{false, [] { return std::string("<robot name=\"r\"/>"); }, 1000};
+  RosbridgeProtocol observer_{Access::Grant::kObserver, [] { return std::string("<robot name=\"r\"/>"); }, 1000};
   RosbridgeProtocol& protocol_ = observer_;
   FakePeer peer_;
 };
@@ -117,7 +123,7 @@ TEST_F(Rosbridge, ObserverEstopIsAFailedCallAndNeverRuns) {
 }
 
 TEST_F(Rosbridge, OperatorTriggerCallAnswersValuesWithSuccess) {
-  RosbridgeProtocol operator_protocol(true, nullptr, 1000);
+  RosbridgeProtocol operator_protocol(Access::Grant::kOperator, nullptr, 1000);
   operator_protocol.Handle(R"({"op":"call_service","id":"c2","service":"estop","args":[]})", true,
                            peer_);
   ASSERT_EQ(peer_.calls.size(), 1u);
@@ -243,6 +249,63 @@ TEST_F(Rosbridge, RosapiTypesNodesServicesAndRobotDescription) {
   EXPECT_EQ(call("/rosapi/get_param", {{"name", "/nope"}, {"default", "3"}})["value"], "3");
   Handle({{"op", "call_service"}, {"id", 1}, {"service", "/rosapi/topic_type"}});
   EXPECT_EQ(peer_.sent.back()["result"], false);  // no 'topic'
+}
+
+}  // namespace
+}  // namespace teleop::server::net
+
+namespace teleop::server::net {
+namespace {
+
+// A session without a grant may only authenticate (and set its level); rosauth's fields,
+// t and end as numbers or ROS times, go to the peer; what it grants is the protocol's role.
+TEST(RosbridgeAuth, WithoutAGrantOnlyAuthPassesThenTheGrantHolds) {
+  FakePeer peer;
+  RosbridgeProtocol protocol(Access::Grant::kNone, nullptr, 1000);
+  protocol.Handle(R"({"op":"subscribe","id":"s1","topic":"/hand/joint_states"})", true, peer);
+  protocol.Handle(R"({"op":"call_service","id":"c1","service":"/rosapi/topics"})", true, peer);
+  ASSERT_EQ(peer.sent.size(), 2u);
+  EXPECT_EQ(peer.sent[0]["error"]["code"], "unauthenticated");
+  EXPECT_EQ(peer.sent[1]["error"]["code"], "unauthenticated");
+  EXPECT_TRUE(peer.subscriptions.empty());
+  EXPECT_TRUE(peer.calls.empty());
+
+  peer.auth_answer.status = 403;
+  peer.auth_answer.message = "wrong MAC";
+  protocol.Handle(R"({"op":"auth","mac":"ab","client":"c","dest":"d","rand":"r",
+                      "t":{"secs":1700000000,"nsecs":5},"level":"admin","end":1700003600})",
+                  true, peer);
+  ASSERT_EQ(peer.auths.size(), 1u);
+  EXPECT_EQ(peer.auths[0].mac, "ab");
+  EXPECT_EQ(peer.auths[0].t_s, 1700000000);
+  EXPECT_EQ(peer.auths[0].end_s, 1700003600);
+  EXPECT_EQ(peer.auths[0].level, "admin");
+  EXPECT_EQ(peer.sent.back()["error"]["code"], "unauthorized");
+  protocol.Handle(R"({"op":"auth","id":"a2","mac":"ab","client":"c","dest":"d","rand":"r",
+                      "t":1700000000,"level":"admin","end":1700003600})",
+                  true, peer);
+  EXPECT_EQ(peer.sent.back()["error"]["code"], "unauthorized");
+  EXPECT_EQ(peer.sent.back()["id"], "a2");
+  protocol.Handle(R"({"op":"auth","mac":"ab","client":"c"})", true, peer);
+  EXPECT_EQ(peer.sent.back()["error"]["code"], "bad_request");
+
+  peer.auth_answer = Access::Check{};
+  peer.auth_answer.grant = Access::Grant::kOperator;
+  protocol.Handle(R"({"op":"auth","id":"a3","mac":"ab","client":"c","dest":"d","rand":"r",
+                      "t":1700000000,"level":"admin","end":1700003600})",
+                  true, peer);
+  EXPECT_EQ(peer.sent.back()["op"], "status");
+  EXPECT_EQ(peer.sent.back()["level"], "info");
+  EXPECT_EQ(peer.sent.back()["role"], "operator");
+  protocol.Handle(R"({"op":"call_service","id":"c2","service":"estop"})", true, peer);
+  ASSERT_EQ(peer.calls.size(), 1u);
+  EXPECT_EQ(peer.calls[0].first, "estop");
+  // A later observer credential does not lower it.
+  peer.auth_answer.grant = Access::Grant::kObserver;
+  protocol.Handle(R"({"op":"auth","mac":"ab","client":"c","dest":"d","rand":"r",
+                      "t":1700000000,"level":"user","end":1700003600})",
+                  true, peer);
+  EXPECT_EQ(peer.sent.back()["role"], "operator");
 }
 
 }  // namespace
