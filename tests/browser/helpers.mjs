@@ -1,6 +1,6 @@
 // Shared parts of the browser tests: the real bh4-teleop server, Debian's chromium
 // driven by playwright-core (from web/node_modules), and a small PNG reader.
-import { spawn } from 'node:child_process';
+import { execFileSync, spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -26,11 +26,39 @@ export function ServerBinary() {
 }
 
 /**
+ * BH4_BROWSER_TLS_DIR (scripts/test's second run of the suite): a directory holding cert.pem
+ * and key.pem from `bh4-teleop cert --host 127.0.0.1`. Every server then serves https:// and
+ * wss:// with them (unless a test passes its own --tls-cert), and every browser trusts the
+ * certificate through its own NSS store (Node through NODE_EXTRA_CA_CERTS, set by the script).
+ */
+const kTlsDir = process.env.BH4_BROWSER_TLS_DIR || '';
+export const kTls = kTlsDir !== '';
+
+/** A HOME whose NSS store trusts the run's certificate (made once). */
+function TlsHome() {
+  const home = path.join(kTlsDir, 'home');
+  const nssdb = path.join(home, '.pki', 'nssdb');
+  if (!fs.existsSync(path.join(nssdb, 'cert9.db'))) {
+    fs.mkdirSync(nssdb, { recursive: true });
+    execFileSync('certutil', ['-d', `sql:${nssdb}`, '-N', '--empty-password']);
+    execFileSync('certutil', ['-d', `sql:${nssdb}`, '-A', '-t', 'P,,', '-n', 'bh4-teleop', '-i', path.join(kTlsDir, 'cert.pem')]);
+  }
+  return home;
+}
+
+/** The WebSocket URL of a server from StartServer: ws:// or wss:// as it serves. */
+export function WsUrl(server, pathAndQuery = '/ws') {
+  return server.origin.replace(/^http/, 'ws') + pathAndQuery;
+}
+
+/**
  * Starts `bh4-teleop serve --port PORT --token TOKEN ...extra` and resolves once it printed
  * its URL: {process, origin, port, url (observer), operatorUrl, output(), Stop()}.
  */
 export function StartServer({ port = 0, token = kToken, extra = [], timeoutMs = 20000 } = {}) {
   const binary = ServerBinary();
+  if (kTls && !extra.includes('--tls-cert'))
+    extra = [...extra, '--tls-cert', path.join(kTlsDir, 'cert.pem'), '--tls-key', path.join(kTlsDir, 'key.pem')];
   const child = spawn(binary, ['serve', '--port', String(port), '--token', token, ...extra],
     { stdio: ['ignore', 'pipe', 'pipe'] });
   let output = '';
@@ -44,6 +72,11 @@ export function StartServer({ port = 0, token = kToken, extra = [], timeoutMs = 
       const match = output.match(/(https?):\/\/(127\.0\.0\.1|localhost|\[::1\]):(\d+)/);
       if (!match) return;
       clearTimeout(timer);
+      if (kTls && match[1] !== 'https') {
+        child.kill('SIGKILL');
+        reject(new Error(`BH4_BROWSER_TLS_DIR is set but the server serves ${match[1]}://; output:\n${output}`));
+        return;
+      }
       const origin = `${match[1]}://${match[2]}:${match[3]}`;
       resolve({
         process: child,
@@ -81,6 +114,7 @@ export function StopProcess(child) {
 export async function LaunchBrowser({ env } = {}) {
   const require = createRequire(path.join(kWebDir, 'package.json'));
   const { chromium } = require('playwright-core');
+  if (kTls && !env) env = { ...process.env, HOME: TlsHome() };
   return chromium.launch({ executablePath: kChromium, args: kChromiumArgs, ...(env ? { env } : {}) });
 }
 

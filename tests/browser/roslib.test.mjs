@@ -6,7 +6,7 @@ import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { Eventually, StartServer, kToken, kWebDir } from './helpers.mjs';
+import { Eventually, StartServer, WsUrl, kToken, kWebDir } from './helpers.mjs';
 
 // roslib lives in web/node_modules (a devDependency of the page's package).
 const { Ros, Topic, Service, Param } = await import(
@@ -17,7 +17,7 @@ let server;
 /** A connected roslib Ros on the server (`token`: operator). */
 function Connect(token = '') {
   const query = token ? `?token=${token}` : '';
-  const ros = new Ros({ url: `ws://127.0.0.1:${server.port}/ws${query}` });
+  const ros = new Ros({ url: WsUrl(server, `/ws${query}`) });
   return new Promise((resolve, reject) => {
     ros.on('connection', () => resolve(ros));
     ros.on('error', reject);
@@ -128,7 +128,7 @@ test("Ros.authenticate() with rosauth's MAC of a token opens a server whose obse
     extra: ['--source', 'synthetic:pinch', '--observers', 'token', '--observer-token', 'roslib-observer-token'],
   });
   try {
-    const ros = new Ros({ url: `ws://127.0.0.1:${guarded.port}/ws` });
+    const ros = new Ros({ url: WsUrl(guarded) });
     await new Promise((resolve, reject) => { ros.on('connection', resolve); ros.on('error', reject); });
     const statuses = [];
     const original = ros.handleMessage.bind(ros);
