@@ -109,13 +109,14 @@ export function StopProcess(child) {
 
 /**
  * Launches Debian's chromium through playwright-core (never a downloaded browser); `env`
- * (e.g. a HOME whose NSS store trusts a certificate) replaces the process environment.
+ * (e.g. a HOME whose NSS store trusts a certificate) replaces the process environment;
+ * `args` are added to chromium's.
  */
-export async function LaunchBrowser({ env } = {}) {
+export async function LaunchBrowser({ env, args = [] } = {}) {
   const require = createRequire(path.join(kWebDir, 'package.json'));
   const { chromium } = require('playwright-core');
   if (kTls && !env) env = { ...process.env, HOME: TlsHome() };
-  return chromium.launch({ executablePath: kChromium, args: kChromiumArgs, ...(env ? { env } : {}) });
+  return chromium.launch({ executablePath: kChromium, args: [...kChromiumArgs, ...args], ...(env ? { env } : {}) });
 }
 
 /** Opens `url` in a new page; `errors` collects console errors and uncaught exceptions. */
