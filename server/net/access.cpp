@@ -1,8 +1,9 @@
 #include "server/net/access.h"
 
-#include <cctype>
 #include <openssl/evp.h>
 #include <openssl/hmac.h>
+
+#include <cctype>
 
 #include "server/net/auth.h"
 
@@ -146,9 +147,9 @@ Access::Check Access::AuthenticateRosAuth(const std::string& address, const RosA
   } else {
     CountFailureLocked(address, now_ns);
     check.status = 403;
-    check.message = in_time ? "wrong MAC: not made with a token of this server"
-                            : "expired MAC: now (" + std::to_string(now_s) +
-                                  " s) is outside t..end";
+    check.message = in_time
+                        ? "wrong MAC: not made with a token of this server"
+                        : "expired MAC: now (" + std::to_string(now_s) + " s) is outside t..end";
     return check;
   }
   check.by_token = true;

@@ -136,8 +136,7 @@ void RosbridgeProtocol::Dispatch(const json& request, RosbridgePeer& peer, int d
   if (op == "advertise_service" || op == "unadvertise_service" || op == "service_response")
     return Fail(peer, id, "unsupported", "'" + op + "' refused: clients cannot provide services");
   Fail(peer, id, "unknown_op",
-       "unknown op '" + op +
-           "' (subscribe, unsubscribe, call_service, fragment, set_level, auth)");
+       "unknown op '" + op + "' (subscribe, unsubscribe, call_service, fragment, set_level, auth)");
 }
 
 void RosbridgeProtocol::Auth(const json& request, const json& id, RosbridgePeer& peer) {
@@ -151,7 +150,8 @@ void RosbridgeProtocol::Auth(const json& request, const json& id, RosbridgePeer&
   const auto seconds = [&request](const char* key, int64_t& out) {
     if (!request.contains(key)) return false;
     json value = request[key];
-    if (value.is_object()) value = value.contains("secs") ? value["secs"] : value.value("sec", json());
+    if (value.is_object())
+      value = value.contains("secs") ? value["secs"] : value.value("sec", json());
     if (!value.is_number() || value.get<double>() < 0 || value.get<double>() > 1e12) return false;
     out = static_cast<int64_t>(value.get<double>());
     return true;

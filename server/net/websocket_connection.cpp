@@ -102,8 +102,8 @@ template class WebsocketConnection<TlsStream>;
 std::shared_ptr<WebsocketSession> MakePlainWebsocketSession(asio::ip::tcp::socket&& socket,
                                                             std::shared_ptr<ServerContext> context,
                                                             bool control) {
-  return std::make_shared<WebsocketConnection<PlainStream>>(PlainStream(std::move(socket)),
-                                                            std::move(context),
+  return std::make_shared<WebsocketConnection<PlainStream>>(
+      PlainStream(std::move(socket)), std::move(context),
       control ? Access::Grant::kOperator : Access::Grant::kObserver);
 }
 

@@ -22,9 +22,8 @@ class WebsocketConnection final : public WebsocketSession {
   /// as for WebsocketSession; `slot` is released with it (the connection's count against
   /// its address).
   WebsocketConnection(NextLayer&& stream, std::shared_ptr<ServerContext> context,
-                      Access::Grant grant,
-                      std::string address = "", const std::string& session_id = "",
-                      std::shared_ptr<void> slot = nullptr);
+                      Access::Grant grant, std::string address = "",
+                      const std::string& session_id = "", std::shared_ptr<void> slot = nullptr);
   ~WebsocketConnection() override;
 
   /// Accepts the upgrade `request` and starts reading.

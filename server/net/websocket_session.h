@@ -64,19 +64,20 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   void HandleMessage(const std::string& text, bool was_text);
   /// Closes the connection if a write has been waiting for the client longer than
   /// `limit_ns` at `now_ns` (steady clock); returns whether it did. Also closes (returning
-  /// false) a session that has not authenticated within ServerOptions::ws_auth_deadline. Thread-safe.
+  /// false) a session that has not authenticated within ServerOptions::ws_auth_deadline.
+  /// Thread-safe.
   bool CloseIfStalled(int64_t now_ns, int64_t limit_ns);
   /// Process-unique id of this session.
   uint64_t id() const { return id_; }
 
  protected:
   /// `grant`: what the upgrade's credentials earned (kOperator grants operator services;
-  /// kNone: none yet, the client may only authenticate, within ServerOptions::ws_auth_deadline, with
-  /// rosbridge's auth op); `address` is the client's, `session_id` the public id of the
+  /// kNone: none yet, the client may only authenticate, within ServerOptions::ws_auth_deadline,
+  /// with rosbridge's auth op); `address` is the client's, `session_id` the public id of the
   /// browser session it authenticated with (empty: a token, or none). The connection sets
   /// writer_ in its constructor.
-  WebsocketSession(std::shared_ptr<ServerContext> context, Access::Grant grant,
-                   std::string address, const std::string& session_id);
+  WebsocketSession(std::shared_ptr<ServerContext> context, Access::Grant grant, std::string address,
+                   const std::string& session_id);
   /// Marks the session closed, shuts the writer down and logs `ec` unless it is a normal end.
   void Fail(boost::beast::error_code ec, const char* what);
   /// Joins the hub and greets the client (after the handshake, on the strand).
@@ -110,9 +111,9 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   const int64_t opened_ns_;     // steady clock
   Caller caller_;               // for the lease and the audit log; changed by the reader only
   RosbridgeProtocol protocol_;  // used by the reading side only
-  mutable std::mutex mutex_;               // guards everything below
-  Access::Grant grant_;                    // what the client's credentials earned
-  uint64_t subscribed_ = 0;                // bit i: Hub::Topics()[i]
+  mutable std::mutex mutex_;    // guards everything below
+  Access::Grant grant_;         // what the client's credentials earned
+  uint64_t subscribed_ = 0;     // bit i: Hub::Topics()[i]
   std::vector<PublishedMessage> pending_;  // by topic index; null buffer: none pending
   std::vector<int64_t> throttle_ns_;       // by topic index: rosbridge throttle_rate
   std::vector<int64_t> last_queued_ns_;    // by topic index: published_ns last queued

@@ -75,8 +75,9 @@ bool WebsocketSession::CloseIfStalled(int64_t now_ns, int64_t limit_ns) {
   bool overdue = false;
   {
     std::lock_guard lock(mutex_);
-    overdue = grant_ == Access::Grant::kNone && !closed_ &&
-              now_ns - opened_ns_ > std::chrono::nanoseconds(context_->options.ws_auth_deadline).count();
+    overdue =
+        grant_ == Access::Grant::kNone && !closed_ &&
+        now_ns - opened_ns_ > std::chrono::nanoseconds(context_->options.ws_auth_deadline).count();
     if (overdue) closed_ = true;
   }
   if (overdue) {

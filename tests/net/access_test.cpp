@@ -91,8 +91,8 @@ TEST(Access, SessionsCarryTheirGrantUntilEndedOrExpired) {
 // in hex; these two were computed with Python's hashlib, as rosauth does.
 TEST(Access, RosAuthMacsOfEitherTokenEarnTheirRoleWhileValid) {
   Access access(TokenOptions());
-  Access::RosAuth auth{"", "192.168.1.101", "192.168.1.111", "xyzzy", "admin", 1700000000,
-                       1700003600};
+  Access::RosAuth auth{"",      "192.168.1.101", "192.168.1.111", "xyzzy",
+                       "admin", 1700000000,      1700003600};
   const int64_t now = 1700000100 * kSecond;
   auth.mac =
       "03c4e2709d13f6f1c4b67276856886d2e361b551bc9c2029cca51ae9ac5352e6d260d4d18a1121f865514bc3e80c"

@@ -1,14 +1,15 @@
 // One operator in control, attempt limits and the audit trail, on the real server over
 // loopback with REST and WebSocket clients.
 #include <gtest/gtest.h>
-
 #include <openssl/evp.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
+#include <vector>
 
 #include "tests/support/http_client_test.h"
 
@@ -165,6 +166,31 @@ TEST(AttemptLimits, AThousandWrongTokensAreLimitedTheRightOneFromElsewhereWorksA
   EXPECT_GE(refusals, 1000u);
 }
 
+// Real sockets: the connection over the limit is closed before anything is read, and a slot
+// freed by a closed connection is free at once.
+TEST(AttemptLimits, ConnectionsPerAddressAreBoundedAndFreedOnClose) {
+  net::ServerOptions options = WithToken(kToken);
+  options.max_connections_per_address = 8;
+  FakeServed served(options);
+  std::vector<std::unique_ptr<WsClient>> held;
+  for (int i = 0; i < 8; ++i) {
+    held.push_back(std::make_unique<WsClient>(served.port(), "/ws"));
+    ASSERT_EQ(held.back()->handshake_status, 101) << i;
+  }
+  ASSERT_TRUE(served.WaitClients(8));
+  EXPECT_NE(WsClient(served.port(), "/ws").handshake_status, 101);
+  EXPECT_EQ(Request(served.port(), http::verb::get, "/healthz").status, 0);  // closed, no reply
+  held.pop_back();
+  ASSERT_TRUE(served.WaitClients(7));
+  // (A refused attempt holds no slot: the new connection gets the freed one.)
+  std::unique_ptr<WsClient> again;
+  EXPECT_TRUE(WaitFor([&] {
+    again = std::make_unique<WsClient>(served.port(), "/ws");
+    return again->handshake_status == 101;
+  }));
+  EXPECT_NE(WsClient(served.port(), "/ws").handshake_status, 101);  // full again
+}
+
 TEST(Sessions, ATokenBecomesAnHttpOnlyCookieThatWorksUntilLogout) {
   FakeServed served(WithToken(kToken));
   const Reply login =
@@ -286,8 +312,8 @@ nlohmann::json RosAuthOp(const std::string& secret, const std::string& id) {
                           std::chrono::system_clock::now().time_since_epoch())
                           .count();
   const std::string client = "10.1.1.1", dest = "127.0.0.1", rand = "r4nd", level = "admin";
-  const std::string text = secret + client + dest + rand + std::to_string(now) + level +
-                           std::to_string(now + 60);
+  const std::string text =
+      secret + client + dest + rand + std::to_string(now) + level + std::to_string(now + 60);
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int length = 0;
   EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha512(), nullptr);
@@ -297,9 +323,8 @@ nlohmann::json RosAuthOp(const std::string& secret, const std::string& id) {
     mac += kHex[digest[i] >> 4];
     mac += kHex[digest[i] & 15];
   }
-  return {{"op", "auth"}, {"id", id},       {"mac", mac},         {"client", client},
-          {"dest", dest}, {"rand", rand},   {"t", now},           {"level", level},
-          {"end", now + 60}};
+  return {{"op", "auth"}, {"id", id}, {"mac", mac},     {"client", client}, {"dest", dest},
+          {"rand", rand}, {"t", now}, {"level", level}, {"end", now + 60}};
 }
 
 TEST(RosbridgeAuth, AnUnauthenticatedWebSocketEarnsTheRoleOfTheTokenItsMacWasMadeWith) {

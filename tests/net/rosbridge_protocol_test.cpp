@@ -50,7 +50,8 @@ class Rosbridge : public ::testing::Test {
   void Handle(const json& message) { protocol_.Handle(message.dump(), true, peer_); }
   size_t Index(const std::string& topic) { return static_cast<size_t>(Hub::TopicIndex(topic)); }
 
-  RosbridgeProtocol observer_{Access::Grant::kObserver, [] { return std::string("<robot name=\"r\"/>"); }, 1000};
+  RosbridgeProtocol observer_{Access::Grant::kObserver,
+                              [] { return std::string("<robot name=\"r\"/>"); }, 1000};
   RosbridgeProtocol& protocol_ = observer_;
   FakePeer peer_;
 };
