@@ -6,6 +6,7 @@ add_library(teleop_net
   auth.cpp
   connection_start.cpp
   control_lease.cpp
+  foxglove_protocol.cpp
   http_server.cpp
   http_session.cpp
   hub.cpp

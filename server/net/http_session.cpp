@@ -141,15 +141,36 @@ void HttpSession<Stream>::Handle(Request request) {
   ServeStatic(request, path);
 }
 
+namespace {
+
+// Whether a Sec-WebSocket-Protocol header (a comma-separated list) offers `name`.
+bool OffersSubprotocol(std::string_view header, std::string_view name) {
+  while (!header.empty()) {
+    const size_t comma = header.find(',');
+    std::string_view item = header.substr(0, comma);
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\t')) item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\t')) item.remove_suffix(1);
+    if (item == name) return true;
+    if (comma == std::string_view::npos) break;
+    header.remove_prefix(comma + 1);
+  }
+  return false;
+}
+
+}  // namespace
+
 template <class Stream>
 void HttpSession<Stream>::HandleUpgrade(Request request) {
   const std::string_view target = request.target();
-  if (PathOf(target) != "/ws")
+  const bool foxglove = OffersSubprotocol(request[http::field::sec_websocket_protocol],
+                                          FoxgloveProtocol::kSubprotocol);
+  // Foxglove clients connect to the server's root ("ws://host:port").
+  if (PathOf(target) != "/ws" && !(foxglove && PathOf(target) == "/"))
     return Send(ErrorResponse(request, 404, "not_found", "WebSocket endpoint is /ws"));
   const Access::Check check = Authenticate(request, *context_, client_);
-  // No credential where one is needed (401): the connection may still authenticate with
-  // rosbridge's auth op; until then it receives nothing.
-  if (check.status != 200 && check.status != 401)
+  // No credential where one is needed (401): a rosbridge connection may still authenticate
+  // with the auth op; until then it receives nothing. The Foxglove protocol has no such op.
+  if (check.status != 200 && (check.status != 401 || foxglove))
     return Send(Refuse(request, *context_, client_, "/ws", check, false));
   const Access::Grant grant = check.status == 401 ? Access::Grant::kNone : check.grant;
   const bool control = grant == Access::Grant::kOperator;
@@ -162,7 +183,8 @@ void HttpSession<Stream>::HandleUpgrade(Request request) {
   context_->metrics.CountResponse(101);
   beast::get_lowest_layer(stream_).expires_never();
   std::make_shared<WebsocketConnection<Stream>>(std::move(stream_), context_, grant,
-                                                client_.address, check.session_id, std::move(slot_))
+                                                client_.address, check.session_id, std::move(slot_),
+                                                foxglove)
       ->Run(std::move(request));
 }
 

@@ -1,6 +1,7 @@
 #include "server/net/hub.h"
 
 #include <algorithm>
+#include <chrono>
 #include <utility>
 
 #include "common/steady_clock.h"
@@ -46,6 +47,35 @@ Hub::FrameBatch::~FrameBatch() {
   for (const auto& session : hub_.Sessions()) session->Deliver(held_);
 }
 
+namespace {
+
+// A ROS message's header stamp {sec, nanosec} (of its first transform or marker for
+// TFMessage and MarkerArray) on the Unix epoch, else the wall clock now.
+int64_t EpochStampNs(const nlohmann::json& msg) {
+  const nlohmann::json* header = nullptr;
+  if (msg.is_object()) {
+    for (const char* list : {"transforms", "markers"}) {
+      const auto it = msg.find(list);
+      if (it != msg.end() && it->is_array() && !it->empty() && (*it)[0].is_object() &&
+          (*it)[0].contains("header"))
+        header = &(*it)[0]["header"];
+    }
+    if (msg.contains("header")) header = &msg["header"];
+  }
+  if (header != nullptr && header->is_object() && header->contains("stamp")) {
+    const nlohmann::json& stamp = (*header)["stamp"];
+    if (stamp.is_object() && stamp.value("sec", nlohmann::json()).is_number_integer() &&
+        stamp.value("nanosec", nlohmann::json()).is_number_integer()) {
+      return stamp["sec"].get<int64_t>() * 1000000000 + stamp["nanosec"].get<int64_t>();
+    }
+  }
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
 void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t stamp_ns) {
   const int64_t published_ns = common::SteadyNowNs();
   std::string text = R"({"op":"publish","topic":)";
@@ -53,9 +83,11 @@ void Hub::Publish(const std::string& topic, const nlohmann::json& msg, int64_t s
   text += R"(,"stamp_ns":)";
   text += std::to_string(stamp_ns);
   text += R"(,"msg":)";
+  const auto msg_offset = static_cast<uint32_t>(text.size());
   text += msg.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   text += '}';
-  PublishBuffer(topic, std::make_shared<const std::string>(std::move(text)), false, published_ns);
+  Fan(topic, std::make_shared<const std::string>(std::move(text)), false, published_ns, msg_offset,
+      EpochStampNs(msg));
 }
 
 void Hub::PublishFrame(const std::vector<Message>& messages, int64_t stamp_ns) {
@@ -79,11 +111,20 @@ void Hub::PublishImage(const std::string& camera, const std::string& jpeg, int64
 
 void Hub::PublishBuffer(const std::string& topic, std::shared_ptr<const std::string> buffer,
                         bool binary, int64_t published_ns) {
+  Fan(topic, std::move(buffer), binary, published_ns, 0, 0);
+}
+
+void Hub::Fan(const std::string& topic, std::shared_ptr<const std::string> buffer, bool binary,
+              int64_t published_ns, uint32_t msg_offset, int64_t epoch_ns) {
   published_total_.fetch_add(1, std::memory_order_relaxed);
   const int index = TopicIndex(topic);
   if (index < 0) return;
-  PublishedMessage message{static_cast<size_t>(index), std::move(buffer), binary,
-                           published_ns != 0 ? published_ns : common::SteadyNowNs()};
+  PublishedMessage message{static_cast<size_t>(index),
+                           std::move(buffer),
+                           binary,
+                           published_ns != 0 ? published_ns : common::SteadyNowNs(),
+                           msg_offset,
+                           epoch_ns};
   if (batching != nullptr && &batching->hub_ == this) {
     batching->held_.push_back(std::move(message));
     return;

@@ -94,6 +94,9 @@ class Hub : public Publisher {
   void CountWriteTimeout() { write_timeouts_total_.fetch_add(1, std::memory_order_relaxed); }
 
  private:
+  // Fans one message out (PublishedMessage's fields; msg_offset 0: not a JSON topic message).
+  void Fan(const std::string& topic, std::shared_ptr<const std::string> buffer, bool binary,
+           int64_t published_ns, uint32_t msg_offset, int64_t epoch_ns);
   std::vector<std::shared_ptr<WebsocketSession>> Sessions() const;
 
   struct Joined {

@@ -20,10 +20,11 @@ WebsocketConnection<NextLayer>::WebsocketConnection(NextLayer&& stream,
                                                     std::shared_ptr<ServerContext> context,
                                                     Access::Grant grant, std::string address,
                                                     const std::string& session_id,
-                                                    std::shared_ptr<void> slot)
-    : WebsocketSession(std::move(context), grant, std::move(address), session_id),
+                                                    std::shared_ptr<void> slot, bool foxglove)
+    : WebsocketSession(std::move(context), grant, std::move(address), session_id, foxglove),
       ws_(std::move(stream)),
-      slot_(std::move(slot)) {
+      slot_(std::move(slot)),
+      foxglove_subprotocol_(foxglove) {
   writer_ = WsBatchWriter::Make(context_->options.ws_direct_send, ws_, *this);
 }
 
@@ -43,7 +44,11 @@ void WebsocketConnection<NextLayer>::Run(http::request<http::string_body> reques
   timeouts.keep_alive_pings = true;
   ws_.set_option(timeouts);
   ws_.set_option(websocket::stream_base::decorator(
-      [](websocket::response_type& response) { response.set(http::field::server, "bh4-teleop"); }));
+      [foxglove = foxglove_subprotocol_](websocket::response_type& response) {
+        response.set(http::field::server, "bh4-teleop");
+        if (foxglove)
+          response.set(http::field::sec_websocket_protocol, FoxgloveProtocol::kSubprotocol);
+      }));
   // No protocol limit (Beast would close with 1009): OnRead discards an oversized message
   // chunk by chunk as it arrives and answers it with a JSON error.
   ws_.read_message_max(0);
@@ -101,10 +106,10 @@ template class WebsocketConnection<TlsStream>;
 
 std::shared_ptr<WebsocketSession> MakePlainWebsocketSession(asio::ip::tcp::socket&& socket,
                                                             std::shared_ptr<ServerContext> context,
-                                                            bool control) {
+                                                            bool control, bool foxglove) {
   return std::make_shared<WebsocketConnection<PlainStream>>(
       PlainStream(std::move(socket)), std::move(context),
-      control ? Access::Grant::kOperator : Access::Grant::kObserver);
+      control ? Access::Grant::kOperator : Access::Grant::kObserver, "", "", nullptr, foxglove);
 }
 
 }  // namespace teleop::server::net

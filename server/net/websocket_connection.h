@@ -20,10 +20,12 @@ class WebsocketConnection final : public WebsocketSession {
  public:
   /// Takes the stream of an upgraded HTTP connection; `grant`, `address` and `session_id`
   /// as for WebsocketSession; `slot` is released with it (the connection's count against
-  /// its address).
+  /// its address); `foxglove`: the client asked for the Foxglove subprotocol (the handshake
+  /// accepts it).
   WebsocketConnection(NextLayer&& stream, std::shared_ptr<ServerContext> context,
                       Access::Grant grant, std::string address = "",
-                      const std::string& session_id = "", std::shared_ptr<void> slot = nullptr);
+                      const std::string& session_id = "", std::shared_ptr<void> slot = nullptr,
+                      bool foxglove = false);
   ~WebsocketConnection() override;
 
   /// Accepts the upgrade `request` and starts reading.
@@ -42,11 +44,13 @@ class WebsocketConnection final : public WebsocketSession {
   boost::beast::flat_buffer read_buffer_;
   bool oversized_ = false;
   std::shared_ptr<void> slot_;
+  const bool foxglove_subprotocol_;
 };
 
-/// A session over a plain TCP socket (tests and fuzzing drive HandleMessage through it).
+/// A session over a plain TCP socket (tests and fuzzing drive HandleMessage through it);
+/// `foxglove`: it speaks the Foxglove protocol.
 std::shared_ptr<WebsocketSession> MakePlainWebsocketSession(boost::asio::ip::tcp::socket&& socket,
                                                             std::shared_ptr<ServerContext> context,
-                                                            bool control);
+                                                            bool control, bool foxglove = false);
 
 }  // namespace teleop::server::net

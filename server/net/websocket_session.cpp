@@ -27,7 +27,8 @@ constexpr size_t kFragmentedLimitFactor = 16;  // a fragmented message: 16 x the
 }  // namespace
 
 WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, Access::Grant grant,
-                                   std::string address, const std::string& session_id)
+                                   std::string address, const std::string& session_id,
+                                   bool foxglove)
     : context_(std::move(context)),
       id_(next_session_id++),
       opened_ns_(common::SteadyNowNs()),
@@ -37,13 +38,19 @@ WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, Acces
       grant_(grant),
       pending_(Hub::Topics().size()),
       throttle_ns_(Hub::Topics().size(), 0),
-      last_queued_ns_(Hub::Topics().size(), 0) {
+      last_queued_ns_(Hub::Topics().size(), 0),
+      channel_subscription_(Hub::Topics().size(), -1) {
   caller_.role = grant == Access::Grant::kOperator ? Role::kOperator : Role::kObserver;
   caller_.address = std::move(address);
   caller_.id = session_id.empty() ? "ws:" + std::to_string(id_) : "session:" + session_id;
   caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
                   (caller_.address.empty() ? "local" : caller_.address) + ")";
   caller_.transport = "ws";
+  if (foxglove) {
+    foxglove_ = std::make_unique<FoxgloveProtocol>(
+        grant == Access::Grant::kOperator,
+        [context = context_] { return ReadTextFile(context->controller.RobotUrdfPath()); });
+  }
   context_->metrics.WsSessionOpened();
 }
 
@@ -88,6 +95,7 @@ void WebsocketSession::Start() {
   }
   context_->metrics.CountUpgrade(role == "operator");
   context_->hub->Join(shared_from_this());
+  if (foxglove_) return foxglove_->Greet(*this);
   Reply({{"op", "hello"},
          {"role", role},
          {"client", id_},
@@ -97,6 +105,12 @@ void WebsocketSession::Start() {
 
 void WebsocketSession::RefuseOversized() {
   CountBadMessage();
+  if (foxglove_) {
+    return Reply({{"op", "status"},
+                  {"level", 2},
+                  {"message", "message larger than " +
+                                  std::to_string(context_->options.ws_message_limit) + " bytes"}});
+  }
   const nlohmann::json status = protocol_.StatusError(
       nullptr, "too_large",
       "message larger than " + std::to_string(context_->options.ws_message_limit) + " bytes");
@@ -104,7 +118,23 @@ void WebsocketSession::RefuseOversized() {
 }
 
 void WebsocketSession::HandleMessage(const std::string& text, bool was_text) {
+  if (foxglove_) return foxglove_->Handle(text, was_text, *this);
   protocol_.Handle(text, was_text, *this);
+}
+
+void WebsocketSession::SetChannelSubscription(size_t topic, std::optional<uint32_t> subscription) {
+  {
+    std::lock_guard lock(mutex_);
+    if (topic >= channel_subscription_.size()) return;
+    channel_subscription_[topic] = subscription ? static_cast<int64_t>(*subscription) : -1;
+  }
+  SetSubscription(topic, subscription.has_value(), 0);
+}
+
+void WebsocketSession::SendBinary(std::string bytes) {
+  auto buffer = std::make_shared<const std::string>(std::move(bytes));
+  std::lock_guard lock(mutex_);
+  QueueReplyLocked(std::move(buffer), true);
 }
 
 void WebsocketSession::SetSubscription(size_t topic, bool on, int64_t throttle_ns) {
@@ -158,13 +188,17 @@ void WebsocketSession::Reply(const nlohmann::json& message) {
   auto buffer = std::make_shared<const std::string>(
       message.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   std::lock_guard lock(mutex_);
+  QueueReplyLocked(std::move(buffer), false);
+}
+
+void WebsocketSession::QueueReplyLocked(std::shared_ptr<const std::string> buffer, bool binary) {
   if (closed_) return;
   if (replies_.size() >= kMaxReplies) {
     replies_.pop_front();
     ++drops_;
     context_->hub->CountDrop();
   }
-  replies_.push_back(std::move(buffer));
+  replies_.emplace_back(std::move(buffer), binary);
   ScheduleWriteLocked();
 }
 

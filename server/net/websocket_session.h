@@ -14,10 +14,13 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "server/net/foxglove_protocol.h"
 #include "server/net/http_context.h"
 #include "server/net/published_message.h"
 #include "server/net/rosbridge_protocol.h"
@@ -36,11 +39,14 @@ namespace teleop::server::net {
 ///
 /// Client messages are rosbridge v2 (RosbridgeProtocol, server/net/rosbridge_protocol.h): a
 /// new session receives nothing until it subscribes; any bad message gets a status error
-/// and the connection stays up. Service calls go through CallService (server/net/
-/// service_calls.h): role, control lease, audit.
+/// and the connection stays up. A client that negotiated the Foxglove subprotocol speaks
+/// FoxgloveProtocol instead (server/net/foxglove_protocol.h): the same topics, each message
+/// framed as message data with its subscription id. Service calls go through CallService
+/// (server/net/service_calls.h): role, control lease, audit.
 class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
                          protected WsBatchSource,
-                         private RosbridgePeer {
+                         private RosbridgePeer,
+                         private FoxglovePeer {
  public:
   static constexpr size_t kMaxReplies = 64;  ///< queued replies kept per client
 
@@ -75,9 +81,9 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   /// kNone: none yet, the client may only authenticate, within ServerOptions::ws_auth_deadline,
   /// with rosbridge's auth op); `address` is the client's, `session_id` the public id of the
   /// browser session it authenticated with (empty: a token, or none). The connection sets
-  /// writer_ in its constructor.
+  /// writer_ in its constructor. `foxglove`: the client negotiated the Foxglove protocol.
   WebsocketSession(std::shared_ptr<ServerContext> context, Access::Grant grant, std::string address,
-                   const std::string& session_id);
+                   const std::string& session_id, bool foxglove = false);
   /// Marks the session closed, shuts the writer down and logs `ec` unless it is a normal end.
   void Fail(boost::beast::error_code ec, const char* what);
   /// Joins the hub and greets the client (after the handshake, on the strand).
@@ -93,6 +99,10 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
  private:
   // The RosbridgePeer part, what protocol_ asks of this session.
   void Send(const nlohmann::json& message) override { Reply(message); }
+  // The FoxglovePeer part (Send, CallService and CountBadMessage are shared).
+  void SendBinary(std::string bytes) override;
+  void SetChannelSubscription(size_t topic, std::optional<uint32_t> subscription) override;
+  void QueueReplyLocked(std::shared_ptr<const std::string> buffer, bool binary);
   void SetSubscription(size_t topic, bool on, int64_t throttle_ns) override;
   void CallService(const std::string& name, const nlohmann::json& args,
                    std::function<void(const ServiceResult&)> done) override;
@@ -111,14 +121,16 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   const int64_t opened_ns_;     // steady clock
   Caller caller_;               // for the lease and the audit log; changed by the reader only
   RosbridgeProtocol protocol_;  // used by the reading side only
-  mutable std::mutex mutex_;    // guards everything below
-  Access::Grant grant_;         // what the client's credentials earned
-  uint64_t subscribed_ = 0;     // bit i: Hub::Topics()[i]
-  std::vector<PublishedMessage> pending_;  // by topic index; null buffer: none pending
-  std::vector<int64_t> throttle_ns_;       // by topic index: rosbridge throttle_rate
-  std::vector<int64_t> last_queued_ns_;    // by topic index: published_ns last queued
-  std::deque<size_t> order_;               // topic indices with a pending message, oldest first
-  std::deque<std::shared_ptr<const std::string>> replies_;
+  std::unique_ptr<FoxgloveProtocol> foxglove_;  // set: the client speaks Foxglove instead
+  mutable std::mutex mutex_;                    // guards everything below
+  Access::Grant grant_;                         // what the client's credentials earned
+  uint64_t subscribed_ = 0;                     // bit i: Hub::Topics()[i]
+  std::vector<PublishedMessage> pending_;       // by topic index; null buffer: none pending
+  std::vector<int64_t> throttle_ns_;            // by topic index: rosbridge throttle_rate
+  std::vector<int64_t> last_queued_ns_;         // by topic index: published_ns last queued
+  std::deque<size_t> order_;                   // topic indices with a pending message, oldest first
+  std::vector<int64_t> channel_subscription_;  // by topic index: Foxglove subscription id, -1
+  std::deque<std::pair<std::shared_ptr<const std::string>, bool>> replies_;  // (buffer, binary)
   bool writing_ = false;
   bool closed_ = false;
   uint64_t sent_ = 0;

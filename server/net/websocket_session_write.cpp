@@ -48,15 +48,31 @@ bool WebsocketSession::TakeBatch(std::vector<WsOutgoing>& batch) {
     writing_ = false;
     return false;
   }
-  for (auto& reply : replies_) batch.push_back({std::move(reply)});
+  for (auto& [reply, binary] : replies_) batch.push_back({std::move(reply), binary});
   replies_.clear();
   for (const size_t topic : order_) {
     PublishedMessage& slot = pending_[topic];
-    batch.push_back({std::move(slot.buffer), slot.binary, topic, slot.published_ns});
+    if (!foxglove_) {
+      batch.push_back({std::move(slot.buffer), slot.binary, topic, slot.published_ns});
+    } else if (channel_subscription_[topic] >= 0 && slot.msg_offset > 0 &&
+               slot.buffer->size() > slot.msg_offset) {
+      // Foxglove message data: the message's own JSON, framed with the subscription id.
+      const std::string_view msg =
+          std::string_view(*slot.buffer)
+              .substr(slot.msg_offset, slot.buffer->size() - slot.msg_offset - 1);
+      batch.push_back(
+          {std::make_shared<const std::string>(FoxgloveProtocol::MessageFrame(
+               static_cast<uint32_t>(channel_subscription_[topic]), slot.epoch_ns, msg)),
+           true, topic, slot.published_ns});
+    }
     slot = {};
   }
   order_.clear();
   sent_ += batch.size();
+  if (batch.empty()) {  // nothing a Foxglove client can take
+    writing_ = false;
+    return false;
+  }
   return true;
 }
 
