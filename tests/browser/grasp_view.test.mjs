@@ -6,7 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { StartServer, LaunchBrowser, OpenPage, WaitForDebug, SaveScreenshot } from './helpers.mjs';
+import { StartServer, LaunchBrowser, OpenPage, SaveScreenshot } from './helpers.mjs';
 
 const kData = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../data');
 
@@ -21,21 +21,24 @@ test('the page draws the ball, the contacts and force closure of the grasp scena
   const { page, errors } = await OpenPage(browser, server.operatorUrl);
   try {
     await page.evaluate(() => window.__bh4.call('init', {}));
-    await WaitForDebug(page, () => {
+    // One snapshot, taken in the page at a frame that shows force closure: the scenario
+    // loops (the hand opens again), so reading the drawing later could see another frame.
+    const snapshot = await page.waitForFunction(() => {
       const s = window.__bh4.scene;
-      return s && Array.isArray(s.quality) && s.quality[0] && s.quality[0].force_closure;
-    }, null, 60000);
-    const drawn = await page.evaluate(() => {
       const g = window.__bh4.grasp;
+      if (!s || !Array.isArray(s.quality) || !s.quality[0] || !s.quality[0].force_closure || !g) return null;
+      const labels = [...document.querySelectorAll('.finger-label')].map((e) => e.textContent);
+      if (!labels.some((t) => t.startsWith('force closure'))) return null;
       const ball = g.objects.children[0];
       return {
         objects: g.objects.children.length,
         ball: ball ? [ball.position.x, ball.position.y, ball.position.z] : null,
         arrows: g.contacts.children.length,
-        served: window.__bh4.scene,
-        label: document.querySelector('.finger-label') ? [...document.querySelectorAll('.finger-label')].map((e) => e.textContent) : [],
+        served: s,
+        label: labels,
       };
-    });
+    }, null, { timeout: 60000, polling: 100 });
+    const drawn = await snapshot.jsonValue();
     assert.equal(drawn.objects, 1);
     const served = drawn.served.geometry.objects[0].pose.position_m;
     assert.ok(Math.hypot(...drawn.ball.map((v, i) => v - served[i])) < 1e-6, `ball drawn at ${drawn.ball}, served at ${served}`);
