@@ -11,6 +11,10 @@ endif()
 option(TELEOP_WERROR "Treat warnings as errors" ON)
 option(TELEOP_BUILD_TESTS "Build the tests" ON)
 option(TELEOP_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+option(TELEOP_NET_O0
+  "Compile the Beast-heavy network library and its tests at -O0 (the ASan build: 2.4x faster)" OFF)
+option(TELEOP_TESTS_BUILD_BINARY
+  "Suites that run bh4-teleop build it first (OFF, the TSan build: those tests skip without it)" ON)
 set(TELEOP_SANITIZE "" CACHE STRING "Sanitizers: empty, address,undefined or thread")
 
 # Project-wide warning and sanitizer flags, applied to our targets only.

@@ -5,9 +5,11 @@
 configure_asan_build() {
   local dir="${1:-build-asan}" launcher=()
   command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-  # -O0: Beast's TLS and WebSocket templates take 2.4x longer to compile at -O1 under ASan
-  # (websocket_connection.cpp: 260 s against 107 s), and CI has one hour on two cores.
+  # TELEOP_NET_O0: the network library and its tests at -O0, everything else at -O1. Beast's
+  # TLS and WebSocket templates take 2.4x longer to compile at -O1 under ASan
+  # (websocket_connection.cpp: 260 s against 107 s); Eigen and the fuzz targets need -O1 to
+  # run at speed (at -O0 the config target managed 8 inputs in 5 s).
   CC=clang-14 CXX=clang++-14 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DCMAKE_CXX_FLAGS_RELEASE="-O0 -gline-tables-only" -DTELEOP_WERROR=ON \
+    -DCMAKE_CXX_FLAGS_RELEASE="-O1 -gline-tables-only" -DTELEOP_NET_O0=ON -DTELEOP_WERROR=ON \
     -DTELEOP_SANITIZE=address,undefined -DTELEOP_FUZZ=ON "${launcher[@]}" >/dev/null
 }

@@ -29,3 +29,8 @@ target_include_directories(teleop_net PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_net
   PUBLIC teleop_api teleop_common Boost::headers nlohmann_json::nlohmann_json Threads::Threads OpenSSL::SSL OpenSSL::Crypto
   PRIVATE teleop_options)
+# Beast's TLS and WebSocket templates under ASan: websocket_connection.cpp compiles in 107 s at
+# -O0 against 260 s at -O1 (scripts/lib.sh sets this for the sanitizer and fuzz build).
+if(TELEOP_NET_O0)
+  target_compile_options(teleop_net PRIVATE -O0)
+endif()

@@ -88,7 +88,8 @@ TEST(Recorder, ServeRecordingReplaysToTheSameTrack) {
   auto source = vision::OpenSource("images:" + dir.string(), false);
   auto calibration = vision::OpenSource("synthetic:pinch", false)->known_calibration();
   ASSERT_TRUE(calibration);
-  auto pipeline = Pipeline::Create(TELEOP_SOURCE_DIR "/urdf/bh4.urdf", calibration, DefaultConfig());
+  auto pipeline =
+      Pipeline::Create(TELEOP_SOURCE_DIR "/urdf/bh4.urdf", calibration, DefaultConfig());
   vision::StereoFrame frame;
   size_t index = 0;
   int detected = 0;
@@ -175,6 +176,8 @@ void WaitFrames(const TeleopSystem& system, int64_t count) {
 }
 
 TEST(Recorder, RecordingStartedMidRunReplaysToTheSameJointStates) {
+  // The TSan build does not build the executable (TELEOP_TESTS_BUILD_BINARY=OFF).
+  if (!fs::exists(TELEOP_BINARY)) GTEST_SKIP() << TELEOP_BINARY << " is not built";
   const fs::path dir = TempDir("teleop_recorder_midrun");
   const fs::path calibration = TempDir("teleop_recorder_midrun_calib").string() + ".yml";
   auto hub = std::make_shared<Hub>();
@@ -228,6 +231,8 @@ TEST(Recorder, RecordingStartedMidRunReplaysToTheSameJointStates) {
 }
 
 TEST(Recorder, RecordingCutOffMidFrameReplaysUpToItsLastCompleteFrame) {
+  // The TSan build does not build the executable (TELEOP_TESTS_BUILD_BINARY=OFF).
+  if (!fs::exists(TELEOP_BINARY)) GTEST_SKIP() << TELEOP_BINARY << " is not built";
   const fs::path dir = TempDir("teleop_recorder_cutoff");
   const fs::path calibration = TempDir("teleop_recorder_cutoff_calib").string() + ".yml";
   auto hub = std::make_shared<Hub>();
