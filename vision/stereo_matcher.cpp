@@ -3,11 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <opencv2/calib3d.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
-
-#include <opencv2/calib3d.hpp>
 
 namespace teleop::vision {
 namespace {
@@ -34,8 +33,11 @@ bool Residuals(const cv::Vec3d& X, const cv::Matx33d& R, const cv::Vec3d& T, con
   (*res)[1] = fl * (X[1] / X[2] - l.y);
   (*res)[2] = fr * (Y[0] / Y[2] - r.x);
   (*res)[3] = fr * (Y[1] / Y[2] - r.y);
-  const cv::Matx23d dl(fl / X[2], 0, -fl * X[0] / (X[2] * X[2]), 0, fl / X[2], -fl * X[1] / (X[2] * X[2]));
-  const cv::Matx23d dr = cv::Matx23d(fr / Y[2], 0, -fr * Y[0] / (Y[2] * Y[2]), 0, fr / Y[2], -fr * Y[1] / (Y[2] * Y[2])) * R;
+  const cv::Matx23d dl(fl / X[2], 0, -fl * X[0] / (X[2] * X[2]), 0, fl / X[2],
+                       -fl * X[1] / (X[2] * X[2]));
+  const cv::Matx23d dr = cv::Matx23d(fr / Y[2], 0, -fr * Y[0] / (Y[2] * Y[2]), 0, fr / Y[2],
+                                     -fr * Y[1] / (Y[2] * Y[2])) *
+                         R;
   for (int j = 0; j < 3; ++j) {
     (*jac)(0, j) = dl(0, j);
     (*jac)(1, j) = dl(1, j);
@@ -52,7 +54,8 @@ cv::Matx33d FundamentalFromRig(const cv::Matx33d& M1, const cv::Matx33d& M2, con
   return M2.inv().t() * Skew(T) * R * M1.inv();
 }
 
-double EpipolarDistancePx(const cv::Matx33d& F, const cv::Point2d& left_px, const cv::Point2d& right_px) {
+double EpipolarDistancePx(const cv::Matx33d& F, const cv::Point2d& left_px,
+                          const cv::Point2d& right_px) {
   const cv::Vec3d x1(left_px.x, left_px.y, 1.0), x2(right_px.x, right_px.y, 1.0);
   const cv::Vec3d line2 = F * x1, line1 = F.t() * x2;
   const double algebraic = std::abs(x2.dot(line2));
@@ -65,8 +68,8 @@ bool TriangulatePoint(const cv::Matx33d& R, const cv::Vec3d& T, const cv::Point2
                       const cv::Point2d& right_normalized, double focal_left, double focal_right,
                       cv::Vec3d* point_left_m) {
   const cv::Matx34d P1(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
-  const cv::Matx34d P2(R(0, 0), R(0, 1), R(0, 2), T[0], R(1, 0), R(1, 1), R(1, 2), T[1], R(2, 0), R(2, 1),
-                       R(2, 2), T[2]);
+  const cv::Matx34d P2(R(0, 0), R(0, 1), R(0, 2), T[0], R(1, 0), R(1, 1), R(1, 2), T[1], R(2, 0),
+                       R(2, 1), R(2, 2), T[2]);
   cv::Matx44d A;
   for (int j = 0; j < 4; ++j) {
     A(0, j) = left_normalized.x * P1(2, j) - P1(0, j);
@@ -81,20 +84,22 @@ bool TriangulatePoint(const cv::Matx33d& R, const cv::Vec3d& T, const cv::Point2
   for (int iteration = 0; iteration < 3; ++iteration) {
     cv::Vec4d res;
     cv::Matx43d jac;
-    if (!Residuals(X, R, T, left_normalized, right_normalized, focal_left, focal_right, &res, &jac)) return false;
+    if (!Residuals(X, R, T, left_normalized, right_normalized, focal_left, focal_right, &res, &jac))
+      return false;
     cv::Vec3d step;
     if (!cv::solve(jac.t() * jac, jac.t() * res, step, cv::DECOMP_CHOLESKY)) return false;
     X -= step;
   }
   cv::Vec4d res;
   cv::Matx43d jac;
-  if (!Residuals(X, R, T, left_normalized, right_normalized, focal_left, focal_right, &res, &jac)) return false;
+  if (!Residuals(X, R, T, left_normalized, right_normalized, focal_left, focal_right, &res, &jac))
+    return false;
   *point_left_m = X;
   return true;
 }
 
-StereoMatcher::StereoMatcher(const StereoCalibration& calibration, std::vector<FingerMarker> fingers,
-                             MatcherOptions options)
+StereoMatcher::StereoMatcher(const StereoCalibration& calibration,
+                             std::vector<FingerMarker> fingers, MatcherOptions options)
     : fingers_(std::move(fingers)), options_(options) {
   M1_ = CheckedMatrix(calibration.M1, 3, 3, "M1");
   M2_ = CheckedMatrix(calibration.M2, 3, 3, "M2");
@@ -111,12 +116,15 @@ StereoMatcher::StereoMatcher(const StereoCalibration& calibration, std::vector<F
   }
   F_ = FundamentalFromRig(K1_, K2_, R_, T_);
   CheckFingerTable(fingers_);
-  if (!(options_.max_epipolar_px > 0) || !(options_.min_depth_m >= 0) || !(options_.max_depth_m > options_.min_depth_m)) {
-    throw std::invalid_argument("MatcherOptions: need max_epipolar_px > 0 and 0 <= min_depth_m < max_depth_m");
+  if (!(options_.max_epipolar_px > 0) || !(options_.min_depth_m >= 0) ||
+      !(options_.max_depth_m > options_.min_depth_m)) {
+    throw std::invalid_argument(
+        "MatcherOptions: need max_epipolar_px > 0 and 0 <= min_depth_m < max_depth_m");
   }
 }
 
-std::vector<cv::Point2d> StereoMatcher::Normalized(const MarkerList& markers, const cv::Mat& M, const cv::Mat& D) const {
+std::vector<cv::Point2d> StereoMatcher::Normalized(const MarkerList& markers, const cv::Mat& M,
+                                                   const cv::Mat& D) const {
   std::vector<cv::Point2d> points, out;
   if (markers.empty()) return out;
   for (const MarkerDetection& m : markers) points.push_back(m.centroid_px);
@@ -125,7 +133,8 @@ std::vector<cv::Point2d> StereoMatcher::Normalized(const MarkerList& markers, co
   return out;
 }
 
-std::vector<FingertipObservation> StereoMatcher::Match(const MarkerList& left, const MarkerList& right) const {
+std::vector<FingertipObservation> StereoMatcher::Match(const MarkerList& left,
+                                                       const MarkerList& right) const {
   const std::vector<cv::Point2d> ln = Normalized(left, M1_, D1_), rn = Normalized(right, M2_, D2_);
   auto to_px = [](const cv::Matx33d& K, const cv::Point2d& n) {
     return cv::Point2d(K(0, 0) * n.x + K(0, 1) * n.y + K(0, 2), K(1, 1) * n.y + K(1, 2));
@@ -164,28 +173,36 @@ void CheckFingerTable(const std::vector<FingerMarker>& fingers) {
   std::set<int> edges;
   for (const FingerMarker& f : fingers) {
     if (f.finger.empty() || !names.insert(f.finger).second) {
-      throw std::invalid_argument("finger table: finger names must be non-empty and distinct ('" + f.finger + "')");
+      throw std::invalid_argument("finger table: finger names must be non-empty and distinct ('" +
+                                  f.finger + "')");
     }
     if (f.edges < 3 || f.edges > 8 || !edges.insert(f.edges).second) {
       throw std::invalid_argument("finger table: finger '" + f.finger + "' has marker_edges " +
-                                  std::to_string(f.edges) + "; each finger needs its own edge count in 3..8");
+                                  std::to_string(f.edges) +
+                                  "; each finger needs its own edge count in 3..8");
     }
   }
 }
 
-StereoTracker::StereoTracker(std::vector<FingerMarker> fingers, MarkerDetectorOptions detector_options)
-    : fingers_(std::move(fingers)), left_detector_(detector_options), right_detector_(detector_options) {
+StereoTracker::StereoTracker(std::vector<FingerMarker> fingers,
+                             MarkerDetectorOptions detector_options)
+    : fingers_(std::move(fingers)),
+      left_detector_(detector_options),
+      right_detector_(detector_options) {
   CheckFingerTable(fingers_);
 }
 
-StereoTracker::StereoTracker(const StereoCalibration& calibration, std::vector<FingerMarker> fingers,
+StereoTracker::StereoTracker(const StereoCalibration& calibration,
+                             std::vector<FingerMarker> fingers,
                              MarkerDetectorOptions detector_options, MatcherOptions matcher_options)
     : StereoTracker(std::move(fingers), detector_options) {
   SetCalibration(calibration, matcher_options);
 }
 
-void StereoTracker::SetCalibration(const StereoCalibration& calibration, MatcherOptions matcher_options) {
-  matcher_ = StereoMatcher(calibration, fingers_, matcher_options);  // built first: a throw changes nothing
+void StereoTracker::SetCalibration(const StereoCalibration& calibration,
+                                   MatcherOptions matcher_options) {
+  matcher_ = StereoMatcher(calibration, fingers_,
+                           matcher_options);  // built first: a throw changes nothing
   image_size_ = calibration.image_size;
 }
 
@@ -200,7 +217,8 @@ StereoResult StereoTracker::Undetected(StereoStatus status, std::string reason) 
 StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
   using Clock = std::chrono::steady_clock;
   if (left.empty() || right.empty() || left.size() != right.size()) {
-    return Undetected(StereoStatus::kBadImages, "left and right images must be non-empty and of the same size");
+    return Undetected(StereoStatus::kBadImages,
+                      "left and right images must be non-empty and of the same size");
   }
   for (const cv::Mat* image : {&left, &right}) {
     const int channels = image->channels();
@@ -209,19 +227,23 @@ StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
     }
   }
   if (matcher_ && !image_size_.empty() && left.size() != image_size_) {
-    return Undetected(StereoStatus::kWrongSize, "images are " + std::to_string(left.cols) + "x" +
-                                                 std::to_string(left.rows) + " but the calibration is for " +
-                                                 std::to_string(image_size_.width) + "x" +
-                                                 std::to_string(image_size_.height));
+    return Undetected(StereoStatus::kWrongSize,
+                      "images are " + std::to_string(left.cols) + "x" + std::to_string(left.rows) +
+                          " but the calibration is for " + std::to_string(image_size_.width) + "x" +
+                          std::to_string(image_size_.height));
   }
   const auto t0 = Clock::now();
   MarkerList left_markers = left_detector_.Detect(left);
   MarkerList right_markers = right_detector_.Detect(right);
   const auto t1 = Clock::now();
-  StereoResult result =
-      matcher_ ? StereoResult{} : Undetected(StereoStatus::kNotCalibrated, "no calibration: markers are detected, not triangulated");
+  StereoResult result = matcher_
+                            ? StereoResult{}
+                            : Undetected(StereoStatus::kNotCalibrated,
+                                         "no calibration: markers are detected, not triangulated");
   result.left_markers = std::move(left_markers);
   result.right_markers = std::move(right_markers);
+  result.left_refused = left_detector_.refused();
+  result.right_refused = right_detector_.refused();
   result.detect_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
   if (matcher_) {
     result.fingertips = matcher_->Match(result.left_markers, result.right_markers);

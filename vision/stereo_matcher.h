@@ -1,10 +1,9 @@
 #pragma once
 
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "vision/fingertip.h"
 #include "vision/marker_detector.h"
@@ -27,7 +26,8 @@ cv::Matx33d FundamentalFromRig(const cv::Matx33d& M1, const cv::Matx33d& M2, con
 
 /// Symmetric epipolar distance (px) of undistorted pixel points: the mean of the
 /// distances of each point to the other's epipolar line.
-double EpipolarDistancePx(const cv::Matx33d& F, const cv::Point2d& left_px, const cv::Point2d& right_px);
+double EpipolarDistancePx(const cv::Matx33d& F, const cv::Point2d& left_px,
+                          const cv::Point2d& right_px);
 
 /// Triangulates a point seen at normalized (undistorted, K^-1) coordinates by the left
 /// camera [I|0] and the right camera [R|T]: linear DLT, then Gauss-Newton on the
@@ -46,7 +46,8 @@ class StereoMatcher {
  public:
   /// Throws std::invalid_argument on a malformed calibration (M1/M2/R 3x3, T 3 values)
   /// or finger table (names empty or repeated, edge counts outside 3..8 or repeated).
-  StereoMatcher(const StereoCalibration& calibration, std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
+  StereoMatcher(const StereoCalibration& calibration,
+                std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
                 MatcherOptions options = {});
 
   /// One observation per finger of the table, in table order (detected or not).
@@ -56,7 +57,8 @@ class StereoMatcher {
   const std::vector<FingerMarker>& fingers() const { return fingers_; }
 
  private:
-  std::vector<cv::Point2d> Normalized(const MarkerList& markers, const cv::Mat& M, const cv::Mat& D) const;
+  std::vector<cv::Point2d> Normalized(const MarkerList& markers, const cv::Mat& M,
+                                      const cv::Mat& D) const;
 
   std::vector<FingerMarker> fingers_;
   MatcherOptions options_;
@@ -68,7 +70,8 @@ class StereoMatcher {
 /// What became of one stereo pair in StereoTracker::Process.
 enum class StereoStatus {
   kOk,             ///< detected, matched, triangulated (each finger detected or not)
-  kBadImages,      ///< an image is empty or not 8-bit grey/BGR/BGRA, or the sizes differ: nothing detected
+  kBadImages,      ///< an image is empty or not 8-bit grey/BGR/BGRA, or the sizes differ: nothing
+                   ///< detected
   kWrongSize,      ///< the images are not the calibration's size: nothing detected
   kNotCalibrated,  ///< markers detected, nothing triangulated (no calibration yet)
 };
@@ -80,12 +83,16 @@ struct StereoResult {
   /// One per finger of the table, in table order; none detected unless status is kOk.
   std::vector<FingertipObservation> fingertips;
   MarkerList left_markers, right_markers;  ///< every marker found in each image
-  double detect_us = 0.0;                  ///< wall time of detection, both images
-  double match_us = 0.0;                   ///< wall time of matching + triangulation
+  /// The dark candidates each image's detector refused, with why (MarkerDetector::refused()).
+  std::vector<RefusedMarker> left_refused, right_refused;
+  double detect_us = 0.0;  ///< wall time of detection, both images
+  double match_us = 0.0;   ///< wall time of matching + triangulation
 
   bool ok() const { return status == StereoStatus::kOk; }
   /// The images could not be used at all (kBadImages, kWrongSize).
-  bool images_refused() const { return status == StereoStatus::kBadImages || status == StereoStatus::kWrongSize; }
+  bool images_refused() const {
+    return status == StereoStatus::kBadImages || status == StereoStatus::kWrongSize;
+  }
 };
 
 /// Throws std::invalid_argument unless every finger has a non-empty name of its own and an
@@ -102,7 +109,8 @@ class StereoTracker {
   explicit StereoTracker(std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
                          MarkerDetectorOptions detector_options = {});
   /// Calibrated. Throws std::invalid_argument as StereoMatcher and MarkerDetector do.
-  StereoTracker(const StereoCalibration& calibration, std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
+  StereoTracker(const StereoCalibration& calibration,
+                std::vector<FingerMarker> fingers = DefaultFingerMarkers(),
                 MarkerDetectorOptions detector_options = {}, MatcherOptions matcher_options = {});
 
   /// Uses `calibration` from the next pair on. Throws std::invalid_argument as

@@ -168,6 +168,8 @@ FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
   FrameResult r = ProcessObservations(frame.index, frame.stamp_ns, tracked.fingertips);
   r.left_markers = std::move(tracked.left_markers);
   r.right_markers = std::move(tracked.right_markers);
+  r.left_refused = std::move(tracked.left_refused);
+  r.right_refused = std::move(tracked.right_refused);
   r.vision_status = tracked.status;
   if (tracked.images_refused()) r.vision_error = std::move(tracked.reason);
   r.timings.detect_us = tracked.detect_us;

@@ -39,12 +39,14 @@ struct FrameResult {
   /// Per finger of the finger table, camera frame (DESIGN.md §6 fingertips).
   std::vector<vision::FingertipObservation> fingertips;
   vision::MarkerList left_markers, right_markers;  ///< all markers found in each image
-  std::vector<std::string> joint_names;            ///< independent joints, URDF names
-  std::vector<std::string> mimic_joint_names;      ///< mimic joints, URDF names
-  Eigen::VectorXd mimic_positions;                 ///< their positions (rule applied)
-  Eigen::VectorXd mimic_velocities;                ///< their velocities (rule applied), /s
-  std::string root_link;                           ///< the URDF's root link (robot palm frame R)
-  std::vector<std::string> link_names;             ///< every URDF link, document order
+  /// The dark candidates refused in each image, with why (shown on the page's overlay).
+  std::vector<vision::RefusedMarker> left_refused, right_refused;
+  std::vector<std::string> joint_names;        ///< independent joints, URDF names
+  std::vector<std::string> mimic_joint_names;  ///< mimic joints, URDF names
+  Eigen::VectorXd mimic_positions;             ///< their positions (rule applied)
+  Eigen::VectorXd mimic_velocities;            ///< their velocities (rule applied), /s
+  std::string root_link;                       ///< the URDF's root link (robot palm frame R)
+  std::vector<std::string> link_names;         ///< every URDF link, document order
   /// Pose of each link of link_names in the root frame (FK of the commanded positions).
   std::vector<Eigen::Isometry3d> link_poses;
   mapping::MapperOutput mapping;  ///< joint command, finger/hand status, scene

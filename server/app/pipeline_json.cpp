@@ -253,9 +253,18 @@ json MarkersMsg(const FrameResult& r, const std::vector<vision::FingerMarker>& t
     matched.push_back(
         {{"finger", f.finger}, {"position_m", f.position_m}, {"epipolar_px", f.epipolar_px}});
   }
+  const auto refused = [](const std::vector<vision::RefusedMarker>& list) {
+    json a = json::array();
+    for (const auto& one : list) {
+      a.push_back({{"centre_px", {one.centre_px.x, one.centre_px.y}},
+                   {"reason", vision::MarkerRefusalName(one.reason)}});
+    }
+    return a;
+  };
   return {{"left", MarkerListJson(r.left_markers, table)},
           {"right", MarkerListJson(r.right_markers, table)},
-          {"matched", matched}};
+          {"matched", matched},
+          {"refused", {{"left", refused(r.left_refused)}, {"right", refused(r.right_refused)}}}};
 }
 
 json TimingsJson(const StageTimings& t) {

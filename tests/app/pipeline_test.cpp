@@ -1,11 +1,12 @@
+#include "server/app/pipeline.h"
+
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
-#include "server/app/pipeline.h"
 #include "vision/stereo_frame.h"
 #include "vision/synthetic_rig.h"
 #include "vision/synthetic_world.h"
@@ -15,16 +16,20 @@ namespace {
 
 using nlohmann::json;
 
-std::unique_ptr<Pipeline> Bh4Pipeline(std::optional<vision::StereoCalibration> calibration = std::nullopt) {
-  return Pipeline::Create(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", std::move(calibration), DefaultConfig());
+std::unique_ptr<Pipeline> Bh4Pipeline(
+    std::optional<vision::StereoCalibration> calibration = std::nullopt) {
+  return Pipeline::Create(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", std::move(calibration),
+                          DefaultConfig());
 }
 
 /// The synthetic operator's rest fingertips in the camera frame.
 std::vector<vision::FingertipObservation> RestTips(double index_dz_palm = 0.0) {
   const Eigen::Isometry3d camera_from_palm = vision::SyntheticPalmFromCamera().inverse();
   const std::vector<std::pair<std::string, Eigen::Vector3d>> rest = {
-      {"thumb", {0.055, 0.080, -0.012}}, {"index", {0.110, 0.028, index_dz_palm}},
-      {"middle", {0.118, 0.0, 0.002}},   {"ring", {0.108, -0.028, 0.0}}};
+      {"thumb", {0.055, 0.080, -0.012}},
+      {"index", {0.110, 0.028, index_dz_palm}},
+      {"middle", {0.118, 0.0, 0.002}},
+      {"ring", {0.108, -0.028, 0.0}}};
   std::vector<vision::FingertipObservation> tips;
   int edges = 3;
   for (const auto& [name, p] : rest) {
@@ -53,7 +58,8 @@ TEST(PipelineSynthetic, TracksRealRenderedFramesAndInitializes) {
     for (const auto& f : r.fingertips) {
       ASSERT_TRUE(f.detected) << f.finger << " frame " << i;
       const auto& t = frame.truth->at(f.finger);
-      const double e = std::hypot(f.position_m[0] - t[0], f.position_m[1] - t[1], f.position_m[2] - t[2]);
+      const double e =
+          std::hypot(f.position_m[0] - t[0], f.position_m[1] - t[1], f.position_m[2] - t[2]);
       worst_mm = std::max(worst_mm, e * 1e3);
     }
   }
@@ -65,6 +71,13 @@ TEST(PipelineSynthetic, TracksRealRenderedFramesAndInitializes) {
   EXPECT_EQ(markers["matched"].size(), 4u);
   EXPECT_FALSE(markers["left"][0]["finger"].is_null());
   EXPECT_EQ(markers["left"][0]["centroid"].size(), 2u);
+  EXPECT_TRUE(markers["refused"]["left"].is_array());
+  // A refusal: where and why, for the page's overlay.
+  r.right_refused.push_back({{12.5, 40.0}, vision::MarkerRefusal::kOccluded});
+  const json refused = MarkersMsg(r, FingerMarkers(pipeline->config()))["refused"]["right"];
+  ASSERT_EQ(refused.size(), r.right_refused.size());
+  EXPECT_EQ(refused.back()["centre_px"], json({12.5, 40.0}));
+  EXPECT_EQ(refused.back()["reason"], "occluded");
 }
 
 TEST(PipelineSynthetic, WrongImageSizeIsAValueNotAThrow) {
@@ -95,7 +108,8 @@ TEST(PipelineSynthetic, TrackIsTheVisionStepOfProcessAndChangesNoMapperState) {
   ASSERT_EQ(r.fingertips.size(), tracked.fingertips.size());
   for (size_t i = 0; i < r.fingertips.size(); ++i) {
     EXPECT_TRUE(r.fingertips[i].detected) << r.fingertips[i].finger;
-    EXPECT_EQ(r.fingertips[i].position_m, tracked.fingertips[i].position_m) << r.fingertips[i].finger;
+    EXPECT_EQ(r.fingertips[i].position_m, tracked.fingertips[i].position_m)
+        << r.fingertips[i].finger;
   }
   EXPECT_EQ(r.left_markers.size(), tracked.left_markers.size());
 }
@@ -268,10 +282,14 @@ TEST(PipelineControl, MappingEditsAndRejections) {
   const json m = pipeline->GetMapping();
   EXPECT_DOUBLE_EQ(m["fingers"]["index"]["k"].get<double>(), 2.5);
   EXPECT_NEAR(m["R_RH"]["rpy"][2].get<double>(), 0.1, 1e-12);
-  EXPECT_NEAR(m["fingers"]["thumb"]["k"].get<double>(), pipeline->model().FingerLength(0) / 0.060, 1e-12);
-  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"k":-1}}})")), std::invalid_argument);
-  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"pinky":{"k":1}}})")), std::invalid_argument);
-  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"tip_link":"x"}}})")), std::invalid_argument);
+  EXPECT_NEAR(m["fingers"]["thumb"]["k"].get<double>(), pipeline->model().FingerLength(0) / 0.060,
+              1e-12);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"k":-1}}})")),
+               std::invalid_argument);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"pinky":{"k":1}}})")),
+               std::invalid_argument);
+  EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"tip_link":"x"}}})")),
+               std::invalid_argument);
   EXPECT_THROW(pipeline->SetMapping(json::parse(R"({"gain":1})")), std::invalid_argument);
   EXPECT_DOUBLE_EQ(pipeline->GetMapping()["fingers"]["index"]["k"].get<double>(), 2.5);
   pipeline->SetMapping(json::parse(R"({"fingers":{"index":{"k":null}}})"));
@@ -284,8 +302,10 @@ TEST(PipelineControl, ConfigLiveEditsAndFingerTableIsFixed) {
   pipeline->SetConfig(json::parse(R"({"filter":{"beta":3},"safety":{"lost_timeout_s":1.0}})"));
   EXPECT_DOUBLE_EQ(pipeline->GetConfig()["filter"]["beta"].get<double>(), 3.0);
   EXPECT_DOUBLE_EQ(pipeline->mapper().options().safety.lost_timeout_s, 1.0);
-  EXPECT_THROW(pipeline->SetConfig(json::parse(R"({"fingers":{"index":{"tip_link":"palm"}}})")), std::invalid_argument);
-  EXPECT_THROW(pipeline->SetConfig(json::parse(R"({"scene":{"button":{"finger":"nope"}}})")), std::invalid_argument);
+  EXPECT_THROW(pipeline->SetConfig(json::parse(R"({"fingers":{"index":{"tip_link":"palm"}}})")),
+               std::invalid_argument);
+  EXPECT_THROW(pipeline->SetConfig(json::parse(R"({"scene":{"button":{"finger":"nope"}}})")),
+               std::invalid_argument);
   EXPECT_EQ(pipeline->config().scene.button.finger, "index");
 }
 
@@ -314,7 +334,8 @@ TEST(PipelineControl, InitEstopClutchAndStaleThroughThePipeline) {
   pipeline->SetClutch(false);
   // No frame for 200 ms (steady clock): the hand holds and says why.
   const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                          std::chrono::steady_clock::now().time_since_epoch()).count();
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
   const FrameResult tick = pipeline->Tick(now + 200'000'000);
   EXPECT_TRUE(tick.from_tick);
   EXPECT_TRUE(StatusMsg(tick)["stale"]);
@@ -341,7 +362,8 @@ namespace {
 
 /// Index fingertip in the palm frame, every frame of a synthetic scenario (detected by the
 /// real vision pipeline), with its stamps.
-void IndexTrack(const std::string& scenario, std::vector<Eigen::Vector3d>* raw, std::vector<int64_t>* stamps) {
+void IndexTrack(const std::string& scenario, std::vector<Eigen::Vector3d>* raw,
+                std::vector<int64_t>* stamps) {
   auto source = vision::OpenSource("synthetic:" + scenario, false);
   auto pipeline = Bh4Pipeline(source->known_calibration());
   const Eigen::Isometry3d palm_from_camera = vision::SyntheticPalmFromCamera();
@@ -350,7 +372,8 @@ void IndexTrack(const std::string& scenario, std::vector<Eigen::Vector3d>* raw, 
     const FrameResult r = pipeline->Process(frame);
     const auto& f = r.fingertips[1];
     ASSERT_TRUE(f.detected);
-    raw->push_back(palm_from_camera * Eigen::Vector3d(f.position_m[0], f.position_m[1], f.position_m[2]));
+    raw->push_back(palm_from_camera *
+                   Eigen::Vector3d(f.position_m[0], f.position_m[1], f.position_m[2]));
     stamps->push_back(frame.stamp_ns);
   }
 }
@@ -382,16 +405,19 @@ TEST(PipelineFilter, JitterRemovedAndLagAddedOnTheSyntheticSource) {
   double best = 1e300, max_err_mm = 0;
   for (int s = 0; s <= 10; ++s) {
     double sq = 0;
-    for (size_t i = 50; i < press.size(); ++i) sq += (press_f[i] - press[i - static_cast<size_t>(s)]).squaredNorm();
+    for (size_t i = 50; i < press.size(); ++i)
+      sq += (press_f[i] - press[i - static_cast<size_t>(s)]).squaredNorm();
     if (sq < best) {
       best = sq;
       best_shift = s;
     }
   }
-  for (size_t i = 0; i < press.size(); ++i) max_err_mm = std::max(max_err_mm, (press_f[i] - press[i]).norm() * 1e3);
-  std::printf("filter on synthetic idle: index jitter std %.4f mm raw -> %.4f mm filtered; "
-              "button-press: lag %d frames (%.1f ms), max |filtered - raw| %.2f mm\n",
-              before, after, best_shift, best_shift * 1000.0 / 30.0, max_err_mm);
+  for (size_t i = 0; i < press.size(); ++i)
+    max_err_mm = std::max(max_err_mm, (press_f[i] - press[i]).norm() * 1e3);
+  std::printf(
+      "filter on synthetic idle: index jitter std %.4f mm raw -> %.4f mm filtered; "
+      "button-press: lag %d frames (%.1f ms), max |filtered - raw| %.2f mm\n",
+      before, after, best_shift, best_shift * 1000.0 / 30.0, max_err_mm);
   EXPECT_LT(after, before);
 }
 

@@ -12,6 +12,7 @@
 
 #include "vision/marker_detector.h"
 #include "vision/marker_drawing.h"
+#include "vision/stereo_matcher.h"
 
 namespace teleop::vision {
 namespace {
@@ -90,6 +91,25 @@ TEST(MarkerPositionTest, DarkPolygonOnGreyIsRefusedHoweverDark) {
       EXPECT_GE(named, 2) << "background " << background << " ink " << ink;
     }
   }
+}
+
+// What each image's detector refused rides along with the stereo result, for the overlay.
+TEST(MarkerPositionTest, TheTrackerReportsEachImagesRefusalsWithTheirReasons) {
+  cv::Mat left(240, 320, CV_8UC1, cv::Scalar(128));
+  DrawMarker(left, RegularPolygon({60, 60}, 15, 6, 0.2), {}, 10, 0);  // dark on grey
+  const cv::Point2d truth = AddMarker(left, {250.3, 160.6}, 30.0, 6, 0.3);
+  Finish(left, 0.8, 4.0, 3);
+  cv::Mat right(240, 320, CV_8UC1, cv::Scalar(128));
+  AddMarker(right, {240.3, 160.6}, 30.0, 6, 0.3);
+  Finish(right, 0.8, 4.0, 4);
+  StereoTracker tracker;
+  const StereoResult result = tracker.Process(left, right);
+  ASSERT_EQ(result.left_markers.size(), 1u);
+  EXPECT_LT(cv::norm(result.left_markers[0].centroid_px - truth), 0.15);
+  ASSERT_EQ(result.left_refused.size(), 1u);
+  EXPECT_LT(cv::norm(result.left_refused[0].centre_px - cv::Point2d(60, 60)), 3.0);
+  EXPECT_EQ(result.left_refused[0].reason, MarkerRefusal::kNotOnPatch);
+  EXPECT_TRUE(result.right_refused.empty());
 }
 
 TEST(MarkerPositionTest, MarkerOnItsPatchIsFoundOnDarkAndBrightSurroundings) {

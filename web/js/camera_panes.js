@@ -1,9 +1,11 @@
 // The left and right camera panes: the JPEG frames the server streams after a
 // subscription to /camera/left and /camera/right, with the /vision/markers overlays
-// (outline, edge count, finger name, centroid, matched pairs, epipolar residual).
+// (outline, edge count, finger name, centroid, matched pairs, epipolar residual) and the
+// dark candidates the detector refused, each crossed out with why.
 
 const kHues = { thumb: '#4ea1ff', index: '#3ecf8e', middle: '#f5b942', ring: '#ff7ab8' };
 const kDefaultHue = '#e0e6ee';
+const kRefusedHue = '#9aa3ad';  // refused candidates: muted, not a finger's colour
 // Side of each finger's tag ([x, y], ±1): thumb below left, index above left, middle above right, ring below right.
 const kTagSides = { thumb: [-1, 1], index: [-1, -1], middle: [1, -1], ring: [1, 1] };
 
@@ -52,6 +54,7 @@ class Pane {
     this.image = null;
     this.markers = [];
     this.matched = [];
+    this.refused = [];  // [{centre_px: [u, v], reason}]
     this.board = null;
     this.sourceSize = null;  // image size the marker coordinates refer to
   }
@@ -74,6 +77,23 @@ class Pane {
     const scale = Math.max(1, width / (this.canvas.clientWidth || width));
     this.drawnCorners = this.board && this.board.found ? this._drawBoard(scale) : 0;
     for (const marker of this.markers) this._drawMarker(marker, scale);
+    for (const refusal of this.refused) this._drawRefused(refusal, scale);
+  }
+
+  /** A refused candidate: a grey cross and why ("occluded", "not on a white patch", ...). */
+  _drawRefused(refusal, scale) {
+    const centre = toPoint(refusal.centre_px);
+    if (!centre) return;
+    const ctx = this.context;
+    const [cu, cv] = centre;
+    const arm = 7 * scale;
+    ctx.lineWidth = 2 * scale;
+    ctx.strokeStyle = kRefusedHue;
+    ctx.beginPath();
+    ctx.moveTo(cu - arm, cv - arm); ctx.lineTo(cu + arm, cv + arm);
+    ctx.moveTo(cu + arm, cv - arm); ctx.lineTo(cu - arm, cv + arm);
+    ctx.stroke();
+    this._drawTag([refusal.reason || 'refused'], cu, cv, [1, 1], kRefusedHue, scale);
   }
 
   _drawNoImage() {
@@ -166,6 +186,7 @@ export class CameraPanes {
     this.table = table;
     this.debug = debug;
     this.debug.overlays = { left: [], right: [] };
+    this.debug.refused = { left: [], right: [] };
     this.debug.images = { left: 0, right: 0 };
     this.frameRequested = false;
   }
@@ -192,6 +213,8 @@ export class CameraPanes {
         pane.setImageSize(size.width, size.height);
       }
       this.debug.overlays[camera] = pane.markers.map((m) => m.finger || null);
+      pane.refused = (msg.refused && Array.isArray(msg.refused[camera])) ? msg.refused[camera] : [];
+      this.debug.refused[camera] = pane.refused.map((r) => r.reason);
     }
     this.debug.matched = matched.filter((m) => m.detected !== false).map((m) => m.finger);
     const edges = Object.fromEntries(markersOf(msg, 'left').map((m) => [m.finger, m.edges]));
