@@ -20,6 +20,10 @@ test('the page draws the ball, the contacts and force closure of the grasp scena
   });
   const { page, errors } = await OpenPage(browser, server.operatorUrl);
   try {
+    // The page's modules finish after 'load' (it logs in first): wait until it holds control.
+    await page.waitForFunction(() => window.__bh4 && window.__bh4.role === 'operator' &&
+      typeof window.__bh4.lease === 'function' && window.__bh4.lease() && window.__bh4.lease().you,
+    null, { timeout: 30000, polling: 100 });
     await page.evaluate(() => window.__bh4.call('init', {}));
     // One snapshot, taken in the page at a frame that shows force closure: the scenario
     // loops (the hand opens again), so reading the drawing later could see another frame.
