@@ -53,7 +53,10 @@ foreach(target app_test system_test cli_test bench_test)
   target_sources(${target} PRIVATE ${opencv_env})
 endforeach()
 
-# cmake --install into a temporary prefix, then serve the page and the hand from there.
-add_test(NAME Install.ServesThePageAndHandFromThePrefix
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(Install.ServesThePageAndHandFromThePrefix PROPERTIES LABELS system TIMEOUT 120)
+# cmake --install into a temporary prefix, then serve the page and the hand from there (not in
+# a build that does not build the executable, the TSan one).
+if(TELEOP_TESTS_BUILD_BINARY)
+  add_test(NAME Install.ServesThePageAndHandFromThePrefix
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(Install.ServesThePageAndHandFromThePrefix PROPERTIES LABELS system TIMEOUT 120)
+endif()
