@@ -6,7 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { StartServer, LaunchBrowser, OpenPage, SaveScreenshot } from './helpers.mjs';
+import { StartServer, LaunchBrowser, OpenPage, SaveScreenshot, kToken } from './helpers.mjs';
 
 const kData = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../data');
 
@@ -18,13 +18,16 @@ test('the page draws the ball, the contacts and force closure of the grasp scena
   const server = await StartServer({
     extra: ['--source', 'synthetic:grasp', '--config', path.join(kData, 'bh4_grasp_config.json')],
   });
-  const { page, errors } = await OpenPage(browser, server.operatorUrl);
+  let page;
+  let errors;
   try {
-    // The page's modules finish after 'load' (it logs in first): wait until it holds control.
-    await page.waitForFunction(() => window.__bh4 && window.__bh4.role === 'operator' &&
-      typeof window.__bh4.lease === 'function' && window.__bh4.lease() && window.__bh4.lease().you,
-    null, { timeout: 30000, polling: 100 });
-    await page.evaluate(() => window.__bh4.call('init', {}));
+    // Initialize at once, in the scenario's opening still phase: the start pose is captured
+    // from the hand as it is, and a start pose taken mid-grasp never reaches the ball.
+    const init = await fetch(`${server.origin}/api/v1/init`, {
+      method: 'POST', headers: { Authorization: `Bearer ${kToken}`, 'Content-Type': 'application/json' }, body: '{}',
+    });
+    assert.equal(init.status, 200, await init.text());
+    ({ page, errors } = await OpenPage(browser, server.operatorUrl));
     // One snapshot, taken in the page at a frame that shows force closure: the scenario
     // loops (the hand opens again), so reading the drawing later could see another frame.
     const snapshot = await page.waitForFunction(() => {
@@ -51,7 +54,7 @@ test('the page draws the ball, the contacts and force closure of the grasp scena
     await SaveScreenshot(page, 'grasp_view.png');
     assert.deepEqual(errors, []);
   } finally {
-    await page.close();
+    if (page) await page.close();
     await server.Stop();
   }
 });
