@@ -34,6 +34,14 @@ std::optional<Role> Access::RoleOf(Grant grant) {
   return std::nullopt;
 }
 
+bool Access::RefuseIfLimitedLocked(const std::string& address, int64_t now_ns, Check& check) {
+  if (!LimitedLocked(address, now_ns, check.retry_after_s)) return false;
+  check.status = 429;
+  check.message = "too many failed attempts from " + address + ": retry in " +
+                  std::to_string(check.retry_after_s) + " s";
+  return true;
+}
+
 bool Access::LimitedLocked(const std::string& address, int64_t now_ns, int& retry_after_s) {
   const auto it = failures_.find(address);
   if (it == failures_.end()) return false;
@@ -64,12 +72,7 @@ Access::Check Access::Authenticate(const std::string& address, std::string_view 
                                    std::string_view session, int64_t now_ns) {
   std::lock_guard lock(mutex_);
   Check check;
-  if (LimitedLocked(address, now_ns, check.retry_after_s)) {
-    check.status = 429;
-    check.message = "too many failed attempts from " + address + ": retry in " +
-                    std::to_string(check.retry_after_s) + " s";
-    return check;
-  }
+  if (RefuseIfLimitedLocked(address, now_ns, check)) return check;
   if (!token.empty()) {
     check.by_token = true;
     if (TokensEqual(token, options_.operator_token)) {
@@ -103,18 +106,23 @@ Access::Check Access::Authenticate(const std::string& address, std::string_view 
 
 namespace {
 
+// Lower-case hex of `length` bytes.
+std::string HexOf(const unsigned char* bytes, unsigned int length) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[bytes[i] >> 4];
+    hex += kHex[bytes[i] & 0xF];
+  }
+  return hex;
+}
+
 // Lower-case hex of SHA-512(text), as rosauth computes a MAC.
 std::string Sha512Hex(const std::string& text) {
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int length = 0;
   EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha512(), nullptr);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string hex;
-  for (unsigned int i = 0; i < length; ++i) {
-    hex += kHex[digest[i] >> 4];
-    hex += kHex[digest[i] & 15];
-  }
-  return hex;
+  return HexOf(digest, length);
 }
 
 std::string RosAuthMac(const std::string& secret, const Access::RosAuth& auth) {
@@ -128,12 +136,7 @@ Access::Check Access::AuthenticateRosAuth(const std::string& address, const RosA
                                           int64_t now_ns) {
   std::lock_guard lock(mutex_);
   Check check;
-  if (LimitedLocked(address, now_ns, check.retry_after_s)) {
-    check.status = 429;
-    check.message = "too many failed attempts from " + address + ": retry in " +
-                    std::to_string(check.retry_after_s) + " s";
-    return check;
-  }
+  if (RefuseIfLimitedLocked(address, now_ns, check)) return check;
   const int64_t now_s = now_ns / 1000000000;
   std::string mac = auth.mac;
   for (char& c : mac) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -165,13 +168,7 @@ std::string Access::SessionMac(std::string_view payload) const {
   unsigned int length = 0;
   HMAC(EVP_sha256(), key.data(), static_cast<int>(key.size()),
        reinterpret_cast<const unsigned char*>(payload.data()), payload.size(), mac, &length);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string hex;
-  for (unsigned int i = 0; i < length; ++i) {
-    hex += kHex[mac[i] >> 4];
-    hex += kHex[mac[i] & 0xF];
-  }
-  return hex;
+  return HexOf(mac, length);
 }
 
 std::optional<Access::SessionCookie> Access::VerifySessionLocked(std::string_view cookie,

@@ -93,6 +93,8 @@ class Access {
   std::string SessionMac(std::string_view payload) const;
   std::optional<SessionCookie> VerifySessionLocked(std::string_view cookie, int64_t now_ns) const;
   bool LimitedLocked(const std::string& address, int64_t now_ns, int& retry_after_s);
+  // If `address` is limited, makes `check` the 429 that says so and returns true.
+  bool RefuseIfLimitedLocked(const std::string& address, int64_t now_ns, Check& check);
   void CountFailureLocked(const std::string& address, int64_t now_ns);
 
   const Options options_;

@@ -40,11 +40,9 @@ WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, Acces
       throttle_ns_(Hub::Topics().size(), 0),
       last_queued_ns_(Hub::Topics().size(), 0),
       channel_subscription_(Hub::Topics().size(), -1) {
-  caller_.role = grant == Access::Grant::kOperator ? Role::kOperator : Role::kObserver;
   caller_.address = std::move(address);
   caller_.id = session_id.empty() ? "ws:" + std::to_string(id_) : "session:" + session_id;
-  caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
-                  (caller_.address.empty() ? "local" : caller_.address) + ")";
+  SetCallerRole(grant);
   caller_.transport = "ws";
   if (foxglove) {
     foxglove_ = std::make_unique<FoxgloveProtocol>(
@@ -73,6 +71,12 @@ void WebsocketSession::Fail(beast::error_code ec, const char* what) {
     return;
   }
   std::cerr << "ws client " << id_ << ": " << what << ": " << ec.message() << "\n";
+}
+
+void WebsocketSession::SetCallerRole(Access::Grant grant) {
+  caller_.role = grant == Access::Grant::kOperator ? Role::kOperator : Role::kObserver;
+  caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
+                  (caller_.address.empty() ? "local" : caller_.address) + ")";
 }
 
 const char* WebsocketSession::RoleNameLocked() const {
@@ -178,9 +182,7 @@ Access::Check WebsocketSession::Authenticate(const Access::RosAuth& auth) {
   }
   std::lock_guard lock(mutex_);
   if (grant_ != Access::Grant::kOperator) grant_ = check.grant;
-  caller_.role = grant_ == Access::Grant::kOperator ? Role::kOperator : Role::kObserver;
-  caller_.label = std::string(RoleName(caller_.role)) + " ws:" + std::to_string(id_) + " (" +
-                  (caller_.address.empty() ? "local" : caller_.address) + ")";
+  SetCallerRole(grant_);
   return check;
 }
 

@@ -109,6 +109,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   void CountBadMessage() override;
   Access::Check Authenticate(const Access::RosAuth& auth) override;
   const char* RoleNameLocked() const;
+  void SetCallerRole(Access::Grant grant);  // caller_'s role and label (the reader's thread)
   // The write side (websocket_session_write.cpp): `writing_` is set while writer_ has a
   // write going on; the WsBatchSource part is what the writer calls.
   void ScheduleWriteLocked();  // starts a write on the strand unless one is going on
