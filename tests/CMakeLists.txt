@@ -38,8 +38,8 @@ teleop_test(grasp grasp unit LIBS teleop_grasp teleop_urdf nlohmann_json::nlohma
 teleop_test(net net unit
   SOURCES access_test.cpp auth_test.cpp control_test.cpp http_api_test.cpp http_static_test.cpp
           hub_test.cpp net_fault_test.cpp readme_services_test.cpp rosbridge_protocol_test.cpp
-          foxglove_protocol_test.cpp services_test.cpp tls_test.cpp ws_framing_test.cpp
-          ws_session_test.cpp
+          foxglove_protocol_test.cpp services_test.cpp tls_test.cpp ws_client_test.cpp
+          ws_framing_test.cpp ws_session_test.cpp
   LIBS teleop_net)
 teleop_test(net_load net load SOURCES ws_load_test.cpp LIBS teleop_net)
 teleop_test(app app unit LIBS teleop_app)

@@ -24,6 +24,7 @@ add_library(teleop_net
   websocket_session.cpp
   websocket_session_write.cpp
   ws_batch_writer.cpp
+  ws_client.cpp
   ws_framing.cpp)
 target_include_directories(teleop_net PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_net
