@@ -11,6 +11,8 @@ add_library(teleop_app
   pipeline_json.cpp
   recorder.cpp
   robot_output.cpp
+  robot_output_bridge.cpp
+  robot_output_config.cpp
   scene_objects_json.cpp
   source_supervisor.cpp
   teleop_system.cpp

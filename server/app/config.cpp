@@ -332,7 +332,8 @@ TeleopConfig DefaultConfig() {
 
 TeleopConfig ApplyConfigJson(const TeleopConfig& base, const nlohmann::json& patch) {
   TeleopConfig c = base;
-  CheckKeys(patch, "", {"fingers", "palm", "init", "filter", "safety", "scene", "robot"});
+  CheckKeys(patch, "",
+            {"fingers", "palm", "init", "filter", "safety", "scene", "robot", "robot_output"});
   if (patch.contains("fingers")) ApplyFingers(c, patch["fingers"]);
   if (patch.contains("palm")) ApplyPalm(c, patch["palm"]);
   if (patch.contains("init")) ApplyInit(c.init, patch["init"]);
@@ -340,6 +341,8 @@ TeleopConfig ApplyConfigJson(const TeleopConfig& base, const nlohmann::json& pat
   if (patch.contains("safety")) ApplySafety(c.safety, patch["safety"]);
   if (patch.contains("scene")) ApplyScene(c.scene, patch["scene"]);
   if (patch.contains("robot")) ApplyRobot(c, patch["robot"]);
+  if (patch.contains("robot_output"))
+    c.robot_output = ApplyRobotOutputJson(c.robot_output, patch["robot_output"]);
   return c;
 }
 
@@ -406,7 +409,8 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
             {"contact_margin_m", c.scene.contact_margin_m}}},
           {"robot",
            {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)},
-            {"locked_joints", c.locked_joints}}}};
+            {"locked_joints", c.locked_joints}}},
+          {"robot_output", RobotOutputConfigJson(c.robot_output)}};
 }
 
 std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {

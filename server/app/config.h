@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mapping/teleop_mapper.h"
+#include "server/app/robot_output_config.h"
 #include "urdf/hand_model.h"
 #include "vision/fingertip.h"
 
@@ -36,7 +37,8 @@ struct FingerConfig {
 ///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
 ///           "pinch":{"fingers":[A,B],"threshold_m"}},
-///  "robot":{"home":{JOINT:rad|null},"locked_joints":[JOINT,...]}}
+///  "robot":{"home":{JOINT:rad|null},"locked_joints":[JOINT,...]},
+///  "robot_output":{...} (RobotOutputConfig: what --robot foxglove:/rosbridge: sends)}
 struct TeleopConfig {
   std::vector<FingerConfig> fingers;  ///< in order; default: the BH4 table
   /// Human palm frame H. Unset: the synthetic operator's palm (the demo works as is).
@@ -52,6 +54,8 @@ struct TeleopConfig {
   std::map<std::string, double> robot_home;
   /// robot.locked_joints: independent joints held at their home value (e.g. a wrist).
   std::vector<std::string> locked_joints;
+  /// robot_output: message type, joint order, offset/scale, rate of --robot foxglove:/rosbridge:.
+  RobotOutputConfig robot_output;
 };
 
 /// The built-in defaults: thumb/index/middle/ring, <f>_tip, edges 3/4/5/6, human lengths

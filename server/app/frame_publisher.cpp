@@ -17,12 +17,14 @@ FramePublisher::FramePublisher(Publisher& publisher, CameraStreamOptions cameras
       window_start_(last_camera_) {}
 
 void FramePublisher::PublishResult(const FrameResult& result, nlohmann::json source,
-                                   const std::vector<vision::FingerMarker>& markers) {
+                                   const std::vector<vision::FingerMarker>& markers,
+                                   nlohmann::json robot) {
   last_stamp_ns_ = result.stamp_ns;
   MapToEpoch(result.stamp_ns);
   last_joint_state_ = JointStatesMsg(result, false, epoch_offset_ns_);
   last_status_ = StatusMsg(result);
   last_status_["source"] = std::move(source);
+  if (!robot.is_null()) last_status_["robot"] = std::move(robot);
   std::vector<Publisher::Message> messages = {{"/hand/joint_states", last_joint_state_},
                                               {"/status", last_status_},
                                               {"/scene", FrameSceneMsg(result)}};

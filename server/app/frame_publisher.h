@@ -30,10 +30,12 @@ class FramePublisher {
 
   FramePublisher(Publisher& publisher, CameraStreamOptions cameras);
 
-  /// Publishes `result`'s messages as one frame; `source` is the /status "source" object.
+  /// Publishes `result`'s messages as one frame; `source` is the /status "source" object,
+  /// `robot` (unless null) its "robot" object (RobotOutput::Json: commanded and measured).
   /// Markers are published only for results of a real frame (not of a stale tick).
   void PublishResult(const FrameResult& result, nlohmann::json source,
-                     const std::vector<vision::FingerMarker>& markers);
+                     const std::vector<vision::FingerMarker>& markers,
+                     nlohmann::json robot = nullptr);
   /// Counts a processed frame in the stats window: timings, truth error (when known).
   void CountFrame(const vision::StereoFrame& frame, const FrameResult& result);
   /// Camera JPEGs (when due and subscribed) and the board preview of a `board` chessboard.

@@ -2,8 +2,12 @@
 
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "server/api/ws_link.h"
+#include "server/app/robot_output_config.h"
 
 namespace teleop::server::app {
 
@@ -28,6 +32,10 @@ class RobotOutput {
   virtual uint64_t errors() const = 0;
   /// E.g. "udp:127.0.0.1:9000".
   virtual std::string Describe() const = 0;
+  /// Its state for /stats and /status: at least {"spec","sent","errors"}.
+  virtual nlohmann::json Json() const {
+    return {{"spec", Describe()}, {"sent", sent()}, {"errors", errors()}};
+  }
 };
 
 /// Sends each command as one UDP datagram of JSON in sensor_msgs/JointState shape:
@@ -59,8 +67,12 @@ class UdpJsonRobotOutput : public RobotOutput {
 /// The JSON text of a command (sensor_msgs/JointState shape).
 std::string JointCommandJson(const JointCommand& command);
 
-/// Opens a robot output from its spec "udp:HOST:PORT" (IPv6 as udp:[::1]:PORT). Throws
-/// std::invalid_argument on a bad spec, std::runtime_error if it cannot be opened.
-std::unique_ptr<RobotOutput> OpenRobotOutput(const std::string& spec);
+/// Opens a robot output from its spec: "udp:HOST:PORT" (IPv6 as udp:[::1]:PORT),
+/// "foxglove:ws://HOST:PORT/TOPIC" or "rosbridge:ws://HOST:PORT/TOPIC" (BridgeRobotOutput,
+/// with `config` and a link from `factory`). Throws std::invalid_argument on a bad spec,
+/// std::runtime_error if it cannot be opened.
+std::unique_ptr<RobotOutput> OpenRobotOutput(const std::string& spec,
+                                             const RobotOutputConfig& config = {},
+                                             const WsLinkFactory& factory = {});
 
 }  // namespace teleop::server::app

@@ -28,7 +28,9 @@ TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     calibration_origin_ = "source";
   }
   pipeline_ = Pipeline::Create(options_.urdf_path, calibration_, config);
-  if (!options_.robot_spec.empty()) robot_ = OpenRobotOutput(options_.robot_spec);
+  CheckRobotOutputJoints(config.robot_output, pipeline_->model());
+  if (!options_.robot_spec.empty())
+    robot_ = OpenRobotOutput(options_.robot_spec, config.robot_output, options_.ws_link_factory);
   if (!options_.record_dir.empty()) StartRecording(options_.record_dir);
   init_pending_ = options_.auto_init;
 }
@@ -121,7 +123,8 @@ void TeleopSystem::OnFrame(vision::StereoFrame& frame) {
 }
 
 void TeleopSystem::PublishResult(const FrameResult& result) {
-  publisher_.PublishResult(result, SourceJson(), FingerMarkers(pipeline_->config()));
+  publisher_.PublishResult(result, SourceJson(), FingerMarkers(pipeline_->config()),
+                           robot_ ? robot_->Json() : nlohmann::json(nullptr));
 }
 
 nlohmann::json TeleopSystem::StatsJson() const {
@@ -137,7 +140,7 @@ nlohmann::json TeleopSystem::StatsJson() const {
                           {"recording", recorder_.recording()},
                           {"recorded_frames", recorder_.frames()}};
   stats.update(publisher_.WindowJson());
-  if (robot_) stats["robot"] = {{"sent", robot_->sent()}, {"errors", robot_->errors()}};
+  if (robot_) stats["robot"] = robot_->Json();
   return stats;
 }
 

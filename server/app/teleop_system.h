@@ -32,7 +32,8 @@ struct SystemOptions {
   std::string urdf_path = common::DefaultUrdfPath();  ///< --hand
   std::string config_path;                            ///< --config (JSON), empty: defaults
   std::string record_dir;                             ///< --record: record from the first frame
-  std::string robot_spec;                             ///< --robot udp:HOST:PORT, empty: none
+  std::string robot_spec;  ///< --robot udp:HOST:PORT | foxglove:URL/TOPIC | rosbridge:URL/TOPIC
+  WsLinkFactory ws_link_factory;  ///< the network side's WebSocket client (foxglove:, rosbridge:)
   bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)
   std::chrono::milliseconds call_timeout{2000};    ///< service wait before 503
   std::chrono::milliseconds solve_timeout{60000};  ///< calibration.solve wait before 503

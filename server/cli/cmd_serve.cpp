@@ -9,6 +9,7 @@
 #include "server/cli/commands.h"
 #include "server/net/auth.h"
 #include "server/net/http_server.h"
+#include "server/net/ws_client.h"
 
 namespace teleop::server::cli {
 
@@ -35,6 +36,7 @@ int RunServe(const std::vector<std::string>& words) {
   system_options.config_path = args.Get("config");
   system_options.record_dir = args.Get("record");
   system_options.robot_spec = args.Get("robot");
+  system_options.ws_link_factory = net::MakeWsClient;
 
   net::ServerOptions server_options;
   server_options.bind = args.Get("bind", "127.0.0.1");

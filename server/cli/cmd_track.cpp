@@ -14,6 +14,7 @@
 #include "server/app/robot_output.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
+#include "server/net/ws_client.h"
 #include "vision/stereo_frame.h"
 
 namespace teleop::server::cli {
@@ -124,8 +125,11 @@ int RunTrack(const std::vector<std::string>& words) {
                          : app::DefaultConfig();
   const std::unique_ptr<app::Pipeline> pipeline =
       app::Pipeline::Create(args.Get("hand", common::DefaultUrdfPath()), calibration, config);
+  app::CheckRobotOutputJoints(config.robot_output, pipeline->model());
   const std::unique_ptr<app::RobotOutput> robot =
-      args.Has("robot") ? app::OpenRobotOutput(args.Get("robot")) : nullptr;
+      args.Has("robot")
+          ? app::OpenRobotOutput(args.Get("robot"), config.robot_output, net::MakeWsClient)
+          : nullptr;
   size_t live = 0;
   if (journal) {
     // The session before the recording started: brings the mapper to the recorded state.
