@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { createRequire } from 'node:module';
-import { Eventually, StartServer, kToken, kWebDir } from './helpers.mjs';
+import { Eventually, LaunchBrowser, OpenPage, SaveScreenshot, StartServer, WaitForDebug, kToken, kWebDir } from './helpers.mjs';
 
 const require = createRequire(path.join(kWebDir, 'package.json'));
 const { FoxgloveServer } = require('@foxglove/ws-protocol');
@@ -154,6 +154,21 @@ test('foxglove: advertised with the schema name, published at the rate, in the j
   assert.equal(robot.measured.stamp_ns, 1700000000000000005);
   assert.deepEqual(robot.commanded.name, kJoints);
   assert.equal(robot.connected, true);
+
+  // The page's Robot panel: one row per commanded joint, the measured value beside it.
+  const browser = await LaunchBrowser();
+  cleanups.push(() => browser.close());
+  const { page, errors } = await OpenPage(browser, server.url);
+  await WaitForDebug(page, () => window.__bh4.robotPanel && window.__bh4.robotPanel.rows.some((r) => r.measured !== null));
+  const rows = await page.evaluate(() => window.__bh4.robotPanel.rows);
+  assert.deepEqual(rows.map((r) => r.name), kJoints);
+  assert.deepEqual(rows.map((r) => r.measured), measured.position);
+  assert.equal(await page.locator('#panel-robot').isVisible(), true);
+  assert.equal(await page.locator('#robot-table tr').count(), kJoints.length);
+  assert.equal(await page.locator('#robot-table tr').nth(2).locator('td').nth(2).textContent(), '0.125');
+  await SaveScreenshot(page, 'robot_panel.png');
+  assert.deepEqual(errors, []);
+  await browser.close();
 
   // The server gone: the stream stops (what a driver's watchdog sees).
   await server.Stop();

@@ -9,6 +9,7 @@ import { CalibrationWizard } from './calibration_wizard.js';
 import { InitPanel } from './init_panel.js';
 import { Controls } from './controls.js';
 import { Telemetry } from './telemetry.js';
+import { RobotPanel } from './robot_panel.js';
 
 const kTopics = ['/hand/joint_states', '/vision/markers', '/status', '/scene', '/stats', '/camera/left', '/camera/right'];
 const kDefaultFingers = ['thumb', 'index', 'middle', 'ring'].map((name) => ({ name, tip_link: `${name}_tip` }));
@@ -49,6 +50,8 @@ const wizard = new CalibrationWizard(app);
 const init = new InitPanel(app);
 const controls = new Controls(app);
 const telemetry = new Telemetry(debug);
+const robotPanel = new RobotPanel($('panel-robot'), $('robot-link'), $('robot-table'));
+debug.robotPanel = robotPanel;
 app.onBoard = (msg) => cameras.setBoard(msg);
 controls.setRole(app.role);
 const lease = new ControlLease(app);
@@ -114,6 +117,7 @@ function onPublish({ topic, msg, raw }) {
       debug.status = msg;
       controls.setStatus(msg);
       init.setStatus(msg);
+      robotPanel.setStatus(msg);
       if (msg.fingers) hand.setFingerStatus(fingerMap(msg.fingers));
       break;
     default: break;
