@@ -113,10 +113,12 @@ void BridgeRobotOutput::OnOpen() {
           {{"op", "advertise"}, {"id", "bh4-advertise"}, {"topic", topic_}, {"type", config_.type}})
           .dump());
   if (!config_.measured_topic.empty()) {
+    // The measured type in the spelling of the configured one (ROS 2 "/msg/" or ROS 1).
+    const bool ros2 = config_.type.find("/msg/") != std::string::npos;
     link_->SendText(json({{"op", "subscribe"},
                           {"id", "bh4-measured"},
                           {"topic", config_.measured_topic},
-                          {"type", "sensor_msgs/msg/JointState"}})
+                          {"type", ros2 ? "sensor_msgs/msg/JointState" : "sensor_msgs/JointState"}})
                         .dump());
   }
   advertised_ = true;

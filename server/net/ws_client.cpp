@@ -88,7 +88,7 @@ void WsClient::Send(std::string payload, bool binary) {
 
 void WsClient::Connect() {
   const uint64_t generation = generation_;
-  stream_ = std::make_shared<Stream>(io_);
+  connection_ = std::make_shared<Connection>(io_);
   resolver_.async_resolve(
       parts_.host, parts_.port,
       [this, generation](beast::error_code ec, tcp::resolver::results_type results) {
@@ -100,38 +100,40 @@ void WsClient::OnResolve(uint64_t generation, beast::error_code ec,
                          tcp::resolver::results_type results) {
   if (generation != generation_) return;
   if (ec) return Fail("resolve", ec);
-  beast::get_lowest_layer(*stream_).expires_after(options_.connect_timeout);
-  beast::get_lowest_layer(*stream_).async_connect(
-      results, [this, generation, keep = stream_](beast::error_code ec, const tcp::endpoint&) {
-        OnConnect(generation, ec);
-      });
+  beast::get_lowest_layer(connection_->stream).expires_after(options_.connect_timeout);
+  beast::get_lowest_layer(connection_->stream)
+      .async_connect(
+          results, [this, generation, keep = connection_](
+                       beast::error_code ec, const tcp::endpoint&) { OnConnect(generation, ec); });
 }
 
 void WsClient::OnConnect(uint64_t generation, beast::error_code ec) {
   if (generation != generation_) return;
   if (ec) return Fail("connect", ec);
   // Beast's own timeouts from here on (the TCP stream's would also cut an idle connection).
-  beast::get_lowest_layer(*stream_).expires_never();
+  beast::get_lowest_layer(connection_->stream).expires_never();
   auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::client);
   timeouts.handshake_timeout = options_.connect_timeout;
-  stream_->set_option(timeouts);
-  stream_->set_option(websocket::stream_base::decorator([this](websocket::request_type& request) {
-    request.set(http::field::user_agent, "bh4-teleop");
-    if (!subprotocol_.empty()) request.set(http::field::sec_websocket_protocol, subprotocol_);
-  }));
+  connection_->stream.set_option(timeouts);
+  connection_->stream.set_option(
+      websocket::stream_base::decorator([this](websocket::request_type& request) {
+        request.set(http::field::user_agent, "bh4-teleop");
+        if (!subprotocol_.empty()) request.set(http::field::sec_websocket_protocol, subprotocol_);
+      }));
   const std::string host = parts_.host.find(':') != std::string::npos
                                ? "[" + parts_.host + "]:" + parts_.port
                                : parts_.host + ":" + parts_.port;
-  stream_->async_handshake(
-      handshake_response_, host, parts_.target,
-      [this, generation, keep = stream_](beast::error_code ec) { OnHandshake(generation, ec); });
+  connection_->stream.async_handshake(connection_->response, host, parts_.target,
+                                      [this, generation, keep = connection_](beast::error_code ec) {
+                                        OnHandshake(generation, ec);
+                                      });
 }
 
 void WsClient::OnHandshake(uint64_t generation, beast::error_code ec) {
   if (generation != generation_) return;
   if (ec) return Fail("handshake", ec);
   if (!subprotocol_.empty() &&
-      handshake_response_[http::field::sec_websocket_protocol] != subprotocol_) {
+      connection_->response[http::field::sec_websocket_protocol] != subprotocol_) {
     return Fail("handshake: the server did not accept subprotocol " + subprotocol_, {});
   }
   backoff_ = options_.min_backoff;
@@ -147,34 +149,36 @@ void WsClient::OnHandshake(uint64_t generation, beast::error_code ec) {
 
 void WsClient::DoRead() {
   const uint64_t generation = generation_;
-  stream_->async_read(read_buffer_, [this, generation, keep = stream_](
-                                        beast::error_code ec, size_t) { OnRead(generation, ec); });
+  connection_->stream.async_read(connection_->read_buffer,
+                                 [this, generation, keep = connection_](
+                                     beast::error_code ec, size_t) { OnRead(generation, ec); });
 }
 
 void WsClient::OnRead(uint64_t generation, beast::error_code ec) {
   if (generation != generation_) return;
   if (ec) return Fail("read", ec);
-  const std::string payload = beast::buffers_to_string(read_buffer_.data());
-  read_buffer_.consume(read_buffer_.size());
-  if (handlers_.on_message) handlers_.on_message(payload, stream_->got_binary());
-  if (generation == generation_) DoRead();  // a handler may not fail the link, but be safe
+  beast::flat_buffer& buffer = connection_->read_buffer;
+  const std::string payload = beast::buffers_to_string(buffer.data());
+  buffer.consume(buffer.size());
+  if (handlers_.on_message) handlers_.on_message(payload, connection_->stream.got_binary());
+  DoRead();
 }
 
 void WsClient::DoWrite() {
   writing_ = true;
   const uint64_t generation = generation_;
-  stream_->binary(queue_.front().binary);
-  stream_->async_write(boost::asio::buffer(queue_.front().payload),
-                       [this, generation, keep = stream_](beast::error_code ec, size_t) {
-                         OnWrite(generation, ec);
-                       });
+  connection_->stream.binary(queue_.front().binary);
+  connection_->writing = std::move(queue_.front().payload);
+  queue_.pop_front();
+  connection_->stream.async_write(boost::asio::buffer(connection_->writing),
+                                  [this, generation, keep = connection_](
+                                      beast::error_code ec, size_t) { OnWrite(generation, ec); });
 }
 
 void WsClient::OnWrite(uint64_t generation, beast::error_code ec) {
   if (generation != generation_) return;
   if (ec) return Fail("write", ec);
   ++sent_;
-  queue_.pop_front();
   writing_ = false;
   if (!queue_.empty()) DoWrite();
 }
@@ -190,12 +194,11 @@ void WsClient::Fail(const std::string& what, beast::error_code ec) {
   dropped_ += queue_.size();
   queue_.clear();
   writing_ = false;
-  read_buffer_.consume(read_buffer_.size());
   // The stream is replaced, not reused: its pending handlers (which keep it alive) complete
   // with the old generation and do nothing. Closing the socket makes them complete at once.
-  if (stream_) {
+  if (connection_) {
     beast::error_code ignored;
-    beast::get_lowest_layer(*stream_).socket().close(ignored);
+    beast::get_lowest_layer(connection_->stream).socket().close(ignored);
   }
   if (was_connected && handlers_.on_close) handlers_.on_close(reason);
   retry_timer_.expires_after(backoff_);

@@ -62,6 +62,14 @@ class WsClient final : public WsLink {
     std::string payload;
     bool binary = false;
   };
+  /// One connection attempt: everything its pending operations touch, kept alive by them.
+  struct Connection {
+    explicit Connection(boost::asio::io_context& io) : stream(io) {}
+    Stream stream;
+    boost::beast::flat_buffer read_buffer;
+    boost::beast::websocket::response_type response;
+    std::string writing;  ///< the payload of the write in flight
+  };
 
   void Send(std::string payload, bool binary);
   void Connect();
@@ -87,9 +95,7 @@ class WsClient final : public WsLink {
       io_.get_executor()};
   boost::asio::ip::tcp::resolver resolver_{io_};
   boost::asio::steady_timer retry_timer_{io_};
-  std::shared_ptr<Stream> stream_;  ///< replaced on each connect; handlers keep theirs alive
-  boost::beast::flat_buffer read_buffer_;
-  boost::beast::websocket::response_type handshake_response_;
+  std::shared_ptr<Connection> connection_;  ///< replaced on each connect
   std::deque<Frame> queue_;
   bool writing_ = false;
   uint64_t generation_ = 0;  ///< bumped by Fail: handlers of an older connection do nothing

@@ -239,6 +239,18 @@ TEST(BridgeRobotOutput, RosbridgeAdvertisesSubscribesAndPublishesAtTheRate) {
   EXPECT_NE(out->Json()["last_error"].get<std::string>().find("not understood"), std::string::npos);
 }
 
+TEST(BridgeRobotOutput, RosbridgeSpeaksTheRos1SpellingOfARos1Type) {
+  Rig rig;
+  RobotOutputConfig c = Reordered("sensor_msgs/JointState");
+  c.measured_topic = "/allegroHand_0/joint_states";
+  auto out = rig.Open(BridgeProtocol::kRosbridge, c);
+  rig.link->Open();
+  const auto sent = rig.link->sent();
+  ASSERT_GE(sent.size(), 2u);
+  EXPECT_EQ(json::parse(sent[0].first)["type"], "sensor_msgs/JointState");
+  EXPECT_EQ(json::parse(sent[1].first)["type"], "sensor_msgs/JointState");
+}
+
 TEST(BridgeRobotOutput, HoldsTheLastCommandAndCountsWhatItCouldNotSend) {
   Rig rig;
   auto out = rig.Open(BridgeProtocol::kRosbridge, Reordered("std_msgs/msg/Float64MultiArray"));

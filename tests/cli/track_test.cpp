@@ -137,6 +137,18 @@ TEST(TrackErrors, BadArgumentsFailCleanly) {
       Track("bad_config", "--source synthetic:idle --config /nonexistent.json");
   EXPECT_NE(bad_config.exit_code, 0);
   EXPECT_NE(bad_config.summary.find("/nonexistent.json"), std::string::npos) << bad_config.summary;
+  const TrackRun bad_robot =
+      Track("bad_robot", "--source synthetic:idle --robot foxglove:127.0.0.1:8765/commands");
+  EXPECT_NE(bad_robot.exit_code, 0);
+  EXPECT_NE(bad_robot.summary.find("foxglove:ws://HOST:PORT/TOPIC"), std::string::npos)
+      << bad_robot.summary;
+  const std::string config = ::testing::TempDir() + "/bad_robot_output.json";
+  std::ofstream(config) << R"({"robot_output":{"joints":["index_proximal","wrist"]}})";
+  const TrackRun bad_joint = Track("bad_joint", "--source synthetic:idle --config " + config +
+                                                    " --robot rosbridge:ws://127.0.0.1:9/t");
+  EXPECT_NE(bad_joint.exit_code, 0);
+  EXPECT_NE(bad_joint.summary.find("robot_output.joints[1] 'wrist'"), std::string::npos)
+      << bad_joint.summary;
 }
 
 }  // namespace
