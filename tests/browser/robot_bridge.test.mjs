@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { createRequire } from 'node:module';
-import { Eventually, LaunchBrowser, OpenPage, SaveScreenshot, StartServer, WaitForDebug, kToken, kWebDir } from './helpers.mjs';
+import { Eventually, LaunchBrowser, OpenPage, StartServer, WaitForDebug, kToken, kWebDir } from './helpers.mjs';
 
 const require = createRequire(path.join(kWebDir, 'package.json'));
 const { FoxgloveServer } = require('@foxglove/ws-protocol');
@@ -166,7 +166,6 @@ test('foxglove: advertised with the schema name, published at the rate, in the j
   assert.equal(await page.locator('#panel-robot').isVisible(), true);
   assert.equal(await page.locator('#robot-table tr').count(), kJoints.length);
   assert.equal(await page.locator('#robot-table tr').nth(2).locator('td').nth(2).textContent(), '0.125');
-  await SaveScreenshot(page, 'robot_panel.png');
   assert.deepEqual(errors, []);
   await browser.close();
 
