@@ -1,4 +1,5 @@
 add_library(teleop_mapping
+  auto_home.cpp
   ik.cpp
   ik_chain.cpp
   ik_group.cpp

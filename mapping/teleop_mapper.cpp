@@ -167,6 +167,7 @@ void TeleopMapper::SetSceneOptions(const SceneOptions& options) {
 }
 
 void TeleopMapper::SetHome(const Eigen::VectorXd& home) {
+  options_.auto_home = false;
   Eigen::VectorXd resolved = ResolvedHome(model_, home);
   scene_ = Scene(model_, options_.scene, resolved);
   options_.home = std::move(resolved);
@@ -192,9 +193,30 @@ void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
   t.anchored = true;
 }
 
+void TeleopMapper::ChooseHome() {
+  const auto t0 = std::chrono::steady_clock::now();
+  AutoHomeInput input;
+  input.start_tips_h = initializer_.mean();
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    const FingerMappingOptions& f = options_.fingers[i];
+    input.observed.push_back(f.marker || f.follow >= 0);
+  }
+  input.k = k();
+  input.robot_from_human = options_.robot_from_human;
+  input.scene = options_.scene;
+  input.ik = options_.ik;
+  input.base = options_.home;
+  auto_home_ = ChooseAutoHome(model_, input, options_.auto_home_options);
+  options_.home = auto_home_.home;
+  scene_ = Scene(model_, options_.scene, options_.home);
+  auto_home_ms_ =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
 void TeleopMapper::FinishInitialization() {
   initialized_ = true;
   homing_ = true;
+  if (options_.auto_home) ChooseHome();
   const Eigen::VectorXd home_full = model_.FullPositions(options_.home);
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];

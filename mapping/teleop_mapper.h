@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "mapping/auto_home.h"
 #include "mapping/ik.h"
 #include "mapping/initializer.h"
 #include "mapping/one_euro_filter.h"
@@ -45,6 +46,10 @@ struct MapperOptions {
   /// Empty: the model's HomePositions(). Initialization returns to it; the scene is placed
   /// from it. Must lie within the joint limits.
   Eigen::VectorXd home;
+  /// robot.home "auto": every initialization replaces `home` with ChooseAutoHome's pose for
+  /// the operator's measured start pose (`home` is the search's start and holds locked joints).
+  bool auto_home = false;
+  AutoHomeOptions auto_home_options;  ///< the motions and budget of the automatic start pose
 };
 
 /// Adult default human finger length (m) for a finger name (thumb 0.060, index 0.075,
@@ -144,10 +149,14 @@ class TeleopMapper {
   void SetInitOptions(const InitOptions& options);
   /// Replaces the scene (button, pinch). Throws std::invalid_argument on a bad value.
   void SetSceneOptions(const SceneOptions& options);
-  /// Replaces the start pose (empty: the model's HomePositions()) and re-places the scene;
+  /// Replaces the start pose (empty: the model's HomePositions()) and re-places the scene
+  /// (robot.home "auto" off);
   /// an initialized hand returns to it (velocity-limited) and re-anchors. Throws
   /// std::invalid_argument on a wrong size or a position outside the joint limits.
   void SetHome(const Eigen::VectorXd& home);
+  /// Turns robot.home "auto" on or off; it takes effect at the next initialization (off: the
+  /// home in force stays until SetHome).
+  void SetAutoHome(bool enabled) { options_.auto_home = enabled; }
   /// Holds the independent joints `variables` at their home value from now on (the IK
   /// no longer moves them; they return home velocity-limited). Throws
   /// std::invalid_argument for an index out of range.
@@ -160,12 +169,18 @@ class TeleopMapper {
   const MapperOptions& options() const { return options_; }
   const urdf::HandModel& model() const { return model_; }
   const Scene& scene() const { return scene_; }
+  /// The last automatic start pose chosen (home empty before the first auto initialization).
+  const AutoHomeResult& auto_home() const { return auto_home_; }
+  /// Wall time of the last automatic start pose choice (ms; 0 before any).
+  double auto_home_ms() const { return auto_home_ms_; }
   /// The last output (home pose before any frame).
   const MapperOutput& last() const { return last_; }
 
  private:
   void AnchorFinger(int finger, const Eigen::Vector3d& observed_h);
   void FinishInitialization();
+  /// robot.home "auto": chooses and installs the start pose from the initializer's mean.
+  void ChooseHome();
   void MapFingers(const std::vector<Eigen::Vector3d>& filtered, const HandObservation& obs,
                   Eigen::VectorXd& desired);
   MapperOutput MakeOutput(int64_t stamp_ns, double dt_s, const Eigen::VectorXd& previous);
@@ -198,6 +213,8 @@ class TeleopMapper {
   std::vector<FingerTrack> tracks_;
   MapperOutput last_;
   double last_ik_us_ = 0.0;
+  AutoHomeResult auto_home_;
+  double auto_home_ms_ = 0.0;
   std::vector<Eigen::Vector3d> targets_;    ///< MapFingers' IK targets (reused)
   std::vector<FingerIkResult> ik_results_;  ///< MapFingers' IK results (reused)
 };

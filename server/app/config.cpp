@@ -246,7 +246,7 @@ void ApplyScene(mapping::SceneOptions& o, const json& j) {
 }
 
 void ApplyRobot(TeleopConfig& c, const json& j) {
-  CheckKeys(j, "robot", {"home", "locked_joints"});
+  CheckKeys(j, "robot", {"home", "locked_joints", "auto_home"});  // auto_home: GET's report
   if (j.contains("locked_joints")) {
     const json& locked = j["locked_joints"];
     if (!locked.is_array()) Fail("robot.locked_joints", "must be an array of joint names");
@@ -257,7 +257,14 @@ void ApplyRobot(TeleopConfig& c, const json& j) {
   }
   if (!j.contains("home")) return;
   const json& home = j["home"];
-  if (!home.is_object()) Fail("robot.home", "must be an object: joint name -> position (rad)");
+  if (home.is_string() && home.get<std::string>() == "auto") {
+    c.robot_home_auto = true;
+    c.robot_home.clear();
+    return;
+  }
+  if (!home.is_object())
+    Fail("robot.home", "must be \"auto\" or an object: joint name -> position (rad)");
+  c.robot_home_auto = false;
   for (const auto& [joint, value] : home.items()) {
     if (value.is_null()) {
       c.robot_home.erase(joint);
@@ -405,7 +412,9 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
             {"objects", SceneObjectsJson(c.scene.objects)},
             {"contact_margin_m", c.scene.contact_margin_m}}},
           {"robot",
-           {{"home", c.robot_home.empty() ? json::object() : json(c.robot_home)},
+           {{"home", c.robot_home_auto      ? json("auto")
+                     : c.robot_home.empty() ? json::object()
+                                            : json(c.robot_home)},
             {"locked_joints", c.locked_joints}}}};
 }
 
@@ -444,6 +453,7 @@ mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::
   o.safety = config.safety;
   o.scene = config.scene;
   o.home = RobotHome(config, model);
+  o.auto_home = config.robot_home_auto;
   for (size_t i = 0; i < config.locked_joints.size(); ++i) {
     const std::string where = "robot.locked_joints[" + std::to_string(i) + "]";
     const int index = model.JointIndex(config.locked_joints[i]);

@@ -36,7 +36,8 @@ struct FingerConfig {
 ///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
 ///           "pinch":{"fingers":[A,B],"threshold_m"}},
-///  "robot":{"home":{JOINT:rad|null},"locked_joints":[JOINT,...]}}
+///  "robot":{"home":"auto"|{JOINT:rad|null},"locked_joints":[JOINT,...],
+///           "auto_home":{JOINT:rad} (read-only report of the chosen pose, ignored)}}
 struct TeleopConfig {
   std::vector<FingerConfig> fingers;  ///< in order; default: the BH4 table
   /// Human palm frame H. Unset: the synthetic operator's palm (the demo works as is).
@@ -50,6 +51,9 @@ struct TeleopConfig {
   /// not listed start at the URDF home (0 clamped into the limits). Checked against the
   /// model by MapperOptionsFor.
   std::map<std::string, double> robot_home;
+  /// robot.home "auto": the start pose is chosen at each initialization from the operator's
+  /// start pose (mapping::ChooseAutoHome); GET config reports it as robot.auto_home.
+  bool robot_home_auto = false;
   /// robot.locked_joints: independent joints held at their home value (e.g. a wrist).
   std::vector<std::string> locked_joints;
 };

@@ -266,6 +266,17 @@ void Pipeline::SetMapping(const json& patch) {
 json Pipeline::GetConfig() const {
   json j = ConfigToJson(impl_->config);
   j["palm"]["palm_from_camera"] = TransformToJson(impl_->palm_from_camera);
+  const mapping::AutoHomeResult& chosen = impl_->mapper.auto_home();
+  if (impl_->config.robot_home_auto && chosen.home.size() > 0) {
+    // The pose robot.home "auto" chose at the last initialization: copy it into robot.home
+    // to keep it.
+    json joints = json::object();
+    const urdf::HandModel& model = impl_->model;
+    for (size_t v = 0; v < model.independent_joints().size(); ++v)
+      joints[model.joints()[model.independent_joints()[v]].name] =
+          chosen.home[static_cast<Eigen::Index>(v)];
+    j["robot"]["auto_home"] = joints;
+  }
   return j;
 }
 
@@ -294,7 +305,12 @@ void Pipeline::SetConfig(const json& patch) {
   s.mapper.SetSafetyOptions(options.safety);
   s.mapper.SetInitOptions(options.init);
   s.mapper.SetSceneOptions(options.scene);
-  if (next.robot_home != s.config.robot_home) s.mapper.SetHome(options.home);
+  if (next.robot_home_auto && !s.config.robot_home_auto) {
+    s.mapper.SetAutoHome(true);
+  } else if (!next.robot_home_auto &&
+             (next.robot_home != s.config.robot_home || s.config.robot_home_auto)) {
+    s.mapper.SetHome(options.home);
+  }
   if (next.locked_joints != s.config.locked_joints)
     s.mapper.SetLockedJoints(options.ik.locked_variables);
   if (next.palm_from_camera && (!s.config.palm_from_camera ||

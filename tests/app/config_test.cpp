@@ -163,6 +163,26 @@ TEST(ConfigRobotHome, SetsTheMapperStartPose) {
   EXPECT_TRUE(DefaultConfig().robot_home.empty());
 }
 
+TEST(ConfigRobotHome, AutoTurnsOnTheAutomaticStartPose) {
+  TeleopConfig c = ApplyConfigJson(DefaultConfig(), json::parse(R"({"robot":{"home":"auto"}})"));
+  EXPECT_TRUE(c.robot_home_auto);
+  const urdf::HandModel model =
+      urdf::HandModel::FromFile(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", FingerSpecs(c));
+  EXPECT_TRUE(MapperOptionsFor(c, model).auto_home);
+  EXPECT_EQ(ConfigToJson(c)["robot"]["home"], "auto");
+  // GET config's report of the chosen pose (robot.auto_home) reads back without effect.
+  json saved = ConfigToJson(c);
+  saved["robot"]["auto_home"] = {{"index_abduction", 0.1}};
+  const TeleopConfig back = ApplyConfigJson(DefaultConfig(), saved);
+  EXPECT_TRUE(back.robot_home_auto);
+  EXPECT_TRUE(back.robot_home.empty());
+  // A pose object turns it off again.
+  const TeleopConfig fixed =
+      ApplyConfigJson(c, json::parse(R"({"robot":{"home":{"index_abduction":0.1}}})"));
+  EXPECT_FALSE(fixed.robot_home_auto);
+  EXPECT_FALSE(MapperOptionsFor(fixed, model).auto_home);
+}
+
 TEST(ConfigSafety, WorkspaceTolerance) {
   EXPECT_EQ(ErrorOf(json::parse(R"({"safety":{"workspace_tolerance_m":-0.001}})")),
             "config: safety.workspace_tolerance_m must be >= 0");
@@ -177,7 +197,9 @@ TEST(ConfigRobotHome, ErrorsNameTheKey) {
   EXPECT_EQ(ErrorOf(json::parse(R"({"robot":{"home":{"joint_1.0":"bent"}}})")),
             "config: robot.home.joint_1.0 must be a number");
   EXPECT_EQ(ErrorOf(json::parse(R"({"robot":{"home":[0.1]}})")),
-            "config: robot.home must be an object: joint name -> position (rad)");
+            "config: robot.home must be \"auto\" or an object: joint name -> position (rad)");
+  EXPECT_EQ(ErrorOf(json::parse(R"({"robot":{"home":"automatic"}})")),
+            "config: robot.home must be \"auto\" or an object: joint name -> position (rad)");
   EXPECT_EQ(ErrorOf(json::parse(R"({"robot":{"pose":{}}})")), "config: unknown key 'robot.pose'");
   EXPECT_EQ(HomeErrorOf(json::parse(R"({"joint_99":0.1})")),
             "config: robot.home.joint_99 names no joint of the hand model 'allegro_right'");
