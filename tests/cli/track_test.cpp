@@ -7,66 +7,17 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tests/cli/track_run.h"
 #include "urdf/hand_model.h"
 
 namespace {
 
 using nlohmann::json;
-
-struct TrackRun {
-  int exit_code = -1;
-  std::vector<json> lines;
-  std::string summary;
-};
-
-/// Runs `bh4-teleop track` with `extra` arguments; reads its JSONL and stderr.
-TrackRun Track(const std::string& name, const std::string& extra) {
-  const std::string dir = ::testing::TempDir();
-  const std::string out = dir + "track_" + name + ".jsonl", err = dir + "track_" + name + ".err";
-  const std::string cmd =
-      std::string(TELEOP_BINARY) + " track " + extra + " --output " + out + " 2> " + err;
-  TrackRun run;
-  run.exit_code = std::system(cmd.c_str());
-  std::ifstream in(out);
-  for (std::string line; std::getline(in, line);) run.lines.push_back(json::parse(line));
-  std::ifstream e(err);
-  run.summary.assign(std::istreambuf_iterator<char>(e), {});
-  std::remove(out.c_str());
-  std::remove(err.c_str());
-  return run;
-}
-
-/// Checks every line's joint state against the URDF limits; returns the count checked.
-size_t CheckLimits(const TrackRun& run, const teleop::urdf::HandModel& model) {
-  size_t checked = 0;
-  for (const auto& line : run.lines) {
-    const auto& names = line.at("joint_state").at("name");
-    const auto& position = line.at("joint_state").at("position");
-    EXPECT_EQ(names.size(), model.independent_joints().size());
-    for (size_t i = 0; i < names.size(); ++i) {
-      const auto& joint = model.joints()[model.JointIndex(names[i])];
-      const double q = position[i].get<double>();
-      EXPECT_GE(q, joint.lower) << joint.name << " frame " << line["frame"];
-      EXPECT_LE(q, joint.upper) << joint.name << " frame " << line["frame"];
-      ++checked;
-    }
-  }
-  return checked;
-}
-
-bool PressedBy(const TrackRun& run, const std::string& finger) {
-  for (const auto& line : run.lines) {
-    const auto& b = line.at("scene").at("button");
-    if (b.at("pressed").get<bool>() && b.at("by") == finger) return true;
-  }
-  return false;
-}
-
-bool PinchClosed(const TrackRun& run) {
-  for (const auto& line : run.lines)
-    if (line.at("scene").at("pinch").at("closed").get<bool>()) return true;
-  return false;
-}
+using teleop::test::CheckLimits;
+using teleop::test::PinchClosed;
+using teleop::test::PressedBy;
+using teleop::test::Track;
+using teleop::test::TrackRun;
 
 teleop::urdf::HandModel Bh4() {
   return teleop::urdf::HandModel::FromFile(std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf",
