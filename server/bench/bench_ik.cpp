@@ -1,8 +1,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "common/data_paths.h"
@@ -18,6 +22,8 @@ constexpr int kTrajectoryFrames = 800;  // one period of the smooth motion
 constexpr int kWarmSolves = 20000;
 constexpr int kColdSolves = 2000;
 constexpr int kOutOfReachSolves = 2000;
+constexpr int kSharedWarmSolves = 5000;
+constexpr int kSharedColdSolves = 500;
 
 /// Independent positions of a smooth periodic motion through most of each joint's range.
 Eigen::VectorXd SmoothPose(const urdf::HandModel& model, int frame) {
@@ -57,6 +63,64 @@ double Microseconds(std::chrono::steady_clock::time_point from,
   return std::chrono::duration<double, std::micro>(to - from).count();
 }
 
+/// Warm (along the trajectory) and cold (from home) whole-hand solve times of one hand.
+struct HandTimes {
+  std::vector<double> warm_us, cold_us;
+  int warm_not_converged = 0, cold_not_converged = 0;
+};
+
+HandTimes TimeHand(const urdf::HandModel& model, int warm_solves, int cold_solves) {
+  mapping::HandIk ik(model);
+  const std::vector<std::vector<Eigen::Vector3d>> frames = Trajectory(model);
+  std::vector<mapping::FingerIkResult> results;
+  HandTimes times;
+  times.warm_us.reserve(static_cast<size_t>(warm_solves));
+  Eigen::VectorXd q = SmoothPose(model, 0);
+  ik.SolveHand(frames[0], q, results);
+  for (int solve = 0; solve < warm_solves; ++solve) {
+    const auto& targets = frames[static_cast<size_t>((solve + 1) % kTrajectoryFrames)];
+    const auto start = std::chrono::steady_clock::now();
+    ik.SolveHand(targets, q, results);
+    times.warm_us.push_back(Microseconds(start, std::chrono::steady_clock::now()));
+    for (const auto& result : results)
+      times.warm_not_converged += result.status != mapping::IkStatus::kConverged;
+  }
+  times.cold_us.reserve(static_cast<size_t>(cold_solves));
+  for (int solve = 0; solve < cold_solves; ++solve) {
+    const auto& targets = frames[static_cast<size_t>(solve * 7 % kTrajectoryFrames)];
+    Eigen::VectorXd cold = model.HomePositions();
+    const auto start = std::chrono::steady_clock::now();
+    ik.SolveHand(targets, cold, results);
+    times.cold_us.push_back(Microseconds(start, std::chrono::steady_clock::now()));
+    for (const auto& result : results)
+      times.cold_not_converged += result.status != mapping::IkStatus::kConverged;
+  }
+  return times;
+}
+
+/// The default hand mounted on a two-joint wrist (flexion, deviation) under a forearm root:
+/// the wrist lies on every finger's chain, so the IK solves all fingers as one group.
+urdf::HandModel OnWrist(const urdf::HandModel& hand) {
+  std::ifstream in(common::DefaultUrdfPath());
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string root = hand.links()[hand.root_link()].name;
+  const std::string wrist =
+      "<link name=\"bench_forearm\"/><link name=\"bench_wrist\"/>"
+      "<joint name=\"bench_wrist_flex\" type=\"revolute\"><parent link=\"bench_forearm\"/>"
+      "<child link=\"bench_wrist\"/><origin xyz=\"-0.05 0 0\"/><axis xyz=\"0 1 0\"/>"
+      "<limit lower=\"-0.6\" upper=\"0.6\" velocity=\"2\" effort=\"1\"/></joint>"
+      "<joint name=\"bench_wrist_dev\" type=\"revolute\"><parent link=\"bench_wrist\"/>"
+      "<child link=\"" +
+      root +
+      "\"/><origin xyz=\"0.05 0 0\"/><axis xyz=\"0 0 1\"/>"
+      "<limit lower=\"-0.4\" upper=\"0.4\" velocity=\"2\" effort=\"1\"/></joint>";
+  const size_t end = xml.rfind("</robot>");
+  if (end == std::string::npos)
+    throw std::runtime_error("bench ik: no </robot> in the default URDF");
+  xml.insert(end, wrist);
+  return urdf::HandModel::FromString(xml, urdf::HandModel::DefaultFingers());
+}
+
 }  // namespace
 
 nlohmann::json BenchIk() {
@@ -64,7 +128,6 @@ nlohmann::json BenchIk() {
       urdf::HandModel::FromFile(common::DefaultUrdfPath(), urdf::HandModel::DefaultFingers());
   mapping::HandIk ik(model);
   const std::vector<std::vector<Eigen::Vector3d>> frames = Trajectory(model);
-  std::vector<mapping::FingerIkResult> results;
 
   double step_sum_m = 0.0;
   for (int frame = 1; frame < kTrajectoryFrames; ++frame) {
@@ -75,39 +138,17 @@ nlohmann::json BenchIk() {
   const double step_mean_mm =
       1e3 * step_sum_m / (static_cast<double>(kTrajectoryFrames - 1) * frames[0].size());
 
-  std::cerr << "bench ik: " << kWarmSolves << " warm whole-hand solves (" << model.name() << ", "
+  std::cerr << "bench ik: " << kWarmSolves << " warm and " << kColdSolves
+            << " cold (from home) whole-hand solves (" << model.name() << ", "
             << model.fingers().size() << " fingers, mean tip step " << step_mean_mm << " mm)\n";
-  std::vector<double> warm_us;
-  warm_us.reserve(kWarmSolves);
-  Eigen::VectorXd q = SmoothPose(model, 0);
-  ik.SolveHand(frames[0], q, results);
-  int warm_not_converged = 0;
-  for (int solve = 0; solve < kWarmSolves; ++solve) {
-    const auto& targets = frames[static_cast<size_t>((solve + 1) % kTrajectoryFrames)];
-    const auto start = std::chrono::steady_clock::now();
-    ik.SolveHand(targets, q, results);
-    warm_us.push_back(Microseconds(start, std::chrono::steady_clock::now()));
-    for (const auto& result : results) {
-      warm_not_converged += result.status != mapping::IkStatus::kConverged;
-    }
-  }
+  const HandTimes hand = TimeHand(model, kWarmSolves, kColdSolves);
+  const urdf::HandModel wrist_hand = OnWrist(model);
+  std::cerr << "bench ik: " << kSharedWarmSolves << " warm and " << kSharedColdSolves
+            << " cold whole-hand solves on a 2-joint wrist shared by every finger\n";
+  const HandTimes shared = TimeHand(wrist_hand, kSharedWarmSolves, kSharedColdSolves);
 
-  std::cerr << "bench ik: " << kColdSolves << " cold whole-hand solves from home\n";
-  std::vector<double> cold_us;
-  cold_us.reserve(kColdSolves);
-  int cold_not_converged = 0;
-  for (int solve = 0; solve < kColdSolves; ++solve) {
-    const auto& targets = frames[static_cast<size_t>(solve * 7 % kTrajectoryFrames)];
-    Eigen::VectorXd cold = model.HomePositions();
-    const auto start = std::chrono::steady_clock::now();
-    ik.SolveHand(targets, cold, results);
-    cold_us.push_back(Microseconds(start, std::chrono::steady_clock::now()));
-    for (const auto& result : results) {
-      cold_not_converged += result.status != mapping::IkStatus::kConverged;
-    }
-  }
-
-  std::cerr << "bench ik: " << kOutOfReachSolves << " warm single-finger solves 5 cm out of reach\n";
+  std::cerr << "bench ik: " << kOutOfReachSolves
+            << " warm single-finger solves 5 cm out of reach\n";
   std::vector<double> out_us;
   out_us.reserve(kOutOfReachSolves);
   Eigen::VectorXd held = model.HomePositions();
@@ -121,13 +162,17 @@ nlohmann::json BenchIk() {
     out_us.push_back(Microseconds(start, std::chrono::steady_clock::now()));
   }
 
-  return {{"ik_hand_warm_us_median", Percentile(warm_us, 0.5)},
-          {"ik_hand_warm_us_p99", Percentile(warm_us, 0.99)},
-          {"ik_hand_cold_us_median", Percentile(cold_us, 0.5)},
-          {"ik_hand_cold_us_p99", Percentile(cold_us, 0.99)},
+  return {{"ik_hand_warm_us_median", Percentile(hand.warm_us, 0.5)},
+          {"ik_hand_warm_us_p99", Percentile(hand.warm_us, 0.99)},
+          {"ik_hand_cold_us_median", Percentile(hand.cold_us, 0.5)},
+          {"ik_hand_cold_us_p99", Percentile(hand.cold_us, 0.99)},
           {"ik_hand_warm_tip_step_mm_mean", step_mean_mm},
-          {"ik_hand_warm_fingers_not_converged", warm_not_converged},
-          {"ik_hand_cold_fingers_not_converged", cold_not_converged},
+          {"ik_hand_warm_fingers_not_converged", hand.warm_not_converged},
+          {"ik_hand_cold_fingers_not_converged", hand.cold_not_converged},
+          {"ik_hand_shared_joints_warm_us_median", Percentile(shared.warm_us, 0.5)},
+          {"ik_hand_shared_joints_warm_us_p99", Percentile(shared.warm_us, 0.99)},
+          {"ik_hand_shared_joints_cold_us_median", Percentile(shared.cold_us, 0.5)},
+          {"ik_hand_shared_joints_warm_fingers_not_converged", shared.warm_not_converged},
           {"ik_finger_out_of_reach_us_median", Percentile(out_us, 0.5)}};
 }
 

@@ -40,7 +40,7 @@ void PrintTable(const nlohmann::json& figures) {
 
 int RunBench(const std::vector<std::string>& words) {
   const Args args(words, {"soak", "observers", "ws-clients", "port", "ws-write"},
-                  {"json", "accuracy", "network", "grasp"});
+                  {"json", "accuracy", "network", "grasp", "ik"});
   if (args.Has("ws-clients"))
     return bench::RunBenchClients(static_cast<unsigned short>(args.GetInt("port", 0)),
                                   args.GetInt("ws-clients", 1));
@@ -50,6 +50,8 @@ int RunBench(const std::vector<std::string>& words) {
     figures.update(bench::RunSoak(args.GetDouble("soak", 600.0), args.GetInt("observers", 200)));
   } else if (args.Has("accuracy")) {
     figures.update(bench::BenchAccuracy());
+  } else if (args.Has("ik")) {
+    figures.update(bench::BenchIk());
   } else if (args.Has("grasp")) {
     figures.update(bench::BenchGrasp());
   } else if (args.Has("network")) {
