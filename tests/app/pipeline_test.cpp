@@ -309,6 +309,35 @@ TEST(PipelineControl, ConfigLiveEditsAndFingerTableIsFixed) {
   EXPECT_EQ(pipeline->config().scene.button.finger, "index");
 }
 
+// robot.home "auto" set while running: the next initialization chooses the pose, GET config
+// reports it as robot.auto_home, and putting that back as robot.home keeps it.
+TEST(PipelineControl, AutoHomeIsReportedAndCanBeKept) {
+  auto pipeline = Bh4Pipeline();
+  pipeline->SetConfig(json::parse(R"({"robot":{"home":"auto"}})"));
+  EXPECT_EQ(pipeline->GetConfig()["robot"]["home"], "auto");
+  EXPECT_FALSE(pipeline->GetConfig()["robot"].contains("auto_home"));
+  pipeline->StartInitialization();
+  FrameResult r;
+  for (int64_t frame = 0; frame < 16; ++frame)
+    r = pipeline->ProcessObservations(frame, frame * 33'333'333, RestTips());
+  ASSERT_TRUE(r.mapping.hand.initialized);
+  const json chosen = pipeline->GetConfig()["robot"]["auto_home"];
+  const urdf::HandModel& model = pipeline->model();
+  ASSERT_EQ(chosen.size(), model.independent_joints().size());
+  Eigen::VectorXd home(static_cast<Eigen::Index>(chosen.size()));
+  for (const auto& [name, q] : chosen.items()) {
+    const urdf::Joint& joint = model.joints()[model.JointIndex(name)];
+    EXPECT_GE(q.get<double>(), joint.lower) << name;
+    EXPECT_LE(q.get<double>(), joint.upper) << name;
+    home[joint.independent_index] = q.get<double>();
+  }
+  EXPECT_TRUE(home.isApprox(pipeline->mapper().options().home, 1e-12));
+  EXPECT_GT((home - model.HomePositions()).norm(), 0.1);  // not the URDF home
+  pipeline->SetConfig(json{{"robot", {{"home", chosen}}}});
+  EXPECT_FALSE(pipeline->mapper().options().auto_home);
+  EXPECT_TRUE(pipeline->mapper().options().home.isApprox(home, 1e-12));
+}
+
 TEST(PipelineControl, InitEstopClutchAndStaleThroughThePipeline) {
   auto pipeline = Bh4Pipeline();
   pipeline->StartInitialization();
