@@ -225,6 +225,9 @@ int RunHand(const std::vector<std::string>& words) {
   }
   CheckPalm(model, options, full, report);
   CheckTasks(model, options, report);
+  if (options.auto_home)
+    std::cout << "robot.home: \"auto\": the start pose is chosen at each initialization from the "
+                 "operator's start pose (the checks above use the URDF home)\n";
   for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
   std::cout << (report.problems.empty()
                     ? "hand check: no problems\n"

@@ -73,4 +73,14 @@ TEST(HandCheck, HomeThatPushesAMimicFollowerOutIsRefusedNamingIt) {
   std::remove(config.c_str());
 }
 
+TEST(HandCheck, ShadowFixtureWithAutoHome) {
+  const CheckRun run =
+      HandCheck("shadow", "--hand " + kData + "/shadow_hand/shadow_hand_right.urdf --config " +
+                              kData + "/shadow_hand/shadow_config.json");
+  EXPECT_NE(run.out.find("finger index: tip link 'fftip'"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("shared WRJ2, WRJ1"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("robot.home: \"auto\""), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("pinch thumb-index"), std::string::npos) << run.out;
+}
+
 }  // namespace
