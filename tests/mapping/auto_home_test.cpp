@@ -64,17 +64,20 @@ double MappedPinchGap(const urdf::HandModel& model, const AutoHomeInput& input,
   return (thumb - index).norm();
 }
 
-TEST(AutoHome, ModelledPinchTargetsMeet) {
-  for (const urdf::HandModel& model : {Bh4(), Shadow()}) {
-    const AutoHomeInput input = InputFor(model);
-    // From the URDF home the mapped targets of the closing pinch stay far apart.
-    ASSERT_GT(MappedPinchGap(model, input, input.base, 0.02), 0.01) << model.name();
-    const AutoHomeResult r = ChooseAutoHome(model, input);
-    EXPECT_LT(MappedPinchGap(model, input, r.home, 0.02), 0.005) << model.name();
-    EXPECT_NEAR(r.pinch_distance_m, MappedPinchGap(model, input, r.home, 0.02), 1e-9);
-    EXPECT_TRUE(model.LimitProblem(r.home).empty()) << model.LimitProblem(r.home);
-  }
+void ExpectModelledPinchTargetsMeet(const urdf::HandModel& model) {
+  const AutoHomeInput input = InputFor(model);
+  // From the URDF home the mapped targets of the closing pinch stay far apart.
+  ASSERT_GT(MappedPinchGap(model, input, input.base, 0.02), 0.01) << model.name();
+  const AutoHomeResult r = ChooseAutoHome(model, input);
+  EXPECT_LT(MappedPinchGap(model, input, r.home, 0.02), 0.005) << model.name();
+  EXPECT_NEAR(r.pinch_distance_m, MappedPinchGap(model, input, r.home, 0.02), 1e-9);
+  EXPECT_TRUE(model.LimitProblem(r.home).empty()) << model.LimitProblem(r.home);
 }
+
+TEST(AutoHome, ModelledPinchTargetsMeetOnTheBh4) { ExpectModelledPinchTargetsMeet(Bh4()); }
+
+// The Shadow's wrist lies on every finger's chain.
+TEST(AutoHome, ModelledPinchTargetsMeetOnTheShadow) { ExpectModelledPinchTargetsMeet(Shadow()); }
 
 TEST(AutoHome, StaysWithinEveryLimitMimicFollowersIncluded) {
   const urdf::HandModel model = Ability();
