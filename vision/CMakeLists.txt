@@ -2,6 +2,8 @@ add_library(teleop_vision
   accuracy.cpp
   accuracy_calibration.cpp
   calibration.cpp
+  calibration_model.cpp
+  calibration_report.cpp
   fingertip.cpp
   frame_source.cpp
   image_folder_source.cpp

@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace teleop::vision {
 
@@ -13,10 +12,11 @@ namespace {
 
 void CheckBoard(cv::Size board, double square_size_m) {
   if (board.width < 2 || board.height < 2)
-    throw std::invalid_argument("board must have at least 2x2 inner corners, got " + std::to_string(board.width) +
-                                "x" + std::to_string(board.height));
+    throw std::invalid_argument("board must have at least 2x2 inner corners, got " +
+                                std::to_string(board.width) + "x" + std::to_string(board.height));
   if (!std::isfinite(square_size_m) || square_size_m <= 0.0)
-    throw std::invalid_argument("board square size must be positive, got " + std::to_string(square_size_m));
+    throw std::invalid_argument("board square size must be positive, got " +
+                                std::to_string(square_size_m));
 }
 
 /// 8-bit grey view of an 8-bit grey/BGR/BGRA image; empty if the image is unusable.
@@ -24,8 +24,10 @@ cv::Mat ToGrey(const cv::Mat& image) {
   if (image.empty() || image.depth() != CV_8U) return {};
   if (image.channels() == 1) return image;
   cv::Mat grey;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
   return grey;
 }
 
@@ -35,8 +37,10 @@ double MinCornerSpacing(const std::vector<cv::Point2f>& corners, cv::Size board)
   for (int r = 0; r < board.height; ++r) {
     for (int c = 0; c < board.width; ++c) {
       const cv::Point2f p = corners[r * board.width + c];
-      if (c + 1 < board.width) best = std::min(best, cv::norm(p - corners[r * board.width + c + 1]));
-      if (r + 1 < board.height) best = std::min(best, cv::norm(p - corners[(r + 1) * board.width + c]));
+      if (c + 1 < board.width)
+        best = std::min(best, cv::norm(p - corners[r * board.width + c + 1]));
+      if (r + 1 < board.height)
+        best = std::min(best, cv::norm(p - corners[(r + 1) * board.width + c]));
     }
   }
   return best;
@@ -67,20 +71,29 @@ cv::Vec4d BoardParameters(const BoardObservation& obs) {
 
 std::string PairReason(PairStatus status) {
   switch (status) {
-    case PairStatus::kAdded: return "";
-    case PairStatus::kUnreadable: return "unreadable image";
-    case PairStatus::kSizesDiffer: return "left and right image sizes differ";
-    case PairStatus::kSizeChanged: return "image size differs from the earlier pairs";
-    case PairStatus::kNotFoundLeft: return "board not found in the left image";
-    case PairStatus::kNotFoundRight: return "board not found in the right image";
-    case PairStatus::kNotFoundBoth: return "board not found in either image";
+    case PairStatus::kAdded:
+      return "";
+    case PairStatus::kUnreadable:
+      return "unreadable image";
+    case PairStatus::kSizesDiffer:
+      return "left and right image sizes differ";
+    case PairStatus::kSizeChanged:
+      return "image size differs from the earlier pairs";
+    case PairStatus::kNotFoundLeft:
+      return "board not found in the left image";
+    case PairStatus::kNotFoundRight:
+      return "board not found in the right image";
+    case PairStatus::kNotFoundBoth:
+      return "board not found in either image";
   }
   return "unknown";
 }
 
 PairResult Result(PairStatus status) { return {status, PairReason(status)}; }
 
-std::string SizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string SizeText(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 }  // namespace
 
@@ -109,7 +122,8 @@ std::vector<cv::Point3f> BoardPoints(cv::Size board, double square_size) {
   points.reserve(board.area());
   for (int r = 0; r < board.height; ++r)
     for (int c = 0; c < board.width; ++c)
-      points.emplace_back(static_cast<float>(c * square_size), static_cast<float>(r * square_size), 0.0f);
+      points.emplace_back(static_cast<float>(c * square_size), static_cast<float>(r * square_size),
+                          0.0f);
   return points;
 }
 
@@ -123,7 +137,8 @@ PairResult StereoCalibrator::AddPair(const cv::Mat& left, const cv::Mat& right) 
   if (left.size() != right.size()) return Result(PairStatus::kSizesDiffer);
   if (!pairs_.empty() && left.size() != pairs_.front().left.image_size) {
     PairResult result = Result(PairStatus::kSizeChanged);
-    result.reason += " (" + SizeText(left.size()) + " vs " + SizeText(pairs_.front().left.image_size) + ")";
+    result.reason +=
+        " (" + SizeText(left.size()) + " vs " + SizeText(pairs_.front().left.image_size) + ")";
     return result;
   }
   std::optional<BoardObservation> l = DetectBoard(left, board_, fast_check_);
@@ -155,7 +170,8 @@ CalibrationCoverage StereoCalibrator::Coverage() const {
   double progress[4];
   for (int i = 0; i < 4; ++i) progress[i] = std::min((hi[i] - lo[i]) / ranges[i], 1.0);
   coverage = {progress[0], progress[1], progress[2], progress[3], false};
-  coverage.good_enough = pairs_.size() >= 40 || std::all_of(progress, progress + 4, [](double v) { return v >= 1.0; });
+  coverage.good_enough =
+      pairs_.size() >= 40 || std::all_of(progress, progress + 4, [](double v) { return v >= 1.0; });
   return coverage;
 }
 
@@ -167,35 +183,43 @@ double StereoSolve(const std::vector<std::vector<cv::Point3f>>& object,
                    const std::vector<std::vector<cv::Point2f>>& right, cv::Size size, int flags,
                    StereoCalibration& c) {
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6);
-  return cv::stereoCalibrate(object, left, right, c.M1, c.D1, c.M2, c.D2, size, c.R, c.T, c.E, c.F, flags,
-                             criteria);
+  return cv::stereoCalibrate(object, left, right, c.M1, c.D1, c.M2, c.D2, size, c.R, c.T, c.E, c.F,
+                             flags, criteria);
 }
 
-/// Per-camera intrinsics, then the stereo solve both ways; the lower RMS wins.
+/// The stereo solve from fitted intrinsics: fixed, and refined with the chosen model
+/// (the rig's, so both cameras share it); the lower RMS wins.
 StereoCalibration SolveRig(const std::vector<std::vector<cv::Point3f>>& object,
                            const std::vector<std::vector<cv::Point2f>>& left,
-                           const std::vector<std::vector<cv::Point2f>>& right, cv::Size size) {
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6);
+                           const std::vector<std::vector<cv::Point2f>>& right, cv::Size size,
+                           const IntrinsicsFit& left_fit, const IntrinsicsFit& right_fit) {
   StereoCalibration fixed;
-  cv::calibrateCamera(object, left, size, fixed.M1, fixed.D1, cv::noArray(), cv::noArray(), 0, criteria);
-  cv::calibrateCamera(object, right, size, fixed.M2, fixed.D2, cv::noArray(), cv::noArray(), 0, criteria);
-  StereoCalibration refined;
-  refined.M1 = fixed.M1.clone();
-  refined.D1 = fixed.D1.clone();
-  refined.M2 = fixed.M2.clone();
-  refined.D2 = fixed.D2.clone();
+  fixed.M1 = left_fit.camera_matrix.clone();
+  fixed.D1 = left_fit.distortion.clone();
+  fixed.M2 = right_fit.camera_matrix.clone();
+  fixed.D2 = right_fit.distortion.clone();
+  StereoCalibration refined = fixed;
+  for (cv::Mat* m : {&refined.M1, &refined.D1, &refined.M2, &refined.D2}) *m = m->clone();
   fixed.rms = StereoSolve(object, left, right, size, cv::CALIB_FIX_INTRINSIC, fixed);
-  refined.rms = StereoSolve(object, left, right, size, cv::CALIB_USE_INTRINSIC_GUESS, refined);
+  if (left_fit.model != right_fit.model) return fixed;
+  refined.rms =
+      StereoSolve(object, left, right, size,
+                  cv::CALIB_USE_INTRINSIC_GUESS | DistortionModelFlags(left_fit.model), refined);
   return std::isfinite(refined.rms) && refined.rms < fixed.rms ? refined : fixed;
 }
 
 }  // namespace
 
-StereoCalibration StereoCalibrator::Solve() const {
+StereoCalibration StereoCalibrator::Solve() const { return SolveWithReport().calibration; }
+
+CalibrationResult StereoCalibrator::SolveWithReport(double working_distance_m) const {
   const int n = static_cast<int>(pairs_.size());
   if (n < kMinCalibrationPairs)
-    throw std::runtime_error("too few usable board pairs: " + std::to_string(n) + " (need at least " +
-                             std::to_string(kMinCalibrationPairs) + ")");
+    throw std::runtime_error("too few usable board pairs: " + std::to_string(n) +
+                             " (need at least " + std::to_string(kMinCalibrationPairs) + ")");
+  if (!(working_distance_m > 0.0) || !std::isfinite(working_distance_m))
+    throw std::invalid_argument("working distance must be positive, got " +
+                                std::to_string(working_distance_m));
   const cv::Size size = pairs_.front().left.image_size;
   const std::vector<std::vector<cv::Point3f>> object(n, BoardPoints(board_, square_size_m_));
   std::vector<std::vector<cv::Point2f>> left, right;
@@ -204,8 +228,23 @@ StereoCalibration StereoCalibrator::Solve() const {
     right.push_back(pair.right.corners);
   }
   StereoCalibration c;
+  CalibrationResult result;
   try {
-    c = SolveRig(object, left, right, size);
+    IntrinsicsFit left_fit = FitIntrinsics(left, board_, square_size_m_, size);
+    IntrinsicsFit right_fit = FitIntrinsics(right, board_, square_size_m_, size);
+    // One model for the rig, so the stereo solve can refine both cameras together.
+    const DistortionModel model = ChooseRigModel({left_fit.scores, right_fit.scores});
+    for (auto [fit, views] : {std::pair{&left_fit, &left}, std::pair{&right_fit, &right}}) {
+      if (fit->model == model) continue;
+      IntrinsicsOptions only;
+      only.models = {model};
+      IntrinsicsFit refit = FitIntrinsics(*views, board_, square_size_m_, size, only);
+      refit.scores = fit->scores;
+      *fit = std::move(refit);
+    }
+    result.report.left = DescribeCamera("left", left_fit, left, size);
+    result.report.right = DescribeCamera("right", right_fit, right, size);
+    c = SolveRig(object, left, right, size, left_fit, right_fit);
     for (cv::Mat* m : {&c.D1, &c.D2}) *m = m->reshape(1, 1);
     cv::stereoRectify(c.M1, c.D1, c.M2, c.D2, size, c.R, c.T, c.R1, c.R2, c.P1, c.P2, c.Q,
                       cv::CALIB_ZERO_DISPARITY, 0.0);
@@ -217,25 +256,40 @@ StereoCalibration StereoCalibrator::Solve() const {
   c.board_cols = board_.width;
   c.board_rows = board_.height;
   c.square_size = square_size_m_;
-  if (!std::isfinite(c.rms)) throw std::runtime_error("stereo calibration failed: non-finite RMS error");
+  if (!std::isfinite(c.rms))
+    throw std::runtime_error("stereo calibration failed: non-finite RMS error");
   if (!(cv::norm(c.T) > 0.01 * square_size_m_))
-    throw std::runtime_error("stereo calibration failed: no baseline (do both cameras see the same view?)");
+    throw std::runtime_error(
+        "stereo calibration failed: no baseline (do both cameras see the same view?)");
   try {
     ValidateCalibration(c, "stereo calibration");
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string("stereo calibration failed (are the boards varied enough?): ") + e.what());
+    throw std::runtime_error(
+        std::string("stereo calibration failed (are the boards varied enough?): ") + e.what());
   }
   c.epipolar_error = MeanEpipolarError(c, pairs_);
-  return c;
+  CalibrationReport& report = result.report;
+  report.working_distance_m = working_distance_m;
+  report.predicted_error_mm = PredictedTriangulationErrorMm(
+      c, report.left.fit.std_devs, report.right.fit.std_devs, working_distance_m);
+  for (const CameraReport* camera : {&report.left, &report.right}) {
+    for (std::string& warning : CameraWarnings(*camera))
+      report.warnings.push_back(std::move(warning));
+  }
+  result.calibration = std::move(c);
+  return result;
 }
 
-double MeanEpipolarError(const StereoCalibration& calibration, const std::vector<BoardPair>& pairs) {
+double MeanEpipolarError(const StereoCalibration& calibration,
+                         const std::vector<BoardPair>& pairs) {
   double sum = 0.0;
   size_t count = 0;
   for (const BoardPair& pair : pairs) {
     std::vector<cv::Point2f> l, r;
-    cv::undistortPoints(pair.left.corners, l, calibration.M1, calibration.D1, cv::noArray(), calibration.M1);
-    cv::undistortPoints(pair.right.corners, r, calibration.M2, calibration.D2, cv::noArray(), calibration.M2);
+    cv::undistortPoints(pair.left.corners, l, calibration.M1, calibration.D1, cv::noArray(),
+                        calibration.M1);
+    cv::undistortPoints(pair.right.corners, r, calibration.M2, calibration.D2, cv::noArray(),
+                        calibration.M2);
     std::vector<cv::Vec3f> lines_in_right, lines_in_left;
     cv::computeCorrespondEpilines(l, 1, calibration.F, lines_in_right);
     cv::computeCorrespondEpilines(r, 2, calibration.F, lines_in_left);
@@ -252,7 +306,8 @@ double MeanEpipolarError(const StereoCalibration& calibration, const std::vector
 }
 
 std::optional<BoardPose> EstimateBoardPose(const cv::Mat& image, const cv::Mat& camera_matrix,
-                                           const cv::Mat& distortion, cv::Size board, double square_size_m) {
+                                           const cv::Mat& distortion, cv::Size board,
+                                           double square_size_m) {
   CheckBoard(board, square_size_m);
   if (camera_matrix.rows != 3 || camera_matrix.cols != 3)
     throw std::invalid_argument("EstimateBoardPose: camera matrix must be 3x3");
@@ -260,7 +315,8 @@ std::optional<BoardPose> EstimateBoardPose(const cv::Mat& image, const cv::Mat& 
   if (!obs) return std::nullopt;
   const std::vector<cv::Point3f> object = BoardPoints(board, square_size_m);
   cv::Mat rvec, tvec;
-  if (!cv::solvePnP(object, obs->corners, camera_matrix, distortion, rvec, tvec, false, cv::SOLVEPNP_IPPE))
+  if (!cv::solvePnP(object, obs->corners, camera_matrix, distortion, rvec, tvec, false,
+                    cv::SOLVEPNP_IPPE))
     return std::nullopt;
   cv::solvePnPRefineLM(object, obs->corners, camera_matrix, distortion, rvec, tvec);
   std::vector<cv::Point2f> projected;
@@ -276,9 +332,11 @@ std::optional<BoardPose> EstimateBoardPose(const cv::Mat& image, const cv::Mat& 
   return pose;
 }
 
-std::optional<BoardPose> EstimateBoardPose(const cv::Mat& left_image, const StereoCalibration& calibration) {
+std::optional<BoardPose> EstimateBoardPose(const cv::Mat& left_image,
+                                           const StereoCalibration& calibration) {
   return EstimateBoardPose(left_image, calibration.M1, calibration.D1,
-                           cv::Size(calibration.board_cols, calibration.board_rows), calibration.square_size);
+                           cv::Size(calibration.board_cols, calibration.board_rows),
+                           calibration.square_size);
 }
 
 }  // namespace teleop::vision

@@ -1,12 +1,12 @@
 #pragma once
 
+#include <opencv2/core.hpp>
+#include <opencv2/core/affine.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-#include <opencv2/core/affine.hpp>
-
+#include "vision/calibration_report.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::vision {
@@ -26,7 +26,8 @@ struct BoardObservation {
 /// image: cv::findChessboardCorners (adaptive threshold, normalized image) then
 /// cornerSubPix. `fast_check` quickly rejects images without a board (live frames).
 /// Returns nullopt if no complete board is found.
-std::optional<BoardObservation> DetectBoard(const cv::Mat& image, cv::Size board, bool fast_check = false);
+std::optional<BoardObservation> DetectBoard(const cv::Mat& image, cv::Size board,
+                                            bool fast_check = false);
 
 /// The board's inner corners in the board frame, metres: origin at the first corner,
 /// x along a row (cols), y down the columns (rows), z = 0 on the board.
@@ -43,12 +44,12 @@ struct CalibrationCoverage {
 /// Why AddPair took or skipped a pair.
 enum class PairStatus {
   kAdded,
-  kUnreadable,       ///< an image is empty or not 8-bit 1/3 channels
-  kSizesDiffer,      ///< left and right sizes differ
-  kSizeChanged,      ///< differs from the size of the earlier pairs
-  kNotFoundLeft,     ///< board not found in the left image
-  kNotFoundRight,    ///< board not found in the right image
-  kNotFoundBoth,     ///< board found in neither image
+  kUnreadable,     ///< an image is empty or not 8-bit 1/3 channels
+  kSizesDiffer,    ///< left and right sizes differ
+  kSizeChanged,    ///< differs from the size of the earlier pairs
+  kNotFoundLeft,   ///< board not found in the left image
+  kNotFoundRight,  ///< board not found in the right image
+  kNotFoundBoth,   ///< board found in neither image
 };
 
 /// Outcome of StereoCalibrator::AddPair.
@@ -63,15 +64,24 @@ struct BoardPair {
   BoardObservation left, right;
 };
 
+/// A solved rig with the report of how far to trust it.
+struct CalibrationResult {
+  StereoCalibration calibration;
+  CalibrationReport report;
+};
+
 /// Collects board pairs (from files or a live source) and solves the stereo rig:
-/// cv::calibrateCamera per camera, cv::stereoCalibrate (CALIB_FIX_INTRINSIC and
-/// CALIB_USE_INTRINSIC_GUESS, the lower RMS wins), cv::stereoRectify. Not thread-safe:
-/// a server sharing one instance between requests must lock it.
+/// FitIntrinsics per camera, one distortion model for the rig (ChooseRigModel on the
+/// cameras' held-out errors), cv::stereoCalibrate (CALIB_FIX_INTRINSIC, and
+/// CALIB_USE_INTRINSIC_GUESS with that model: the lower RMS wins),
+/// cv::stereoRectify. Not thread-safe: a server sharing one instance between requests
+/// must lock it.
 class StereoCalibrator {
  public:
   /// `board` inner corners (cols x rows, each >= 2), `square_size_m` > 0; throws
   /// std::invalid_argument otherwise. `fast_check` is passed to DetectBoard.
-  explicit StereoCalibrator(cv::Size board = {9, 6}, double square_size_m = 0.025, bool fast_check = false);
+  explicit StereoCalibrator(cv::Size board = {9, 6}, double square_size_m = 0.025,
+                            bool fast_check = false);
 
   /// Detects the board in both images and keeps the pair if found in both. The right
   /// corners are renumbered if the two images numbered the board from opposite ends.
@@ -85,6 +95,9 @@ class StereoCalibrator {
   /// Solves the rig from the accepted pairs. Throws std::runtime_error with fewer than
   /// kMinCalibrationPairs pairs or if the solve fails (non-finite result).
   StereoCalibration Solve() const;
+  /// Solve, plus the report: per-camera model scores and std devs, the predicted 3D error
+  /// at `working_distance_m` (> 0, else std::invalid_argument) and the view warnings.
+  CalibrationResult SolveWithReport(double working_distance_m = 0.5) const;
 
   /// Inner corners of the board, cols x rows.
   cv::Size board() const { return board_; }
@@ -113,10 +126,12 @@ struct BoardPose {
 /// `distortion`): DetectBoard then planar solvePnP refined by Levenberg-Marquardt.
 /// nullopt when no board is seen. Throws std::invalid_argument on bad arguments.
 std::optional<BoardPose> EstimateBoardPose(const cv::Mat& image, const cv::Mat& camera_matrix,
-                                           const cv::Mat& distortion, cv::Size board, double square_size_m);
+                                           const cv::Mat& distortion, cv::Size board,
+                                           double square_size_m);
 
 /// Board pose in the left camera frame of `calibration` (its board and square size)
 /// from a left image ("place the board where the palm rests").
-std::optional<BoardPose> EstimateBoardPose(const cv::Mat& left_image, const StereoCalibration& calibration);
+std::optional<BoardPose> EstimateBoardPose(const cv::Mat& left_image,
+                                           const StereoCalibration& calibration);
 
 }  // namespace teleop::vision

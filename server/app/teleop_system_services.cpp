@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -23,6 +24,28 @@ nlohmann::json CoverageJson(const vision::CalibrationCoverage& coverage) {
           {"size", coverage.size},
           {"skew", coverage.skew},
           {"good_enough", coverage.good_enough}};
+}
+
+/// What calibration.solve reports of the report: per camera the chosen model, the held-out
+/// RMS of every model and the std devs of f and the principal point; the predicted 3D error.
+nlohmann::json CalibrationReportJson(const vision::CalibrationReport& report) {
+  nlohmann::json cameras = nlohmann::json::object();
+  for (const vision::CameraReport* camera : {&report.left, &report.right}) {
+    const vision::IntrinsicsFit& fit = camera->fit;
+    nlohmann::json scores = nlohmann::json::object();
+    for (const vision::ModelScore& score : fit.scores)
+      scores[vision::DistortionModelName(score.model)] = score.heldout_rms_px;
+    const std::vector<double> std_devs(
+        fit.std_devs.begin(), fit.std_devs.begin() + std::min<size_t>(4, fit.std_devs.size()));
+    cameras[camera->camera] = {{"model", vision::DistortionModelName(fit.model)},
+                               {"heldout_rms_px", scores},
+                               {"std_fx_fy_cx_cy_px", std_devs},
+                               {"views_tilted", camera->views_tilted}};
+  }
+  return {{"cameras", cameras},
+          {"working_distance_m", report.working_distance_m},
+          {"predicted_error_mm", report.predicted_error_mm},
+          {"warnings", report.warnings}};
 }
 
 }  // namespace
@@ -173,17 +196,19 @@ struct TeleopSystem::ServiceHandlers {
           "solve needs at least " + std::to_string(vision::kMinCalibrationPairs) +
               " board pairs, have " + std::to_string(s.calibrator_.pairs().size()));
     }
-    std::optional<vision::StereoCalibration> solved;
+    std::optional<vision::CalibrationResult> solved;
     try {
-      solved = s.calibrator_.Solve();
+      solved = s.calibrator_.SolveWithReport();
     } catch (const std::exception& e) {
       return ServiceResult::Error(422, "solve_failed", e.what());
     }
-    s.UseCalibration(std::move(*solved), "solved");
+    const nlohmann::json report = CalibrationReportJson(solved->report);
+    s.UseCalibration(std::move(solved->calibration), "solved");
     return ServiceResult::Ok({{"rms", s.calibration_->rms},
                               {"epipolar_error", s.calibration_->epipolar_error},
                               {"baseline_m", s.calibration_->BaselineM()},
-                              {"pairs_used", s.calibration_->pairs_used}});
+                              {"pairs_used", s.calibration_->pairs_used},
+                              {"report", report}});
   }
   static ServiceResult CalibrationSave(TeleopSystem& s, const nlohmann::json& args) {
     if (!s.calibration_)

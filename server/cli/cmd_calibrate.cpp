@@ -5,11 +5,10 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <opencv2/imgcodecs.hpp>
 
 #include "common/progress.h"
 #include "server/cli/args.h"
@@ -26,8 +25,8 @@ cv::Size ParseBoard(const std::string& text) {
   int cols = 0, rows = 0;
   char tail = 0;
   if (std::sscanf(text.c_str(), "%dx%d%c", &cols, &rows, &tail) != 2 || cols < 2 || rows < 2)
-    throw std::invalid_argument("--board expects COLSxROWS inner corners, each at least 2 (e.g. 9x6), got '" +
-                                text + "'");
+    throw std::invalid_argument(
+        "--board expects COLSxROWS inner corners, each at least 2 (e.g. 9x6), got '" + text + "'");
   return {cols, rows};
 }
 
@@ -38,10 +37,12 @@ std::vector<std::string> ExpandGlob(const std::string& pattern, const std::strin
   std::vector<std::string> files;
   if (status == 0) {
     for (size_t i = 0; i < matches.gl_pathc; ++i)
-      if (std::filesystem::is_regular_file(matches.gl_pathv[i])) files.emplace_back(matches.gl_pathv[i]);
+      if (std::filesystem::is_regular_file(matches.gl_pathv[i]))
+        files.emplace_back(matches.gl_pathv[i]);
   }
   ::globfree(&matches);
-  if (status != 0 && status != GLOB_NOMATCH) throw std::runtime_error("cannot expand --" + flag + " '" + pattern + "'");
+  if (status != 0 && status != GLOB_NOMATCH)
+    throw std::runtime_error("cannot expand --" + flag + " '" + pattern + "'");
   if (files.empty()) throw std::runtime_error("no files match --" + flag + " '" + pattern + "'");
   return files;
 }
@@ -51,31 +52,64 @@ void CheckOutput(const std::string& output) {
   const std::filesystem::path path(output);
   const std::string ext = path.extension().string();
   if (ext != ".yml" && ext != ".yaml" && ext != ".xml" && ext != ".json")
-    throw std::invalid_argument("--output must end in .yml, .yaml, .xml or .json, got '" + output + "'");
+    throw std::invalid_argument("--output must end in .yml, .yaml, .xml or .json, got '" + output +
+                                "'");
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   if (!std::filesystem::is_directory(dir))
     throw std::runtime_error("--output folder '" + dir.string() + "' does not exist");
 }
 
-std::string Name(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+std::string Name(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+/// One camera's chosen model, its held-out scores and its parameters with std devs.
+void PrintCamera(std::ostream& out, const vision::CameraReport& camera) {
+  const vision::IntrinsicsFit& fit = camera.fit;
+  out << camera.camera << " camera: distortion model " << vision::DistortionModelName(fit.model)
+      << " (held-out RMS px:";
+  for (const vision::ModelScore& score : fit.scores)
+    out << " " << vision::DistortionModelName(score.model) << " " << std::setprecision(4)
+        << score.heldout_rms_px;
+  out << ")";
+  static const char* kNames[] = {"fx", "fy", "cx", "cy", "k1", "k2",
+                                 "p1", "p2", "k3", "k4", "k5", "k6"};
+  const double values[4] = {fit.camera_matrix.at<double>(0, 0), fit.camera_matrix.at<double>(1, 1),
+                            fit.camera_matrix.at<double>(0, 2), fit.camera_matrix.at<double>(1, 2)};
+  for (size_t i = 0; i < 4 + fit.distortion.total() && i < fit.std_devs.size() && i < 12; ++i) {
+    if (i >= 4 && fit.std_devs[i] == 0.0) continue;  // not fitted by this model
+    const double value = i < 4 ? values[i] : fit.distortion.at<double>(static_cast<int>(i - 4));
+    out << (i == 0 || i == 4 ? "\n  " : "  ") << kNames[i] << " "
+        << std::setprecision(i < 4 ? 2 : 5) << value << " +- " << std::setprecision(i < 4 ? 3 : 5)
+        << fit.std_devs[i];
+  }
+  out << "\n  boards tilted >= " << std::setprecision(0) << vision::kTiltedViewDeg
+      << " deg: " << camera.views_tilted << " of " << fit.camera_from_board.size() << "\n";
+}
 
 }  // namespace
 
 int RunCalibrate(const std::vector<std::string>& words) {
-  const Args args(words, {"left", "right", "board", "square", "output"});
+  const Args args(words, {"left", "right", "board", "square", "output", "distance"});
   const std::string left_pattern = args.Require("left");
   const std::string right_pattern = args.Require("right");
   const std::string output = args.Require("output");
   const cv::Size board = ParseBoard(args.Get("board", "9x6"));
   const double square = args.GetDouble("square", 0.025);
   if (!std::isfinite(square) || square <= 0.0)
-    throw std::invalid_argument("--square expects a positive size in metres, got '" + args.Get("square") + "'");
+    throw std::invalid_argument("--square expects a positive size in metres, got '" +
+                                args.Get("square") + "'");
+  const double distance = args.GetDouble("distance", 0.5);
+  if (!std::isfinite(distance) || distance <= 0.0)
+    throw std::invalid_argument("--distance expects the working distance in metres, got '" +
+                                args.Get("distance") + "'");
   CheckOutput(output);
   const std::vector<std::string> lefts = ExpandGlob(left_pattern, "left");
   const std::vector<std::string> rights = ExpandGlob(right_pattern, "right");
   if (lefts.size() != rights.size())
-    throw std::runtime_error("--left matches " + std::to_string(lefts.size()) + " files but --right matches " +
-                             std::to_string(rights.size()) + "; pairs are taken in name order, so the counts must agree");
+    throw std::runtime_error("--left matches " + std::to_string(lefts.size()) +
+                             " files but --right matches " + std::to_string(rights.size()) +
+                             "; pairs are taken in name order, so the counts must agree");
 
   vision::StereoCalibrator calibrator(board, square);
   std::vector<std::string> skipped;
@@ -95,21 +129,31 @@ int RunCalibrate(const std::vector<std::string>& words) {
   progress.Update(static_cast<int64_t>(lefts.size()));
   progress.Finish();
   const int used = static_cast<int>(calibrator.pairs().size());
-  std::cout << "pairs found: " << lefts.size() << "\npairs used: " << used << "\npairs skipped: " << skipped.size()
-            << "\n";
+  std::cout << "pairs found: " << lefts.size() << "\npairs used: " << used
+            << "\npairs skipped: " << skipped.size() << "\n";
   for (const std::string& line : skipped) std::cout << "  skipped " << line << "\n";
   if (used < vision::kMinCalibrationPairs)
     throw std::runtime_error("too few usable board pairs: " + std::to_string(used) + " of " +
                              std::to_string(lefts.size()) + " (need at least " +
                              std::to_string(vision::kMinCalibrationPairs) + "); nothing written");
 
-  const vision::StereoCalibration calibration = calibrator.Solve();
+  const vision::CalibrationResult result = calibrator.SolveWithReport(distance);
+  const vision::StereoCalibration& calibration = result.calibration;
   vision::SaveCalibration(calibration, output);
-  std::cout << std::fixed << "image size: " << calibration.image_size.width << "x" << calibration.image_size.height
-            << std::setprecision(4) << "\nRMS reprojection error: " << calibration.rms
+  std::cout << std::fixed;
+  PrintCamera(std::cout, result.report.left);
+  PrintCamera(std::cout, result.report.right);
+  std::cout << std::setprecision(2) << "predicted 3D error at " << distance
+            << " m (intrinsics' std devs through triangulation): " << std::setprecision(3)
+            << result.report.predicted_error_mm << " mm\n";
+  for (const std::string& warning : result.report.warnings)
+    std::cout << "warning: " << warning << "\n";
+  std::cout << std::fixed << "image size: " << calibration.image_size.width << "x"
+            << calibration.image_size.height << std::setprecision(4)
+            << "\nRMS reprojection error: " << calibration.rms
             << " px\nmean epipolar error: " << calibration.epipolar_error << " px\n"
-            << std::setprecision(5) << "baseline: " << calibration.BaselineM() << " m\nwrote " << output
-            << std::endl;
+            << std::setprecision(5) << "baseline: " << calibration.BaselineM() << " m\nwrote "
+            << output << std::endl;
   return 0;
 }
 

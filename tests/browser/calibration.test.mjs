@@ -79,6 +79,14 @@ test('the wizard captures board pairs, solves and shows the RMS', { timeout: 600
   assert.match(await page.textContent('#calib-epi'), /^\d+\.\d+ px$/);
   const servedRms = await page.evaluate(() => window.__bh4.calibrationRms);
   assert.ok(Math.abs(servedRms - rms) < 0.001, `page shows ${rms}, the server said ${servedRms}`);
+  // The solve's report: the chosen distortion models, the predicted error, every warning listed.
+  const report = await page.evaluate(() => window.__bh4.calibrationReport);
+  assert.ok(report && report.cameras.left && report.cameras.right, `report ${JSON.stringify(report)}`);
+  const models = ['none', 'k1', 'k1,k2', 'k1,k2,p1,p2', 'rational'];
+  assert.ok(models.includes(report.cameras.left.model), report.cameras.left.model);
+  assert.match(await page.textContent('#calib-model'), /^(none|k1|k1,k2|k1,k2,p1,p2|rational)( \/ .+)?$/);
+  assert.match(await page.textContent('#calib-predicted'), /^\d+\.\d\d mm at 0\.50 m$/);
+  assert.deepEqual(await page.$$eval('#calib-warnings li', (items) => items.map((e) => e.textContent)), report.warnings);
   await SaveScreenshot(page, 'calibration.png');
 });
 

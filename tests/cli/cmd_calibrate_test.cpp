@@ -69,6 +69,14 @@ TEST_F(CalibrateCli, CalibratesTheOpenCvDocPairs) {
   EXPECT_NE(run.output.find("pairs skipped: 0"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("RMS reprojection error"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("baseline"), std::string::npos) << run.output;
+  // The report: a distortion model per camera chosen by held-out error, std devs, the
+  // predicted 3D error at the default working distance.
+  EXPECT_NE(run.output.find("left camera: distortion model k1,k2"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("right camera: distortion model k1,k2"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("(held-out RMS px: none "), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("fx 5"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find(" +- "), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("predicted 3D error at 0.50 m"), std::string::npos) << run.output;
   const vision::StereoCalibration c = vision::LoadCalibration(out);
   EXPECT_EQ(c.pairs_used, 13);
   EXPECT_LE(c.rms, 0.5);
@@ -123,6 +131,7 @@ TEST_F(CalibrateCli, RefusesBadArguments) {
       {pairs + " --board 1x6 --output " + out, "--board"},
       {pairs + " --square -0.02 --output " + out, "--square"},
       {pairs + " --square abc --output " + out, "--square"},
+      {pairs + " --distance 0 --output " + out, "--distance"},
       {pairs + " --output " + Quote(Path("rig.txt")), "--output"},
       {pairs + " --output " + Quote(Path("missing/rig.yml")), "does not exist"},
       {pairs + " --bogus 1 --output " + out, "--bogus"},

@@ -1,6 +1,7 @@
 // Calibration wizard: live board detection, capture pairs, coverage bars (x, y,
-// size, skew, like ROS's camera calibrator), solve, RMS and epipolar errors, save,
-// download and upload of the calibration file.
+// size, skew, like ROS's camera calibrator), solve, RMS and epipolar errors, the
+// solve's report (distortion model per camera, predicted 3D error, warnings saying
+// which views to add), save, download and upload of the calibration file.
 
 const $ = (id) => document.getElementById(id);
 const kPairsWanted = 15;
@@ -136,10 +137,32 @@ export class CalibrationWizard {
     const result = await this.app.call('calibration.solve');
     if (!result.ok) { this._message(errorText(result), 'error'); return; }
     this._showProgress(result.body);
+    this._showReport(result.body.report);
     this.solved = true;
     const baseline = typeof result.body.baseline_m === 'number' ? `, baseline ${(result.body.baseline_m * 1000).toFixed(1)} mm` : '';
-    this._message(`solved from ${result.body.pairs_used ?? this.pairs} pairs${baseline}`, 'ok');
+    const warned = result.body.report && result.body.report.warnings && result.body.report.warnings.length;
+    this._message(`solved from ${result.body.pairs_used ?? this.pairs} pairs${baseline}${warned ? ': see the warnings' : ''}`,
+      warned ? 'error' : 'ok');
     this.refresh();
+  }
+
+  /** Shows calibration.solve's report: the chosen models, the predicted error, the warnings. */
+  _showReport(report) {
+    const list = $('calib-warnings');
+    list.replaceChildren();
+    if (!report || !report.cameras) return;
+    this.app.debug.calibrationReport = report;
+    const models = ['left', 'right'].map((camera) => (report.cameras[camera] || {}).model || '?');
+    $('calib-model').textContent = models[0] === models[1] ? models[0] : `${models[0]} / ${models[1]}`;
+    if (typeof report.predicted_error_mm === 'number') {
+      const distance = typeof report.working_distance_m === 'number' ? ` at ${report.working_distance_m.toFixed(2)} m` : '';
+      $('calib-predicted').textContent = `${report.predicted_error_mm.toFixed(2)} mm${distance}`;
+    }
+    for (const warning of report.warnings || []) {
+      const item = document.createElement('li');
+      item.textContent = warning;
+      list.appendChild(item);
+    }
   }
 
   async _save() {
