@@ -4,9 +4,8 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
-#include <stdexcept>
-
 #include <opencv2/calib3d.hpp>
+#include <stdexcept>
 
 #include "vision/stereo_matcher.h"
 #include "vision/synthetic_raster.h"
@@ -21,7 +20,8 @@ namespace {
 using Truth = std::map<std::string, std::array<double, 3>>;
 
 double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                   (a[2] - b[2]) * (a[2] - b[2]));
 }
 
 /// True if `p` (left camera frame, m) projects at least `margin` px inside both images.
@@ -69,7 +69,8 @@ class Scorer {
         finger.max_mm = error_m * 1e3;
         finger.worst_frame = where;
       }
-      if (tip.edges != table[i].edges || WrongIdentity(tip, truth, error_m)) ++figures_.identity_errors;
+      if (tip.edges != table[i].edges || WrongIdentity(tip, truth, error_m))
+        ++figures_.identity_errors;
     }
   }
 
@@ -96,7 +97,8 @@ class Scorer {
   }
 
  private:
-  bool WrongIdentity(const FingertipObservation& tip, const Truth& truth, double own_error_m) const {
+  bool WrongIdentity(const FingertipObservation& tip, const Truth& truth,
+                     double own_error_m) const {
     if (own_error_m <= identity_radius_m_) return false;
     for (const auto& [other, xyz] : truth) {
       if (other != tip.finger && Distance(tip.position_m, xyz) < identity_radius_m_) return true;
@@ -131,7 +133,8 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
   }
   int64_t total = 0, done = 0;
   for (const std::string& scenario : options.scenarios) {
-    total += static_cast<int64_t>(FrameIndices(SyntheticScenarioFrames(scenario), options.frames_per_scenario).size());
+    total += static_cast<int64_t>(
+        FrameIndices(SyntheticScenarioFrames(scenario), options.frames_per_scenario).size());
   }
   for (const std::string& scenario : options.scenarios) {
     const SyntheticSource source(scenario, false, options.image_size);
@@ -141,7 +144,8 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
       const Truth& truth = *frame.truth;
       std::vector<std::string> visible;
       for (const auto& [finger, xyz] : truth) {
-        if (Visible(source.renderer(), xyz, options.visibility_margin_px)) visible.push_back(finger);
+        if (Visible(source.renderer(), xyz, options.visibility_margin_px))
+          visible.push_back(finger);
       }
       const std::string where = scenario + "#" + std::to_string(index);
       for (size_t c = 0; c < trackers.size(); ++c) {
@@ -171,21 +175,28 @@ std::vector<std::pair<cv::Mat, cv::Mat>> RenderSyntheticBoardPairs(cv::Size imag
   return pairs;
 }
 
-TrackingFigures MeasureTracking(const StereoCalibration& calibration, const AccuracyOptions& options) {
+TrackingFigures MeasureTracking(const StereoCalibration& calibration,
+                                const AccuracyOptions& options) {
   return TrackAll({calibration}, options).front();
 }
 
 AccuracyReport MeasureAccuracy(const AccuracyOptions& options) {
-  std::cerr << "accuracy: calibrating from " << kSyntheticBoardPairs << " rendered board pairs...\n";
-  const StereoCalibration estimated = CalibrateFromSyntheticBoards(options.image_size);
+  std::cerr << "accuracy: calibrating from the rendered boards of the calibration scenario...\n";
+  const CalibrationResult solved =
+      CalibrateFromSyntheticBoards(options.image_size, kAccuracyBoardEveryNth);
+  const StereoCalibration& estimated = solved.calibration;
   const StereoCalibration known = SyntheticRigCalibration(options.image_size);
   AccuracyReport report;
   report.calibration_rms_px = estimated.rms;
   report.calibration_epipolar_px = estimated.epipolar_error;
   report.calibration_pairs = estimated.pairs_used;
+  report.calibration_model = DistortionModelName(solved.report.left.fit.model);
+  report.predicted_error_mm = solved.report.predicted_error_mm;
+  report.calibration_warnings = solved.report.warnings;
   report.baseline_error_mm = std::abs(estimated.BaselineM() - known.BaselineM()) * 1e3;
   for (int axis = 0; axis < 2; ++axis) {
-    report.focal_error_px = std::max({report.focal_error_px, std::abs(Focal(estimated.M1, axis) - Focal(known.M1, axis)),
+    report.focal_error_px = std::max({report.focal_error_px,
+                                      std::abs(Focal(estimated.M1, axis) - Focal(known.M1, axis)),
                                       std::abs(Focal(estimated.M2, axis) - Focal(known.M2, axis))});
   }
   cv::Mat rvec;

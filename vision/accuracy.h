@@ -3,12 +3,12 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
+#include "vision/calibration.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::vision {
@@ -41,8 +41,8 @@ struct FingerError {
 struct TrackingFigures {
   int frames = 0;
   int markers_visible = 0;
-  int markers_detected = 0;   ///< detected among the visible
-  int false_detections = 0;   ///< detected while not visible (or without truth)
+  int markers_detected = 0;  ///< detected among the visible
+  int false_detections = 0;  ///< detected while not visible (or without truth)
   int identity_errors = 0;
   double mean_mm = 0.0, p95_mm = 0.0, max_mm = 0.0;  ///< 3D error of the detected visible markers
   double detection_rate = 0.0;                       ///< detected / visible
@@ -56,9 +56,12 @@ struct AccuracyReport {
   TrackingFigures estimated, known;
   double calibration_rms_px = 0.0, calibration_epipolar_px = 0.0;
   int calibration_pairs = 0;
-  double baseline_error_mm = 0.0;      ///< | |T_est| - |T_true| |
-  double focal_error_px = 0.0;         ///< largest |f_est - f_true| over fx fy of both cameras
-  double rotation_error_deg = 0.0;     ///< angle of R_est * R_true^T
+  std::string calibration_model;    ///< the distortion model the solve chose
+  double predicted_error_mm = 0.0;  ///< the calibration report's predicted 3D error at 0.5 m
+  std::vector<std::string> calibration_warnings;
+  double baseline_error_mm = 0.0;   ///< | |T_est| - |T_true| |
+  double focal_error_px = 0.0;      ///< largest |f_est - f_true| over fx fy of both cameras
+  double rotation_error_deg = 0.0;  ///< angle of R_est * R_true^T
 };
 
 /// Board pairs `render` writes to calib/ (board poses 0..19 of the calibration scenario).
@@ -69,16 +72,25 @@ constexpr int kSyntheticBoardPairs = 20;
 std::vector<std::pair<cv::Mat, cv::Mat>> RenderSyntheticBoardPairs(cv::Size image_size);
 
 /// Calibrates the synthetic rig of `image_size` from the 20 rendered board pairs of the
-/// calibration scenario (the images `render` writes to calib/): StereoCalibrator with
-/// real corner detection. Throws std::runtime_error if the solve fails.
-StereoCalibration CalibrateFromSyntheticBoards(cv::Size image_size);
+/// calibration scenario (the images `render` writes to calib/) and, with
+/// `every_nth_frame` > 0, also every n-th frame of that scenario (the board moving
+/// between its poses): StereoCalibrator with real corner detection, with its report.
+/// Throws std::runtime_error if the solve fails.
+CalibrationResult CalibrateFromSyntheticBoards(cv::Size image_size, int every_nth_frame = 0);
+
+/// Frames of the calibration scenario MeasureAccuracy calibrates from: every third, plus the
+/// 20 held poses (120 board pairs). With the 20 held poses alone the board-calibrated error
+/// is 3.8x the exact-calibration error (0.168 against 0.044 mm mean, principal point 0.28 px off).
+constexpr int kAccuracyBoardEveryNth = 3;
 
 /// Renders the frames of `options.scenarios`, tracks each with StereoTracker under
 /// `calibration` and scores the fingertips against the renderer's truth.
-TrackingFigures MeasureTracking(const StereoCalibration& calibration, const AccuracyOptions& options);
+TrackingFigures MeasureTracking(const StereoCalibration& calibration,
+                                const AccuracyOptions& options);
 
-/// CalibrateFromSyntheticBoards, then MeasureTracking with that calibration and with the
-/// known rig (each frame is rendered once and tracked twice). Progress goes to stderr.
+/// CalibrateFromSyntheticBoards (kAccuracyBoardEveryNth), then MeasureTracking with that
+/// calibration and with the known rig (each frame is rendered once and tracked twice). Progress
+/// goes to stderr.
 AccuracyReport MeasureAccuracy(const AccuracyOptions& options = {});
 
 }  // namespace teleop::vision

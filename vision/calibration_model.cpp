@@ -139,10 +139,15 @@ IntrinsicsFit FitIntrinsics(const Views& views, cv::Size board, double square_si
   if (options.models.empty())
     throw std::invalid_argument("FitIntrinsics: no candidate distortion model");
   const std::vector<cv::Point3f> object = BoardPoints(board, square_size_m);
-  const int folds = std::min<int>(options.folds, static_cast<int>(views.size()));
+  Views scored;
+  const size_t wanted =
+      std::max<size_t>(3, static_cast<size_t>(std::max(0, options.max_scoring_views)));
+  for (size_t k = 0; k < std::min(wanted, views.size()); ++k)
+    scored.push_back(views[k * views.size() / std::min(wanted, views.size())]);
+  const int folds = std::min<int>(options.folds, static_cast<int>(scored.size()));
   IntrinsicsFit out;
   for (const DistortionModel model : options.models)
-    out.scores.push_back({model, HeldOutRms(object, views, image_size, model, folds)});
+    out.scores.push_back({model, HeldOutRms(object, scored, image_size, model, folds)});
   out.model = ChooseRigModel({out.scores}, options.simpler_within);
   const Fit fit = Calibrate(object, views, image_size, out.model, true);
   if (!std::isfinite(fit.rms))

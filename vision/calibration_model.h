@@ -39,6 +39,9 @@ struct IntrinsicsOptions {
   std::vector<DistortionModel> models = AllDistortionModels();
   /// Folds of the cross-validation (at most one per view).
   int folds = 3;
+  /// Views the cross-validation scores on, evenly spread (the chosen model is then fitted
+  /// to all views): bounds the cost of scoring long captures.
+  int max_scoring_views = 24;
   /// A simpler model wins if its held-out error is within this fraction of the best one's.
   double simpler_within = 0.005;
 };
@@ -58,7 +61,8 @@ struct IntrinsicsFit {
 
 /// Fits every distortion model to the views (`views[i]` the corners of board `board`
 /// with `square_size_m` squares, distorted px, in an image of `image_size`), scores each
-/// by its k-fold held-out reprojection error and refits the chosen one on all views.
+/// by its k-fold held-out reprojection error (on at most max_scoring_views of them) and
+/// fits the chosen one to all views.
 /// Throws std::invalid_argument with fewer than 3 views, a view of the wrong size, fewer
 /// than 2 folds or no candidate model; std::runtime_error if no model fits.
 IntrinsicsFit FitIntrinsics(const std::vector<std::vector<cv::Point2f>>& views, cv::Size board,

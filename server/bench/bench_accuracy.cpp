@@ -59,8 +59,15 @@ nlohmann::json BenchAccuracy() {
   out["baseline_error_mm"] = report.baseline_error_mm;
   out["focal_error_px"] = report.focal_error_px;
   out["rotation_error_deg"] = report.rotation_error_deg;
+  out["calibration_model"] = report.calibration_model;
+  out["calibration_predicted_error_mm"] = report.predicted_error_mm;
+  out["calibration_warnings"] = report.calibration_warnings;
+  const double ratio =
+      report.known.mean_mm > 0.0 ? report.estimated.mean_mm / report.known.mean_mm : 0.0;
+  out["accuracy_mean_ratio_to_known"] = ratio;
   const bool met = report.estimated.mean_mm <= 0.3 && report.estimated.max_mm <= 1.0 &&
-                   report.estimated.identity_errors == 0 && report.estimated.detection_rate >= 0.99;
+                   report.estimated.identity_errors == 0 &&
+                   report.estimated.detection_rate >= 0.99 && ratio <= 2.0;
   out["accuracy_targets_met"] = met;
   return out;
 }

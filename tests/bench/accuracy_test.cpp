@@ -13,7 +13,8 @@ namespace {
 TEST(Accuracy, ShortRunMeetsTargetsWithBoardCalibration) {
   AccuracyOptions options;
   options.frames_per_scenario = 30;
-  const StereoCalibration calibration = CalibrateFromSyntheticBoards(options.image_size);
+  const StereoCalibration calibration =
+      CalibrateFromSyntheticBoards(options.image_size).calibration;
   EXPECT_GE(calibration.pairs_used, 15);
   EXPECT_LT(calibration.rms, 0.5);
   const TrackingFigures figures = MeasureTracking(calibration, options);
