@@ -5,6 +5,7 @@ add_library(teleop_mapping
   initializer.cpp
   one_euro_filter.cpp
   palm_frame.cpp
+  palm_motion.cpp
   safety.cpp
   scene.cpp
   teleop_mapper.cpp)
