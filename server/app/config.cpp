@@ -176,6 +176,19 @@ void ApplyFilter(mapping::FilterOptions& o, const json& j) {
   if (j.contains("d_cutoff_hz")) o.d_cutoff_hz = Positive(j["d_cutoff_hz"], "filter.d_cutoff_hz");
 }
 
+void ApplyPalmMotion(mapping::PalmMotionOptions& o, const json& j) {
+  CheckKeys(j, "palm_motion", {"threshold_m", "settle_speed_mps", "settle_s", "auto_clutch"});
+  if (j.contains("threshold_m"))
+    o.threshold_m = Positive(j["threshold_m"], "palm_motion.threshold_m");
+  if (j.contains("settle_speed_mps"))
+    o.settle_speed_mps = Positive(j["settle_speed_mps"], "palm_motion.settle_speed_mps");
+  if (j.contains("settle_s"))
+    o.settle_ns =
+        static_cast<int64_t>(std::llround(1e9 * Positive(j["settle_s"], "palm_motion.settle_s")));
+  if (j.contains("auto_clutch"))
+    o.auto_clutch = Boolean(j["auto_clutch"], "palm_motion.auto_clutch");
+}
+
 void ApplySafety(mapping::SafetyOptions& o, const json& j) {
   CheckKeys(j, "safety",
             {"lost_timeout_s", "stale_timeout_s", "max_dt_s", "velocity_scale", "default_velocity",
@@ -332,12 +345,14 @@ TeleopConfig DefaultConfig() {
 
 TeleopConfig ApplyConfigJson(const TeleopConfig& base, const nlohmann::json& patch) {
   TeleopConfig c = base;
-  CheckKeys(patch, "", {"fingers", "palm", "init", "filter", "safety", "scene", "robot"});
+  CheckKeys(patch, "",
+            {"fingers", "palm", "init", "filter", "safety", "scene", "robot", "palm_motion"});
   if (patch.contains("fingers")) ApplyFingers(c, patch["fingers"]);
   if (patch.contains("palm")) ApplyPalm(c, patch["palm"]);
   if (patch.contains("init")) ApplyInit(c.init, patch["init"]);
   if (patch.contains("filter")) ApplyFilter(c.filter, patch["filter"]);
   if (patch.contains("safety")) ApplySafety(c.safety, patch["safety"]);
+  if (patch.contains("palm_motion")) ApplyPalmMotion(c.palm_motion, patch["palm_motion"]);
   if (patch.contains("scene")) ApplyScene(c.scene, patch["scene"]);
   if (patch.contains("robot")) ApplyRobot(c, patch["robot"]);
   return c;
@@ -390,6 +405,11 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
             {"min_cutoff_hz", c.filter.min_cutoff_hz},
             {"beta", c.filter.beta},
             {"d_cutoff_hz", c.filter.d_cutoff_hz}}},
+          {"palm_motion",
+           {{"threshold_m", c.palm_motion.threshold_m},
+            {"settle_speed_mps", c.palm_motion.settle_speed_mps},
+            {"settle_s", 1e-9 * static_cast<double>(c.palm_motion.settle_ns)},
+            {"auto_clutch", c.palm_motion.auto_clutch}}},
           {"safety",
            {{"lost_timeout_s", c.safety.lost_timeout_s},
             {"stale_timeout_s", c.safety.stale_timeout_s},

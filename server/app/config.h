@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "mapping/palm_motion.h"
 #include "mapping/teleop_mapper.h"
 #include "urdf/hand_model.h"
 #include "vision/fingertip.h"
@@ -46,6 +47,9 @@ struct TeleopConfig {
   mapping::FilterOptions filter;
   mapping::SafetyOptions safety;
   mapping::SceneOptions scene;
+  /// palm_motion: whole-hand motion warning (threshold_m, settle_speed_mps, settle_s) and
+  /// auto_clutch (hold the robot until the hand settles, then re-anchor).
+  mapping::PalmMotionOptions palm_motion;
   /// robot.home: robot start pose, independent joint name -> position (rad or m); joints
   /// not listed start at the URDF home (0 clamped into the limits). Checked against the
   /// model by MapperOptionsFor.

@@ -54,7 +54,8 @@ struct Pipeline::Impl {
         mapper(model, WithTipRadii(MapperOptionsFor(config, model), collision.get(), model)),
         grasp_monitor(std::move(collision), model),
         markers(FingerMarkers(config)),
-        tracker(markers) {
+        tracker(markers),
+        palm_motion(config.palm_motion) {
     if (calibration) tracker.SetCalibration(*calibration);
     journal.Reset(ConfigToJson(config));
     for (int j : model.independent_joints()) joint_names.push_back(model.joints()[j].name);
@@ -77,9 +78,34 @@ struct Pipeline::Impl {
   std::vector<std::string> joint_names, mimic_names;
   std::vector<int> mimic_joints;
   vision::StereoTracker tracker;
+  mapping::PalmMotionDetector palm_motion;
+  bool palm_clutched = false;  ///< the clutch is engaged by palm_motion's auto-clutch
   bool have_frame = false;
   int64_t last_frame = 0, last_stamp_ns = 0, last_arrival_ns = 0;
   PipelineJournal journal;
+
+  /// Whole-hand motion against the tips at initialization (and after each re-anchor); with
+  /// auto_clutch, engages the clutch while the moved hand settles and releases it after.
+  mapping::PalmMotion WatchPalm(const mapping::HandObservation& obs) {
+    std::map<std::string, Eigen::Vector3d> tips;
+    for (size_t i = 0; i < obs.tips.size(); ++i)
+      if (obs.tips[i].detected) tips[model.fingers()[i].name] = obs.tips[i].position_m;
+    const mapping::HandStatus& hand = mapper.last().hand;
+    if (!hand.initialized || (hand.clutch && !palm_clutched)) {
+      palm_motion.Reset({});  // no reference until initialized, none while the operator clutches
+      return {};
+    }
+    if (!palm_motion.has_reference()) palm_motion.Reset(tips);
+    const mapping::PalmMotion verdict = palm_motion.Update(obs.stamp_ns, tips);
+    if (verdict.clutch && !hand.clutch) {
+      mapper.SetClutch(true);
+      palm_clutched = true;
+    } else if (verdict.reanchor && palm_clutched) {
+      mapper.SetClutch(false);  // releasing re-anchors on the new place
+      palm_clutched = false;
+    }
+    return verdict;
+  }
 
   void Fill(FrameResult& r, const mapping::MapperOutput& out) const {
     r.calibrated = calibration.has_value();
@@ -148,6 +174,7 @@ FrameResult Pipeline::ProcessObservations(
   r.frame = frame;
   r.stamp_ns = stamp_ns;
   r.fingertips = fingertips;
+  r.palm_motion = s.WatchPalm(obs);
   s.Fill(r, s.mapper.Update(obs));
   s.have_frame = true;
   s.last_frame = frame;
@@ -295,6 +322,7 @@ void Pipeline::SetConfig(const json& patch) {
   s.mapper.SetInitOptions(options.init);
   s.mapper.SetSceneOptions(options.scene);
   if (next.robot_home != s.config.robot_home) s.mapper.SetHome(options.home);
+  s.palm_motion = mapping::PalmMotionDetector(next.palm_motion);
   if (next.locked_joints != s.config.locked_joints)
     s.mapper.SetLockedJoints(options.ik.locked_variables);
   if (next.palm_from_camera && (!s.config.palm_from_camera ||

@@ -49,7 +49,8 @@ struct FrameResult {
   std::vector<std::string> link_names;         ///< every URDF link, document order
   /// Pose of each link of link_names in the root frame (FK of the commanded positions).
   std::vector<Eigen::Isometry3d> link_poses;
-  mapping::MapperOutput mapping;  ///< joint command, finger/hand status, scene
+  mapping::MapperOutput mapping;    ///< joint command, finger/hand status, scene
+  mapping::PalmMotion palm_motion;  ///< whole-hand motion since initialization (config palm_motion)
   GraspState grasp;  ///< contacts and grasp quality (active only when the scene has objects)
   StageTimings timings;
   std::string

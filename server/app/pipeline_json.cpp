@@ -124,6 +124,11 @@ json StatusMsg(const FrameResult& r) {
           {"stale", h.stale},
           {"hold_reason", h.hold_reason.empty() ? json(nullptr) : json(h.hold_reason)},
           {"limit_violations", r.mapping.limit_violations},
+          {"palm_motion",
+           {{"moved", r.palm_motion.moved},
+            {"shift_m", r.palm_motion.shift_m},
+            {"settled", r.palm_motion.settled},
+            {"auto_clutch", r.palm_motion.clutch}}},
           {"fingers", fingers}};
 }
 
