@@ -115,9 +115,22 @@ function onPublish({ topic, msg, raw }) {
       controls.setStatus(msg);
       init.setStatus(msg);
       if (msg.fingers) hand.setFingerStatus(fingerMap(msg.fingers));
+      showPalmMotion(msg.palm_motion);
       break;
     default: break;
   }
+}
+
+/** The palm-still warning: the whole hand moved since initialization (/status palm_motion). */
+function showPalmMotion(palm) {
+  const banner = document.getElementById('palm-banner');
+  const moved = !!(palm && palm.moved);
+  banner.hidden = !moved;
+  if (!moved) return;
+  const mm = (Number(palm.shift_m) * 1000).toFixed(0);
+  banner.textContent = palm.auto_clutch
+    ? `The whole hand moved ${mm} mm: clutched until it settles, then re-anchored there.`
+    : `The whole hand moved ${mm} mm since initialization: keep the palm still (or clutch and re-initialize).`;
 }
 
 /** /status fingers as {name: info} whether the server sends an object or a list. */
