@@ -184,7 +184,7 @@ double StereoSolve(const std::vector<std::vector<cv::Point3f>>& object,
                    StereoCalibration& c) {
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-6);
   return cv::stereoCalibrate(object, left, right, c.M1, c.D1, c.M2, c.D2, size, c.R, c.T, c.E, c.F,
-                             flags, criteria);
+                             flags | cv::CALIB_USE_LU, criteria);
 }
 
 /// The stereo solve from fitted intrinsics: fixed, and refined with the chosen model
