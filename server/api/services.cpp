@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <initializer_list>
+#include <optional>
 #include <utility>
 
 namespace teleop::server {
@@ -64,6 +65,12 @@ std::vector<ServiceSpec> BuildServices() {
       {{"calibrated", "boolean"}, {"origin", "string"}, {"path", "string"}, {"capture", "object"}});
   const json saved = Required({{"saved", "string"}});
   const json path_arg = Object({{"path", "string"}});
+  const json grasp = Required({{"id", "string"},
+                               {"name", "string"},
+                               {"hand", "object"},
+                               {"joint_state", "object"},
+                               {"object", "object"},
+                               {"quality", "object"}});
   const std::vector<Entry> entries = {
       {"state.get",
        M::kGet,
@@ -300,6 +307,50 @@ std::vector<ServiceSpec> BuildServices() {
        source,
        {{"source"}, {}},
        "change the source or scenario, e.g. `{\"source\":\"synthetic:pinch\"}`"},
+      {"grasps.list",
+       M::kGet,
+       "grasps",
+       B::kNone,
+       obs,
+       false,
+       false,
+       Object(),
+       Required({{"dir", "string"}, {"grasps", "array"}}),
+       {},
+       "the saved grasps, newest first: `id`, `name`, `stamp`, object, quality"},
+      {"grasps.save",
+       M::kPost,
+       "grasps",
+       B::kJson,
+       op,
+       true,
+       false,
+       Required({{"name", "string"}}),
+       grasp,
+       {{"name"}, {}},
+       "save the hand's grasp of the scene object now (file format below); answers the grasp"},
+      {"grasps.get",
+       M::kGet,
+       "grasps/{id}",
+       B::kNone,
+       obs,
+       false,
+       false,
+       Required({{"id", "string"}}),
+       grasp,
+       {},
+       "one saved grasp"},
+      {"grasps.delete",
+       M::kDelete,
+       "grasps/{id}",
+       B::kNone,
+       op,
+       true,
+       false,
+       Required({{"id", "string"}}),
+       Required({{"deleted", "string"}}),
+       {{"id"}, {}},
+       "delete a saved grasp"},
       {"control.get",
        M::kGet,
        "control",
@@ -471,6 +522,21 @@ std::vector<TopicSpec> BuildTopics() {
   };
 }
 
+/// The segment of `path` that the "{id}" segment of `pattern` matches, if `pattern` has one
+/// and every other segment is equal.
+std::optional<std::string> MatchTemplate(std::string_view pattern, std::string_view path) {
+  constexpr std::string_view kId = "{id}";
+  const size_t at = pattern.find(kId);
+  if (at == std::string_view::npos) return std::nullopt;
+  const std::string_view before = pattern.substr(0, at), after = pattern.substr(at + kId.size());
+  if (path.size() <= before.size() + after.size() || !path.starts_with(before) ||
+      !path.ends_with(after))
+    return std::nullopt;
+  const std::string_view id = path.substr(before.size(), path.size() - before.size() - after.size());
+  if (id.find('/') != std::string_view::npos) return std::nullopt;
+  return std::string(id);
+}
+
 bool HasType(const json& value, const std::string& type) {
   if (type == "object") return value.is_object();
   if (type == "array") return value.is_array();
@@ -506,9 +572,17 @@ const ServiceSpec* ResolveService(std::string_view name) {
   return name.starts_with('/') ? FindServiceByRosName(name) : FindService(name);
 }
 
-const ServiceSpec* FindServiceByHttp(HttpMethod method, std::string_view path) {
+const ServiceSpec* FindServiceByHttp(HttpMethod method, std::string_view path, std::string* id) {
+  if (id) id->clear();
   for (const auto& spec : Services())
     if (spec.method == method && spec.path == path) return &spec;
+  for (const auto& spec : Services()) {
+    if (spec.method != method) continue;
+    if (auto matched = MatchTemplate(spec.path, path)) {
+      if (id) *id = std::move(*matched);
+      return &spec;
+    }
+  }
   return nullptr;
 }
 
@@ -516,6 +590,9 @@ std::vector<const ServiceSpec*> ServicesAtPath(std::string_view path) {
   std::vector<const ServiceSpec*> found;
   for (const auto& spec : Services())
     if (spec.path == path) found.push_back(&spec);
+  if (!found.empty()) return found;
+  for (const auto& spec : Services())
+    if (MatchTemplate(spec.path, path)) found.push_back(&spec);
   return found;
 }
 
@@ -527,6 +604,8 @@ std::string_view HttpMethodName(HttpMethod method) {
       return "PUT";
     case HttpMethod::kPost:
       return "POST";
+    case HttpMethod::kDelete:
+      return "DELETE";
   }
   return "";
 }

@@ -11,7 +11,7 @@ namespace teleop::server {
 enum class Role { kObserver, kOperator };
 
 /// The HTTP methods the REST API routes to services.
-enum class HttpMethod { kGet, kPut, kPost };
+enum class HttpMethod { kGet, kPut, kPost, kDelete };
 
 /// How a REST body becomes the service's args: none (the service takes none: an empty
 /// body gives {}, a body sent anyway must still be a JSON object), a JSON object, or the
@@ -39,7 +39,9 @@ struct ServiceSpec {
   std::string ros_alias;  ///< a second ROS name ("/estop"), or empty
   std::string ros_type;   ///< "std_srvs/Trigger" or "bh4_teleop/Json"
   HttpMethod method = HttpMethod::kGet;
-  std::string path;  ///< under /api/v1/, e.g. "calibration/capture"
+  /// Under /api/v1/, e.g. "calibration/capture"; a segment "{id}" matches any one segment,
+  /// which the call gets as args["id"] (e.g. "grasps/{id}").
+  std::string path;
   BodyKind body = BodyKind::kNone;
   nlohmann::json request_schema;   ///< JSON schema of the args (top-level type, keys)
   nlohmann::json response_schema;  ///< JSON schema of a 200 answer's body
@@ -62,12 +64,15 @@ const ServiceSpec* FindService(std::string_view name);
 const ServiceSpec* FindServiceByRosName(std::string_view ros_name);
 /// The service by its name, or by its ROS name when `name` starts with '/'; or nullptr.
 const ServiceSpec* ResolveService(std::string_view name);
-/// The service routed from `method` on /api/v1/`path`, or nullptr.
-const ServiceSpec* FindServiceByHttp(HttpMethod method, std::string_view path);
-/// The services routed from /api/v1/`path` (any method), in table order.
+/// The service routed from `method` on /api/v1/`path`, or nullptr. Literal table paths win
+/// over "{id}" templates; `id`, if given, gets the segment a template matched (else empty).
+const ServiceSpec* FindServiceByHttp(HttpMethod method, std::string_view path,
+                                     std::string* id = nullptr);
+/// The services routed from /api/v1/`path` (any method), in table order: those whose table
+/// path is `path` itself, else those whose "{id}" template matches it.
 std::vector<const ServiceSpec*> ServicesAtPath(std::string_view path);
 
-/// "GET", "PUT", "POST".
+/// "GET", "PUT", "POST", "DELETE".
 std::string_view HttpMethodName(HttpMethod method);
 /// "observer", "operator".
 std::string_view RoleName(Role role);

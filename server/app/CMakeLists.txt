@@ -5,6 +5,7 @@ add_library(teleop_app
   command_queue.cpp
   config.cpp
   frame_publisher.cpp
+  grasp_library.cpp
   grasp_monitor.cpp
   pipeline.cpp
   pipeline_journal.cpp
@@ -14,6 +15,7 @@ add_library(teleop_app
   scene_objects_json.cpp
   source_supervisor.cpp
   teleop_system.cpp
+  teleop_system_grasps.cpp
   teleop_system_recording.cpp
   teleop_system_services.cpp)
 target_include_directories(teleop_app PUBLIC ${PROJECT_SOURCE_DIR})

@@ -337,6 +337,9 @@ const Eigen::Isometry3d& Pipeline::palm_from_camera() const { return impl_->palm
 const urdf::HandModel& Pipeline::model() const { return impl_->model; }
 const TeleopConfig& Pipeline::config() const { return impl_->config; }
 const mapping::TeleopMapper& Pipeline::mapper() const { return impl_->mapper; }
+const std::shared_ptr<const grasp::HandCollision>& Pipeline::collision() const {
+  return impl_->grasp_monitor.hand();
+}
 PipelineJournal& Pipeline::journal() { return impl_->journal; }
 const PipelineJournal& Pipeline::journal() const { return impl_->journal; }
 

@@ -152,6 +152,8 @@ class Pipeline {
   const urdf::HandModel& model() const;
   const TeleopConfig& config() const;
   const mapping::TeleopMapper& mapper() const;
+  /// The hand's collision geometry (null if none was loaded).
+  const std::shared_ptr<const grasp::HandCollision>& collision() const;
   /// The mapper-input journal since construction (see PipelineJournal).
   PipelineJournal& journal();
   const PipelineJournal& journal() const;

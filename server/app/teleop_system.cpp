@@ -17,7 +17,8 @@ using Clock = std::chrono::steady_clock;
 TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     : options_(std::move(options)),
       source_(options_.source, {options_.reopen_backoff, options_.max_reopen_backoff}),
-      publisher_(publisher, {options_.camera_rate_hz, options_.camera_width_px}) {
+      publisher_(publisher, {options_.camera_rate_hz, options_.camera_width_px}),
+      grasps_(options_.grasps_dir) {
   const TeleopConfig config =
       options_.config_path.empty() ? DefaultConfig() : LoadConfigFile(options_.config_path);
   if (!options_.calibration_path.empty() && std::filesystem::exists(options_.calibration_path)) {

@@ -16,6 +16,7 @@
 #include "server/api/publisher.h"
 #include "server/app/command_queue.h"
 #include "server/app/frame_publisher.h"
+#include "server/app/grasp_library.h"
 #include "server/app/pipeline.h"
 #include "server/app/recorder.h"
 #include "server/app/robot_output.h"
@@ -33,6 +34,7 @@ struct SystemOptions {
   std::string config_path;                            ///< --config (JSON), empty: defaults
   std::string record_dir;                             ///< --record: record from the first frame
   std::string robot_spec;                             ///< --robot udp:HOST:PORT, empty: none
+  std::string grasps_dir = DefaultGraspsDir().string();  ///< --grasps: the saved grasps
   bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)
   std::chrono::milliseconds call_timeout{2000};    ///< service wait before 503
   std::chrono::milliseconds solve_timeout{60000};  ///< calibration.solve wait before 503
@@ -85,6 +87,12 @@ class TeleopSystem : public Controller {
   ServiceResult SetSource(const nlohmann::json& args);
   /// config.save {"path"?}: the config in force as JSON, written atomically.
   ServiceResult SaveConfig(const nlohmann::json& args);
+  /// The grasp library's services (teleop_system_grasps.cpp): grasps.save {"name"},
+  /// grasps.list, grasps.get {"id"}, grasps.delete {"id"}.
+  ServiceResult SaveGrasp(const nlohmann::json& args);
+  ServiceResult ListGrasps() const;
+  ServiceResult GetGrasp(const nlohmann::json& args) const;
+  ServiceResult DeleteGrasp(const nlohmann::json& args);
   void OnFrame(vision::StereoFrame& frame);
   /// Runs `step` (one frame's work, a tick, stats); an exception is logged and counted.
   template <class Step>
@@ -114,6 +122,7 @@ class TeleopSystem : public Controller {
   Recorder recorder_;
   std::unique_ptr<RobotOutput> robot_;
   CommandQueue commands_;
+  GraspLibrary grasps_;
 
   // Pipeline-thread state.
   vision::StereoFrame frame_;

@@ -55,6 +55,10 @@ struct TeleopSystem::ServiceHandlers {
         {"record.stop", &RecordStop},
         {"source.get", &SourceGet},
         {"source.put", &SourcePut},
+        {"grasps.list", &GraspsList},
+        {"grasps.save", &GraspsSave},
+        {"grasps.get", &GraspsGet},
+        {"grasps.delete", &GraspsDelete},
     };
     return kHandlers;
   }
@@ -140,6 +144,18 @@ struct TeleopSystem::ServiceHandlers {
   }
   static ServiceResult SourcePut(TeleopSystem& s, const nlohmann::json& args) {
     return s.SetSource(args);
+  }
+  static ServiceResult GraspsList(TeleopSystem& s, const nlohmann::json&) {
+    return s.ListGrasps();
+  }
+  static ServiceResult GraspsSave(TeleopSystem& s, const nlohmann::json& args) {
+    return s.SaveGrasp(args);
+  }
+  static ServiceResult GraspsGet(TeleopSystem& s, const nlohmann::json& args) {
+    return s.GetGrasp(args);
+  }
+  static ServiceResult GraspsDelete(TeleopSystem& s, const nlohmann::json& args) {
+    return s.DeleteGrasp(args);
   }
   static ServiceResult CalibrationGet(TeleopSystem& s, const nlohmann::json&) {
     return ServiceResult::Ok(s.CalibrationJson());

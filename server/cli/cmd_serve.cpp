@@ -16,7 +16,7 @@ int RunServe(const std::vector<std::string>& words) {
   const Args args(words,
                   {"source", "calibration", "hand", "config", "bind", "port", "token", "record",
                    "robot", "allow-origin", "web", "tls-cert", "tls-key", "observers",
-                   "observer-token", "audit", "lease-timeout", "session-hours"},
+                   "observer-token", "audit", "lease-timeout", "session-hours", "grasps"},
                   {"allow-plaintext"});
   const int port = args.GetInt("port", 8080);
   if (port < 0 || port > 65535) throw std::invalid_argument("--port must be 0..65535");
@@ -35,6 +35,7 @@ int RunServe(const std::vector<std::string>& words) {
   system_options.config_path = args.Get("config");
   system_options.record_dir = args.Get("record");
   system_options.robot_spec = args.Get("robot");
+  if (args.Has("grasps")) system_options.grasps_dir = args.Get("grasps");
 
   net::ServerOptions server_options;
   server_options.bind = args.Get("bind", "127.0.0.1");

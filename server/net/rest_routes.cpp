@@ -35,6 +35,8 @@ std::optional<HttpMethod> TableMethod(http::verb verb) {
       return HttpMethod::kPut;
     case http::verb::post:
       return HttpMethod::kPost;
+    case http::verb::delete_:
+      return HttpMethod::kDelete;
     default:
       return std::nullopt;
   }
@@ -48,6 +50,8 @@ http::verb BeastVerb(HttpMethod method) {
       return http::verb::put;
     case HttpMethod::kPost:
       return http::verb::post;
+    case HttpMethod::kDelete:
+      return http::verb::delete_;
   }
   return http::verb::unknown;
 }
@@ -256,7 +260,9 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context,
   if (at_path.empty())
     return ErrorResponse(request, 404, "not_found", "no endpoint /api/v1/" + path);
   const auto table_method = TableMethod(method);
-  const ServiceSpec* spec = table_method ? FindServiceByHttp(*table_method, path) : nullptr;
+  std::string path_id;
+  const ServiceSpec* spec =
+      table_method ? FindServiceByHttp(*table_method, path, &path_id) : nullptr;
   if (spec == nullptr) {
     return MethodNotAllowed(
         request, std::string(request.method_string()) + " not allowed on /api/v1/" + path,
@@ -272,6 +278,7 @@ HttpResponse HandleApi(const HttpRequest& request, ServerContext& context,
   auto args = BodyArgs(request, spec->body);
   if (auto* error = std::get_if<HttpResponse>(&args)) return std::move(*error);
   nlohmann::json call_args = std::get<nlohmann::json>(args);
+  if (!path_id.empty()) call_args["id"] = path_id;  // "grasps/{id}": the path's segment wins
   if (spec->name == "audit.get") {
     const std::string limit = QueryValue(QueryOf(target), "limit");
     if (!limit.empty()) {

@@ -1,0 +1,101 @@
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "server/app/teleop_system.h"
+
+namespace teleop::server::app {
+namespace {
+
+/// args["id"] if it is a grasp id, else a 400 in `error`.
+std::optional<std::string> IdArg(const nlohmann::json& args, ServiceResult* error) {
+  if (!args.is_object() || !args.contains("id") || !args["id"].is_string()) {
+    *error = ServiceResult::Error(400, "bad_request", "needs {\"id\": GRASP_ID}");
+    return std::nullopt;
+  }
+  const std::string id = args["id"];
+  if (!IsGraspId(id)) {
+    *error = ServiceResult::Error(400, "bad_id",
+                                  "'" + id.substr(0, 80) +
+                                      "' is not a grasp id (1 to 80 of a-z, 0-9 and '-')");
+    return std::nullopt;
+  }
+  return id;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+ServiceResult TeleopSystem::SaveGrasp(const nlohmann::json& args) {
+  if (!args.is_object() || !args.contains("name") || !args["name"].is_string())
+    return ServiceResult::Error(400, "bad_request", "grasps.save needs {\"name\": TEXT}");
+  try {
+    CheckGraspName(args["name"]);
+  } catch (const std::invalid_argument& e) {
+    return ServiceResult::Error(400, "bad_name", e.what());
+  }
+  const mapping::MapperOutput& last = pipeline_->mapper().last();
+  const auto geometry =
+      last.scene.geometry ? last.scene.geometry : pipeline_->mapper().scene().geometry();
+  if (!geometry || geometry->objects.empty())
+    return ServiceResult::Error(409, "no_object",
+                                "the scene has no object to grasp (add one under scene.objects)");
+  if (!pipeline_->collision())
+    return ServiceResult::Error(409, "no_collision", "the hand has no collision geometry");
+  GraspSnapshot snapshot;
+  snapshot.name = args["name"];
+  snapshot.model = &pipeline_->model();
+  snapshot.urdf_text = ReadText(options_.urdf_path);
+  snapshot.positions =
+      last.positions.size() > 0 ? last.positions : pipeline_->model().HomePositions();
+  snapshot.geometry = geometry;
+  snapshot.state =
+      GraspMonitor(pipeline_->collision(), pipeline_->model()).Evaluate(geometry, snapshot.positions);
+  snapshot.k = nlohmann::json::object();
+  for (const auto& [finger, mapping] : pipeline_->GetMapping()["fingers"].items())
+    snapshot.k[finger] = mapping["k"];
+  snapshot.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
+  try {
+    return ServiceResult::Ok(grasps_.Save(MakeGraspRecord(snapshot)));
+  } catch (const std::exception& e) {
+    return ServiceResult::Error(500, "save_failed", e.what());
+  }
+}
+
+ServiceResult TeleopSystem::ListGrasps() const {
+  nlohmann::json list = nlohmann::json::array();
+  for (nlohmann::json& summary : grasps_.List()) list.push_back(std::move(summary));
+  return ServiceResult::Ok({{"dir", grasps_.dir().string()}, {"grasps", list}});
+}
+
+ServiceResult TeleopSystem::GetGrasp(const nlohmann::json& args) const {
+  ServiceResult error;
+  const auto id = IdArg(args, &error);
+  if (!id) return error;
+  std::optional<nlohmann::json> record;
+  try {
+    record = grasps_.Get(*id);
+  } catch (const std::runtime_error& e) {
+    return ServiceResult::Error(500, "bad_grasp_file", e.what());
+  }
+  if (!record) return ServiceResult::Error(404, "not_found", "no grasp '" + *id + "'");
+  return ServiceResult::Ok(std::move(*record));
+}
+
+ServiceResult TeleopSystem::DeleteGrasp(const nlohmann::json& args) {
+  ServiceResult error;
+  const auto id = IdArg(args, &error);
+  if (!id) return error;
+  if (!grasps_.Remove(*id)) return ServiceResult::Error(404, "not_found", "no grasp '" + *id + "'");
+  return ServiceResult::Ok({{"deleted", *id}});
+}
+
+}  // namespace teleop::server::app
