@@ -7,6 +7,7 @@ add_library(teleop_mapping
   palm_frame.cpp
   safety.cpp
   scene.cpp
-  teleop_mapper.cpp)
+  teleop_mapper.cpp
+  trajectory_player.cpp)
 target_include_directories(teleop_mapping PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_mapping PUBLIC teleop_urdf teleop_grasp Eigen3::Eigen PRIVATE teleop_options)

@@ -105,7 +105,23 @@ std::vector<double> TeleopMapper::k() const {
 
 void TeleopMapper::StartInitialization() { initializer_.Start(); }
 
-void TeleopMapper::EStop() { estop_ = true; }
+void TeleopMapper::EStop() {
+  estop_ = true;
+  player_.reset();  // frozen now; after resume the operator's hand drives again
+}
+
+void TeleopMapper::Play(const JointTrajectory& trajectory) {
+  if (!initialized_) throw std::invalid_argument("the hand is not initialized");
+  player_.emplace(trajectory, commanded_);
+  play_elapsed_s_ = 0.0;
+  homing_ = false;
+}
+
+void TeleopMapper::CancelPlay() {
+  if (!player_) return;
+  player_.reset();
+  Reanchor();
+}
 
 void TeleopMapper::Resume() {
   if (estop_) Reanchor();
@@ -290,7 +306,13 @@ MapperOutput TeleopMapper::Update(const HandObservation& observed) {
   const Eigen::VectorXd previous = commanded_;
   last_ik_us_ = 0.0;
   const bool collecting = initializer_.phase() == InitPhase::kCollecting;
-  if (initialized_ && !estop_ && !collecting && homing_) {
+  if (initialized_ && !estop_ && !collecting && player_) {
+    play_elapsed_s_ += dt_s;
+    commanded_ = limiter_.Step(commanded_, player_->Sample(play_elapsed_s_), dt_s);
+    if (player_->Done(play_elapsed_s_) &&
+        (commanded_ - player_->last()).cwiseAbs().maxCoeff() < 1e-12)
+      CancelPlay();  // reached its end: the operator's hand takes over, re-anchored
+  } else if (initialized_ && !estop_ && !collecting && homing_) {
     // After (re-)initialization the robot goes back to its home pose, velocity-limited.
     const Eigen::VectorXd& home = options_.home;
     commanded_ = limiter_.Step(commanded_, home, dt_s);
@@ -332,6 +354,7 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s,
   h.estop = estop_;
   h.clutch = clutch_;
   h.stale = stale_;
+  h.playing = player_.has_value();
   if (estop_) {
     h.hold_reason = "e-stop";
   } else if (stale_) {
@@ -341,6 +364,8 @@ MapperOutput TeleopMapper::MakeOutput(int64_t stamp_ns, double dt_s,
     h.hold_reason = text;
   } else if (h.initializing) {
     h.hold_reason = "initializing";
+  } else if (player_) {
+    h.hold_reason = "playing a trajectory";
   } else if (initialized_ && homing_) {
     h.hold_reason = "returning home after initialization";
   } else if (!initialized_) {

@@ -11,6 +11,7 @@
 #include "mapping/one_euro_filter.h"
 #include "mapping/safety.h"
 #include "mapping/scene.h"
+#include "mapping/trajectory_player.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::mapping {
@@ -91,6 +92,7 @@ struct HandStatus {
   bool estop = false;
   bool clutch = false;
   bool stale = false;       ///< no frame for longer than the stale timeout
+  bool playing = false;     ///< a trajectory (a saved grasp) drives the hand
   std::string hold_reason;  ///< why the whole hand holds, empty when it follows
 };
 
@@ -154,6 +156,15 @@ class TeleopMapper {
   void SetLockedJoints(const std::vector<int>& variables);
   /// Every finger re-anchors at its next observation (e.g. the palm frame changed).
   void Reanchor();
+  /// Plays `trajectory` from the command in force, under the same position and velocity
+  /// limits, driven by the frames' stamps: the operator's hand is ignored until it ends or
+  /// CancelPlay(), then every finger re-anchors (no jump, as after a clutch). EStop() stops
+  /// it. Throws std::invalid_argument on a bad trajectory or before initialization.
+  void Play(const JointTrajectory& trajectory);
+  /// Stops a playing trajectory where it is (every finger re-anchors); no-op if none plays.
+  void CancelPlay();
+  /// Whether a trajectory is playing.
+  bool playing() const { return player_.has_value(); }
 
   /// The k in use for each finger.
   std::vector<double> k() const;
@@ -196,6 +207,8 @@ class TeleopMapper {
     double squeeze_m = 0.0;
   };
   std::vector<FingerTrack> tracks_;
+  std::optional<TrajectoryPlayer> player_;
+  double play_elapsed_s_ = 0.0;
   MapperOutput last_;
   double last_ik_us_ = 0.0;
   std::vector<Eigen::Vector3d> targets_;    ///< MapFingers' IK targets (reused)

@@ -351,6 +351,41 @@ std::vector<ServiceSpec> BuildServices() {
        Required({{"deleted", "string"}}),
        {{"id"}, {}},
        "delete a saved grasp"},
+      {"grasps.trajectory",
+       M::kGet,
+       "grasps/{id}/trajectory",
+       B::kNone,
+       obs,
+       false,
+       false,
+       Required({{"id", "string"}}),
+       Required({{"header", "object"}, {"joint_names", "array"}, {"points", "array"}}),
+       {},
+       "the grasp as a `trajectory_msgs/JointTrajectory` from the current pose: pre-grasp "
+       "(opened 2 cm along the contact normals), then the grasp"},
+      {"grasps.execute",
+       M::kPost,
+       "grasps/{id}/execute",
+       B::kJson,
+       op,
+       true,
+       false,
+       Required({{"id", "string"}}),
+       Required({{"playing", "boolean"}, {"duration_s", "number"}, {"trajectory", "object"}}),
+       {{"id"}, {}},
+       "play that trajectory on the robot (same limits and e-stop; the operator's hand is "
+       "ignored until it ends, then re-anchored)"},
+      {"grasps.cancel",
+       M::kPost,
+       "grasps/cancel",
+       B::kJson,
+       op,
+       true,
+       false,
+       Object(),
+       Required({{"playing", "boolean"}, {"cancelled", "boolean"}}),
+       {},
+       "stop a playing grasp where it is (re-anchored, nothing jumps)"},
       {"control.get",
        M::kGet,
        "control",
@@ -532,7 +567,8 @@ std::optional<std::string> MatchTemplate(std::string_view pattern, std::string_v
   if (path.size() <= before.size() + after.size() || !path.starts_with(before) ||
       !path.ends_with(after))
     return std::nullopt;
-  const std::string_view id = path.substr(before.size(), path.size() - before.size() - after.size());
+  const std::string_view id =
+      path.substr(before.size(), path.size() - before.size() - after.size());
   if (id.find('/') != std::string_view::npos) return std::nullopt;
   return std::string(id);
 }

@@ -7,6 +7,8 @@ add_library(teleop_app
   frame_publisher.cpp
   grasp_library.cpp
   grasp_monitor.cpp
+  grasp_quality_worker.cpp
+  grasp_trajectory.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp

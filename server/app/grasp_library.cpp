@@ -17,9 +17,7 @@ using nlohmann::json;
 
 json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
-[[noreturn]] void Bad(const std::string& what) {
-  throw std::invalid_argument("grasp: " + what);
-}
+[[noreturn]] void Bad(const std::string& what) { throw std::invalid_argument("grasp: " + what); }
 
 double NumberAt(const json& j, const char* key, double fallback) {
   if (!j.contains(key)) return fallback;
@@ -260,7 +258,8 @@ json GraspLibrary::Save(json record) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec) throw std::runtime_error("cannot create the grasps folder " + dir_.string());
-  const std::string stem = Slug(record.value("name", ""));
+  std::string stem = Slug(record.value("name", ""));
+  if (stem == "cancel") stem = "grasp-cancel";  // POST grasps/cancel is a route of its own
   std::string id = stem;
   for (int n = 2; std::filesystem::exists(PathOf(id)); ++n) id = stem + "-" + std::to_string(n);
   record["id"] = id;
@@ -281,13 +280,14 @@ std::vector<json> GraspLibrary::List() const {
       continue;  // not a grasp (or half-written by hand): not listed
     }
     const json object = record.value("object", json::object());
-    out.push_back({{"id", id},
-                   {"name", record.value("name", "")},
-                   {"stamp", record.value("stamp", "")},
-                   {"stamp_ns", record.value("stamp_ns", int64_t{0})},
-                   {"hand", record.value("hand", json::object())},
-                   {"object", {{"name", object.value("name", "")}, {"shape", object.value("shape", "")}}},
-                   {"quality", record.value("quality", json::object())}});
+    out.push_back(
+        {{"id", id},
+         {"name", record.value("name", "")},
+         {"stamp", record.value("stamp", "")},
+         {"stamp_ns", record.value("stamp_ns", int64_t{0})},
+         {"hand", record.value("hand", json::object())},
+         {"object", {{"name", object.value("name", "")}, {"shape", object.value("shape", "")}}},
+         {"quality", record.value("quality", json::object())}});
   }
   std::sort(out.begin(), out.end(), [](const json& a, const json& b) {
     if (a["stamp_ns"] != b["stamp_ns"]) return a["stamp_ns"] > b["stamp_ns"];

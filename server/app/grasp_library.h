@@ -31,14 +31,14 @@ std::string UrdfHash(const std::string& text);
 
 /// What a grasp is saved from: the hand at `positions` in the scene `geometry`.
 struct GraspSnapshot {
-  std::string name;                       ///< the operator's name for it
+  std::string name;                        ///< the operator's name for it
   const urdf::HandModel* model = nullptr;  ///< the hand (its fingers loaded from the config)
-  std::string urdf_text;                  ///< the URDF the hand was loaded from (hashed)
-  Eigen::VectorXd positions;              ///< independent joints, rad or m
+  std::string urdf_text;                   ///< the URDF the hand was loaded from (hashed)
+  Eigen::VectorXd positions;               ///< independent joints, rad or m
   std::shared_ptr<const mapping::SceneGeometry> geometry;  ///< scene with >= 1 object
-  GraspState state;                 ///< GraspMonitor::Evaluate at `positions`
-  nlohmann::json k;                 ///< {FINGER: k_i} of the mapping in force
-  int64_t stamp_ns = 0;             ///< Unix epoch ns
+  GraspState state;      ///< GraspMonitor::Evaluate at `positions`
+  nlohmann::json k;      ///< {FINGER: k_i} of the mapping in force
+  int64_t stamp_ns = 0;  ///< Unix epoch ns
 };
 
 /// The record (file contents) of a grasp: {"format","version","name","stamp" (UTC ISO 8601),

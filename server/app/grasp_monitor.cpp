@@ -13,6 +13,14 @@ GraspMonitor::GraspMonitor(std::shared_ptr<const grasp::HandCollision> hand,
                            const urdf::HandModel& model)
     : hand_(std::move(hand)), model_(&model) {}
 
+GraspMonitor::~GraspMonitor() = default;
+GraspMonitor::GraspMonitor(GraspMonitor&&) noexcept = default;
+
+void GraspMonitor::SetAsynchronous(bool asynchronous) {
+  if (asynchronous && !worker_) worker_ = std::make_unique<GraspQualityWorker>();
+  if (!asynchronous) worker_.reset();
+}
+
 grasp::GraspQuality ObjectQuality(const grasp::Object& object,
                                   const std::vector<grasp::HandContact>& contacts, int index) {
   grasp::QualityOptions options;
@@ -53,12 +61,25 @@ GraspState GraspMonitor::Evaluate(const std::shared_ptr<const mapping::SceneGeom
   state.contacts = finder_->Find(model_->LinkPosesInRoot(model_->FullPositions(positions)));
   for (const grasp::HandContact& c : state.contacts)
     state.contact_links.push_back(model_->links()[static_cast<size_t>(c.link)].name);
+  ++sequence_;
   for (size_t o = 0; o < geometry->objects.size(); ++o) {
     int count = 0;
     for (const grasp::HandContact& c : state.contacts) count += c.object == static_cast<int>(o);
     state.contacts_per_object.push_back(count);
-    state.quality.push_back(
-        ObjectQuality(geometry->objects[o], state.contacts, static_cast<int>(o)));
+    if (!worker_)
+      state.quality.push_back(
+          ObjectQuality(geometry->objects[o], state.contacts, static_cast<int>(o)));
+  }
+  if (worker_) {
+    worker_->Submit(sequence_, geometry, state.contacts);
+    const auto latest = worker_->Latest();
+    if (latest && latest->geometry == geometry) {
+      state.quality = latest->quality;
+      state.quality_age = sequence_ - latest->sequence;
+      state.quality_latency_us = latest->latency_us;
+    } else {
+      state.quality.assign(geometry->objects.size(), grasp::GraspQuality{});
+    }
   }
   state.us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
@@ -88,7 +109,12 @@ nlohmann::json GraspStateJson(const GraspState& state, const std::vector<std::st
                        {"epsilon", q.epsilon},
                        {"volume", q.volume}});
   }
-  return {{"contacts", contacts}, {"squeeze_m", squeeze}, {"quality", quality}};
+  return {{"contacts", contacts},
+          {"squeeze_m", squeeze},
+          {"quality", quality},
+          {"grasp_us", state.us},
+          {"quality_age", state.quality_age},
+          {"quality_latency_us", state.quality_latency_us}};
 }
 
 }  // namespace teleop::server::app

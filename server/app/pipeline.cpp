@@ -208,6 +208,23 @@ void Pipeline::Resume() {
   impl_->mapper.Resume();
   impl_->journal.Add({{"op", "resume"}});
 }
+void Pipeline::PlayTrajectory(const mapping::JointTrajectory& trajectory) {
+  impl_->mapper.Play(trajectory);
+  json positions = json::array();
+  for (const Eigen::VectorXd& q : trajectory.positions)
+    positions.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  impl_->journal.Add({{"op", "play"}, {"positions", positions}, {"times_s", trajectory.times_s}});
+}
+
+void Pipeline::SetAsynchronousQuality(bool asynchronous) {
+  impl_->grasp_monitor.SetAsynchronous(asynchronous);
+}
+
+void Pipeline::CancelTrajectory() {
+  impl_->mapper.CancelPlay();
+  impl_->journal.Add({{"op", "cancel_play"}});
+}
+
 void Pipeline::SetClutch(bool engaged) {
   impl_->mapper.SetClutch(engaged);
   impl_->journal.Add({{"op", "clutch"}, {"engaged", engaged}});

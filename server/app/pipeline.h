@@ -128,6 +128,14 @@ class Pipeline {
   void Resume();                 ///< leaves e-stop, re-anchors (no jump)
   void SetClutch(bool engaged);  ///< pause the mapping / resume from the new pose
   void Reanchor();               ///< every finger re-anchors at its next observation
+  /// Plays a joint trajectory in place of the operator's hand (TeleopMapper::Play). Throws
+  /// std::invalid_argument on a bad trajectory or before initialization.
+  void PlayTrajectory(const mapping::JointTrajectory& trajectory);
+  /// Stops a playing trajectory where it is, re-anchored (TeleopMapper::CancelPlay).
+  void CancelTrajectory();
+  /// Grasp quality on a worker thread (GraspMonitor::SetAsynchronous); `serve` turns it on,
+  /// `track` keeps every frame's quality its own.
+  void SetAsynchronousQuality(bool asynchronous);
 
   /// {"fingers":{NAME:{"k","k_default","human_length_m","robot_length_m"}},
   ///  "R_RH":{"matrix":[[...]],"rpy":[r,p,y]}}
@@ -208,8 +216,9 @@ std::string Base64(const std::string& bytes);
 nlohmann::json MarkersMsg(const FrameResult& result,
                           const std::vector<vision::FingerMarker>& table);
 /// /status: calibrated, initialized, initializing, init_progress, init_refusal, estop,
-/// clutch, stale, hold_reason, limit_violations (this frame, any joint), fingers
-/// [{finger,state,detected,out_of_workspace, clamp_distance_m,k}].
+/// clutch, stale, playing (a grasp trajectory drives the hand), hold_reason, limit_violations
+/// (this frame, any joint), fingers [{finger,state,detected,out_of_workspace,
+/// clamp_distance_m,k}].
 nlohmann::json StatusMsg(const FrameResult& result);
 /// /scene: {"button":{"pressed","by"(null if none),"depression_m"},
 /// "pinch":{"closed","distance_m"},"geometry":SceneGeometryJson (null if the state has none)}.

@@ -73,6 +73,15 @@ void ReplayJournalEntry(Pipeline& pipeline, const json& entry) {
       pipeline.Resume();
     } else if (op == "clutch") {
       pipeline.SetClutch(entry.at("engaged").get<bool>());
+    } else if (op == "play") {
+      mapping::JointTrajectory trajectory;
+      for (const auto& q : entry.at("positions").get<std::vector<std::vector<double>>>())
+        trajectory.positions.push_back(
+            Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size())));
+      trajectory.times_s = entry.at("times_s").get<std::vector<double>>();
+      pipeline.PlayTrajectory(trajectory);
+    } else if (op == "cancel_play") {
+      pipeline.CancelTrajectory();
     } else if (op == "reanchor") {
       pipeline.Reanchor();
     } else if (op == "config") {

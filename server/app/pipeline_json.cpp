@@ -122,6 +122,7 @@ json StatusMsg(const FrameResult& r) {
           {"estop", h.estop},
           {"clutch", h.clutch},
           {"stale", h.stale},
+          {"playing", h.playing},
           {"hold_reason", h.hold_reason.empty() ? json(nullptr) : json(h.hold_reason)},
           {"limit_violations", r.mapping.limit_violations},
           {"fingers", fingers}};

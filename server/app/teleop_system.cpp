@@ -29,6 +29,7 @@ TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     calibration_origin_ = "source";
   }
   pipeline_ = Pipeline::Create(options_.urdf_path, calibration_, config);
+  pipeline_->SetAsynchronousQuality(true);  // Qhull's 6-D hulls stay off the frame loop
   if (!options_.robot_spec.empty()) robot_ = OpenRobotOutput(options_.robot_spec);
   if (!options_.record_dir.empty()) StartRecording(options_.record_dir);
   init_pending_ = options_.auto_init;

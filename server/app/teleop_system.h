@@ -30,10 +30,10 @@ namespace teleop::server::app {
 struct SystemOptions {
   std::string source = "synthetic:demo";  ///< frame source spec (loops)
   std::string calibration_path;  ///< --calibration: loaded if it exists; calibration.save target
-  std::string urdf_path = common::DefaultUrdfPath();  ///< --hand
-  std::string config_path;                            ///< --config (JSON), empty: defaults
-  std::string record_dir;                             ///< --record: record from the first frame
-  std::string robot_spec;                             ///< --robot udp:HOST:PORT, empty: none
+  std::string urdf_path = common::DefaultUrdfPath();     ///< --hand
+  std::string config_path;                               ///< --config (JSON), empty: defaults
+  std::string record_dir;                                ///< --record: record from the first frame
+  std::string robot_spec;                                ///< --robot udp:HOST:PORT, empty: none
   std::string grasps_dir = DefaultGraspsDir().string();  ///< --grasps: the saved grasps
   bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)
   std::chrono::milliseconds call_timeout{2000};    ///< service wait before 503
@@ -93,6 +93,11 @@ class TeleopSystem : public Controller {
   ServiceResult ListGrasps() const;
   ServiceResult GetGrasp(const nlohmann::json& args) const;
   ServiceResult DeleteGrasp(const nlohmann::json& args);
+  /// grasps.trajectory {"id"} (execute false) and grasps.execute {"id"} (true): the grasp's
+  /// trajectory from the current command, and with `execute` it plays on the robot.
+  ServiceResult PlanGrasp(const nlohmann::json& args, bool execute);
+  /// grasps.cancel: stops a playing grasp where it is (re-anchored).
+  ServiceResult CancelGrasp();
   void OnFrame(vision::StereoFrame& frame);
   /// Runs `step` (one frame's work, a tick, stats); an exception is logged and counted.
   template <class Step>

@@ -2,6 +2,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "mapping/safety.h"
+#include "server/app/grasp_trajectory.h"
 #include "server/app/teleop_system.h"
 
 namespace teleop::server::app {
@@ -15,9 +17,9 @@ std::optional<std::string> IdArg(const nlohmann::json& args, ServiceResult* erro
   }
   const std::string id = args["id"];
   if (!IsGraspId(id)) {
-    *error = ServiceResult::Error(400, "bad_id",
-                                  "'" + id.substr(0, 80) +
-                                      "' is not a grasp id (1 to 80 of a-z, 0-9 and '-')");
+    *error = ServiceResult::Error(
+        400, "bad_id",
+        "'" + id.substr(0, 80) + "' is not a grasp id (1 to 80 of a-z, 0-9 and '-')");
     return std::nullopt;
   }
   return id;
@@ -55,8 +57,8 @@ ServiceResult TeleopSystem::SaveGrasp(const nlohmann::json& args) {
   snapshot.positions =
       last.positions.size() > 0 ? last.positions : pipeline_->model().HomePositions();
   snapshot.geometry = geometry;
-  snapshot.state =
-      GraspMonitor(pipeline_->collision(), pipeline_->model()).Evaluate(geometry, snapshot.positions);
+  snapshot.state = GraspMonitor(pipeline_->collision(), pipeline_->model())
+                       .Evaluate(geometry, snapshot.positions);
   snapshot.k = nlohmann::json::object();
   for (const auto& [finger, mapping] : pipeline_->GetMapping()["fingers"].items())
     snapshot.k[finger] = mapping["k"];
@@ -96,6 +98,57 @@ ServiceResult TeleopSystem::DeleteGrasp(const nlohmann::json& args) {
   if (!id) return error;
   if (!grasps_.Remove(*id)) return ServiceResult::Error(404, "not_found", "no grasp '" + *id + "'");
   return ServiceResult::Ok({{"deleted", *id}});
+}
+
+ServiceResult TeleopSystem::PlanGrasp(const nlohmann::json& args, bool execute) {
+  ServiceResult error;
+  const auto id = IdArg(args, &error);
+  if (!id) return error;
+  std::optional<nlohmann::json> record;
+  try {
+    record = grasps_.Get(*id);
+  } catch (const std::runtime_error& e) {
+    return ServiceResult::Error(500, "bad_grasp_file", e.what());
+  }
+  if (!record) return ServiceResult::Error(404, "not_found", "no grasp '" + *id + "'");
+  const mapping::TeleopMapper& mapper = pipeline_->mapper();
+  std::optional<GraspTrajectory> planned;
+  try {
+    planned = MakeGraspTrajectory(
+        *record, pipeline_->model(), mapper.options().ik,
+        mapping::JointLimiter(pipeline_->model(), mapper.options().safety).velocity_limits(),
+        mapper.last().positions);
+  } catch (const std::invalid_argument& e) {
+    return ServiceResult::Error(400, "bad_grasp", e.what());
+  }
+  const std::string root =
+      pipeline_->model().links()[static_cast<size_t>(pipeline_->model().root_link())].name;
+  nlohmann::json trajectory = JointTrajectoryJson(*planned, root);
+  if (!execute) return ServiceResult::Ok(std::move(trajectory));
+  const mapping::HandStatus& hand = mapper.last().hand;
+  if (hand.estop) return ServiceResult::Error(409, "estop", "the e-stop is engaged: resume first");
+  if (!hand.initialized)
+    return ServiceResult::Error(409, "not_initialized", "initialize the mapping first");
+  const std::string saved_hash =
+      record->value("hand", nlohmann::json::object()).value("urdf_fnv1a64", "");
+  if (saved_hash != UrdfHash(ReadText(options_.urdf_path)))
+    return ServiceResult::Error(
+        409, "other_hand", "grasp '" + *id + "' was saved with another URDF than the one driven");
+  try {
+    pipeline_->PlayTrajectory(planned->trajectory);
+  } catch (const std::invalid_argument& e) {
+    return ServiceResult::Error(409, "cannot_play", e.what());
+  }
+  return ServiceResult::Ok({{"playing", true},
+                            {"id", *id},
+                            {"duration_s", planned->trajectory.times_s.back()},
+                            {"trajectory", std::move(trajectory)}});
+}
+
+ServiceResult TeleopSystem::CancelGrasp() {
+  const bool was_playing = pipeline_->mapper().playing();
+  pipeline_->CancelTrajectory();
+  return ServiceResult::Ok({{"playing", false}, {"cancelled", was_playing}});
 }
 
 }  // namespace teleop::server::app

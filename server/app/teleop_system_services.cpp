@@ -59,6 +59,9 @@ struct TeleopSystem::ServiceHandlers {
         {"grasps.save", &GraspsSave},
         {"grasps.get", &GraspsGet},
         {"grasps.delete", &GraspsDelete},
+        {"grasps.trajectory", &GraspsTrajectory},
+        {"grasps.execute", &GraspsExecute},
+        {"grasps.cancel", &GraspsCancel},
     };
     return kHandlers;
   }
@@ -145,9 +148,7 @@ struct TeleopSystem::ServiceHandlers {
   static ServiceResult SourcePut(TeleopSystem& s, const nlohmann::json& args) {
     return s.SetSource(args);
   }
-  static ServiceResult GraspsList(TeleopSystem& s, const nlohmann::json&) {
-    return s.ListGrasps();
-  }
+  static ServiceResult GraspsList(TeleopSystem& s, const nlohmann::json&) { return s.ListGrasps(); }
   static ServiceResult GraspsSave(TeleopSystem& s, const nlohmann::json& args) {
     return s.SaveGrasp(args);
   }
@@ -156,6 +157,15 @@ struct TeleopSystem::ServiceHandlers {
   }
   static ServiceResult GraspsDelete(TeleopSystem& s, const nlohmann::json& args) {
     return s.DeleteGrasp(args);
+  }
+  static ServiceResult GraspsTrajectory(TeleopSystem& s, const nlohmann::json& args) {
+    return s.PlanGrasp(args, false);
+  }
+  static ServiceResult GraspsExecute(TeleopSystem& s, const nlohmann::json& args) {
+    return s.PlanGrasp(args, true);
+  }
+  static ServiceResult GraspsCancel(TeleopSystem& s, const nlohmann::json&) {
+    return s.CancelGrasp();
   }
   static ServiceResult CalibrationGet(TeleopSystem& s, const nlohmann::json&) {
     return ServiceResult::Ok(s.CalibrationJson());

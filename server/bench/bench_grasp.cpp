@@ -37,12 +37,18 @@ nlohmann::json BenchGrasp() {
   ball.offset_m = {-0.02, 0.0, -0.045};
   options.objects = {ball};
   const mapping::Scene scene(model, options);
-  app::GraspMonitor monitor(grasp::HandCollision::FromFile(urdf_path, model), model);
+  const auto collision = grasp::HandCollision::FromFile(urdf_path, model);
+  app::GraspMonitor monitor(collision, model);
+  // The same frames with the quality on its worker thread (as `serve` runs it): the frame
+  // loop's cost, and the quality's latency from handover to result. Each frame waits for
+  // its result before the next (a paced source whose frames come slower than the quality).
+  app::GraspMonitor async(collision, model);
+  async.SetAsynchronous(true);
   std::cerr << "bench grasp: " << kFrames << " frames of contacts + quality, BH4 and one ball\n";
-  std::vector<double> us;
+  std::vector<double> us, loop_us, latency_us, compute_us;
   us.reserve(kFrames);
   double contacts = 0.0;
-  int closure = 0;
+  int closure = 0, async_closure = 0;
   for (int frame = 0; frame < kFrames; ++frame) {
     Eigen::VectorXd q = model.HomePositions();
     const double curl = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * frame / 400.0);
@@ -56,11 +62,29 @@ nlohmann::json BenchGrasp() {
                      .count());
     contacts += static_cast<double>(state.contacts.size());
     closure += state.quality[0].force_closure;
+    const auto loop_start = std::chrono::steady_clock::now();
+    async.Evaluate(scene.geometry(), model.Clamp(q));
+    loop_us.push_back(
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - loop_start)
+            .count());
+    if (async.worker()->WaitFor(frame + 1, std::chrono::seconds(1))) {
+      const auto result = async.worker()->Latest();
+      latency_us.push_back(result->latency_us);
+      compute_us.push_back(result->compute_us);
+      async_closure += result->quality[0].force_closure;
+    }
   }
   return {{"grasp_contacts_quality_us_median", Percentile(us, 0.5)},
           {"grasp_contacts_quality_us_p99", Percentile(us, 0.99)},
           {"grasp_contacts_per_frame_mean", contacts / kFrames},
-          {"grasp_force_closure_frames", closure}};
+          {"grasp_force_closure_frames", closure},
+          {"grasp_frame_loop_us_median", Percentile(loop_us, 0.5)},
+          {"grasp_frame_loop_us_p99", Percentile(loop_us, 0.99)},
+          {"grasp_quality_latency_us_median", Percentile(latency_us, 0.5)},
+          {"grasp_quality_latency_us_p99", Percentile(latency_us, 0.99)},
+          {"grasp_quality_compute_us_p99", Percentile(compute_us, 0.99)},
+          {"grasp_async_results", latency_us.size()},
+          {"grasp_async_force_closure_frames", async_closure}};
 }
 
 }  // namespace teleop::server::bench

@@ -4,6 +4,7 @@ add_library(teleop_cli
   cmd_bench.cpp
   cmd_calibrate.cpp
   cmd_cert.cpp
+  cmd_grasp.cpp
   cmd_hand.cpp
   cmd_markers.cpp
   cmd_render.cpp

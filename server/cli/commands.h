@@ -17,5 +17,8 @@ int RunCert(const std::vector<std::string>& words);
 /// `hand check --hand URDF [--config FILE]`: the fingers, palm frame and tasks of a hand
 /// under a configuration, and each problem with the key that fixes it (exit 1 if any).
 int RunHand(const std::vector<std::string>& words);
+/// `grasp evaluate --grasp FILE [--hand URDF] [--config FILE] [--json]`: the quality of a saved
+/// grasp on a hand and object (the config's first object, else the saved one), no server.
+int RunGrasp(const std::vector<std::string>& words);
 
 }  // namespace teleop::server::cli

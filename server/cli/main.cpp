@@ -19,6 +19,7 @@ constexpr const char* kUsage =
     "  serve      [--source SRC] [--calibration FILE] [--hand URDF] [--config FILE]\n"
     "             [--bind 127.0.0.1] [--port 8080] [--token TOKEN] [--record DIR]\n"
     "             [--tls-cert FILE --tls-key FILE | --allow-plaintext] [--observers open|token]\n"
+    "             [--grasps DIR]\n"
     "  calibrate  --left GLOB --right GLOB --board COLSxROWS --square METRES --output FILE\n"
     "  track      --source SRC [--calibration FILE] [--hand URDF] [--config FILE] [--output "
     "FILE.jsonl]\n"
@@ -26,7 +27,8 @@ constexpr const char* kUsage =
     "  markers    --output FILE\n"
     "  bench      [--json] [--accuracy | --network [--ws-write direct|beast]]\n"
     "  cert       --output DIR [--host NAME]... [--days 365]\n"
-    "  hand check --hand URDF [--config FILE]\n";
+    "  hand check --hand URDF [--config FILE]\n"
+    "  grasp evaluate --grasp FILE [--hand URDF] [--config FILE] [--json]\n";
 
 /// Raises the soft limit of open descriptors towards the hard one (at most 65536): every
 /// WebSocket client holds two of the server's (its socket and the copy that sends off the
@@ -49,7 +51,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands = {
       {"serve", cli::RunServe},   {"calibrate", cli::RunCalibrate}, {"track", cli::RunTrack},
       {"render", cli::RunRender}, {"markers", cli::RunMarkers},     {"bench", cli::RunBench},
-      {"cert", cli::RunCert},     {"hand", cli::RunHand},
+      {"cert", cli::RunCert},     {"hand", cli::RunHand},           {"grasp", cli::RunGrasp},
   };
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     std::cout << kUsage;

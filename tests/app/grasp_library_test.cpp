@@ -39,7 +39,7 @@ std::string ReadText(const std::string& path) {
 FrameResult PlayGraspScenario(Pipeline& pipeline) {
   pipeline.StartInitialization();
   FrameResult last;
-  const int64_t frames = vision::SyntheticScenarioFrames("grasp");
+  const int64_t frames = 90;  // still until 45, closed by 75, then held
   for (int64_t i = 0; i < frames; ++i) {
     std::vector<vision::FingertipObservation> tips;
     for (const vision::MarkerPose& m : vision::SyntheticSceneAt("grasp", i).markers) {
@@ -156,13 +156,14 @@ TEST(GraspLibrary, SavesListsGetsAndRemovesByIdNewestFirst) {
 TEST(GraspLibrary, RefusesBadIdsNamesAndRecords) {
   GraspLibrary library(TempDir("bad"));
   for (const std::string& id : std::vector<std::string>{"", "../etc/passwd", "A", "-x", "a/b",
-                                                      "a.json", std::string(81, 'a')}) {
+                                                        "a.json", std::string(81, 'a')}) {
     EXPECT_FALSE(IsGraspId(id)) << id;
     EXPECT_THROW(library.Get(id), std::invalid_argument) << id;
     EXPECT_THROW(library.Remove(id), std::invalid_argument) << id;
   }
   EXPECT_TRUE(IsGraspId("ball-3-fingers"));
-  for (const std::string& name : std::vector<std::string>{"", "   ", "tab\there", std::string(81, 'n')})
+  for (const std::string& name :
+       std::vector<std::string>{"", "   ", "tab\there", std::string(81, 'n')})
     EXPECT_THROW(CheckGraspName(name), std::invalid_argument) << name;
   EXPECT_NO_THROW(CheckGraspName("Ball, 3 fingers"));
 
@@ -183,10 +184,11 @@ TEST(GraspLibrary, RefusesBadIdsNamesAndRecords) {
         << e.what();
   }
   EXPECT_THROW(ObjectFromJson({{"shape", "torus"}}), std::invalid_argument);
-  EXPECT_THROW(ObjectFromJson({{"shape", "sphere"}, {"radius_m", -1},
-                               {"pose", {{"position_m", {0, 0, 0}},
-                                         {"quaternion_xyzw", {0, 0, 0, 1}}}}}),
-               std::invalid_argument);
+  EXPECT_THROW(
+      ObjectFromJson({{"shape", "sphere"},
+                      {"radius_m", -1},
+                      {"pose", {{"position_m", {0, 0, 0}}, {"quaternion_xyzw", {0, 0, 0, 1}}}}}),
+      std::invalid_argument);
   EXPECT_THROW(ObjectFromJson({{"shape", "sphere"}}), std::invalid_argument);  // no pose
   const auto bad = library.dir().parent_path() / "bh4_not_a_grasp.json";
   std::ofstream(bad) << "not json";

@@ -280,8 +280,11 @@ TEST(AuditTrail, EveryMutatingServiceOverRestAndWebSocketIsRecordedWithItsFields
     // Over the WebSocket (the connection then holds the lease), then over REST as the same
     // operator would from a script with no lease: refused while the socket holds it.
     EXPECT_FALSE(Call(client, spec.name, ++id, args).is_null()) << spec.name;
-    const std::string path = "/api/v1/" + spec.path;
-    const auto verb = spec.method == HttpMethod::kPut ? http::verb::put : http::verb::post;
+    std::string path = "/api/v1/" + spec.path;
+    if (const size_t at = path.find("{id}"); at != std::string::npos) path.replace(at, 4, "x");
+    const auto verb = spec.method == HttpMethod::kPut      ? http::verb::put
+                      : spec.method == HttpMethod::kDelete ? http::verb::delete_
+                                                           : http::verb::post;
     const std::string body = spec.body == BodyKind::kYaml ? "%YAML:1.0\n" : args.dump();
     Request(
         served.port(), verb, path, body,

@@ -77,6 +77,8 @@ const std::vector<Endpoint>& Mutating() {
       {Verb::post, "clutch", "clutch", R"({"engaged":true})"},
       {Verb::post, "record/start", "record.start", R"({"dir":"/tmp/rec"})"},
       {Verb::post, "record/stop", "record.stop", ""},
+      {Verb::post, "grasps", "grasps.save", R"({"name":"ball"})"},
+      {Verb::delete_, "grasps/ball", "grasps.delete", ""},
   };
   return kAll;
 }
@@ -126,7 +128,8 @@ TEST_F(HttpApi, EveryMutatingCallNeedsTheToken) {
 TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
   const std::map<HttpMethod, Verb> verbs = {{HttpMethod::kGet, Verb::get},
                                             {HttpMethod::kPut, Verb::put},
-                                            {HttpMethod::kPost, Verb::post}};
+                                            {HttpMethod::kPost, Verb::post},
+                                            {HttpMethod::kDelete, Verb::delete_}};
   std::vector<std::string> expected;
   for (const auto& spec : Services()) {
     const std::string token = spec.role == Role::kOperator ? kToken : "";
@@ -139,11 +142,13 @@ TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
     EXPECT_EQ(SchemaViolation(spec.request_schema, args), "") << spec.name;
     const std::string body = spec.body == BodyKind::kYaml ? "%YAML:1.0\n" : args.dump();
     std::string call_body = body;
+    std::string path = spec.path;
+    if (const size_t at = path.find("{id}"); at != std::string::npos) path.replace(at, 4, "x");
     if (spec.name == "session.login") call_body = nlohmann::json{{"token", kToken}}.dump();
     const auto reply = spec.name.starts_with("control.") && spec.method == HttpMethod::kPost
-                           ? Call(verbs.at(spec.method), spec.path, call_body, token,
+                           ? Call(verbs.at(spec.method), path, call_body, token,
                                   {{"X-Control-Lease", "http-api-test"}})
-                           : Call(verbs.at(spec.method), spec.path, call_body, token);
+                           : Call(verbs.at(spec.method), path, call_body, token);
     // control.grant with no one asking to take over is a 409, answered by the network.
     EXPECT_EQ(reply.status, spec.name == "control.grant" ? 409 : 200)
         << spec.name << " " << reply.body;
@@ -158,6 +163,22 @@ TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
   EXPECT_EQ(urdf.status, 405);
   EXPECT_EQ(urdf.headers["Allow"], "GET");
   EXPECT_EQ(Call(Verb::put, "robot/files/meshes/palm.stl").headers["Allow"], "GET");
+}
+
+TEST_F(HttpApi, AnIdInThePathBecomesTheIdArg) {
+  ASSERT_EQ(Call(Verb::get, "grasps/ball-2", "", "").status, 200);
+  EXPECT_EQ(controller_.LastArgs("grasps.get"), nlohmann::json({{"id", "ball-2"}}));
+  // The path's id wins over one in the body.
+  ASSERT_EQ(Call(Verb::delete_, "grasps/ball-3", R"({"id":"other"})").status, 200);
+  EXPECT_EQ(controller_.LastArgs("grasps.delete")["id"], "ball-3");
+  ASSERT_EQ(Call(Verb::post, "grasps", R"({"name":"Ball"})").status, 200);
+  EXPECT_EQ(controller_.LastArgs("grasps.save"), nlohmann::json({{"name", "Ball"}}));
+  EXPECT_EQ(Call(Verb::get, "grasps").status, 200);
+  EXPECT_EQ(Call(Verb::delete_, "grasps/ball-2", "", "").status, 401);  // operator only
+  EXPECT_EQ(Call(Verb::put, "grasps/ball-2").headers["Allow"], "GET, DELETE");
+  EXPECT_EQ(Call(Verb::delete_, "grasps").headers["Allow"], "GET, POST");
+  EXPECT_EQ(Call(Verb::get, "grasps/a/b").status, 404);  // an id is one segment
+  EXPECT_EQ(Call(Verb::get, "grasps/").status, 404);
 }
 
 TEST_F(HttpApi, BodiesBecomeServiceArgs) {

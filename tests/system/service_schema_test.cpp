@@ -53,6 +53,7 @@ class ServiceSchemas : public ::testing::Test {
     app::SystemOptions options;
     options.source = "synthetic:pinch@640x480";
     options.call_timeout = std::chrono::seconds(20);
+    options.grasps_dir = (dir_ / "grasps").string();
     system_ = std::make_unique<app::TeleopSystem>(options, publisher_);
     system_->Start();
   }
@@ -89,7 +90,7 @@ TEST_F(ServiceSchemas, AnswersAndTopicsMatchTheTables) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   // The network's own services (lease, audit, sessions) are not the system's: tests/net.
   for (const auto& spec : Services()) {
-    if (spec.role == Role::kObserver && !spec.network) {
+    if (spec.role == Role::kObserver && !spec.network && !spec.name.starts_with("grasps.")) {
       EXPECT_EQ(Checked(spec.name).status, 200) << spec.name;
     }
   }
@@ -110,6 +111,20 @@ TEST_F(ServiceSchemas, AnswersAndTopicsMatchTheTables) {
   EXPECT_EQ(Checked("record.start", {{"dir", (dir_ / "rec").string()}}).status, 200);
   EXPECT_EQ(Checked("record.stop").status, 200);
   EXPECT_EQ(Checked("source.put", {{"source", "synthetic:idle@640x480"}}).status, 200);
+  EXPECT_EQ(Checked("grasps.save", {{"name", "ball"}}).status, 409);  // no object yet
+  EXPECT_EQ(Checked("config.put", {{"scene", {{"objects", {{{"shape", "sphere"}}}}}}}).status, 200);
+  EXPECT_EQ(Checked("grasps.save", {{"name", "ball"}}).status, 200);
+  EXPECT_TRUE(fs::exists(dir_ / "grasps" / "ball.json"));
+  EXPECT_EQ(Checked("grasps.list").body["grasps"].size(), 1u);
+  EXPECT_EQ(Checked("grasps.get", {{"id", "ball"}}).status, 200);
+  EXPECT_EQ(Checked("grasps.get", {{"id", "../ball"}}).body["error"]["code"], "bad_id");
+  EXPECT_EQ(Checked("grasps.trajectory", {{"id", "ball"}}).status, 200);
+  EXPECT_EQ(Checked("grasps.execute", {{"id", "ball"}}).status, 200);
+  EXPECT_EQ(Checked("grasps.cancel").status, 200);
+  EXPECT_EQ(Checked("grasps.execute", {{"id", "nothing"}}).status, 404);
+  EXPECT_EQ(Checked("grasps.delete", {{"id", "ball"}}).status, 200);
+  EXPECT_EQ(Checked("grasps.get", {{"id", "ball"}}).status, 404);
+  EXPECT_EQ(Checked("grasps.save", {{"name", ""}}).body["error"]["code"], "bad_name");
   std::set<std::string> all;
   for (const auto& spec : Services())
     if (!spec.network) all.insert(spec.name);

@@ -3,6 +3,7 @@ import { Connection, rest, startSession, tokenFromUrl } from './connection.js';
 import { ControlLease } from './control_lease.js';
 import { HandView } from './hand_view.js';
 import { GraspView } from './grasp_view.js';
+import { GraspLibrary } from './grasp_library.js';
 import { installTestProbes } from './test_probes.js';
 import { CameraPanes } from './camera_panes.js';
 import { CalibrationWizard } from './calibration_wizard.js';
@@ -43,6 +44,8 @@ debug.call = app.call;
 const hand = new HandView($('hand-view'));
 const grasp = new GraspView(hand);
 debug.grasp = grasp;
+const graspLibrary = new GraspLibrary(app, hand);
+debug.graspLibrary = graspLibrary;
 installTestProbes(debug, hand);
 const cameras = new CameraPanes($('cam-left'), $('cam-right'), $('match-table'), debug);
 const wizard = new CalibrationWizard(app);
@@ -146,7 +149,10 @@ connection.addEventListener('state', (event) => {
   debug.connection = state;
   if (state === 'open') debug.connects = (debug.connects || 0) + 1;
   controls.setConnection(state, attempts);
-  if (state === 'open') loadInitialState().catch(() => {});
+  if (state === 'open') {
+    loadInitialState().catch(() => {});
+    graspLibrary.refresh().catch(() => {});
+  }
 });
 connection.addEventListener('publish', (event) => onPublish(event.detail));
 connection.addEventListener('binary', (event) => cameras.setImage(event.detail.data));

@@ -1,0 +1,71 @@
+// The grasp library from the page: while the grasp scenario holds the BH4 ball, "Save grasp"
+// saves it, the list shows it with force closure and its epsilon, "Execute" plays it, and
+// the joint states the server publishes reach the saved joint positions.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { StartServer, LaunchBrowser, OpenPage, WaitForDebug, kToken } from './helpers.mjs';
+
+const kData = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../data');
+
+let browser;
+before(async () => { browser = await LaunchBrowser(); });
+after(async () => { if (browser) await browser.close(); });
+
+test('save a held grasp, see it listed with its quality, execute it, reach it', async () => {
+  const grasps = fs.mkdtempSync(path.join(os.tmpdir(), 'bh4-grasps-'));
+  const server = await StartServer({
+    extra: ['--source', 'synthetic:grasp', '--config', path.join(kData, 'bh4_grasp_config.json'), '--grasps', grasps],
+  });
+  let page;
+  let errors;
+  try {
+    // Initialize in the scenario's opening still phase (as grasp_view.test.mjs does).
+    const init = await fetch(`${server.origin}/api/v1/init`, {
+      method: 'POST', headers: { Authorization: `Bearer ${kToken}`, 'Content-Type': 'application/json' }, body: '{}',
+    });
+    assert.equal(init.status, 200, await init.text());
+    ({ page, errors } = await OpenPage(browser, server.operatorUrl));
+    await WaitForDebug(page, () => window.__bh4.role === 'operator' && window.__bh4.lease() && window.__bh4.lease().you);
+    // Save from the page's button at a frame whose /scene shows force closure.
+    await WaitForDebug(page, () => {
+      const q = window.__bh4.scene && window.__bh4.scene.quality;
+      return Array.isArray(q) && q[0] && q[0].force_closure;
+    }, null, 30000);
+    await page.fill('#grasp-name', 'Ball hold');
+    await page.click('#btn-grasp-save');
+    await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 10000 });
+    const row = await page.textContent('#grasp-list tr[data-id="ball-hold"]');
+    const file = JSON.parse(fs.readFileSync(path.join(grasps, 'ball-hold.json'), 'utf8'));
+    assert.equal(file.name, 'Ball hold');
+    assert.ok(file.quality.force_closure, JSON.stringify(file.quality));
+    assert.ok(row.includes('closure') && row.includes(`ε ${file.quality.epsilon.toFixed(3)}`), row);
+
+    // Preview draws a ghost hand; Execute plays the grasp; the published joints reach it.
+    await page.click('#grasp-list tr[data-id="ball-hold"] button:text("Preview")');
+    await WaitForDebug(page, () => !!window.__bh4.graspLibrary.ghost);
+    await page.click('#grasp-list tr[data-id="ball-hold"] .grasp-execute');
+    await WaitForDebug(page, () => window.__bh4.status && window.__bh4.status.playing === true, null, 5000);
+    const reached = await page.waitForFunction((saved) => {
+      const raw = window.__bh4.lastRaw['/hand/joint_states'];
+      const msg = raw && JSON.parse(raw).msg;
+      if (!msg) return null;
+      let worst = 0;
+      saved.name.forEach((name, i) => {
+        const at = msg.name.indexOf(name);
+        worst = Math.max(worst, at < 0 ? Infinity : Math.abs(msg.position[at] - saved.position[i]));
+      });
+      return worst < 1e-3 ? worst : null;
+    }, file.joint_state, { timeout: 10000, polling: 50 });
+    assert.ok(await reached.jsonValue() < 1e-3);
+    await WaitForDebug(page, () => window.__bh4.status && window.__bh4.status.playing === false, null, 5000);
+    assert.deepEqual(errors, []);
+  } finally {
+    if (page) await page.close();
+    await server.Stop();
+    fs.rmSync(grasps, { recursive: true, force: true });
+  }
+});
