@@ -60,8 +60,8 @@ ServiceResult TeleopSystem::SaveGrasp(const nlohmann::json& args) {
   snapshot.state = GraspMonitor(pipeline_->collision(), pipeline_->model())
                        .Evaluate(geometry, snapshot.positions);
   snapshot.k = nlohmann::json::object();
-  for (const auto& [finger, mapping] : pipeline_->GetMapping()["fingers"].items())
-    snapshot.k[finger] = mapping["k"];
+  const nlohmann::json mapping = pipeline_->GetMapping();
+  for (const auto& [finger, values] : mapping["fingers"].items()) snapshot.k[finger] = values["k"];
   snapshot.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                           std::chrono::system_clock::now().time_since_epoch())
                           .count();

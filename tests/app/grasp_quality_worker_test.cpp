@@ -32,19 +32,6 @@ std::vector<vision::FingertipObservation> ScenarioTips(int64_t i) {
   return tips;
 }
 
-std::vector<vision::FingertipObservation> ScenarioTips(int64_t i) {
-  std::vector<vision::FingertipObservation> tips;
-  for (const vision::MarkerPose& m : vision::SyntheticSceneAt("grasp", i).markers) {
-    vision::FingertipObservation o;
-    o.finger = m.finger;
-    o.edges = m.edges;
-    o.detected = true;
-    o.position_m = {m.center_m[0], m.center_m[1], m.center_m[2]};
-    tips.push_back(o);
-  }
-  return tips;
-}
-
 TEST(GraspQualityWorker, GivesTheSynchronousQualityOfTheContactsHandedOver) {
   // The poses of the grasp scenario (thumb, index and middle close around the ball of
   // bh4_grasp_config.json), each frame's synchronous quality the pipeline computed.

@@ -1,5 +1,5 @@
-// The grasp library from the page: while the grasp scenario holds the BH4 ball, "Save grasp"
-// saves it, the list shows it with force closure and its epsilon, "Execute" plays it, and
+// The grasp library from the page: while the grasp scenario holds the BH4 ball (the clutch
+// keeps the robot there), "Save grasp" saves it, the list shows it with force closure and its epsilon, "Execute" plays it, and
 // the joint states the server publishes reach the saved joint positions.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -30,11 +30,15 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     assert.equal(init.status, 200, await init.text());
     ({ page, errors } = await OpenPage(browser, server.operatorUrl));
     await WaitForDebug(page, () => window.__bh4.role === 'operator' && window.__bh4.lease() && window.__bh4.lease().you);
-    // Save from the page's button at a frame whose /scene shows force closure.
+    // At a frame whose /scene shows force closure the clutch holds the robot there (the
+    // scenario loops and opens the hand again), then the page's button saves it.
     await WaitForDebug(page, () => {
       const q = window.__bh4.scene && window.__bh4.scene.quality;
-      return Array.isArray(q) && q[0] && q[0].force_closure;
+      if (!(Array.isArray(q) && q[0] && q[0].force_closure)) return false;
+      if (!window.__clutched) window.__clutched = window.__bh4.call('clutch', { engaged: true });
+      return true;
     }, null, 30000);
+    assert.ok((await page.evaluate(() => window.__clutched)).ok);
     await page.fill('#grasp-name', 'Ball hold');
     await page.click('#btn-grasp-save');
     await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 10000 });
@@ -45,10 +49,12 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     assert.ok(row.includes('closure') && row.includes(`ε ${file.quality.epsilon.toFixed(3)}`), row);
 
     // Preview draws a ghost hand; Execute plays the grasp; the published joints reach it.
-    await page.click('#grasp-list tr[data-id="ball-hold"] button:text("Preview")');
+    await page.click('#grasp-list tr[data-id="ball-hold"] .grasp-preview');
     await WaitForDebug(page, () => !!window.__bh4.graspLibrary.ghost);
     await page.click('#grasp-list tr[data-id="ball-hold"] .grasp-execute');
-    await WaitForDebug(page, () => window.__bh4.status && window.__bh4.status.playing === true, null, 5000);
+    // The server answered that it plays (it lasts about half a second: /status may not show it).
+    await page.waitForFunction(() => document.getElementById('grasp-message').textContent.startsWith('executing ball-hold'),
+      null, { timeout: 5000 });
     const reached = await page.waitForFunction((saved) => {
       const raw = window.__bh4.lastRaw['/hand/joint_states'];
       const msg = raw && JSON.parse(raw).msg;
@@ -58,9 +64,9 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
         const at = msg.name.indexOf(name);
         worst = Math.max(worst, at < 0 ? Infinity : Math.abs(msg.position[at] - saved.position[i]));
       });
-      return worst < 1e-3 ? worst : null;
+      return worst < 1e-3 ? { worst } : null;  // an object: a worst of 0 is reached too
     }, file.joint_state, { timeout: 10000, polling: 50 });
-    assert.ok(await reached.jsonValue() < 1e-3);
+    assert.ok((await reached.jsonValue()).worst < 1e-3);
     await WaitForDebug(page, () => window.__bh4.status && window.__bh4.status.playing === false, null, 5000);
     assert.deepEqual(errors, []);
   } finally {

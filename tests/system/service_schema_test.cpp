@@ -113,7 +113,9 @@ TEST_F(ServiceSchemas, AnswersAndTopicsMatchTheTables) {
   EXPECT_EQ(Checked("source.put", {{"source", "synthetic:idle@640x480"}}).status, 200);
   EXPECT_EQ(Checked("grasps.save", {{"name", "ball"}}).status, 409);  // no object yet
   EXPECT_EQ(Checked("config.put", {{"scene", {{"objects", {{{"shape", "sphere"}}}}}}}).status, 200);
-  EXPECT_EQ(Checked("grasps.save", {{"name", "ball"}}).status, 200);
+  const ServiceResult saved = Checked("grasps.save", {{"name", "ball"}});
+  EXPECT_EQ(saved.status, 200);
+  EXPECT_TRUE(saved.body["k"].contains("index")) << saved.body["k"].dump();  // the mapping's k_i
   EXPECT_TRUE(fs::exists(dir_ / "grasps" / "ball.json"));
   EXPECT_EQ(Checked("grasps.list").body["grasps"].size(), 1u);
   EXPECT_EQ(Checked("grasps.get", {{"id", "ball"}}).status, 200);

@@ -147,7 +147,7 @@ export class GraspLibrary {
       quality.textContent = qualityText(g.quality);
       const actions = document.createElement('td');
       const show = document.createElement('button');
-      show.className = 'btn btn-small';
+      show.className = 'btn btn-small grasp-preview';
       show.textContent = g.id === this.previewId ? 'Hide' : 'Preview';
       show.addEventListener('click', () => (g.id === this.previewId ? this.clearPreview() : this.preview(g.id)));
       const run = document.createElement('button');
