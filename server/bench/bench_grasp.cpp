@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <iostream>
 #include <numbers>
@@ -16,6 +17,14 @@ namespace teleop::server::bench {
 namespace {
 
 constexpr int kFrames = 2000;
+
+/// This thread's CPU time (µs): unlike the wall clock, it leaves out the time the thread
+/// waited for a core (on a loaded machine most of a wall-clock p99).
+double ThreadCpuUs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e6 + static_cast<double>(t.tv_nsec) * 1e-3;
+}
 
 double Percentile(std::vector<double> values, double fraction) {
   if (values.empty()) return 0.0;
@@ -45,7 +54,7 @@ nlohmann::json BenchGrasp() {
   app::GraspMonitor async(collision, model);
   async.SetAsynchronous(true);
   std::cerr << "bench grasp: " << kFrames << " frames of contacts + quality, BH4 and one ball\n";
-  std::vector<double> us, loop_us, latency_us, compute_us;
+  std::vector<double> us, cpu_us, loop_us, loop_cpu_us, latency_us, compute_us;
   us.reserve(kFrames);
   double contacts = 0.0;
   int closure = 0, async_closure = 0;
@@ -57,13 +66,17 @@ nlohmann::json BenchGrasp() {
       q[i] = joint.lower + curl * 0.8 * (joint.upper - joint.lower);
     }
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = ThreadCpuUs();
     const app::GraspState state = monitor.Evaluate(scene.geometry(), model.Clamp(q));
+    cpu_us.push_back(ThreadCpuUs() - cpu_start);
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
                      .count());
     contacts += static_cast<double>(state.contacts.size());
     closure += state.quality[0].force_closure;
     const auto loop_start = std::chrono::steady_clock::now();
+    const double loop_cpu_start = ThreadCpuUs();
     async.Evaluate(scene.geometry(), model.Clamp(q));
+    loop_cpu_us.push_back(ThreadCpuUs() - loop_cpu_start);
     loop_us.push_back(
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - loop_start)
             .count());
@@ -78,7 +91,10 @@ nlohmann::json BenchGrasp() {
           {"grasp_contacts_quality_us_p99", Percentile(us, 0.99)},
           {"grasp_contacts_per_frame_mean", contacts / kFrames},
           {"grasp_force_closure_frames", closure},
+          {"grasp_contacts_quality_cpu_us_p99", Percentile(cpu_us, 0.99)},
           {"grasp_frame_loop_us_median", Percentile(loop_us, 0.5)},
+          {"grasp_frame_loop_cpu_us_median", Percentile(loop_cpu_us, 0.5)},
+          {"grasp_frame_loop_cpu_us_p99", Percentile(loop_cpu_us, 0.99)},
           {"grasp_frame_loop_us_p99", Percentile(loop_us, 0.99)},
           {"grasp_quality_latency_us_median", Percentile(latency_us, 0.5)},
           {"grasp_quality_latency_us_p99", Percentile(latency_us, 0.99)},

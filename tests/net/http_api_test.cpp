@@ -118,7 +118,10 @@ TEST_F(HttpApi, EveryMutatingCallNeedsTheToken) {
   EXPECT_FALSE(controller_.estop());
   for (const auto& endpoint : Mutating()) {
     const auto right = Call(endpoint.verb, endpoint.path, endpoint.body);
-    EXPECT_EQ(right.status, 200) << endpoint.path << " " << right.body;
+    // The fake controller has no grasp services (it answers 404 unknown_service): reaching
+    // it, in Calls() below, is what counts.
+    EXPECT_EQ(right.status, endpoint.service.starts_with("grasps.") ? 404 : 200)
+        << endpoint.path << " " << right.body;
   }
   std::vector<std::string> expected;
   for (const auto& endpoint : Mutating()) expected.push_back(endpoint.service);
@@ -150,8 +153,9 @@ TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
                                   {{"X-Control-Lease", "http-api-test"}})
                            : Call(verbs.at(spec.method), path, call_body, token);
     // control.grant with no one asking to take over is a 409, answered by the network.
-    EXPECT_EQ(reply.status, spec.name == "control.grant" ? 409 : 200)
-        << spec.name << " " << reply.body;
+    EXPECT_EQ(reply.status, spec.name == "control.grant"       ? 409
+                            : spec.name.starts_with("grasps.") ? 404  // not in the fake controller
+                                                               : 200)
     // Calls() leaves stats out; the network's own services never reach the controller.
     if (spec.name != "stats.get" && !spec.network) expected.push_back(spec.name);
   }
@@ -166,19 +170,26 @@ TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
 }
 
 TEST_F(HttpApi, AnIdInThePathBecomesTheIdArg) {
-  ASSERT_EQ(Call(Verb::get, "grasps/ball-2", "", "").status, 200);
+  // The fake controller has no grasp services: what reaches it (LastArgs) is the point.
+  Call(Verb::get, "grasps/ball-2", "", "");
   EXPECT_EQ(controller_.LastArgs("grasps.get"), nlohmann::json({{"id", "ball-2"}}));
   // The path's id wins over one in the body.
-  ASSERT_EQ(Call(Verb::delete_, "grasps/ball-3", R"({"id":"other"})").status, 200);
+  Call(Verb::delete_, "grasps/ball-3", R"({"id":"other"})");
   EXPECT_EQ(controller_.LastArgs("grasps.delete")["id"], "ball-3");
-  ASSERT_EQ(Call(Verb::post, "grasps", R"({"name":"Ball"})").status, 200);
+  Call(Verb::post, "grasps", R"({"name":"Ball"})");
   EXPECT_EQ(controller_.LastArgs("grasps.save"), nlohmann::json({{"name", "Ball"}}));
-  EXPECT_EQ(Call(Verb::get, "grasps").status, 200);
+  Call(Verb::post, "grasps/ball-4/execute");
+  EXPECT_EQ(controller_.LastArgs("grasps.execute"), nlohmann::json({{"id", "ball-4"}}));
+  Call(Verb::get, "grasps/ball-5/trajectory");
+  EXPECT_EQ(controller_.LastArgs("grasps.trajectory"), nlohmann::json({{"id", "ball-5"}}));
+  Call(Verb::post, "grasps/cancel");
+  EXPECT_EQ(controller_.LastArgs("grasps.cancel"), nlohmann::json::object());
   EXPECT_EQ(Call(Verb::delete_, "grasps/ball-2", "", "").status, 401);  // operator only
   EXPECT_EQ(Call(Verb::put, "grasps/ball-2").headers["Allow"], "GET, DELETE");
   EXPECT_EQ(Call(Verb::delete_, "grasps").headers["Allow"], "GET, POST");
-  EXPECT_EQ(Call(Verb::get, "grasps/a/b").status, 404);  // an id is one segment
-  EXPECT_EQ(Call(Verb::get, "grasps/").status, 404);
+  EXPECT_EQ(Call(Verb::get, "grasps/a/b").Json()["error"]["code"], "not_found");  // one segment
+  EXPECT_EQ(Call(Verb::get, "grasps/").Json()["error"]["code"], "not_found");
+  EXPECT_EQ(Call(Verb::get, "grasps/cancel").headers["Allow"], "POST");  // a route of its own
 }
 
 TEST_F(HttpApi, BodiesBecomeServiceArgs) {
