@@ -156,6 +156,7 @@ TEST_F(HttpApi, EveryTableServiceIsRoutedFromItsMethodAndPath) {
     EXPECT_EQ(reply.status, spec.name == "control.grant"       ? 409
                             : spec.name.starts_with("grasps.") ? 404  // not in the fake controller
                                                                : 200)
+        << spec.name << " " << reply.body;
     // Calls() leaves stats out; the network's own services never reach the controller.
     if (spec.name != "stats.get" && !spec.network) expected.push_back(spec.name);
   }
