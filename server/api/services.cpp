@@ -343,7 +343,7 @@ std::vector<ServiceSpec> BuildServices() {
       {"grasps.delete",
        M::kDelete,
        "grasps/{id}",
-       B::kNone,
+       B::kJson,
        op,
        true,
        false,

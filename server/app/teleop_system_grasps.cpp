@@ -43,8 +43,8 @@ ServiceResult TeleopSystem::SaveGrasp(const nlohmann::json& args) {
     return ServiceResult::Error(400, "bad_name", e.what());
   }
   const mapping::MapperOutput& last = pipeline_->mapper().last();
-  const auto geometry =
-      last.scene.geometry ? last.scene.geometry : pipeline_->mapper().scene().geometry();
+  // The scene in force (a config.put since the last frame already counts).
+  const auto geometry = pipeline_->mapper().scene().geometry();
   if (!geometry || geometry->objects.empty())
     return ServiceResult::Error(409, "no_object",
                                 "the scene has no object to grasp (add one under scene.objects)");

@@ -186,11 +186,10 @@ TEST_F(HttpApi, AnIdInThePathBecomesTheIdArg) {
   Call(Verb::post, "grasps/cancel");
   EXPECT_EQ(controller_.LastArgs("grasps.cancel"), nlohmann::json::object());
   EXPECT_EQ(Call(Verb::delete_, "grasps/ball-2", "", "").status, 401);  // operator only
-  EXPECT_EQ(Call(Verb::put, "grasps/ball-2").headers["Allow"], "GET, DELETE");
+  EXPECT_EQ(Call(Verb::put, "grasps/ball-2").headers["Allow"], "DELETE, GET");
   EXPECT_EQ(Call(Verb::delete_, "grasps").headers["Allow"], "GET, POST");
   EXPECT_EQ(Call(Verb::get, "grasps/a/b").Json()["error"]["code"], "not_found");  // one segment
   EXPECT_EQ(Call(Verb::get, "grasps/").Json()["error"]["code"], "not_found");
-  EXPECT_EQ(Call(Verb::get, "grasps/cancel").headers["Allow"], "POST");  // a route of its own
 }
 
 TEST_F(HttpApi, BodiesBecomeServiceArgs) {

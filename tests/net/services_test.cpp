@@ -23,7 +23,7 @@ TEST(ServiceTable, NamesRosNamesAndRoutesAreUnique) {
     }
     EXPECT_TRUE(routes.insert({spec.method, spec.path}).second) << spec.path;
   }
-  EXPECT_EQ(names.size(), 29u);
+  EXPECT_EQ(names.size(), 36u);
 }
 
 TEST(ServiceTable, RosNamesFollowTheRule) {

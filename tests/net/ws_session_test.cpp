@@ -236,7 +236,11 @@ TEST_F(WsSession, EveryControlServiceIsRefusedToObservers) {
                                              "control.release",
                                              "control.takeover",
                                              "control.grant",
-                                             "audit.get"};
+                                             "audit.get",
+                                             "grasps.save",
+                                             "grasps.delete",
+                                             "grasps.execute",
+                                             "grasps.cancel"};
   for (const auto& spec : Services()) {  // the table agrees with the list above
     const bool listed = std::find(services.begin(), services.end(), spec.name) != services.end();
     EXPECT_EQ(spec.role == Role::kOperator, listed) << spec.name;
