@@ -5,7 +5,10 @@ add_library(teleop_app
   command_queue.cpp
   config.cpp
   frame_publisher.cpp
+  grasp_library.cpp
   grasp_monitor.cpp
+  grasp_quality_worker.cpp
+  grasp_trajectory.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp
@@ -16,6 +19,7 @@ add_library(teleop_app
   scene_objects_json.cpp
   source_supervisor.cpp
   teleop_system.cpp
+  teleop_system_grasps.cpp
   teleop_system_recording.cpp
   teleop_system_services.cpp)
 target_include_directories(teleop_app PUBLIC ${PROJECT_SOURCE_DIR})

@@ -235,6 +235,23 @@ void Pipeline::Resume() {
   impl_->mapper.Resume();
   impl_->journal.Add({{"op", "resume"}});
 }
+void Pipeline::PlayTrajectory(const mapping::JointTrajectory& trajectory) {
+  impl_->mapper.Play(trajectory);
+  json positions = json::array();
+  for (const Eigen::VectorXd& q : trajectory.positions)
+    positions.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  impl_->journal.Add({{"op", "play"}, {"positions", positions}, {"times_s", trajectory.times_s}});
+}
+
+void Pipeline::SetAsynchronousQuality(bool asynchronous) {
+  impl_->grasp_monitor.SetAsynchronous(asynchronous);
+}
+
+void Pipeline::CancelTrajectory() {
+  impl_->mapper.CancelPlay();
+  impl_->journal.Add({{"op", "cancel_play"}});
+}
+
 void Pipeline::SetClutch(bool engaged) {
   impl_->mapper.SetClutch(engaged);
   impl_->journal.Add({{"op", "clutch"}, {"engaged", engaged}});
@@ -381,6 +398,9 @@ const Eigen::Isometry3d& Pipeline::palm_from_camera() const { return impl_->palm
 const urdf::HandModel& Pipeline::model() const { return impl_->model; }
 const TeleopConfig& Pipeline::config() const { return impl_->config; }
 const mapping::TeleopMapper& Pipeline::mapper() const { return impl_->mapper; }
+const std::shared_ptr<const grasp::HandCollision>& Pipeline::collision() const {
+  return impl_->grasp_monitor.hand();
+}
 PipelineJournal& Pipeline::journal() { return impl_->journal; }
 const PipelineJournal& Pipeline::journal() const { return impl_->journal; }
 

@@ -17,7 +17,8 @@ using Clock = std::chrono::steady_clock;
 TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     : options_(std::move(options)),
       source_(options_.source, {options_.reopen_backoff, options_.max_reopen_backoff}),
-      publisher_(publisher, {options_.camera_rate_hz, options_.camera_width_px}) {
+      publisher_(publisher, {options_.camera_rate_hz, options_.camera_width_px}),
+      grasps_(options_.grasps_dir) {
   const TeleopConfig config =
       options_.config_path.empty() ? DefaultConfig() : LoadConfigFile(options_.config_path);
   if (!options_.calibration_path.empty() && std::filesystem::exists(options_.calibration_path)) {
@@ -28,6 +29,7 @@ TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     calibration_origin_ = "source";
   }
   pipeline_ = Pipeline::Create(options_.urdf_path, calibration_, config);
+  pipeline_->SetAsynchronousQuality(true);  // Qhull's 6-D hulls stay off the frame loop
   CheckRobotOutputJoints(config.robot_output, pipeline_->model());
   if (!options_.robot_spec.empty())
     robot_ = OpenRobotOutput(options_.robot_spec, config.robot_output, options_.ws_link_factory);

@@ -16,6 +16,7 @@
 #include "server/api/publisher.h"
 #include "server/app/command_queue.h"
 #include "server/app/frame_publisher.h"
+#include "server/app/grasp_library.h"
 #include "server/app/pipeline.h"
 #include "server/app/recorder.h"
 #include "server/app/robot_output.h"
@@ -34,6 +35,7 @@ struct SystemOptions {
   std::string record_dir;                             ///< --record: record from the first frame
   std::string robot_spec;  ///< --robot udp:HOST:PORT | foxglove:URL/TOPIC | rosbridge:URL/TOPIC
   WsLinkFactory ws_link_factory;  ///< the network side's WebSocket client (foxglove:, rosbridge:)
+  std::string grasps_dir = DefaultGraspsDir().string();  ///< --grasps: the saved grasps
   bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)
   std::chrono::milliseconds call_timeout{2000};    ///< service wait before 503
   std::chrono::milliseconds solve_timeout{60000};  ///< calibration.solve wait before 503
@@ -86,6 +88,17 @@ class TeleopSystem : public Controller {
   ServiceResult SetSource(const nlohmann::json& args);
   /// config.save {"path"?}: the config in force as JSON, written atomically.
   ServiceResult SaveConfig(const nlohmann::json& args);
+  /// The grasp library's services (teleop_system_grasps.cpp): grasps.save {"name"},
+  /// grasps.list, grasps.get {"id"}, grasps.delete {"id"}.
+  ServiceResult SaveGrasp(const nlohmann::json& args);
+  ServiceResult ListGrasps() const;
+  ServiceResult GetGrasp(const nlohmann::json& args) const;
+  ServiceResult DeleteGrasp(const nlohmann::json& args);
+  /// grasps.trajectory {"id"} (execute false) and grasps.execute {"id"} (true): the grasp's
+  /// trajectory from the current command, and with `execute` it plays on the robot.
+  ServiceResult PlanGrasp(const nlohmann::json& args, bool execute);
+  /// grasps.cancel: stops a playing grasp where it is (re-anchored).
+  ServiceResult CancelGrasp();
   void OnFrame(vision::StereoFrame& frame);
   /// Runs `step` (one frame's work, a tick, stats); an exception is logged and counted.
   template <class Step>
@@ -115,6 +128,7 @@ class TeleopSystem : public Controller {
   Recorder recorder_;
   std::unique_ptr<RobotOutput> robot_;
   CommandQueue commands_;
+  GraspLibrary grasps_;
 
   // Pipeline-thread state.
   vision::StereoFrame frame_;

@@ -78,6 +78,13 @@ struct TeleopSystem::ServiceHandlers {
         {"record.stop", &RecordStop},
         {"source.get", &SourceGet},
         {"source.put", &SourcePut},
+        {"grasps.list", &GraspsList},
+        {"grasps.save", &GraspsSave},
+        {"grasps.get", &GraspsGet},
+        {"grasps.delete", &GraspsDelete},
+        {"grasps.trajectory", &GraspsTrajectory},
+        {"grasps.execute", &GraspsExecute},
+        {"grasps.cancel", &GraspsCancel},
     };
     return kHandlers;
   }
@@ -163,6 +170,25 @@ struct TeleopSystem::ServiceHandlers {
   }
   static ServiceResult SourcePut(TeleopSystem& s, const nlohmann::json& args) {
     return s.SetSource(args);
+  }
+  static ServiceResult GraspsList(TeleopSystem& s, const nlohmann::json&) { return s.ListGrasps(); }
+  static ServiceResult GraspsSave(TeleopSystem& s, const nlohmann::json& args) {
+    return s.SaveGrasp(args);
+  }
+  static ServiceResult GraspsGet(TeleopSystem& s, const nlohmann::json& args) {
+    return s.GetGrasp(args);
+  }
+  static ServiceResult GraspsDelete(TeleopSystem& s, const nlohmann::json& args) {
+    return s.DeleteGrasp(args);
+  }
+  static ServiceResult GraspsTrajectory(TeleopSystem& s, const nlohmann::json& args) {
+    return s.PlanGrasp(args, false);
+  }
+  static ServiceResult GraspsExecute(TeleopSystem& s, const nlohmann::json& args) {
+    return s.PlanGrasp(args, true);
+  }
+  static ServiceResult GraspsCancel(TeleopSystem& s, const nlohmann::json&) {
+    return s.CancelGrasp();
   }
   static ServiceResult CalibrationGet(TeleopSystem& s, const nlohmann::json&) {
     return ServiceResult::Ok(s.CalibrationJson());
