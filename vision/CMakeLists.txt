@@ -11,6 +11,7 @@ add_library(teleop_vision
   marker_refiner.cpp
   marker_shape.cpp
   marker_sheet.cpp
+  marker_tracks.cpp
   opencv_threads.cpp
   stereo_calibration.cpp
   stereo_matcher.cpp

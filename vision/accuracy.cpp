@@ -4,9 +4,8 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
-#include <stdexcept>
-
 #include <opencv2/calib3d.hpp>
+#include <stdexcept>
 
 #include "vision/stereo_matcher.h"
 #include "vision/synthetic_raster.h"
@@ -21,7 +20,8 @@ namespace {
 using Truth = std::map<std::string, std::array<double, 3>>;
 
 double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                   (a[2] - b[2]) * (a[2] - b[2]));
 }
 
 /// True if `p` (left camera frame, m) projects at least `margin` px inside both images.
@@ -69,7 +69,8 @@ class Scorer {
         finger.max_mm = error_m * 1e3;
         finger.worst_frame = where;
       }
-      if (tip.edges != table[i].edges || WrongIdentity(tip, truth, error_m)) ++figures_.identity_errors;
+      if (tip.edges != table[i].edges || WrongIdentity(tip, truth, error_m))
+        ++figures_.identity_errors;
     }
   }
 
@@ -96,7 +97,8 @@ class Scorer {
   }
 
  private:
-  bool WrongIdentity(const FingertipObservation& tip, const Truth& truth, double own_error_m) const {
+  bool WrongIdentity(const FingertipObservation& tip, const Truth& truth,
+                     double own_error_m) const {
     if (own_error_m <= identity_radius_m_) return false;
     for (const auto& [other, xyz] : truth) {
       if (other != tip.finger && Distance(tip.position_m, xyz) < identity_radius_m_) return true;
@@ -131,21 +133,25 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
   }
   int64_t total = 0, done = 0;
   for (const std::string& scenario : options.scenarios) {
-    total += static_cast<int64_t>(FrameIndices(SyntheticScenarioFrames(scenario), options.frames_per_scenario).size());
+    total += static_cast<int64_t>(
+        FrameIndices(SyntheticScenarioFrames(scenario), options.frames_per_scenario).size());
   }
   for (const std::string& scenario : options.scenarios) {
-    const SyntheticSource source(scenario, false, options.image_size);
+    const SyntheticSource source(scenario, false, options.image_size, {}, options.timing);
     StereoFrame frame;
     for (int64_t index : FrameIndices(source.frames(), options.frames_per_scenario)) {
       source.Render(index, frame);
       const Truth& truth = *frame.truth;
       std::vector<std::string> visible;
       for (const auto& [finger, xyz] : truth) {
-        if (Visible(source.renderer(), xyz, options.visibility_margin_px)) visible.push_back(finger);
+        if (Visible(source.renderer(), xyz, options.visibility_margin_px))
+          visible.push_back(finger);
       }
       const std::string where = scenario + "#" + std::to_string(index);
       for (size_t c = 0; c < trackers.size(); ++c) {
-        const StereoResult tracked = trackers[c]->Process(frame.left, frame.right);
+        StereoFrame seen = frame;  // shares the images
+        if (!options.carry_across_skew) seen.skew_ns = 0;
+        const StereoResult tracked = trackers[c]->Process(seen);
         scorers[c].Add(where, truth, visible, tracked.fingertips, trackers[c]->fingers());
       }
       if (options.on_frame) options.on_frame(++done, total);
@@ -171,12 +177,38 @@ std::vector<std::pair<cv::Mat, cv::Mat>> RenderSyntheticBoardPairs(cv::Size imag
   return pairs;
 }
 
-TrackingFigures MeasureTracking(const StereoCalibration& calibration, const AccuracyOptions& options) {
+TrackingFigures MeasureTracking(const StereoCalibration& calibration,
+                                const AccuracyOptions& options) {
   return TrackAll({calibration}, options).front();
 }
 
+FastMotionReport MeasureFastMotion(cv::Size image_size, double skew_s,
+                                   std::function<void(int64_t, int64_t)> on_frame) {
+  const StereoCalibration known = SyntheticRigCalibration(image_size);
+  AccuracyOptions options;
+  options.scenarios = {"fast-tap", "fast-pinch"};
+  options.image_size = image_size;
+  int64_t frames = 0;
+  for (const std::string& s : options.scenarios) frames += SyntheticScenarioFrames(s);
+  int64_t offset = 0;
+  options.on_frame = [&](int64_t done, int64_t) {
+    if (on_frame) on_frame(offset + done, 3 * frames);
+  };
+  FastMotionReport report;
+  report.skew_s = skew_s;
+  report.synced = MeasureTracking(known, options);
+  offset += frames;
+  options.timing.skew_s = skew_s;
+  report.skewed = MeasureTracking(known, options);
+  offset += frames;
+  options.carry_across_skew = false;
+  report.skewed_uncorrected = MeasureTracking(known, options);
+  return report;
+}
+
 AccuracyReport MeasureAccuracy(const AccuracyOptions& options) {
-  std::cerr << "accuracy: calibrating from " << kSyntheticBoardPairs << " rendered board pairs...\n";
+  std::cerr << "accuracy: calibrating from " << kSyntheticBoardPairs
+            << " rendered board pairs...\n";
   const StereoCalibration estimated = CalibrateFromSyntheticBoards(options.image_size);
   const StereoCalibration known = SyntheticRigCalibration(options.image_size);
   AccuracyReport report;
@@ -185,7 +217,8 @@ AccuracyReport MeasureAccuracy(const AccuracyOptions& options) {
   report.calibration_pairs = estimated.pairs_used;
   report.baseline_error_mm = std::abs(estimated.BaselineM() - known.BaselineM()) * 1e3;
   for (int axis = 0; axis < 2; ++axis) {
-    report.focal_error_px = std::max({report.focal_error_px, std::abs(Focal(estimated.M1, axis) - Focal(known.M1, axis)),
+    report.focal_error_px = std::max({report.focal_error_px,
+                                      std::abs(Focal(estimated.M1, axis) - Focal(known.M1, axis)),
                                       std::abs(Focal(estimated.M2, axis) - Focal(known.M2, axis))});
   }
   cv::Mat rvec;

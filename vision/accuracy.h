@@ -3,13 +3,13 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "vision/stereo_calibration.h"
+#include "vision/synthetic_source.h"
 
 namespace teleop::vision {
 
@@ -25,6 +25,12 @@ struct AccuracyOptions {
   double visibility_margin_px = 30.0;
   /// Identity test radius: wrong if > this from its own truth and < this from another's, m.
   double identity_radius_m = 0.010;
+  /// Exposure and camera skew of the rendered frames (default: the scenario's exposure,
+  /// synchronised cameras).
+  SyntheticTiming timing;
+  /// Carry the earlier camera's markers across the skew (StereoTracker::Process of the
+  /// frame); false: match them as if the cameras had exposed together.
+  bool carry_across_skew = true;
   /// Called after each tracked frame with the frames tracked so far and the total (e.g. a
   /// progress display); empty: not called.
   std::function<void(int64_t done, int64_t total)> on_frame;
@@ -41,8 +47,8 @@ struct FingerError {
 struct TrackingFigures {
   int frames = 0;
   int markers_visible = 0;
-  int markers_detected = 0;   ///< detected among the visible
-  int false_detections = 0;   ///< detected while not visible (or without truth)
+  int markers_detected = 0;  ///< detected among the visible
+  int false_detections = 0;  ///< detected while not visible (or without truth)
   int identity_errors = 0;
   double mean_mm = 0.0, p95_mm = 0.0, max_mm = 0.0;  ///< 3D error of the detected visible markers
   double detection_rate = 0.0;                       ///< detected / visible
@@ -56,9 +62,9 @@ struct AccuracyReport {
   TrackingFigures estimated, known;
   double calibration_rms_px = 0.0, calibration_epipolar_px = 0.0;
   int calibration_pairs = 0;
-  double baseline_error_mm = 0.0;      ///< | |T_est| - |T_true| |
-  double focal_error_px = 0.0;         ///< largest |f_est - f_true| over fx fy of both cameras
-  double rotation_error_deg = 0.0;     ///< angle of R_est * R_true^T
+  double baseline_error_mm = 0.0;   ///< | |T_est| - |T_true| |
+  double focal_error_px = 0.0;      ///< largest |f_est - f_true| over fx fy of both cameras
+  double rotation_error_deg = 0.0;  ///< angle of R_est * R_true^T
 };
 
 /// Board pairs `render` writes to calib/ (board poses 0..19 of the calibration scenario).
@@ -75,7 +81,20 @@ StereoCalibration CalibrateFromSyntheticBoards(cv::Size image_size);
 
 /// Renders the frames of `options.scenarios`, tracks each with StereoTracker under
 /// `calibration` and scores the fingertips against the renderer's truth.
-TrackingFigures MeasureTracking(const StereoCalibration& calibration, const AccuracyOptions& options);
+TrackingFigures MeasureTracking(const StereoCalibration& calibration,
+                                const AccuracyOptions& options);
+
+/// Tracking of the fast scenarios (fast-tap, fast-pinch, every frame, 8 ms exposure blur)
+/// with the exact rig: cameras synchronised, the right one `skew_s` later with the skew
+/// carried across, and the same without.
+struct FastMotionReport {
+  double skew_s = 0.0;
+  TrackingFigures synced, skewed, skewed_uncorrected;
+};
+
+/// Measures a FastMotionReport at `image_size` (`on_frame` as in AccuracyOptions).
+FastMotionReport MeasureFastMotion(cv::Size image_size = {1280, 720}, double skew_s = 0.005,
+                                   std::function<void(int64_t, int64_t)> on_frame = {});
 
 /// CalibrateFromSyntheticBoards, then MeasureTracking with that calibration and with the
 /// known rig (each frame is rendered once and tracked twice). Progress goes to stderr.

@@ -190,6 +190,18 @@ void ImageFolderSource::ReadJsonl() {
                                      std::to_string(kMaxStampNs) + "]");
           stamps_[frame] = stamp;
         }
+        if (frames && (j.contains("left_stamp_ns") || j.contains("right_stamp_ns"))) {
+          // Per-camera stamps (unsynchronised cameras): the frame is at the later one.
+          const int64_t left = integer("left_stamp_ns"), right = integer("right_stamp_ns");
+          for (const int64_t stamp : {left, right}) {
+            if (stamp < 0 || stamp > kMaxStampNs)
+              throw std::runtime_error("malformed " + where +
+                                       ": 'left_stamp_ns' and 'right_stamp_ns' must be in [0, " +
+                                       std::to_string(kMaxStampNs) + "]");
+          }
+          stamps_[frame] = std::max(left, right);
+          skews_[frame] = right - left;
+        }
         if (frames) last_line_frame_ = std::max(last_line_frame_, frame);
         if (std::string(name) == "truth.jsonl") {
           auto& tips = truth_[frame];
@@ -242,6 +254,8 @@ FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
   frame.index = loops_ * static_cast<int64_t>(names_.size()) + static_cast<int64_t>(i);
   if (__builtin_add_overflow(loop_offset_ns_, StampOf(key), &frame.stamp_ns))
     return EndOverflowed();
+  const auto skew = skews_.find(key);
+  frame.skew_ns = skew != skews_.end() ? skew->second : 0;
   const auto truth = truth_.find(key);
   if (truth != truth_.end()) {
     frame.truth = truth->second;

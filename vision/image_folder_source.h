@@ -15,7 +15,9 @@ namespace teleop::vision {
 /// The `images:DIR` source: DIR/left/ and DIR/right/ hold same-named images (png, jpg,
 /// jpeg, bmp, tif, tiff, pgm, ppm, webp; other files and dot-files are ignored), played
 /// in name order. Optional DIR/frames.jsonl (lines with "frame" and "stamp_ns", e.g. a
-/// recording or `track` output) gives the stamps and DIR/truth.jsonl (lines
+/// recording or `track` output) gives the stamps (with "left_stamp_ns" and "right_stamp_ns",
+/// each camera's: the frame is at the later, StereoFrame::skew_ns their difference) and
+/// DIR/truth.jsonl (lines
 /// {"frame":N,"fingertips":{"thumb":[x,y,z],...}}) the truth; a line belongs to the image
 /// whose numeric name is N (or, for non-numeric names, to the N-th pair). Without
 /// stamps, frame i is at i / 30 s. Images are read as 8-bit grey or BGR. A recording cut
@@ -70,6 +72,7 @@ class ImageFolderSource : public FrameSource {
   std::vector<std::string> names_;
   std::vector<int64_t> keys_;  ///< frame number of each pair (numeric name or position)
   std::map<int64_t, int64_t> stamps_;
+  std::map<int64_t, int64_t> skews_;  ///< right minus left capture time, where lines give both
   std::map<int64_t, std::map<std::string, std::array<double, 3>>> truth_;
   cv::Size size_;
   double fps_ = kDefaultFps;

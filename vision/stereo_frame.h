@@ -4,20 +4,30 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
-
-#include <opencv2/core.hpp>
 
 #include "vision/stereo_calibration.h"
 
 namespace teleop::vision {
 
-/// One stereo frame: two images taken together and their capture stamp.
+/// One stereo frame: two images and their capture stamps. The cameras may not expose
+/// together (two USB webcams): `skew_ns` says how far apart they did.
 struct StereoFrame {
   int64_t index = 0;     ///< frame number from the start of the source
-  int64_t stamp_ns = 0;  ///< capture time, integer nanoseconds
+  int64_t stamp_ns = 0;  ///< the frame's capture time, ns: the later image's (mid-exposure)
+  int64_t skew_ns = 0;   ///< right image's capture time minus the left's, ns (0: together)
   cv::Mat left, right;   ///< 8-bit images (grey or BGR), same size
+  /// The left image's capture time, ns.
+  int64_t LeftStampNs() const { return skew_ns > 0 ? stamp_ns - skew_ns : stamp_ns; }
+  /// The right image's capture time, ns.
+  int64_t RightStampNs() const { return skew_ns < 0 ? stamp_ns + skew_ns : stamp_ns; }
+  /// Sets the stamps from each image's capture time, ns (stamp_ns: the later one).
+  void SetCameraStamps(int64_t left_ns, int64_t right_ns) {
+    stamp_ns = left_ns > right_ns ? left_ns : right_ns;
+    skew_ns = right_ns - left_ns;
+  }
   /// True fingertip positions in the camera frame (m), when the source knows them
   /// (synthetic). Keyed by finger name.
   std::optional<std::map<std::string, std::array<double, 3>>> truth;
@@ -46,8 +56,9 @@ class FrameSource {
   virtual std::optional<StereoCalibration> known_calibration() const { return std::nullopt; }
 };
 
-/// Opens a source from its DESIGN.md §5 spec: synthetic[:SCENARIO], images:DIR,
-/// video:LEFT,RIGHT, cameras:L,R, sbs:DEV. `loop` makes finite sources repeat (serve).
+/// Opens a source from its DESIGN.md §5 spec: synthetic[:SCENARIO[@WxH][?skew_ms=S&
+/// exposure_ms=E]] (SyntheticTiming: the right camera S ms after the left, E ms exposures),
+/// images:DIR, video:LEFT,RIGHT, cameras:L,R, sbs:DEV. `loop` makes finite sources repeat (serve).
 /// Throws std::invalid_argument / std::runtime_error with a clear message.
 std::unique_ptr<FrameSource> OpenSource(const std::string& spec, bool loop);
 

@@ -188,7 +188,9 @@ StereoTracker::StereoTracker(std::vector<FingerMarker> fingers,
                              MarkerDetectorOptions detector_options)
     : fingers_(std::move(fingers)),
       left_detector_(detector_options),
-      right_detector_(detector_options) {
+      right_detector_(detector_options),
+      left_tracks_(fingers_),
+      right_tracks_(fingers_) {
   CheckFingerTable(fingers_);
 }
 
@@ -214,8 +216,8 @@ StereoResult StereoTracker::Undetected(StereoStatus status, std::string reason) 
   return result;
 }
 
-StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
-  using Clock = std::chrono::steady_clock;
+std::optional<StereoResult> StereoTracker::Refusal(const cv::Mat& left,
+                                                   const cv::Mat& right) const {
   if (left.empty() || right.empty() || left.size() != right.size()) {
     return Undetected(StereoStatus::kBadImages,
                       "left and right images must be non-empty and of the same size");
@@ -232,6 +234,21 @@ StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
                           " but the calibration is for " + std::to_string(image_size_.width) + "x" +
                           std::to_string(image_size_.height));
   }
+  return std::nullopt;
+}
+
+void StereoTracker::MatchInto(StereoResult& result, const MarkerList& left,
+                              const MarkerList& right) const {
+  if (!matcher_) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  result.fingertips = matcher_->Match(left, right);
+  result.match_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
+  using Clock = std::chrono::steady_clock;
+  if (std::optional<StereoResult> refused = Refusal(left, right)) return std::move(*refused);
   const auto t0 = Clock::now();
   MarkerList left_markers = left_detector_.Detect(left);
   MarkerList right_markers = right_detector_.Detect(right);
@@ -245,11 +262,35 @@ StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
   result.left_refused = left_detector_.refused();
   result.right_refused = right_detector_.refused();
   result.detect_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
-  if (matcher_) {
-    result.fingertips = matcher_->Match(result.left_markers, result.right_markers);
-    result.match_us = std::chrono::duration<double, std::micro>(Clock::now() - t1).count();
-  }
+  MatchInto(result, result.left_markers, result.right_markers);
   return result;
+}
+
+StereoResult StereoTracker::Process(const StereoFrame& frame) {
+  StereoResult result = Process(frame.left, frame.right);
+  if (result.images_refused()) return result;
+  const int64_t left_ns = frame.LeftStampNs(), right_ns = frame.RightStampNs();
+  if (frame.skew_ns != 0 && matcher_) {
+    // Carry the earlier image's markers along their tracks to the later image's stamp.
+    const bool left_earlier = frame.skew_ns > 0;
+    const MarkerTracks& tracks = left_earlier ? left_tracks_ : right_tracks_;
+    MarkerList carried = left_earlier ? result.left_markers : result.right_markers;
+    const int64_t from_ns = left_earlier ? left_ns : right_ns;
+    for (MarkerDetection& m : carried) {
+      if (const ImageTrack* track = tracks.TrackOfEdges(m.edges))
+        m.centroid_px = track->Extrapolate(from_ns, m.centroid_px, frame.stamp_ns);
+    }
+    MatchInto(result, left_earlier ? carried : result.left_markers,
+              left_earlier ? result.right_markers : carried);
+  }
+  left_tracks_.Update(left_ns, result.left_markers);
+  right_tracks_.Update(right_ns, result.right_markers);
+  return result;
+}
+
+void StereoTracker::ResetTracks() {
+  left_tracks_.Clear();
+  right_tracks_.Clear();
 }
 
 }  // namespace teleop::vision

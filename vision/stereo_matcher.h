@@ -7,7 +7,9 @@
 
 #include "vision/fingertip.h"
 #include "vision/marker_detector.h"
+#include "vision/marker_tracks.h"
 #include "vision/stereo_calibration.h"
+#include "vision/stereo_frame.h"
 
 namespace teleop::vision {
 
@@ -119,8 +121,15 @@ class StereoTracker {
 
   /// Fingertips of one stereo pair (left camera frame, m; images 8-bit grey, BGR or BGRA).
   /// A pair that cannot be used (empty, another pixel type, sizes differ, not the
-  /// calibration's size) is a status with a reason, never a throw.
+  /// calibration's size) is a status with a reason, never a throw. Keeps no state.
   StereoResult Process(const cv::Mat& left, const cv::Mat& right);
+  /// The same for one frame of a sequence, with its capture stamps: each camera's markers
+  /// feed its image tracks (MarkerTracks), and when the cameras exposed apart
+  /// (frame.skew_ns) the earlier image's markers are carried along their tracks to the
+  /// later image's stamp before matching, so the fingertips are those at frame.stamp_ns.
+  StereoResult Process(const StereoFrame& frame);
+  /// Forgets the image tracks (a new sequence).
+  void ResetTracks();
 
   bool calibrated() const { return matcher_.has_value(); }
   /// The finger table.
@@ -130,10 +139,17 @@ class StereoTracker {
   /// A result of `status` with no finger detected.
   StereoResult Undetected(StereoStatus status, std::string reason) const;
 
+  /// Checks the images; a result with the refusal when they cannot be used.
+  std::optional<StereoResult> Refusal(const cv::Mat& left, const cv::Mat& right) const;
+  /// Matches (when calibrated) markers already in `result`; `left`, `right`: the markers
+  /// to match (result's own, or carried across a skew).
+  void MatchInto(StereoResult& result, const MarkerList& left, const MarkerList& right) const;
+
   std::vector<FingerMarker> fingers_;
   cv::Size image_size_;
   MarkerDetector left_detector_, right_detector_;
   std::optional<StereoMatcher> matcher_;
+  MarkerTracks left_tracks_, right_tracks_;
 };
 
 }  // namespace teleop::vision

@@ -4,9 +4,8 @@
 #include <cmath>
 #include <map>
 #include <mutex>
-#include <stdexcept>
-
 #include <opencv2/calib3d.hpp>
+#include <stdexcept>
 
 #include "vision/synthetic_rig.h"
 
@@ -18,11 +17,16 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 constexpr int64_t kIdleFrames = 90, kActionFrames = 150, kStillFrames = 45, kCycleFrames = 45;
 constexpr int kBoardPoses = 20, kBoardHold = 10, kBoardMove = 5;
+// Fast scenarios, at kFastFps: still (initialization), kFastCycles cycles (a tap of
+// kTapFrames or a pinch of kFastPinchFrames, then still), still.
+constexpr int64_t kFastStillFrames = 24, kFastCycleFrames = 24, kFastCycles = 2,
+                  kFastEndFrames = 12;
+constexpr double kTapFrames = 0.150 * kFastFps, kFastPinchFrames = 0.250 * kFastFps;
 
 /// Camera-frame axes of the palm frame (columns x, y, z) and its origin.
 cv::Matx33d CameraFromPalmRotation() {
   const double c = std::cos(10 * kDeg), s = std::sin(10 * kDeg);
-  return cv::Matx33d(0, -1, 0,  //
+  return cv::Matx33d(0, -1, 0,   //
                      -c, 0, -s,  //
                      s, 0, -c);
 }
@@ -66,10 +70,19 @@ double Smoothstep(double u) {
 double Bump(double u) { return 0.5 - 0.5 * std::cos(2 * kPi * u); }
 
 /// Activity level (0 still .. 1 full action) of frame `local` of a 150-frame action.
-double ActionLevel(int64_t local) {
+double ActionLevel(double local) {
   if (local < kStillFrames || local >= kStillFrames + 2 * kCycleFrames) return 0.0;
-  const int64_t in_cycle = (local - kStillFrames) % kCycleFrames;
-  return Bump(static_cast<double>(in_cycle) / kCycleFrames);
+  const double in_cycle = std::fmod(local - kStillFrames, double(kCycleFrames));
+  return Bump(in_cycle / kCycleFrames);
+}
+
+/// Activity level of frame `local` (at kFastFps) of a fast scenario: still, then
+/// kFastCycles movements of `move_frames` each at the start of a kFastCycleFrames cycle.
+double FastLevel(double local, double move_frames) {
+  if (local < kFastStillFrames || local >= kFastStillFrames + kFastCycles * kFastCycleFrames)
+    return 0.0;
+  const double in_cycle = std::fmod(local - kFastStillFrames, double(kFastCycleFrames));
+  return in_cycle < move_frames ? Bump(in_cycle / move_frames) : 0.0;
 }
 
 /// Natural tremor of one finger, palm frame, ~0.5 mm peak; smooth in time t (s).
@@ -79,18 +92,18 @@ cv::Vec3d Tremor(int finger_seed, double t) {
   cv::Vec3d out(0, 0, 0);
   for (int axis = 0; axis < 3; ++axis) {
     for (int k = 0; k < 3; ++k) {
-      const double phase = std::fmod(1.7 * finger_seed + 2.3 * axis + 0.9 * k * (axis + 1), 2 * kPi);
+      const double phase =
+          std::fmod(1.7 * finger_seed + 2.3 * axis + 0.9 * k * (axis + 1), 2 * kPi);
       out[axis] += kAmp[k] * std::sin(2 * kPi * kFreq[k] * t + phase);
     }
   }
   return out;
 }
 
-
 enum class Action { kIdle, kPress, kPinch, kGrasp };
 
 MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action action, double level,
-                       double t) {
+                       double t, bool fast) {
   const FingerRest& rest = Rest().at(finger);
   cv::Vec3d tip = rest.tip + Tremor(seed, t);
   double pitch = rest.pitch_deg + 2.0 * std::sin(2 * kPi * 0.4 * t + seed);
@@ -98,6 +111,10 @@ MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action ac
   if (action == Action::kPress && finger == "index") {
     tip += level * cv::Vec3d(-0.004, 0.0, -kButtonPressDepthM);
     pitch += 18.0 * level;
+  } else if (action == Action::kPinch && finger == "index" && fast) {
+    // At speed the index goes straight for the thumb (a smooth, minimum-jerk-like path).
+    tip += level * (kIndexPinched - rest.tip);
+    pitch += 22.0 * level;
   } else if (action == Action::kPinch && finger == "index") {
     // The index first swings toward the thumb (abduction), then curls down and back, so
     // the robot index leaves the virtual button (under its home tip) before sinking.
@@ -130,19 +147,21 @@ MarkerPose PlaceFinger(const std::string& finger, int edges, int seed, Action ac
   return pose;
 }
 
-SyntheticScene HandScene(Action action, int64_t local, int64_t global,
-                         const std::vector<FingerMarker>& markers) {
+/// The hand of `action` at frame `local` of its scenario (fractional: an instant between
+/// frames), `t` seconds into the play. `fast`: the fast scenarios' timing (kFastFps).
+SyntheticScene HandScene(Action action, double local, double t,
+                         const std::vector<FingerMarker>& markers, bool fast = false) {
   SyntheticScene scene;
-  const double t = global / kSyntheticFps;
   double level = action == Action::kIdle ? 0.0 : ActionLevel(local);
   if (action == Action::kGrasp) {
-    level = Smoothstep(static_cast<double>(local - kGraspStillFrames) / kGraspCloseFrames);
+    level = Smoothstep((local - kGraspStillFrames) / kGraspCloseFrames);
   }
+  if (fast) level = FastLevel(local, action == Action::kPress ? kTapFrames : kFastPinchFrames);
   int seed = 0;
   for (const FingerMarker& m : markers) {
     ++seed;
     if (Rest().count(m.finger) == 0) continue;
-    scene.markers.push_back(PlaceFinger(m.finger, m.edges, seed, action, level, t));
+    scene.markers.push_back(PlaceFinger(m.finger, m.edges, seed, action, level, t, fast));
   }
   return scene;
 }
@@ -168,7 +187,8 @@ Eigen::Isometry3d SyntheticPalmFromCamera() {
 }
 
 std::vector<std::string> SyntheticScenarioNames() {
-  return {"idle", "button-press", "pinch", "grasp", "calibration", "demo"};
+  return {"idle",        "button-press", "pinch",    "grasp",
+          "calibration", "demo",         "fast-tap", "fast-pinch"};
 }
 
 void CheckSyntheticScenario(const std::string& scenario) {
@@ -185,7 +205,31 @@ int64_t SyntheticScenarioFrames(const std::string& scenario) {
   if (scenario == "idle") return kIdleFrames;
   if (scenario == "calibration") return kBoardPoses * (kBoardHold + kBoardMove);
   if (scenario == "demo") return kIdleFrames + 2 * kActionFrames;
+  if (IsFastScenario(scenario))
+    return kFastStillFrames + kFastCycles * kFastCycleFrames + kFastEndFrames;
   return kActionFrames;
+}
+
+bool IsFastScenario(const std::string& scenario) {
+  return scenario == "fast-tap" || scenario == "fast-pinch";
+}
+
+double SyntheticScenarioFps(const std::string& scenario) {
+  CheckSyntheticScenario(scenario);
+  return IsFastScenario(scenario) ? kFastFps : kSyntheticFps;
+}
+
+SyntheticScene SyntheticSceneAtTime(const std::string& scenario, double t_s, cv::Size image_size,
+                                    const std::vector<FingerMarker>& markers) {
+  const double fps = SyntheticScenarioFps(scenario);
+  const double frame = t_s * fps;
+  const int64_t whole = static_cast<int64_t>(std::floor(frame));
+  if (frame == static_cast<double>(whole) || !IsFastScenario(scenario))
+    return SyntheticSceneAt(scenario, whole, image_size, markers);
+  const double length = static_cast<double>(SyntheticScenarioFrames(scenario));
+  const double local = frame - length * std::floor(frame / length);
+  return HandScene(scenario == "fast-tap" ? Action::kPress : Action::kPinch, local, t_s, markers,
+                   true);
 }
 
 int64_t SyntheticBoardFrame(int pose) { return pose * (kBoardHold + kBoardMove) + kBoardHold / 2; }
@@ -204,7 +248,8 @@ SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index, cv::
       if (cached.empty()) cached = SyntheticBoardPoses(image_size);
       poses = cached;
     }
-    const int64_t k = local / (kBoardHold + kBoardMove), in_pose = local % (kBoardHold + kBoardMove);
+    const int64_t k = local / (kBoardHold + kBoardMove),
+                  in_pose = local % (kBoardHold + kBoardMove);
     SyntheticScene scene;
     if (in_pose < kBoardHold || k + 1 >= kBoardPoses) {
       scene.board = poses[k];
@@ -214,16 +259,22 @@ SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index, cv::
     }
     return scene;
   }
-  if (scenario == "idle") return HandScene(Action::kIdle, local, index, markers);
-  if (scenario == "button-press") return HandScene(Action::kPress, local, index, markers);
-  if (scenario == "pinch") return HandScene(Action::kPinch, local, index, markers);
-  if (scenario == "grasp") return HandScene(Action::kGrasp, local, index, markers);
-  // demo: idle, button-press, pinch.
-  if (local < kIdleFrames) return HandScene(Action::kIdle, local, index, markers);
-  if (local < kIdleFrames + kActionFrames) {
-    return HandScene(Action::kPress, local - kIdleFrames, index, markers);
+  const double t = index / SyntheticScenarioFps(scenario);
+  const auto at = [&](Action action, int64_t frame) {
+    return HandScene(action, static_cast<double>(frame), t, markers);
+  };
+  if (scenario == "idle") return at(Action::kIdle, local);
+  if (scenario == "button-press") return at(Action::kPress, local);
+  if (scenario == "pinch") return at(Action::kPinch, local);
+  if (scenario == "grasp") return at(Action::kGrasp, local);
+  if (IsFastScenario(scenario)) {
+    return HandScene(scenario == "fast-tap" ? Action::kPress : Action::kPinch,
+                     static_cast<double>(local), t, markers, true);
   }
-  return HandScene(Action::kPinch, local - kIdleFrames - kActionFrames, index, markers);
+  // demo: idle, button-press, pinch.
+  if (local < kIdleFrames) return at(Action::kIdle, local);
+  if (local < kIdleFrames + kActionFrames) return at(Action::kPress, local - kIdleFrames);
+  return at(Action::kPinch, local - kIdleFrames - kActionFrames);
 }
 
 }  // namespace teleop::vision

@@ -1,12 +1,11 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <opencv2/core.hpp>
 
 #include "vision/fingertip.h"
 
@@ -48,19 +47,31 @@ struct SyntheticBoardPose {
 
 /// What the synthetic cameras see at one instant.
 struct SyntheticScene {
-  std::vector<MarkerPose> markers;  ///< empty in the calibration scenario
-  std::optional<SyntheticBoardPose> board;   ///< set in the calibration scenario
+  std::vector<MarkerPose> markers;          ///< empty in the calibration scenario
+  std::optional<SyntheticBoardPose> board;  ///< set in the calibration scenario
 };
 
-/// Scenario names: idle, button-press, pinch, grasp, calibration, demo.
+/// Scenario names: idle, button-press, pinch, grasp, calibration, demo, fast-tap, fast-pinch.
 std::vector<std::string> SyntheticScenarioNames();
+
+/// Frame rate of the fast scenarios, Hz.
+constexpr double kFastFps = 60.0;
+/// Whether `scenario` is a fast one (fast-tap, fast-pinch: normal human speed, kFastFps).
+bool IsFastScenario(const std::string& scenario);
+/// A scenario's frame rate, Hz: kFastFps for the fast ones, else kSyntheticFps. Throws
+/// std::invalid_argument listing the scenarios.
+double SyntheticScenarioFps(const std::string& scenario);
 
 /// Frames of one play of a scenario at kSyntheticFps: idle 90 (3 s), button-press 150
 /// (1.5 s still, then two 1.5 s presses of the index 25 mm along -z of H, 0.5 s still),
 /// pinch 150 (1.5 s still, two 1.5 s thumb-index closures, 0.5 s still), grasp 150 (1.5 s
 /// still, thumb, index and middle close in 1 s and hold), calibration 300
 /// (20 board poses, each held 10 frames then 5 frames moving to the next), demo 390
-/// (idle, button-press, pinch). Throws std::invalid_argument listing the scenarios.
+/// (idle, button-press, pinch), fast-tap and fast-pinch 84 at kFastFps (0.4 s still, two
+/// 0.4 s cycles, 0.2 s still; fast-tap: each cycle starts with the index pressing 25 mm
+/// along -z of H and back in 150 ms, ~0.5 m/s at its fastest; fast-pinch: with the thumb
+/// and the index closing straight and back in 250 ms, the index at up to ~0.65 m/s).
+/// Throws std::invalid_argument listing the scenarios.
 int64_t SyntheticScenarioFrames(const std::string& scenario);
 
 /// Throws std::invalid_argument, listing the scenarios, if `scenario` is not one.
@@ -83,6 +94,13 @@ constexpr double kButtonPressDepthM = 0.025;
 SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index,
                                 cv::Size image_size = {1280, 720},
                                 const std::vector<FingerMarker>& markers = DefaultFingerMarkers());
+
+/// The scene `t_s` seconds into `scenario` (its frame rate; wraps like SyntheticSceneAt,
+/// which it equals at whole frames): the instants within one exposure, or of a later
+/// camera. Between frames only the fast scenarios move (the others hold their frame).
+SyntheticScene SyntheticSceneAtTime(
+    const std::string& scenario, double t_s, cv::Size image_size = {1280, 720},
+    const std::vector<FingerMarker>& markers = DefaultFingerMarkers());
 
 /// The 20 board poses of the calibration scenario for a rig of `image_size`: distance
 /// 0.4-0.8 m, tilts up to ~35 deg, spread over the image, the whole board (with its

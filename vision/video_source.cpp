@@ -1,9 +1,11 @@
 #include "vision/video_source.h"
 
-#include "common/steady_clock.h"
-
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
+
+#include "common/steady_clock.h"
 
 namespace teleop::vision {
 
@@ -14,6 +16,17 @@ std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_st
 bool IsIndex(const std::string& device) {
   return !device.empty() && device.size() < 4 &&
          device.find_first_not_of("0123456789") == std::string::npos;
+}
+
+/// A grabbed frame's capture time, ns (steady clock): the driver's buffer stamp (V4L2
+/// reports it on CLOCK_MONOTONIC as CAP_PROP_POS_MSEC) when it is plausible, at most
+/// 200 ms before the grab began and not after it ended; else the grab's midpoint.
+int64_t DriverStampNs(cv::VideoCapture& capture, int64_t before_ns, int64_t after_ns) {
+  const double driver_ms = capture.get(cv::CAP_PROP_POS_MSEC);
+  const int64_t driver_ns = static_cast<int64_t>(std::llround(driver_ms * 1e6));
+  if (std::isfinite(driver_ms) && driver_ns >= before_ns - 200'000'000 && driver_ns <= after_ns)
+    return driver_ns;
+  return before_ns + (after_ns - before_ns) / 2;
 }
 
 }  // namespace
@@ -111,11 +124,13 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
     if (!error.empty()) return Fail(error + " (reopen failed)");
     failed_ = false;
   }
-  const int64_t before_ns = common::SteadyNowNs();
+  std::array<int64_t, 2> stamps_ns{};
   for (size_t i = 0; i < captures_.size(); ++i) {
+    const int64_t before_ns = common::SteadyNowNs();
     if (!captures_[i]->grab()) return Fail("camera " + devices_[i] + " stopped delivering frames");
+    stamps_ns[i] = DriverStampNs(*captures_[i], before_ns, common::SteadyNowNs());
   }
-  const int64_t after_ns = common::SteadyNowNs();
+  if (captures_.size() == 1) stamps_ns[1] = stamps_ns[0];
   std::vector<cv::Mat> images(captures_.size());
   for (size_t i = 0; i < captures_.size(); ++i) {
     if (!captures_[i]->retrieve(images[i]) || images[i].empty()) {
@@ -135,7 +150,7 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
     frame.right = images[1];
   }
   frame.index = index_++;
-  frame.stamp_ns = before_ns + (after_ns - before_ns) / 2;
+  frame.SetCameraStamps(stamps_ns[0], stamps_ns[1]);
   frame.truth.reset();
   last_error_.clear();
   return FrameStatus::kFrame;

@@ -2,10 +2,9 @@
 
 #include <chrono>
 #include <memory>
+#include <opencv2/videoio.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/videoio.hpp>
 
 #include "vision/stereo_frame.h"
 
@@ -44,14 +43,17 @@ struct CaptureOptions {
 /// The `cameras:L,R` (two devices) and `sbs:DEV` (one side-by-side device, split into
 /// its left and right halves) sources. A device is an index (`0`) or a path
 /// (`/dev/video0`), opened through V4L2. Both devices are grabbed first and then
-/// retrieved; stamp_ns = steady clock at the grabs (their midpoint). A device that
+/// retrieved; each image is stamped with its driver's capture stamp (steady clock), or
+/// its grab's midpoint when the driver gives none, so the frame's skew_ns is the cameras'
+/// own (sbs: 0). A device that
 /// stops delivering: Next returns kFailed with last_error() set, and later calls try
 /// to reopen it at most once a second (kFailed until it is back).
 class CameraSource : public FrameSource {
  public:
   /// `devices`: two for cameras:, one for sbs: (`side_by_side`). Throws
   /// std::runtime_error("cannot open camera /dev/video0 ...") if a device is missing.
-  CameraSource(const std::vector<std::string>& devices, bool side_by_side, const CaptureOptions& options);
+  CameraSource(const std::vector<std::string>& devices, bool side_by_side,
+               const CaptureOptions& options);
 
   FrameStatus Next(StereoFrame& frame) override;
   std::string Describe() const override;

@@ -159,13 +159,14 @@ FrameResult Pipeline::ProcessObservations(
 }
 
 vision::StereoResult Pipeline::Track(const vision::StereoFrame& frame) {
-  return impl_->tracker.Process(frame.left, frame.right);
+  return impl_->tracker.Process(frame);
 }
 
 FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
   const auto t0 = Clock::now();
   vision::StereoResult tracked = Track(frame);
   FrameResult r = ProcessObservations(frame.index, frame.stamp_ns, tracked.fingertips);
+  r.skew_ns = frame.skew_ns;
   r.left_markers = std::move(tracked.left_markers);
   r.right_markers = std::move(tracked.right_markers);
   r.left_refused = std::move(tracked.left_refused);

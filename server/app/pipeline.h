@@ -33,7 +33,8 @@ struct StageTimings {
 /// Everything one frame produced.
 struct FrameResult {
   int64_t frame = 0;        ///< source frame index
-  int64_t stamp_ns = 0;     ///< capture stamp
+  int64_t stamp_ns = 0;     ///< capture stamp (of the later camera, when they are skewed)
+  int64_t skew_ns = 0;      ///< the right camera's capture time minus the left's
   bool calibrated = false;  ///< a stereo calibration is in use (else nothing is triangulated)
   bool from_tick = false;   ///< produced by Tick (no new frame), not by Process
   /// Per finger of the finger table, camera frame (DESIGN.md §6 fingertips).
@@ -180,7 +181,8 @@ struct RecordedJournal {
 /// malformed.
 std::optional<RecordedJournal> ReadRecordedJournal(const std::string& dir);
 
-/// The DESIGN.md §6 track line: frame, stamp_ns, fingertips, joint_state, status, scene.
+/// The DESIGN.md §6 track line: frame, stamp_ns, fingertips, joint_state, status, scene;
+/// plus left_stamp_ns and right_stamp_ns when the cameras exposed apart (skew_ns != 0).
 nlohmann::json TrackLine(const FrameResult& result);
 /// /hand/joint_states, sensor_msgs/msg/JointState: header {stamp{sec,nanosec} = capture stamp +
 /// `epoch_offset_ns` (the Unix epoch when published), frame_id the URDF root link}, name,

@@ -130,12 +130,17 @@ json StatusMsg(const FrameResult& r) {
 json TrackLine(const FrameResult& r) {
   json tips = json::array();
   for (const auto& f : r.fingertips) tips.push_back(Fingertip(f));
-  return {{"frame", r.frame},
-          {"stamp_ns", r.stamp_ns},
-          {"fingertips", tips},
-          {"joint_state", {{"name", r.joint_names}, {"position", Vec(r.mapping.positions)}}},
-          {"status", StatusMsg(r)},
-          {"scene", FrameSceneMsg(r, false)}};
+  json line = {{"frame", r.frame},
+               {"stamp_ns", r.stamp_ns},
+               {"fingertips", tips},
+               {"joint_state", {{"name", r.joint_names}, {"position", Vec(r.mapping.positions)}}},
+               {"status", StatusMsg(r)},
+               {"scene", FrameSceneMsg(r, false)}};
+  if (r.skew_ns != 0) {  // cameras that exposed apart: each one's stamp (images:DIR reads them)
+    line["left_stamp_ns"] = r.skew_ns > 0 ? r.stamp_ns - r.skew_ns : r.stamp_ns;
+    line["right_stamp_ns"] = r.skew_ns < 0 ? r.stamp_ns + r.skew_ns : r.stamp_ns;
+  }
+  return line;
 }
 
 json JointStatesMsg(const FrameResult& r, bool include_mimic, int64_t epoch_offset_ns) {

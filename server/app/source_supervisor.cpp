@@ -1,7 +1,9 @@
 #include "server/app/source_supervisor.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <iostream>
+#include <vector>
 
 namespace teleop::server::app {
 
@@ -44,9 +46,9 @@ vision::FrameStatus SourceSupervisor::Next(vision::StereoFrame& frame) {
 
 void SourceSupervisor::OnFrame(vision::StereoFrame& frame, Clock::time_point now) {
   if (Paced()) {
-    next_due_ = std::max(
-        next_due_ + std::chrono::nanoseconds(static_cast<int64_t>(1e9 / source_->fps())),
-        now - std::chrono::milliseconds(100));
+    next_due_ =
+        std::max(next_due_ + std::chrono::nanoseconds(static_cast<int64_t>(1e9 / source_->fps())),
+                 now - std::chrono::milliseconds(100));
   }
   if (state_ != "ok") {
     if (state_ != "starting") std::cerr << "serve: " << source_->Describe() << ": frames again\n";
@@ -55,6 +57,51 @@ void SourceSupervisor::OnFrame(vision::StereoFrame& frame, Clock::time_point now
     backoff_ = std::chrono::milliseconds(0);
   }
   RebaseStamp(frame);
+  MeasureSkew(frame);
+}
+
+void SourceSupervisor::MeasureSkew(const vision::StereoFrame& frame) {
+  skews_ns_.push_back(frame.skew_ns);
+  if (previous_stamp_ns_ >= 0 && frame.stamp_ns > previous_stamp_ns_)
+    periods_ns_.push_back(frame.stamp_ns - previous_stamp_ns_);
+  previous_stamp_ns_ = frame.stamp_ns;
+  while (skews_ns_.size() > kSkewWindow) skews_ns_.pop_front();
+  while (periods_ns_.size() > kSkewWindow) periods_ns_.pop_front();
+  const nlohmann::json skew = SkewJson();
+  if (!skew["warning"].is_null() && !skew_warned_)
+    std::cerr << "serve: " << skew["warning"].get<std::string>() << "\n";
+  skew_warned_ = !skew["warning"].is_null();
+}
+
+nlohmann::json SourceSupervisor::SkewJson() const {
+  nlohmann::json out = {{"last_ms", nullptr},
+                        {"max_abs_ms", nullptr},
+                        {"period_ms", nullptr},
+                        {"fraction", nullptr},
+                        {"warn_fraction", kSkewWarnFraction},
+                        {"warning", nullptr}};
+  if (skews_ns_.empty() || periods_ns_.empty()) return out;
+  int64_t max_abs = 0;
+  for (const int64_t skew : skews_ns_) max_abs = std::max(max_abs, skew < 0 ? -skew : skew);
+  // The median interval: a dropped frame or a reopen does not change the period.
+  std::vector<int64_t> periods(periods_ns_.begin(), periods_ns_.end());
+  std::nth_element(periods.begin(), periods.begin() + periods.size() / 2, periods.end());
+  const double period_ms = 1e-6 * static_cast<double>(periods[periods.size() / 2]);
+  const double max_abs_ms = 1e-6 * static_cast<double>(max_abs);
+  out["last_ms"] = 1e-6 * static_cast<double>(skews_ns_.back());
+  out["max_abs_ms"] = max_abs_ms;
+  out["period_ms"] = period_ms;
+  out["fraction"] = max_abs_ms / period_ms;
+  if (max_abs_ms > kSkewWarnFraction * period_ms) {
+    char text[400];
+    std::snprintf(text, sizeof(text),
+                  "the cameras expose up to %.1f ms apart (%.0f %% of the %.1f ms frame period): "
+                  "fast fingertips are extrapolated across the skew; synchronise the cameras "
+                  "(hardware trigger or one stereo device) for the best depth",
+                  max_abs_ms, 100.0 * max_abs_ms / period_ms, period_ms);
+    out["warning"] = text;
+  }
+  return out;
 }
 
 void SourceSupervisor::OnTrouble(vision::FrameStatus status) {
@@ -73,7 +120,8 @@ void SourceSupervisor::OnTrouble(vision::FrameStatus status) {
     if (backoff_.count() == 0) backoff_ = policy_.backoff;
     next_reopen_ = now + backoff_;
   }
-  if (++failures_ % 50 == 1) std::cerr << "serve: " << source_->Describe() << ": " << error_ << "\n";
+  if (++failures_ % 50 == 1)
+    std::cerr << "serve: " << source_->Describe() << ": " << error_ << "\n";
   if (now >= next_reopen_) TryReopen();
 }
 
@@ -125,11 +173,11 @@ double SourceSupervisor::fps() const { return source_->fps(); }
 nlohmann::json SourceSupervisor::Json() const {
   std::string error = error_;
   if (!reopen_error_.empty()) error += (error.empty() ? "" : "; ") + reopen_error_;
-  return {{"spec", spec_},
-          {"state", state_},
-          {"error", state_ == "ok" || error.empty() ? nlohmann::json(nullptr)
-                                                    : nlohmann::json(error)},
-          {"reopens", reopens_}};
+  return {
+      {"spec", spec_},
+      {"state", state_},
+      {"error", state_ == "ok" || error.empty() ? nlohmann::json(nullptr) : nlohmann::json(error)},
+      {"reopens", reopens_}};
 }
 
 }  // namespace teleop::server::app

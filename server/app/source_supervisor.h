@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -60,12 +61,23 @@ class SourceSupervisor {
   int64_t reopens() const { return reopens_; }
   /// The /status "source" object: {"spec","state","error","reopens"}.
   nlohmann::json Json() const;
+  /// A camera skew (|right - left capture time|) above this fraction of the frame period
+  /// is warned about: on stderr once, and in SkewJson while it lasts.
+  static constexpr double kSkewWarnFraction = 0.25;
+  /// The /stats "camera_skew" object, over the last kSkewWindow frames: {"last_ms",
+  /// "max_abs_ms","period_ms","fraction" (max_abs / period),"warn_fraction","warning"
+  /// (a sentence, or null)}; all null before two frames.
+  nlohmann::json SkewJson() const;
+  /// Frames the skew figures cover.
+  static constexpr size_t kSkewWindow = 60;
 
  private:
   void OnFrame(vision::StereoFrame& frame, Clock::time_point now);
   void OnTrouble(vision::FrameStatus status);
   void TryReopen();
   void RebaseStamp(vision::StereoFrame& frame);
+  /// Measures the frame's camera skew and the frame period (for SkewJson).
+  void MeasureSkew(const vision::StereoFrame& frame);
 
   ReopenPolicy policy_;
   std::unique_ptr<vision::FrameSource> source_;
@@ -79,6 +91,10 @@ class SourceSupervisor {
   int64_t failures_ = 0, reopens_ = 0;
   int64_t stamp_offset_ns_ = 0, last_stamp_ns_ = 0;
   bool have_stamp_ = false;
+  std::deque<int64_t> skews_ns_;    ///< the last kSkewWindow frames' skews
+  std::deque<int64_t> periods_ns_;  ///< the last kSkewWindow stamp intervals
+  int64_t previous_stamp_ns_ = -1;
+  bool skew_warned_ = false;
 };
 
 }  // namespace teleop::server::app

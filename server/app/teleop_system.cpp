@@ -135,7 +135,8 @@ nlohmann::json TeleopSystem::StatsJson() const {
                           {"source_failures", source_.failures()},
                           {"source_reopens", source_.reopens()},
                           {"recording", recorder_.recording()},
-                          {"recorded_frames", recorder_.frames()}};
+                          {"recorded_frames", recorder_.frames()},
+                          {"camera_skew", source_.SkewJson()}};
   stats.update(publisher_.WindowJson());
   if (robot_) stats["robot"] = {{"sent", robot_->sent()}, {"errors", robot_->errors()}};
   return stats;

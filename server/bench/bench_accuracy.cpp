@@ -31,6 +31,30 @@ void PutTracking(nlohmann::json& out, const tv::TrackingFigures& figures,
   out["accuracy_per_finger" + suffix] = fingers;
 }
 
+/// The fast scenarios (exact rig, 8 ms exposure blur): synced, 5 ms skew carried across,
+/// and the same skew uncorrected; their DESIGN.md §9 target.
+void PutFastMotion(nlohmann::json& out) {
+  std::unique_ptr<common::Progress> progress;
+  const tv::FastMotionReport fast =
+      tv::MeasureFastMotion({1280, 720}, 0.005, [&progress](int64_t done, int64_t total) {
+        if (!progress)
+          progress = std::make_unique<common::Progress>("bench fast motion", total, "frames");
+        progress->Update(done);
+      });
+  if (progress) progress->Finish();
+  out["fast_scenarios"] = "fast-tap,fast-pinch";
+  out["fast_skew_ms"] = fast.skew_s * 1e3;
+  const std::pair<const char*, const tv::TrackingFigures*> runs[] = {
+      {"_fast_synced", &fast.synced},
+      {"_fast_skewed", &fast.skewed},
+      {"_fast_skewed_uncorrected", &fast.skewed_uncorrected}};
+  for (const auto& [suffix, figures] : runs) PutTracking(out, *figures, suffix);
+  const auto met = [](const tv::TrackingFigures& f, double max_mm) {
+    return f.detection_rate >= 0.98 && f.identity_errors == 0 && f.max_mm <= max_mm;
+  };
+  out["fast_targets_met"] = met(fast.synced, 1.0) && met(fast.skewed, 2.0);
+}
+
 }  // namespace
 
 nlohmann::json BenchAccuracy() {
@@ -62,6 +86,7 @@ nlohmann::json BenchAccuracy() {
   const bool met = report.estimated.mean_mm <= 0.3 && report.estimated.max_mm <= 1.0 &&
                    report.estimated.identity_errors == 0 && report.estimated.detection_rate >= 0.99;
   out["accuracy_targets_met"] = met;
+  PutFastMotion(out);
   return out;
 }
 

@@ -1,0 +1,98 @@
+#include "vision/marker_tracks.h"
+
+#include <limits>
+
+namespace teleop::vision {
+namespace {
+
+/// The Lagrange polynomial through (t[i], p[i]), i < n, at `at` (times in seconds
+/// relative to one another, so the arithmetic stays well conditioned).
+cv::Point2d Lagrange(const double* t, const cv::Point2d* p, int n, double at) {
+  cv::Point2d out(0, 0);
+  for (int i = 0; i < n; ++i) {
+    double weight = 1.0;
+    for (int j = 0; j < n; ++j) {
+      if (j != i) weight *= (at - t[j]) / (t[i] - t[j]);
+    }
+    out += weight * p[i];
+  }
+  return out;
+}
+
+}  // namespace
+
+void ImageTrack::Add(int64_t stamp_ns, const cv::Point2d& px) {
+  if (count_ > 0 && stamp_ns <= stamps_ns_[0]) count_ = 0;
+  for (int i = 2; i > 0; --i) {
+    stamps_ns_[i] = stamps_ns_[i - 1];
+    px_[i] = px_[i - 1];
+  }
+  stamps_ns_[0] = stamp_ns;
+  px_[0] = px;
+  count_ = std::min(count_ + 1, 3);
+}
+
+std::optional<cv::Point2d> ImageTrack::Predict(int64_t stamp_ns) const {
+  if (count_ == 0 || stamp_ns < stamps_ns_[0]) return std::nullopt;  // none, or another clock
+  double t[3];
+  cv::Point2d p[3];
+  int n = 0;
+  for (int i = 0; i < count_; ++i) {
+    if (stamp_ns - stamps_ns_[i] > kMaxAgeNs) break;
+    t[n] = 1e-9 * static_cast<double>(stamps_ns_[i] - stamps_ns_[0]);
+    p[n++] = px_[i];
+  }
+  if (n == 0) return std::nullopt;
+  return Lagrange(t, p, n, 1e-9 * static_cast<double>(stamp_ns - stamps_ns_[0]));
+}
+
+cv::Point2d ImageTrack::Extrapolate(int64_t stamp_ns, const cv::Point2d& px,
+                                    int64_t target_ns) const {
+  double t[3] = {0.0, 0.0, 0.0};
+  cv::Point2d p[3] = {px, {}, {}};
+  int n = 1;
+  for (int i = 0; i < count_ && n < 3; ++i) {
+    if (stamps_ns_[i] >= stamp_ns) continue;  // the new measurement itself, or out of order
+    if (stamp_ns - stamps_ns_[i] > kMaxAgeNs) break;
+    t[n] = 1e-9 * static_cast<double>(stamps_ns_[i] - stamp_ns);
+    p[n++] = px_[i];
+  }
+  return Lagrange(t, p, n, 1e-9 * static_cast<double>(target_ns - stamp_ns));
+}
+
+MarkerTracks::MarkerTracks(std::vector<FingerMarker> fingers)
+    : fingers_(std::move(fingers)), tracks_(fingers_.size()) {}
+
+void MarkerTracks::Update(int64_t stamp_ns, const MarkerList& markers) {
+  for (size_t f = 0; f < fingers_.size(); ++f) {
+    // Stamps that go back (a source that starts again) start the track again.
+    if (tracks_[f].size() > 0 && tracks_[f].last_stamp_ns() >= stamp_ns) tracks_[f].Clear();
+    const std::optional<cv::Point2d> predicted = tracks_[f].Predict(stamp_ns);
+    const MarkerDetection* best = nullptr;
+    double best_distance = std::numeric_limits<double>::infinity();
+    int candidates = 0;
+    for (const MarkerDetection& m : markers) {
+      if (m.edges != fingers_[f].edges) continue;
+      ++candidates;
+      const double distance = predicted ? cv::norm(m.centroid_px - *predicted) : 0.0;
+      if (distance < best_distance && (!predicted || distance <= kGatePx)) {
+        best_distance = distance;
+        best = &m;
+      }
+    }
+    if (best && (predicted || candidates == 1)) tracks_[f].Add(stamp_ns, best->centroid_px);
+  }
+}
+
+const ImageTrack* MarkerTracks::TrackOfEdges(int edges) const {
+  for (size_t f = 0; f < fingers_.size(); ++f) {
+    if (fingers_[f].edges == edges) return &tracks_[f];
+  }
+  return nullptr;
+}
+
+void MarkerTracks::Clear() {
+  for (ImageTrack& track : tracks_) track.Clear();
+}
+
+}  // namespace teleop::vision
