@@ -49,3 +49,28 @@ TEST(SourceSupervisor, StampsKeepIncreasingAcrossAChangeOfSource) {
 
 }  // namespace
 }  // namespace teleop::server::app
+
+namespace teleop::server::app {
+namespace {
+
+TEST(SourceSupervisor, MeasuresTheCameraSkewAndWarnsAboveAQuarterPeriod) {
+  SourceSupervisor skewed("synthetic:fast-tap@320x240?skew_ms=5&exposure_ms=0", {});
+  vision::StereoFrame frame;
+  EXPECT_TRUE(skewed.SkewJson()["max_abs_ms"].is_null());
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(skewed.Next(frame), vision::FrameStatus::kFrame);
+  const nlohmann::json skew = skewed.SkewJson();
+  EXPECT_NEAR(skew["last_ms"].get<double>(), 5.0, 1e-6);
+  EXPECT_NEAR(skew["max_abs_ms"].get<double>(), 5.0, 1e-6);
+  EXPECT_NEAR(skew["period_ms"].get<double>(), 1000.0 / 60, 1e-3);
+  EXPECT_NEAR(skew["fraction"].get<double>(), 0.3, 1e-3);  // 5 ms of 16.7 ms > 0.25
+  ASSERT_TRUE(skew["warning"].is_string());
+  EXPECT_NE(skew["warning"].get<std::string>().find("5.0 ms apart"), std::string::npos);
+
+  SourceSupervisor slight("synthetic:fast-tap@320x240?skew_ms=-2&exposure_ms=0", {});
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(slight.Next(frame), vision::FrameStatus::kFrame);
+  EXPECT_NEAR(slight.SkewJson()["last_ms"].get<double>(), -2.0, 1e-6);
+  EXPECT_TRUE(slight.SkewJson()["warning"].is_null());
+}
+
+}  // namespace
+}  // namespace teleop::server::app

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -189,3 +190,38 @@ TEST(TrackBh4, NoObjectsNoGraspOutput) {
   EXPECT_FALSE(run.lines.back()["scene"].contains("quality"));
   EXPECT_EQ(run.summary.find("force closure"), std::string::npos) << run.summary;
 }
+
+namespace {
+
+TEST(TrackFast, ATapAtNormalSpeedPressesTheButton) {
+  // fast-tap: the index presses and comes back in 150 ms (60 fps, 8 ms exposure blur).
+  const TrackRun run = Track("bh4_fast_tap", "--source synthetic:fast-tap@640x480");
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  ASSERT_EQ(run.lines.size(), 84u);
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_GT(CheckLimits(run, Bh4()), 0u);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
+TEST(TrackFast, RenderedSkewedTapReplaysWithItsStamps) {
+  // render writes each camera's stamps; track reads them back and carries the skew across.
+  const std::string dir = ::testing::TempDir() + "render_fast_tap_skew";
+  std::filesystem::remove_all(dir);
+  const std::string render = std::string(TELEOP_BINARY) +
+                             " render --scenario fast-tap --size 640x480 --frames 34 --skew-ms 5 "
+                             "--output " +
+                             dir + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(render.c_str()), 0);
+  const TrackRun run = Track("bh4_fast_tap_skew", "--source images:" + dir);
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  ASSERT_EQ(run.lines.size(), 34u);
+  const json& line = run.lines[30];
+  EXPECT_EQ(line.at("left_stamp_ns").get<int64_t>(), 500'000'000);  // frame 30 at 60 fps
+  EXPECT_EQ(line.at("right_stamp_ns").get<int64_t>(), 505'000'000);
+  EXPECT_EQ(line.at("stamp_ns").get<int64_t>(), 505'000'000);
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_NE(run.summary.find("detection 100.0%"), std::string::npos) << run.summary;
+}
+
+}  // namespace

@@ -243,7 +243,8 @@ TEST(SourceSpec, SyntheticSpecs) {
     OpenSource("synthetic:juggle", false);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("scenarios: idle, button-press, pinch, grasp, calibration, demo"),
+    EXPECT_NE(std::string(e.what()).find(
+                  "scenarios: idle, button-press, pinch, grasp, calibration, demo"),
               std::string::npos)
         << e.what();
   }
@@ -308,6 +309,49 @@ TEST_F(SourceCutOff, HolesInsideARecordingAreStillRefused) {
   }
   EXPECT_NE(ErrorOf("images:" + dir_.string()).find("line 2"),
             std::string::npos);  // torn inside: malformed
+}
+
+}  // namespace
+}  // namespace teleop::vision
+
+namespace teleop::vision {
+namespace {
+
+TEST_F(SourceFolder, PerCameraStampsGiveTheSkew) {
+  WritePairs(3);
+  {
+    std::ofstream stamps(dir_ / "frames.jsonl");
+    // Frame 0 as a recording of one stamp, frames 1 and 2 with each camera's.
+    stamps
+        << R"({"frame":0,"stamp_ns":1000})"
+        << "\n"
+        << R"({"frame":1,"stamp_ns":26000000,"left_stamp_ns":21000000,"right_stamp_ns":26000000})"
+        << "\n"
+        << R"({"frame":2,"left_stamp_ns":50000000,"right_stamp_ns":47000000})"
+        << "\n";
+  }
+  ImageFolderSource source(dir_.string(), false);
+  StereoFrame frame;
+  ASSERT_EQ(source.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.stamp_ns, 1000);
+  EXPECT_EQ(frame.skew_ns, 0);
+  ASSERT_EQ(source.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.stamp_ns, 26000000);
+  EXPECT_EQ(frame.skew_ns, 5000000);
+  EXPECT_EQ(frame.LeftStampNs(), 21000000);
+  ASSERT_EQ(source.Next(frame), FrameStatus::kFrame);
+  EXPECT_EQ(frame.stamp_ns, 50000000);  // the later camera: here the left
+  EXPECT_EQ(frame.RightStampNs(), 47000000);
+}
+
+TEST_F(SourceFolder, BadPerCameraStampsAreRefused) {
+  WritePairs(1);
+  for (const char* line :
+       {R"({"frame":0,"left_stamp_ns":5})", R"({"frame":0,"left_stamp_ns":-1,"right_stamp_ns":5})",
+        R"({"frame":0,"left_stamp_ns":1.5,"right_stamp_ns":5})"}) {
+    std::ofstream(dir_ / "frames.jsonl") << line << "\n";
+    EXPECT_THROW(ImageFolderSource(dir_.string(), false), std::runtime_error) << line;
+  }
 }
 
 }  // namespace

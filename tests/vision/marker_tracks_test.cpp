@@ -1,0 +1,84 @@
+#include "vision/marker_tracks.h"
+
+#include <gtest/gtest.h>
+
+namespace teleop::vision {
+namespace {
+
+constexpr int64_t kMs = 1'000'000;
+
+/// A point moving with constant acceleration: p(t) = p0 + v t + a t^2 / 2 (t in s).
+cv::Point2d Accelerating(double t) {
+  return {100.0 + 400.0 * t + 0.5 * 3000.0 * t * t, 50.0 - 200.0 * t + 0.5 * 1000.0 * t * t};
+}
+
+TEST(ImageTrack, CarriesAConstantAccelerationExactly) {
+  ImageTrack track;
+  for (int k = 0; k < 3; ++k) track.Add(k * 16 * kMs, Accelerating(k * 0.016));
+  // A new measurement at 48 ms carried 5 ms on: the parabola through it and the last two.
+  const cv::Point2d carried = track.Extrapolate(48 * kMs, Accelerating(0.048), 53 * kMs);
+  EXPECT_NEAR(carried.x, Accelerating(0.053).x, 1e-6);
+  EXPECT_NEAR(carried.y, Accelerating(0.053).y, 1e-6);
+  const std::optional<cv::Point2d> predicted = track.Predict(48 * kMs);
+  ASSERT_TRUE(predicted);
+  EXPECT_NEAR(predicted->x, Accelerating(0.048).x, 1e-6);
+}
+
+TEST(ImageTrack, WithOneEarlierSampleItIsAConstantVelocity) {
+  ImageTrack track;
+  track.Add(0, {10.0, 20.0});
+  const cv::Point2d carried = track.Extrapolate(10 * kMs, {20.0, 20.0}, 15 * kMs);
+  EXPECT_NEAR(carried.x, 25.0, 1e-9);
+  EXPECT_NEAR(carried.y, 20.0, 1e-9);
+}
+
+TEST(ImageTrack, WithoutRecentSamplesAMeasurementStaysPut) {
+  ImageTrack track;
+  EXPECT_FALSE(track.Predict(0));
+  const cv::Point2d alone = track.Extrapolate(0, {3.0, 4.0}, 5 * kMs);
+  EXPECT_EQ(alone, cv::Point2d(3.0, 4.0));
+  track.Add(0, {0.0, 0.0});
+  // 200 ms later the old sample is too old to say how the marker moves.
+  const int64_t later = ImageTrack::kMaxAgeNs + 100 * kMs;
+  EXPECT_EQ(track.Extrapolate(later, {3.0, 4.0}, later + 5 * kMs), cv::Point2d(3.0, 4.0));
+  EXPECT_FALSE(track.Predict(later));
+}
+
+TEST(ImageTrack, StampsThatGoBackStartItAgain) {
+  ImageTrack track;
+  track.Add(100 * kMs, {0.0, 0.0});
+  track.Add(116 * kMs, {10.0, 0.0});
+  EXPECT_FALSE(track.Predict(50 * kMs));  // another clock: no prediction
+  track.Add(50 * kMs, {99.0, 0.0});
+  EXPECT_EQ(track.size(), 1);
+  EXPECT_EQ(*track.Predict(60 * kMs), cv::Point2d(99.0, 0.0));
+}
+
+TEST(MarkerTracks, EachFingerFollowsItsOwnMarkerNearestItsPrediction) {
+  MarkerTracks tracks;  // thumb 3, index 4, middle 5, ring 6
+  const auto marker = [](int edges, double x, double y) {
+    MarkerDetection m;
+    m.edges = edges;
+    m.centroid_px = {x, y};
+    return m;
+  };
+  tracks.Update(0, {marker(4, 100, 100), marker(3, 300, 100)});
+  tracks.Update(16 * kMs, {marker(4, 110, 100), marker(3, 300, 100)});
+  // Two squares now: the one near the index's prediction (120, 100) is its marker.
+  tracks.Update(32 * kMs, {marker(4, 400, 400), marker(4, 121, 100)});
+  const ImageTrack* index = tracks.TrackOfEdges(4);
+  ASSERT_NE(index, nullptr);
+  EXPECT_EQ(index->size(), 3);
+  EXPECT_NEAR(index->Predict(32 * kMs)->x, 121.0, 1e-9);
+  // The thumb was not seen at 32 ms: it keeps its samples, no measurement is made up.
+  EXPECT_EQ(tracks.TrackOfEdges(3)->size(), 2);
+  EXPECT_EQ(tracks.TrackOfEdges(3)->last_stamp_ns(), 16 * kMs);
+  // Two squares and no track: neither is taken.
+  MarkerTracks fresh;
+  fresh.Update(0, {marker(4, 400, 400), marker(4, 121, 100)});
+  EXPECT_EQ(fresh.TrackOfEdges(4)->size(), 0);
+  EXPECT_EQ(fresh.TrackOfEdges(7), nullptr);
+}
+
+}  // namespace
+}  // namespace teleop::vision
