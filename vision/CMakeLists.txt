@@ -21,7 +21,8 @@ add_library(teleop_vision
   synthetic_rig.cpp
   synthetic_source.cpp
   synthetic_world.cpp
-  video_source.cpp)
+  video_source.cpp
+  windowed_detector.cpp)
 target_include_directories(teleop_vision PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(teleop_vision
   PUBLIC ${OpenCV_LIBS} Eigen3::Eigen nlohmann_json::nlohmann_json

@@ -1,5 +1,6 @@
 #include "vision/marker_tracks.h"
 
+#include <cmath>
 #include <limits>
 
 namespace teleop::vision {
@@ -61,9 +62,10 @@ cv::Point2d ImageTrack::Extrapolate(int64_t stamp_ns, const cv::Point2d& px,
 }
 
 MarkerTracks::MarkerTracks(std::vector<FingerMarker> fingers)
-    : fingers_(std::move(fingers)), tracks_(fingers_.size()) {}
+    : fingers_(std::move(fingers)), tracks_(fingers_.size()), sizes_px_(fingers_.size(), 0.0) {}
 
 void MarkerTracks::Update(int64_t stamp_ns, const MarkerList& markers) {
+  all_found_ = true;
   for (size_t f = 0; f < fingers_.size(); ++f) {
     // Stamps that go back (a source that starts again) start the track again.
     if (tracks_[f].size() > 0 && tracks_[f].last_stamp_ns() >= stamp_ns) tracks_[f].Clear();
@@ -80,7 +82,12 @@ void MarkerTracks::Update(int64_t stamp_ns, const MarkerList& markers) {
         best = &m;
       }
     }
-    if (best && (predicted || candidates == 1)) tracks_[f].Add(stamp_ns, best->centroid_px);
+    if (best && (predicted || candidates == 1)) {
+      tracks_[f].Add(stamp_ns, best->centroid_px);
+      sizes_px_[f] = std::sqrt(best->area_px);
+    } else {
+      all_found_ = false;
+    }
   }
 }
 
@@ -93,6 +100,7 @@ const ImageTrack* MarkerTracks::TrackOfEdges(int edges) const {
 
 void MarkerTracks::Clear() {
   for (ImageTrack& track : tracks_) track.Clear();
+  all_found_ = false;
 }
 
 }  // namespace teleop::vision

@@ -57,6 +57,10 @@ class MarkerTracks {
   void Update(int64_t stamp_ns, const MarkerList& markers);
   /// The finger of table position `finger`.
   const ImageTrack& track(size_t finger) const { return tracks_[finger]; }
+  /// sqrt(area) of the finger's last marker taken, px (0 before one).
+  double size_px(size_t finger) const { return sizes_px_[finger]; }
+  /// Whether the last Update took a marker for every finger.
+  bool all_found() const { return all_found_; }
   /// The track of the finger whose marker has `edges` edges (nullptr: none).
   const ImageTrack* TrackOfEdges(int edges) const;
   /// Forgets everything.
@@ -67,6 +71,8 @@ class MarkerTracks {
  private:
   std::vector<FingerMarker> fingers_;
   std::vector<ImageTrack> tracks_;
+  std::vector<double> sizes_px_;
+  bool all_found_ = false;
 };
 
 }  // namespace teleop::vision

@@ -187,10 +187,8 @@ void CheckFingerTable(const std::vector<FingerMarker>& fingers) {
 StereoTracker::StereoTracker(std::vector<FingerMarker> fingers,
                              MarkerDetectorOptions detector_options)
     : fingers_(std::move(fingers)),
-      left_detector_(detector_options),
-      right_detector_(detector_options),
-      left_tracks_(fingers_),
-      right_tracks_(fingers_) {
+      left_search_(fingers_, detector_options),
+      right_search_(fingers_, detector_options) {
   CheckFingerTable(fingers_);
 }
 
@@ -250,8 +248,8 @@ StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
   using Clock = std::chrono::steady_clock;
   if (std::optional<StereoResult> refused = Refusal(left, right)) return std::move(*refused);
   const auto t0 = Clock::now();
-  MarkerList left_markers = left_detector_.Detect(left);
-  MarkerList right_markers = right_detector_.Detect(right);
+  MarkerList left_markers = left_search_.detector().Detect(left);
+  MarkerList right_markers = right_search_.detector().Detect(right);
   const auto t1 = Clock::now();
   StereoResult result = matcher_
                             ? StereoResult{}
@@ -259,21 +257,37 @@ StereoResult StereoTracker::Process(const cv::Mat& left, const cv::Mat& right) {
                                          "no calibration: markers are detected, not triangulated");
   result.left_markers = std::move(left_markers);
   result.right_markers = std::move(right_markers);
-  result.left_refused = left_detector_.refused();
-  result.right_refused = right_detector_.refused();
+  result.left_refused = left_search_.detector().refused();
+  result.right_refused = right_search_.detector().refused();
   result.detect_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
   MatchInto(result, result.left_markers, result.right_markers);
   return result;
 }
 
 StereoResult StereoTracker::Process(const StereoFrame& frame) {
-  StereoResult result = Process(frame.left, frame.right);
-  if (result.images_refused()) return result;
+  using Clock = std::chrono::steady_clock;
+  if (std::optional<StereoResult> refused = Refusal(frame.left, frame.right))
+    return std::move(*refused);
   const int64_t left_ns = frame.LeftStampNs(), right_ns = frame.RightStampNs();
-  if (frame.skew_ns != 0 && matcher_) {
+  const auto t0 = Clock::now();
+  MarkerList left_markers = left_search_.Detect(frame.left, left_ns);
+  MarkerList right_markers = right_search_.Detect(frame.right, right_ns);
+  const auto t1 = Clock::now();
+  StereoResult result = matcher_
+                            ? StereoResult{}
+                            : Undetected(StereoStatus::kNotCalibrated,
+                                         "no calibration: markers are detected, not triangulated");
+  result.left_markers = std::move(left_markers);
+  result.right_markers = std::move(right_markers);
+  result.left_refused = left_search_.refused();
+  result.right_refused = right_search_.refused();
+  result.detect_us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+  if (frame.skew_ns == 0 || !matcher_) {
+    MatchInto(result, result.left_markers, result.right_markers);
+  } else {
     // Carry the earlier image's markers along their tracks to the later image's stamp.
     const bool left_earlier = frame.skew_ns > 0;
-    const MarkerTracks& tracks = left_earlier ? left_tracks_ : right_tracks_;
+    const MarkerTracks& tracks = (left_earlier ? left_search_ : right_search_).tracks();
     MarkerList carried = left_earlier ? result.left_markers : result.right_markers;
     const int64_t from_ns = left_earlier ? left_ns : right_ns;
     for (MarkerDetection& m : carried) {
@@ -283,14 +297,21 @@ StereoResult StereoTracker::Process(const StereoFrame& frame) {
     MatchInto(result, left_earlier ? carried : result.left_markers,
               left_earlier ? result.right_markers : carried);
   }
-  left_tracks_.Update(left_ns, result.left_markers);
-  right_tracks_.Update(right_ns, result.right_markers);
+  left_search_.Update(left_ns, result.left_markers);
+  right_search_.Update(right_ns, result.right_markers);
   return result;
 }
 
 void StereoTracker::ResetTracks() {
-  left_tracks_.Clear();
-  right_tracks_.Clear();
+  left_search_.Reset();
+  right_search_.Reset();
+}
+
+void StereoTracker::SetWindowOptions(const WindowOptions& options) {
+  WindowedDetector left(fingers_, left_search_.detector().options(), options);
+  WindowedDetector right(fingers_, right_search_.detector().options(), options);
+  left_search_ = std::move(left);
+  right_search_ = std::move(right);
 }
 
 }  // namespace teleop::vision

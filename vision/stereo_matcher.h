@@ -10,6 +10,7 @@
 #include "vision/marker_tracks.h"
 #include "vision/stereo_calibration.h"
 #include "vision/stereo_frame.h"
+#include "vision/windowed_detector.h"
 
 namespace teleop::vision {
 
@@ -130,6 +131,12 @@ class StereoTracker {
   StereoResult Process(const StereoFrame& frame);
   /// Forgets the image tracks (a new sequence).
   void ResetTracks();
+  /// Where Process(frame) searches from the next frame on (WindowedDetector); forgets the
+  /// tracks. Throws std::invalid_argument as WindowedDetector does (nothing changes then).
+  void SetWindowOptions(const WindowOptions& options);
+  /// Each camera's search (its windows, tracks and whether the last pass was full-frame).
+  const WindowedDetector& left_search() const { return left_search_; }
+  const WindowedDetector& right_search() const { return right_search_; }
 
   bool calibrated() const { return matcher_.has_value(); }
   /// The finger table.
@@ -147,9 +154,8 @@ class StereoTracker {
 
   std::vector<FingerMarker> fingers_;
   cv::Size image_size_;
-  MarkerDetector left_detector_, right_detector_;
+  WindowedDetector left_search_, right_search_;
   std::optional<StereoMatcher> matcher_;
-  MarkerTracks left_tracks_, right_tracks_;
 };
 
 }  // namespace teleop::vision

@@ -139,7 +139,8 @@ std::unique_ptr<app::Pipeline> ServePipeline(const tv::StereoCalibration& rig) {
 }
 
 int DetectedTips(const std::vector<tv::FingertipObservation>& tips) {
-  return static_cast<int>(std::count_if(tips.begin(), tips.end(), [](const auto& t) { return t.detected; }));
+  return static_cast<int>(
+      std::count_if(tips.begin(), tips.end(), [](const auto& t) { return t.detected; }));
 }
 
 // On a drawn pair, the calls `serve` makes per frame: Pipeline::Track (the vision step:
@@ -157,13 +158,32 @@ void BenchOurs(cv::Size size, nlohmann::json& figures) {
   AddBlurAndNoise(frame.left, 1);
   AddBlurAndNoise(frame.right, 2);
   const std::unique_ptr<app::Pipeline> pipeline = ServePipeline(rig);
-  const int detected = DetectedTips(pipeline->Track(frame).fingertips);
-  const Timing t = Time(key, kRuns, [&](int) { pipeline->Track(frame); });
-  std::cerr << "  vision " << key << " (Pipeline::Track): " << detected << "/4 fingertips, median "
+  tv::StereoTracker tracker(rig);
+  const int detected = DetectedTips(tracker.Process(frame.left, frame.right).fingertips);
+  const Timing t = Time(key, kRuns, [&](int) { tracker.Process(frame.left, frame.right); });
+  std::cerr << "  vision " << key << " (full frame): " << detected << "/4 fingertips, median "
             << t.median_ms << " ms, p99 " << t.p99_ms << " ms\n";
   figures[key + "_ms_median"] = t.median_ms;
   figures[key + "_ms_p99"] = t.p99_ms;
   figures[key + "_fingertips_detected"] = detected;
+  // The same pair as a sequence (stamps 1/60 s apart): predicted windows, with the
+  // full-frame pass every WindowOptions::full_frame_every frames inside the figures.
+  const std::string tracked = "stereo_tracked_" + wxh;
+  int64_t stamp = 0;
+  int tracked_detected = 4, full_passes = 0;
+  const Timing w = Time(tracked, kRuns, [&](int) {
+    frame.stamp_ns = stamp += kFramePeriodNs;
+    tracked_detected = std::min(tracked_detected, DetectedTips(tracker.Process(frame).fingertips));
+    full_passes += tracker.left_search().full_frame() ? 1 : 0;
+  });
+  std::cerr << "  vision " << tracked << " (predicted windows): " << tracked_detected
+            << "/4 fingertips in every frame, " << full_passes << " full-frame passes in " << kRuns
+            << ", median " << w.median_ms << " ms, p99 " << w.p99_ms << " ms\n";
+  figures[tracked + "_ms_median"] = w.median_ms;
+  figures[tracked + "_ms_p99"] = w.p99_ms;
+  figures[tracked + "_fingertips_detected"] = tracked_detected;
+  figures[tracked + "_full_frame_passes"] = full_passes;
+  frame.stamp_ns = 0;
 
   int64_t index = 0;
   auto next = [&] {
@@ -240,30 +260,35 @@ void BenchSynthetic(nlohmann::json& figures) {
       std::vector<double> ms;
       pipeline->StartInitialization();
       tv::StereoFrame frame;
-      for (int i = 0; i < kSyntheticPipelineFrames && source->Next(frame) == tv::FrameStatus::kFrame; ++i) {
+      for (int i = 0;
+           i < kSyntheticPipelineFrames && source->Next(frame) == tv::FrameStatus::kFrame; ++i) {
         if (i % 20 == 0) frames.push_back(frame);
         const auto start = std::chrono::steady_clock::now();
         pipeline->Process(frame);
-        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count());
         frame = tv::StereoFrame{};
         progress.Step();
       }
       progress.Finish();
       if (ms.empty()) return;
       std::sort(ms.begin(), ms.end());
-      const double median = ms[ms.size() / 2], p99 = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+      const double median = ms[ms.size() / 2],
+                   p99 = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
       const bool initialized = pipeline->mapper().last().hand.initialized;
       figures["pipeline_synthetic_1280x720_ms_median"] = median;
       figures["pipeline_synthetic_1280x720_ms_p99"] = p99;
       figures["pipeline_synthetic_1280x720_initialized"] = initialized;
-      std::cerr << "  pipeline synthetic:demo (Pipeline::Process, " << ms.size() << " frames in order, "
-                << (initialized ? "" : "not ") << "initialized): median " << median << " ms, p99 " << p99
-                << " ms\n";
+      std::cerr << "  pipeline synthetic:demo (Pipeline::Process, " << ms.size()
+                << " frames in order, " << (initialized ? "" : "not ") << "initialized): median "
+                << median << " ms, p99 " << p99 << " ms\n";
     }
-    const Timing t = Time("stereo_synthetic", kRuns, [&](int i) { pipeline->Track(frames[i % frames.size()]); });
+    const Timing t =
+        Time("stereo_synthetic", kRuns, [&](int i) { pipeline->Track(frames[i % frames.size()]); });
     figures["stereo_synthetic_1280x720_ms_median"] = t.median_ms;
-    std::cerr << "  vision synthetic:demo (Pipeline::Track, " << frames.size() << " frames): median "
-              << t.median_ms << " ms\n";
+    std::cerr << "  vision synthetic:demo (Pipeline::Track, " << frames.size()
+              << " frames): median " << t.median_ms << " ms\n";
   } catch (const std::exception& e) {
     std::cerr << "  vision synthetic source unavailable: " << e.what() << "\n";
   }
@@ -276,12 +301,25 @@ nlohmann::json BenchVision() {
   cv::setNumThreads(1);  // one core, for us and for ArUco
   nlohmann::json figures;
   figures["vision_timed_calls"] = {
-      {"stereo_*", "server::app::Pipeline::Track = vision::StereoTracker::Process (detect L + detect R + "
-                   "match + triangulate), the vision step of the Pipeline::Process serve calls per frame"},
-      {"pipeline_*", "server::app::Pipeline::Process, serve's per-frame call (vision + palm frame + mapping + IK)"},
+      {"stereo_*",
+       "vision::StereoTracker::Process(left, right): detect L + detect R + match + "
+       "triangulate, full frame"},
+      {"stereo_tracked_*",
+       "vision::StereoTracker::Process(frame) = server::app::Pipeline::Track, the "
+       "vision step serve runs per frame: the same pair as a 60 Hz sequence, searched "
+       "in predicted windows with a full-frame pass every 30 frames"},
+      {"pipeline_*",
+       "server::app::Pipeline::Process, serve's per-frame call (vision + palm frame + mapping + "
+       "IK)"},
       {"aruco_*", "cv::aruco::detectMarkers on both images of the pair"}};
   BenchOurs({640, 480}, figures);
   BenchOurs({1280, 720}, figures);
+  BenchOurs({1920, 1080}, figures);
+  const double tracked_hd = figures["stereo_tracked_1920x1080_ms_median"].get<double>();
+  const double full_vga = figures["stereo_640x480_ms_median"].get<double>();
+  figures["tracked_1920x1080_over_full_640x480"] = tracked_hd / full_vga;
+  figures["tracked_target_met"] = tracked_hd <= full_vga;
+  std::cerr << "  vision tracked 1920x1080 / full-frame 640x480: " << tracked_hd / full_vga << "\n";
   int found = 0;
   const double aruco = BenchAruco({1280, 720}, &found);
   std::cerr << "  vision aruco 1280x720 pair: " << found << "/8 markers, median " << aruco

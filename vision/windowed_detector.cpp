@@ -1,0 +1,86 @@
+#include "vision/windowed_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace teleop::vision {
+
+WindowedDetector::WindowedDetector(std::vector<FingerMarker> fingers,
+                                   MarkerDetectorOptions detector_options, WindowOptions options)
+    : options_(options), detector_(detector_options), tracks_(std::move(fingers)) {
+  if (options_.full_frame_every < 1 || !(options_.size_factor > 0.0))
+    throw std::invalid_argument("WindowOptions: need full_frame_every >= 1 and size_factor > 0");
+}
+
+std::vector<cv::Rect> WindowedDetector::PredictedWindows(int64_t stamp_ns, cv::Size size) const {
+  std::vector<cv::Rect> windows;
+  const cv::Rect image(cv::Point(0, 0), size);
+  for (size_t f = 0; f < tracks_.fingers().size(); ++f) {
+    const ImageTrack& track = tracks_.track(f);
+    const std::optional<cv::Point2d> at = track.Predict(stamp_ns);
+    const std::optional<cv::Point2d> last = track.Predict(track.last_stamp_ns());
+    if (!at || !last || tracks_.size_px(f) <= 0.0) return {};
+    const double half =
+        options_.size_factor * tracks_.size_px(f) + cv::norm(*at - *last) + kWindowMarginPx;
+    const cv::Rect window = cv::Rect(cv::Point(static_cast<int>(std::floor(at->x - half)),
+                                               static_cast<int>(std::floor(at->y - half))),
+                                     cv::Point(static_cast<int>(std::ceil(at->x + half)) + 1,
+                                               static_cast<int>(std::ceil(at->y + half)) + 1)) &
+                            image;
+    if (window.area() > 0) windows.push_back(window);
+  }
+  return windows;
+}
+
+MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
+  windows_.clear();
+  refused_.clear();
+  if (options_.enabled && image.size() == last_size_ &&
+      frames_since_full_ + 1 < options_.full_frame_every && tracks_.all_found()) {
+    windows_ = PredictedWindows(stamp_ns, image.size());
+  }
+  last_size_ = image.size();
+  full_frame_ = windows_.empty();
+  if (full_frame_) {
+    frames_since_full_ = 0;
+    windows_.push_back(cv::Rect(cv::Point(0, 0), image.size()));
+    MarkerList markers = detector_.Detect(image);
+    refused_ = detector_.refused();
+    return markers;
+  }
+  ++frames_since_full_;
+  MarkerList markers;
+  for (const cv::Rect& window : windows_) {
+    const cv::Point2d offset(window.x, window.y);
+    // Windows may overlap (fingers close together): a marker seen in two is taken once.
+    for (MarkerDetection& m : detector_.Detect(image(window))) {
+      m.centroid_px += offset;
+      const bool again = std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& o) {
+        return cv::norm(o.centroid_px - m.centroid_px) < 0.5 * std::sqrt(o.area_px);
+      });
+      if (again) continue;
+      for (cv::Point2f& p : m.outline) p += cv::Point2f(offset);
+      markers.push_back(std::move(m));
+    }
+    for (RefusedMarker r : detector_.refused()) {
+      r.centre_px += offset;
+      const bool again = std::any_of(refused_.begin(), refused_.end(), [&](const RefusedMarker& o) {
+        return cv::norm(o.centre_px - r.centre_px) < 2.0;
+      });
+      if (!again) refused_.push_back(r);
+    }
+  }
+  return markers;
+}
+
+void WindowedDetector::Update(int64_t stamp_ns, const MarkerList& markers) {
+  tracks_.Update(stamp_ns, markers);
+}
+
+void WindowedDetector::Reset() {
+  tracks_.Clear();
+  frames_since_full_ = 0;
+}
+
+}  // namespace teleop::vision
