@@ -20,7 +20,8 @@ std::vector<cv::Rect> WindowedDetector::PredictedWindows(int64_t stamp_ns, cv::S
     const ImageTrack& track = tracks_.track(f);
     const std::optional<cv::Point2d> at = track.Predict(stamp_ns);
     const std::optional<cv::Point2d> last = track.Predict(track.last_stamp_ns());
-    if (!at || !last || tracks_.size_px(f) <= 0.0) return {};
+    // A repeat of the last stamp (the same frame again) is searched whole, as the first was.
+    if (!at || !last || tracks_.size_px(f) <= 0.0 || track.last_stamp_ns() >= stamp_ns) return {};
     const double half =
         options_.size_factor * tracks_.size_px(f) + cv::norm(*at - *last) + kWindowMarginPx;
     const cv::Rect window = cv::Rect(cv::Point(static_cast<int>(std::floor(at->x - half)),

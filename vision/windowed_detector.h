@@ -19,7 +19,7 @@ struct WindowOptions {
   int full_frame_every = 30;
   /// A window's half side: size_factor * the marker's size (sqrt of its area) plus its
   /// predicted motion since its last sample plus kWindowMarginPx.
-  double size_factor = 2.0;
+  double size_factor = 2.5;
 };
 
 /// Extra half side of every search window, px (tremor, blur, prediction error).
