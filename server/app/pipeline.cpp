@@ -55,6 +55,11 @@ struct Pipeline::Impl {
         grasp_monitor(std::move(collision), model),
         markers(FingerMarkers(config)),
         tracker(markers) {
+    // Full-frame search every frame: a recording started mid-run must replay to the same
+    // micrometre, and a window's local levels differ slightly from the full frame's.
+    vision::WindowOptions full_frame;
+    full_frame.enabled = false;
+    tracker.SetWindowOptions(full_frame);
     if (calibration) tracker.SetCalibration(*calibration);
     journal.Reset(ConfigToJson(config));
     for (int j : model.independent_joints()) joint_names.push_back(model.joints()[j].name);

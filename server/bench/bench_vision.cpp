@@ -305,9 +305,9 @@ nlohmann::json BenchVision() {
        "vision::StereoTracker::Process(left, right): detect L + detect R + match + "
        "triangulate, full frame"},
       {"stereo_tracked_*",
-       "vision::StereoTracker::Process(frame) = server::app::Pipeline::Track, the "
-       "vision step serve runs per frame: the same pair as a 60 Hz sequence, searched "
-       "in predicted windows with a full-frame pass every 30 frames"},
+       "vision::StereoTracker::Process(frame) with its default WindowOptions: the same "
+       "pair as a 60 Hz sequence, searched in predicted windows with a full-frame "
+       "pass every 30 frames"},
       {"pipeline_*",
        "server::app::Pipeline::Process, serve's per-frame call (vision + palm frame + mapping + "
        "IK)"},
