@@ -137,7 +137,7 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
         FrameIndices(SyntheticScenarioFrames(scenario), options.frames_per_scenario).size());
   }
   for (const std::string& scenario : options.scenarios) {
-    const SyntheticSource source(scenario, false, options.image_size);
+    const SyntheticSource source(scenario, false, options.image_size, {}, options.timing);
     StereoFrame frame;
     for (int64_t index : FrameIndices(source.frames(), options.frames_per_scenario)) {
       source.Render(index, frame);
@@ -149,7 +149,9 @@ std::vector<TrackingFigures> TrackAll(const std::vector<StereoCalibration>& cali
       }
       const std::string where = scenario + "#" + std::to_string(index);
       for (size_t c = 0; c < trackers.size(); ++c) {
-        const StereoResult tracked = trackers[c]->Process(frame.left, frame.right);
+        StereoFrame seen = frame;  // shares the images
+        if (!options.carry_across_skew) seen.skew_ns = 0;
+        const StereoResult tracked = trackers[c]->Process(seen);
         scorers[c].Add(where, truth, visible, tracked.fingertips, trackers[c]->fingers());
       }
       if (options.on_frame) options.on_frame(++done, total);
@@ -178,6 +180,30 @@ std::vector<std::pair<cv::Mat, cv::Mat>> RenderSyntheticBoardPairs(cv::Size imag
 TrackingFigures MeasureTracking(const StereoCalibration& calibration,
                                 const AccuracyOptions& options) {
   return TrackAll({calibration}, options).front();
+}
+
+FastMotionReport MeasureFastMotion(cv::Size image_size, double skew_s,
+                                   std::function<void(int64_t, int64_t)> on_frame) {
+  const StereoCalibration known = SyntheticRigCalibration(image_size);
+  AccuracyOptions options;
+  options.scenarios = {"fast-tap", "fast-pinch"};
+  options.image_size = image_size;
+  int64_t frames = 0;
+  for (const std::string& s : options.scenarios) frames += SyntheticScenarioFrames(s);
+  int64_t offset = 0;
+  options.on_frame = [&](int64_t done, int64_t) {
+    if (on_frame) on_frame(offset + done, 3 * frames);
+  };
+  FastMotionReport report;
+  report.skew_s = skew_s;
+  report.synced = MeasureTracking(known, options);
+  offset += frames;
+  options.timing.skew_s = skew_s;
+  report.skewed = MeasureTracking(known, options);
+  offset += frames;
+  options.carry_across_skew = false;
+  report.skewed_uncorrected = MeasureTracking(known, options);
+  return report;
 }
 
 AccuracyReport MeasureAccuracy(const AccuracyOptions& options) {

@@ -10,6 +10,7 @@
 
 #include "vision/calibration.h"
 #include "vision/stereo_calibration.h"
+#include "vision/synthetic_source.h"
 
 namespace teleop::vision {
 
@@ -25,6 +26,12 @@ struct AccuracyOptions {
   double visibility_margin_px = 30.0;
   /// Identity test radius: wrong if > this from its own truth and < this from another's, m.
   double identity_radius_m = 0.010;
+  /// Exposure and camera skew of the rendered frames (default: the scenario's exposure,
+  /// synchronised cameras).
+  SyntheticTiming timing;
+  /// Carry the earlier camera's markers across the skew (StereoTracker::Process of the
+  /// frame); false: match them as if the cameras had exposed together.
+  bool carry_across_skew = true;
   /// Called after each tracked frame with the frames tracked so far and the total (e.g. a
   /// progress display); empty: not called.
   std::function<void(int64_t done, int64_t total)> on_frame;
@@ -87,6 +94,18 @@ constexpr int kAccuracyBoardEveryNth = 3;
 /// `calibration` and scores the fingertips against the renderer's truth.
 TrackingFigures MeasureTracking(const StereoCalibration& calibration,
                                 const AccuracyOptions& options);
+
+/// Tracking of the fast scenarios (fast-tap, fast-pinch, every frame, 8 ms exposure blur)
+/// with the exact rig: cameras synchronised, the right one `skew_s` later with the skew
+/// carried across, and the same without.
+struct FastMotionReport {
+  double skew_s = 0.0;
+  TrackingFigures synced, skewed, skewed_uncorrected;
+};
+
+/// Measures a FastMotionReport at `image_size` (`on_frame` as in AccuracyOptions).
+FastMotionReport MeasureFastMotion(cv::Size image_size = {1280, 720}, double skew_s = 0.005,
+                                   std::function<void(int64_t, int64_t)> on_frame = {});
 
 /// CalibrateFromSyntheticBoards (kAccuracyBoardEveryNth), then MeasureTracking with that
 /// calibration and with the known rig (each frame is rendered once and tracked twice). Progress

@@ -56,6 +56,11 @@ struct Pipeline::Impl {
         markers(FingerMarkers(config)),
         tracker(markers),
         palm_motion(config.palm_motion) {
+    // Full-frame search every frame: a recording started mid-run must replay to the same
+    // micrometre, and a window's local levels differ slightly from the full frame's.
+    vision::WindowOptions full_frame;
+    full_frame.enabled = false;
+    tracker.SetWindowOptions(full_frame);
     if (calibration) tracker.SetCalibration(*calibration);
     journal.Reset(ConfigToJson(config));
     for (int j : model.independent_joints()) joint_names.push_back(model.joints()[j].name);
@@ -186,13 +191,14 @@ FrameResult Pipeline::ProcessObservations(
 }
 
 vision::StereoResult Pipeline::Track(const vision::StereoFrame& frame) {
-  return impl_->tracker.Process(frame.left, frame.right);
+  return impl_->tracker.Process(frame);
 }
 
 FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
   const auto t0 = Clock::now();
   vision::StereoResult tracked = Track(frame);
   FrameResult r = ProcessObservations(frame.index, frame.stamp_ns, tracked.fingertips);
+  r.skew_ns = frame.skew_ns;
   r.left_markers = std::move(tracked.left_markers);
   r.right_markers = std::move(tracked.right_markers);
   r.left_refused = std::move(tracked.left_refused);
