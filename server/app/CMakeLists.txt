@@ -6,6 +6,7 @@ add_library(teleop_app
   config.cpp
   frame_publisher.cpp
   grasp_monitor.cpp
+  mcap_writer.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp
