@@ -261,12 +261,14 @@ std::vector<ServiceSpec> BuildServices() {
        op,
        true,
        false,
-       Required({{"dir", "string"}}),
+       Object({{"dir", "string"}, {"mcap", "boolean"}}, {"dir"}),
        recorder,
-       {{"dir"}, {}},
+       {{"dir", "mcap"}, {}},
        "record in the `images:DIR` layout plus `frames.jsonl`, `replay.jsonl` (the mapper's "
        "inputs) and `stereo.yml` (the calibration in use), so `track --source images:DIR` alone "
-       "replays a recording started mid-run to the same joint states"},
+       "replays a recording started mid-run to the same joint states; `\"mcap\": true` also "
+       "writes `DIR/recording.mcap` (every topic, cameras as foxglove.CompressedImage) for "
+       "Foxglove"},
       {"record.stop",
        M::kPost,
        "record/stop",

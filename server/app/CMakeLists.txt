@@ -6,11 +6,13 @@ add_library(teleop_app
   config.cpp
   frame_publisher.cpp
   grasp_monitor.cpp
+  mcap_recording.cpp
   mcap_writer.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp
   recorder.cpp
+  recording_publisher.cpp
   robot_output.cpp
   scene_objects_json.cpp
   source_supervisor.cpp

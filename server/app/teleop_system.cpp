@@ -17,7 +17,8 @@ using Clock = std::chrono::steady_clock;
 TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     : options_(std::move(options)),
       source_(options_.source, {options_.reopen_backoff, options_.max_reopen_backoff}),
-      publisher_(publisher, {options_.camera_rate_hz, options_.camera_width_px}) {
+      tee_(publisher, [this] { return publisher_.epoch_offset_ns(); }),
+      publisher_(tee_, {options_.camera_rate_hz, options_.camera_width_px}) {
   const TeleopConfig config =
       options_.config_path.empty() ? DefaultConfig() : LoadConfigFile(options_.config_path);
   if (!options_.calibration_path.empty() && std::filesystem::exists(options_.calibration_path)) {
@@ -29,7 +30,7 @@ TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
   }
   pipeline_ = Pipeline::Create(options_.urdf_path, calibration_, config);
   if (!options_.robot_spec.empty()) robot_ = OpenRobotOutput(options_.robot_spec);
-  if (!options_.record_dir.empty()) StartRecording(options_.record_dir);
+  if (!options_.record_dir.empty()) StartRecording(options_.record_dir, options_.record_mcap);
   init_pending_ = options_.auto_init;
 }
 
@@ -148,7 +149,7 @@ nlohmann::json TeleopSystem::StateJson() const {
           {"calibrated", pipeline_->calibrated()},
           {"status", publisher_.last_status()},
           {"joint_state", publisher_.last_joint_state()},
-          {"record", recorder_.Json()},
+          {"record", RecordJson()},
           {"source_error", source_.error()},
           {"scene_geometry", pipeline_->mapper().scene().geometry()
                                  ? SceneGeometryJson(*pipeline_->mapper().scene().geometry())

@@ -16,8 +16,10 @@
 #include "server/api/publisher.h"
 #include "server/app/command_queue.h"
 #include "server/app/frame_publisher.h"
+#include "server/app/mcap_recording.h"
 #include "server/app/pipeline.h"
 #include "server/app/recorder.h"
+#include "server/app/recording_publisher.h"
 #include "server/app/robot_output.h"
 #include "server/app/source_supervisor.h"
 #include "vision/calibration.h"
@@ -32,8 +34,9 @@ struct SystemOptions {
   std::string urdf_path = common::DefaultUrdfPath();  ///< --hand
   std::string config_path;                            ///< --config (JSON), empty: defaults
   std::string record_dir;                             ///< --record: record from the first frame
-  std::string robot_spec;                             ///< --robot udp:HOST:PORT, empty: none
-  bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)
+  bool record_mcap = false;  ///< with record_dir: also DIR/recording.mcap (McapRecording)
+  std::string robot_spec;    ///< --robot udp:HOST:PORT, empty: none
+  bool auto_init = true;     ///< start initialization on the first calibrated frame (as `track`)
   std::chrono::milliseconds call_timeout{2000};    ///< service wait before 503
   std::chrono::milliseconds solve_timeout{60000};  ///< calibration.solve wait before 503
   std::chrono::milliseconds stale_after{100};      ///< no frame this long: Pipeline::Tick
@@ -89,8 +92,11 @@ class TeleopSystem : public Controller {
   /// Runs `step` (one frame's work, a tick, stats); an exception is logged and counted.
   template <class Step>
   void Guarded(const char* what, Step&& step);
-  /// Starts the recorder and its replay log (the journal so far). Throws std::runtime_error.
-  void StartRecording(const std::string& dir);
+  /// Starts the recorder and its replay log (the journal so far), and with `mcap` the MCAP
+  /// file DIR/recording.mcap. Throws std::runtime_error (nothing started).
+  void StartRecording(const std::string& dir, bool mcap);
+  /// Recorder::Json plus "mcap": McapRecording::Json of the last MCAP file (null if none).
+  nlohmann::json RecordJson() const;
   /// Makes `calibration` the one in use (pipeline first: if it refuses, nothing changes),
   /// from `origin` ("source", "uploaded", "solved"), and records it if recording.
   void UseCalibration(vision::StereoCalibration calibration, std::string origin);
@@ -109,9 +115,11 @@ class TeleopSystem : public Controller {
   std::string calibration_origin_;  ///< "file", "source", "uploaded", "solved" or ""
   std::optional<vision::StereoCalibration> calibration_;
   std::unique_ptr<Pipeline> pipeline_;
+  RecordingPublisher tee_;  ///< the network's publisher, and the MCAP file while recording
   FramePublisher publisher_;
   vision::StereoCalibrator calibrator_;
   Recorder recorder_;
+  std::unique_ptr<McapRecording> mcap_;  ///< the last MCAP file (closed once stopped)
   std::unique_ptr<RobotOutput> robot_;
   CommandQueue commands_;
 

@@ -120,18 +120,20 @@ struct TeleopSystem::ServiceHandlers {
     if (!args.contains("dir") || !args["dir"].is_string()) {
       return ServiceResult::Error(400, "bad_request", "record.start needs {\"dir\": FOLDER}");
     }
+    if (args.contains("mcap") && !args["mcap"].is_boolean())
+      return ServiceResult::Error(400, "bad_request", "record.start: 'mcap' must be true or false");
     if (s.recorder_.recording())
       return ServiceResult::Error(409, "recording", "already recording into " + s.recorder_.dir());
     try {
-      s.StartRecording(args["dir"].get<std::string>());
+      s.StartRecording(args["dir"].get<std::string>(), args.value("mcap", false));
     } catch (const std::runtime_error& e) {
       return ServiceResult::Error(400, "bad_request", e.what());
     }
-    return ServiceResult::Ok(s.recorder_.Json());
+    return ServiceResult::Ok(s.RecordJson());
   }
   static ServiceResult RecordStop(TeleopSystem& s, const nlohmann::json&) {
     s.StopRecording();
-    return ServiceResult::Ok(s.recorder_.Json());
+    return ServiceResult::Ok(s.RecordJson());
   }
   static ServiceResult SourceGet(TeleopSystem& s, const nlohmann::json&) {
     return ServiceResult::Ok({{"source", s.source_.spec()},
