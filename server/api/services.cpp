@@ -428,6 +428,17 @@ std::vector<ServiceSpec> BuildServices() {
 }
 
 std::vector<TopicSpec> BuildTopics() {
+  const json camera_info = Required({{"header", "object"},
+                                     {"height", "integer"},
+                                     {"width", "integer"},
+                                     {"distortion_model", "string"},
+                                     {"d", "array"},
+                                     {"k", "array"},
+                                     {"r", "array"},
+                                     {"p", "array"},
+                                     {"binning_x", "integer"},
+                                     {"binning_y", "integer"},
+                                     {"roi", "object"}});
   return {
       {"/hand/joint_states", "sensor_msgs/msg/JointState",
        Required({{"header", "object"}, {"name", "array"}, {"position", "array"}}), false, true,
@@ -467,6 +478,13 @@ std::vector<TopicSpec> BuildTopics() {
       {"/camera/right/image_raw/compressed", "sensor_msgs/msg/CompressedImage",
        Required({{"header", "object"}, {"format", "string"}, {"data", "string"}}), false, false,
        "right camera JPEG, base64 in JSON (ROS convention), only while subscribed"},
+      {"/camera/left/camera_info", "sensor_msgs/msg/CameraInfo", camera_info, false, false,
+       "left camera intrinsics, distortion, rectification and projection from the calibration, "
+       "for the image_raw/compressed images (scaled to their size), only while subscribed"},
+      {"/camera/right/camera_info", "sensor_msgs/msg/CameraInfo", camera_info, false, false,
+       "right camera intrinsics, distortion, rectification and projection (P with the "
+       "baseline) from the calibration, for the image_raw/compressed images, only while "
+       "subscribed"},
       {"/calibration/board", "bh4_teleop/msg/BoardDetection",
        Required({{"left", "object"}, {"right", "object"}, {"board", "array"}}), false, false,
        "live chessboard detection, only while subscribed"},

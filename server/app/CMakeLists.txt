@@ -2,6 +2,7 @@
 # the network only through server/api (Publisher, Controller).
 add_library(teleop_app
   board_preview.cpp
+  camera_info.cpp
   command_queue.cpp
   config.cpp
   frame_publisher.cpp

@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include "server/app/camera_info.h"
+
 namespace teleop::server::app {
 
 FramePublisher::FramePublisher(Publisher& publisher, CameraStreamOptions cameras)
@@ -65,7 +67,8 @@ void FramePublisher::CountFrame(const vision::StereoFrame& frame, const FrameRes
   }
 }
 
-void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size board) {
+void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size board,
+                                    const vision::StereoCalibration* calibration) {
   board_preview_.Offer(frame, board, publisher_);
   const auto now = Clock::now();
   if (cameras_.rate_hz <= 0 ||
@@ -76,11 +79,19 @@ void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size b
        {std::pair<std::string, const cv::Mat*>{"left", &frame.left},
         std::pair<std::string, const cv::Mat*>{"right", &frame.right}}) {
     const std::string ros_topic = "/camera/" + camera + "/image_raw/compressed";
+    const std::string info_topic = "/camera/" + camera + "/camera_info";
     const bool page = publisher_.HasSubscribers("/camera/" + camera);
     const bool ros = publisher_.HasSubscribers(ros_topic);
-    if (image->empty() || (!page && !ros)) continue;
-    cv::Mat small;
+    if (image->empty()) continue;
     const double scale = std::min(1.0, static_cast<double>(cameras_.width_px) / image->cols);
+    if (calibration && calibration->image_size == image->size() &&
+        publisher_.HasSubscribers(info_topic)) {
+      publisher_.Publish(
+          info_topic, CameraInfoMsg(*calibration, camera, scale, frame.stamp_ns + epoch_offset_ns_),
+          frame.stamp_ns);
+    }
+    if (!page && !ros) continue;
+    cv::Mat small;
     cv::resize(*image, small, cv::Size(), scale, scale, cv::INTER_AREA);
     std::vector<unsigned char> jpeg;
     cv::imencode(".jpg", small, jpeg, {cv::IMWRITE_JPEG_QUALITY, 75});

@@ -10,6 +10,7 @@
 #include "server/app/board_preview.h"
 #include "server/app/pipeline.h"
 #include "vision/fingertip.h"
+#include "vision/stereo_calibration.h"
 #include "vision/stereo_frame.h"
 
 namespace teleop::server::app {
@@ -36,8 +37,11 @@ class FramePublisher {
                      const std::vector<vision::FingerMarker>& markers);
   /// Counts a processed frame in the stats window: timings, truth error (when known).
   void CountFrame(const vision::StereoFrame& frame, const FrameResult& result);
-  /// Camera JPEGs (when due and subscribed) and the board preview of a `board` chessboard.
-  void PublishCameras(const vision::StereoFrame& frame, cv::Size board);
+  /// Camera JPEGs (when due and subscribed), each camera's CameraInfo from `calibration`
+  /// (when due, subscribed, and made for the frame's image size; nullptr: none) and the
+  /// board preview of a `board` chessboard.
+  void PublishCameras(const vision::StereoFrame& frame, cv::Size board,
+                      const vision::StereoCalibration* calibration = nullptr);
   /// Whether a /stats message is due (once a second).
   bool StatsDue(Clock::time_point now) const;
   /// Publishes /stats: `stats` (the system's figures) plus this window's and the network's,

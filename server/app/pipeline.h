@@ -199,6 +199,8 @@ nlohmann::json FingertipMarkersMsg(const FrameResult& result, int64_t epoch_offs
 /// `frame_id`}, format "jpeg", data the JPEG bytes in base64.
 nlohmann::json CompressedImageMsg(const std::string& jpeg, int64_t stamp_ns,
                                   const std::string& frame_id);
+/// builtin_interfaces/msg/Time {"sec","nanosec"} of `stamp_ns` (nanosec in [0, 1e9)).
+nlohmann::json RosTime(int64_t stamp_ns);
 /// Standard base64 (RFC 4648, with '=' padding) of `bytes`.
 std::string Base64(const std::string& bytes);
 /// /vision/markers: {"left":[{finger,edges,centroid,outline}],"right":[...],

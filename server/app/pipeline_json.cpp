@@ -213,6 +213,8 @@ json FingertipMarkersMsg(const FrameResult& r, int64_t epoch_offset_ns) {
   return {{"markers", markers}};
 }
 
+json RosTime(int64_t stamp_ns) { return Stamp(stamp_ns); }
+
 std::string Base64(const std::string& bytes) {
   static constexpr char kAlphabet[] =
       "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

@@ -118,7 +118,7 @@ void TeleopSystem::OnFrame(vision::StereoFrame& frame) {
   if (robot_) robot_->Send(CommandFrom(result));
   publisher_.CountFrame(frame, result);
   PublishResult(result);
-  publisher_.PublishCameras(frame, calibrator_.board());
+  publisher_.PublishCameras(frame, calibrator_.board(), calibration_ ? &*calibration_ : nullptr);
 }
 
 void TeleopSystem::PublishResult(const FrameResult& result) {

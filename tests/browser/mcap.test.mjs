@@ -27,6 +27,24 @@ async function Post(pathname, body) {
 
 const Decode = (data) => JSON.parse(new TextDecoder().decode(data));
 
+/** {width, height} of a baseline or progressive JPEG, from its SOF segment. */
+function JpegSize(jpeg) {
+  for (let i = 2; i + 8 < jpeg.length;) {
+    assert.equal(jpeg[i], 0xff, `no JPEG marker at ${i}`);
+    const marker = jpeg[i + 1];
+    if (marker >= 0xc0 && marker <= 0xc2) return { height: jpeg.readUInt16BE(i + 5), width: jpeg.readUInt16BE(i + 7) };
+    i += 2 + jpeg.readUInt16BE(i + 2);
+  }
+  throw new Error('no SOF segment');
+}
+
+/** The data of matrix `name` in an OpenCV FileStorage YAML text. */
+function YamlMatrix(yaml, name) {
+  const match = yaml.match(new RegExp(`${name}: !!opencv-matrix[^]*?data: \\[([^\\]]*)\\]`));
+  assert.ok(match, `no ${name} in the calibration`);
+  return match[1].split(',').map(Number);
+}
+
 before(async () => {
   server = await StartServer({ extra: ['--source', 'synthetic:pinch'] });
   dir = fs.mkdtempSync(path.join(os.tmpdir(), 'bh4-mcap-'));
@@ -140,4 +158,21 @@ test('record/start with mcap writes one MCAP file that @mcap/core reads back who
   const jpeg = Buffer.from(image.data, 'base64');
   assert.deepEqual([...jpeg.subarray(0, 2)], [0xff, 0xd8]);
   assert.deepEqual([...jpeg.subarray(jpeg.length - 2)], [0xff, 0xd9]);
+
+  // camera_info describes the recorded images: their size, and K = the calibration's M1
+  // scaled to it (c' = (c + 0.5) s - 0.5).
+  assert.equal(schemaOf('/camera/left/camera_info'), 'sensor_msgs/msg/CameraInfo');
+  assert.equal(schemaOf('/camera/right/camera_info'), 'sensor_msgs/msg/CameraInfo');
+  const info = Decode(byTopic.get('/camera/left/camera_info')[0].data);
+  const size = JpegSize(jpeg);
+  assert.equal(info.width, size.width);
+  assert.equal(info.height, size.height);
+  const calibration = await (await fetch(`${server.origin}/api/v1/calibration`)).json();
+  const m1 = YamlMatrix(calibration.yaml, 'M1');
+  const s = size.width / calibration.image_width;
+  const want = [m1[0] * s, m1[1] * s, (m1[2] + 0.5) * s - 0.5, 0, m1[4] * s, (m1[5] + 0.5) * s - 0.5, 0, 0, 1];
+  want.forEach((v, i) => assert.ok(Math.abs(info.k[i] - v) < 1e-9, `k[${i}] ${info.k[i]} != ${v}`));
+  assert.equal(info.header.frame_id, 'camera_left_optical_frame');
+  assert.equal(info.d.length, 5);
+  assert.equal(info.p.length, 12);
 });

@@ -88,6 +88,11 @@ TEST(Foxglove, GreetingAdvertisesEveryJsonTopicAndService) {
       json::parse(by_topic["/camera/left/image_raw/compressed"]["schema"].get<std::string>());
   EXPECT_EQ(image["properties"]["data"]["contentEncoding"], "base64");
   EXPECT_EQ(by_topic["/tf"]["schemaName"], "tf2_msgs/msg/TFMessage");
+  for (const char* camera_info : {"/camera/left/camera_info", "/camera/right/camera_info"}) {
+    EXPECT_EQ(by_topic[camera_info]["schemaName"], "sensor_msgs/msg/CameraInfo");
+    const json schema = json::parse(by_topic[camera_info]["schema"].get<std::string>());
+    EXPECT_EQ(schema["properties"]["k"]["type"], "array");
+  }
   EXPECT_EQ(peer.sent[2]["op"], "advertiseServices");
   EXPECT_EQ(peer.sent[2]["services"].size(), Services().size());
   EXPECT_NE(ServiceId(peer.sent[2], "/estop"), 0u);

@@ -226,6 +226,20 @@ TEST_F(Rosbridge, RosapiListsEveryTopicWithTypeAndDefinition) {
   EXPECT_EQ(MessageDefinition("nope/msg/Nope"), "");
 }
 
+TEST_F(Rosbridge, CameraInfoTopicsHaveTheirTypeAndFullDefinition) {
+  for (const char* topic : {"/camera/left/camera_info", "/camera/right/camera_info"}) {
+    Handle({{"op", "call_service"},
+            {"id", 1},
+            {"service", "/rosapi/topic_type"},
+            {"args", {{"topic", topic}}}});
+    EXPECT_EQ(peer_.sent.back()["values"]["type"], "sensor_msgs/msg/CameraInfo") << topic;
+  }
+  const std::string info = MessageDefinition("sensor_msgs/msg/CameraInfo");
+  EXPECT_NE(info.find("float64[9] k\n"), std::string::npos);
+  EXPECT_NE(info.find("float64[12] p\n"), std::string::npos);
+  EXPECT_NE(info.find("MSG: sensor_msgs/RegionOfInterest\n"), std::string::npos);
+}
+
 TEST_F(Rosbridge, RosapiTypesNodesServicesAndRobotDescription) {
   const auto call = [this](const std::string& service, const json& args) {
     Handle({{"op", "call_service"}, {"id", 1}, {"service", service}, {"args", args}});
