@@ -1,5 +1,6 @@
 #include "server/net/rosbridge_protocol.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "server/api/services.h"
@@ -183,11 +184,16 @@ void RosbridgeProtocol::Apply(size_t topic, RosbridgePeer& peer) {
   const auto it = subscriptions_.find(topic);
   if (it == subscriptions_.end() || it->second.empty()) {
     subscriptions_.erase(topic);
-    return peer.SetSubscription(topic, false, 0);
+    return peer.SetSubscription(topic, false, 0, 1);
   }
-  int64_t throttle_ns = it->second.begin()->second;
-  for (const auto& [sid, one] : it->second) throttle_ns = std::min(throttle_ns, one);
-  peer.SetSubscription(topic, true, throttle_ns);
+  // The topic serves every subscriber: the shortest throttle and the longest queue.
+  int64_t throttle_ns = it->second.begin()->second.throttle_ns;
+  size_t queue_length = 1;
+  for (const auto& [sid, one] : it->second) {
+    throttle_ns = std::min(throttle_ns, one.throttle_ns);
+    queue_length = std::max(queue_length, one.queue_length);
+  }
+  peer.SetSubscription(topic, true, throttle_ns, queue_length);
 }
 
 void RosbridgeProtocol::Subscribe(const json& request, const json& id, RosbridgePeer& peer) {
@@ -225,7 +231,13 @@ void RosbridgeProtocol::Subscribe(const json& request, const json& id, Rosbridge
           : 0;
   // rosbridge keys a subscription by its id: two with different ids are two subscribers.
   const std::string sid = id.is_string() ? id.get<std::string>() : id.is_null() ? "" : id.dump();
-  subscriptions_[static_cast<size_t>(index)][sid] = throttle_ms * 1000000;
+  const int64_t queue_length =
+      request.contains("queue_length") && request["queue_length"].is_number_integer()
+          ? request["queue_length"].get<int64_t>()
+          : 1;
+  subscriptions_[static_cast<size_t>(index)][sid] = {
+      throttle_ms * 1000000, static_cast<size_t>(std::clamp<int64_t>(
+                                 queue_length, 1, static_cast<int64_t>(kMaxQueueLength)))};
   Apply(static_cast<size_t>(index), peer);
   json ack = {{"op", "subscribed"}, {"topic", topic}};
   if (!id.is_null()) ack["id"] = id;

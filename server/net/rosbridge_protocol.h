@@ -21,8 +21,9 @@ class RosbridgePeer {
   /// Queues one JSON message to the client.
   virtual void Send(const nlohmann::json& message) = 0;
   /// Topic `topic` (index into Hub::Topics()) goes to the client (`on`) or no longer; while
-  /// on, at most one message every `throttle_ns` (0: every one).
-  virtual void SetSubscription(size_t topic, bool on, int64_t throttle_ns) = 0;
+  /// on, at most one message every `throttle_ns` (0: every one), and up to `queue_length`
+  /// (>= 1) of its newest messages wait for the client (older ones are dropped).
+  virtual void SetSubscription(size_t topic, bool on, int64_t throttle_ns, size_t queue_length) = 0;
   /// Runs table service `name` (the role already checked) off the socket thread, then
   /// calls `done` with its result, on any thread; the peer lives until `done` has run.
   virtual void CallService(const std::string& name, const nlohmann::json& args,
@@ -45,6 +46,9 @@ class RosbridgePeer {
 /// Names may come with or without the leading '/'. Not thread-safe: one reader calls it.
 class RosbridgeProtocol {
  public:
+  /// The longest per-topic queue a subscribe's queue_length gets (larger ones are cut to
+  /// it; 0 and 1 both mean the newest message only).
+  static constexpr size_t kMaxQueueLength = 100;
   /// Fragments kept at once; the bytes of one reassembled message are capped at `limit`.
   static constexpr size_t kMaxFragmentedMessages = 4;
 
@@ -83,8 +87,13 @@ class RosbridgeProtocol {
   std::function<std::string()> robot_description_;
   const size_t message_limit_;
   int level_ = 3;  // set_level: 0 none, 1 error, 2 warning, 3 info
-  // topic index -> subscription id -> throttle (ns); a topic is on while it has an id.
-  std::map<size_t, std::map<std::string, int64_t>> subscriptions_;
+  /// One subscriber's options.
+  struct Subscriber {
+    int64_t throttle_ns = 0;
+    size_t queue_length = 1;
+  };
+  // topic index -> subscription id -> its options; a topic is on while it has an id.
+  std::map<size_t, std::map<std::string, Subscriber>> subscriptions_;
   std::map<std::string, Assembly> fragments_;
 };
 

@@ -37,6 +37,7 @@ WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, Acces
           context_->options.ws_message_limit * kFragmentedLimitFactor),
       grant_(grant),
       pending_(Hub::Topics().size()),
+      queue_length_(Hub::Topics().size(), 1),
       throttle_ns_(Hub::Topics().size(), 0),
       last_queued_ns_(Hub::Topics().size(), 0),
       channel_subscription_(Hub::Topics().size(), -1) {
@@ -132,7 +133,7 @@ void WebsocketSession::SetChannelSubscription(size_t topic, std::optional<uint32
     if (topic >= channel_subscription_.size()) return;
     channel_subscription_[topic] = subscription ? static_cast<int64_t>(*subscription) : -1;
   }
-  SetSubscription(topic, subscription.has_value(), 0);
+  SetSubscription(topic, subscription.has_value(), 0, 1);
 }
 
 void WebsocketSession::SendBinary(std::string bytes) {
@@ -141,19 +142,22 @@ void WebsocketSession::SendBinary(std::string bytes) {
   QueueReplyLocked(std::move(buffer), true);
 }
 
-void WebsocketSession::SetSubscription(size_t topic, bool on, int64_t throttle_ns) {
+void WebsocketSession::SetSubscription(size_t topic, bool on, int64_t throttle_ns,
+                                       size_t queue_length) {
   std::lock_guard lock(mutex_);
   if (topic >= pending_.size()) return;
   const uint64_t bit = uint64_t{1} << topic;
   throttle_ns_[topic] = throttle_ns;
-  if (on) {
+  queue_length_[topic] = std::clamp<size_t>(queue_length, 1, RosbridgeProtocol::kMaxQueueLength);
+  if (on)
     subscribed_ |= bit;
-    return;
-  }
-  subscribed_ &= ~bit;
-  if (pending_[topic].buffer) {
-    pending_[topic] = {};
-    std::erase(order_, topic);
+  else
+    subscribed_ &= ~bit;
+  // Unsubscribed: nothing stays pending; a shorter queue: its oldest go.
+  const size_t keep = on ? queue_length_[topic] : 0;
+  while (pending_[topic].size() > keep) {
+    pending_[topic].pop_front();
+    order_.erase(std::find(order_.begin(), order_.end(), topic));
   }
 }
 

@@ -30,12 +30,13 @@
 namespace teleop::server::net {
 
 /// One WebSocket client at /ws (DESIGN.md §7): its protocol and its queue, whatever stream
-/// it runs on (WebsocketConnection<Stream> is the connection itself). Its queue holds at
-/// most the newest message per topic (an older unsent one is dropped and counted) plus up
-/// to kMaxReplies service replies. Everything queued goes out together as one batch,
-/// written by a WsBatchWriter (ServerOptions::ws_direct_send picks how on a plain stream):
-/// a publisher's Deliver() starts the write from its own thread if the writer can, a reply
-/// from the strand.
+/// it runs on (WebsocketConnection<Stream> is the connection itself). Its queue holds the
+/// newest unsent messages of each topic, as many as the topic's queue length (1 unless a
+/// rosbridge subscribe asked for more, at most RosbridgeProtocol::kMaxQueueLength; an older
+/// one beyond it is dropped and counted) plus up to kMaxReplies service replies. Everything queued
+/// goes out together as one batch, written by a WsBatchWriter (ServerOptions::ws_direct_send picks
+/// how on a plain stream): a publisher's Deliver() starts the write from its own thread if the
+/// writer can, a reply from the strand.
 ///
 /// Client messages are rosbridge v2 (RosbridgeProtocol, server/net/rosbridge_protocol.h): a
 /// new session receives nothing until it subscribes; any bad message gets a status error
@@ -54,16 +55,17 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   WebsocketSession(const WebsocketSession&) = delete;
   WebsocketSession& operator=(const WebsocketSession&) = delete;
 
-  /// Queues each of `messages` whose topic this client is subscribed to, replacing (and
-  /// counting as a drop) an unsent older one of the same topic, then, if no write is in
-  /// flight, starts one (WsBatchWriter::WriteNow). Thread-safe, never blocks on the socket.
+  /// Queues each of `messages` whose topic this client is subscribed to, dropping (and
+  /// counting) the oldest unsent one of its topic when that topic's queue is full, then, if no
+  /// write is in flight, starts one (WsBatchWriter::WriteNow). Thread-safe, never blocks on the
+  /// socket.
   void Deliver(std::span<const PublishedMessage> messages);
   /// Queues a JSON reply (service response or error). Thread-safe.
   void Reply(const nlohmann::json& message);
   /// Whether this client receives `topic`. Thread-safe.
   bool Subscribed(const std::string& topic) const;
   /// {"id","role","subscribed":[...],"sent","drops","queued" (topic messages waiting,
-  /// at most one per topic),"replies_queued"}. Thread-safe.
+  /// at most the queue length per topic),"replies_queued"}. Thread-safe.
   nlohmann::json Stats() const;
   /// Handles one complete client message (`was_text`: it came as a text frame): parses
   /// and dispatches it, answering through Reply(). Public as a seam for tests and fuzzing.
@@ -103,7 +105,7 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   void SendBinary(std::string bytes) override;
   void SetChannelSubscription(size_t topic, std::optional<uint32_t> subscription) override;
   void QueueReplyLocked(std::shared_ptr<const std::string> buffer, bool binary);
-  void SetSubscription(size_t topic, bool on, int64_t throttle_ns) override;
+  void SetSubscription(size_t topic, bool on, int64_t throttle_ns, size_t queue_length) override;
   void CallService(const std::string& name, const nlohmann::json& args,
                    std::function<void(const ServiceResult&)> done) override;
   void CountBadMessage() override;
@@ -122,14 +124,15 @@ class WebsocketSession : public std::enable_shared_from_this<WebsocketSession>,
   const int64_t opened_ns_;     // steady clock
   Caller caller_;               // for the lease and the audit log; changed by the reader only
   RosbridgeProtocol protocol_;  // used by the reading side only
-  std::unique_ptr<FoxgloveProtocol> foxglove_;  // set: the client speaks Foxglove instead
-  mutable std::mutex mutex_;                    // guards everything below
-  Access::Grant grant_;                         // what the client's credentials earned
-  uint64_t subscribed_ = 0;                     // bit i: Hub::Topics()[i]
-  std::vector<PublishedMessage> pending_;       // by topic index; null buffer: none pending
-  std::vector<int64_t> throttle_ns_;            // by topic index: rosbridge throttle_rate
-  std::vector<int64_t> last_queued_ns_;         // by topic index: published_ns last queued
-  std::deque<size_t> order_;                   // topic indices with a pending message, oldest first
+  std::unique_ptr<FoxgloveProtocol> foxglove_;         // set: the client speaks Foxglove instead
+  mutable std::mutex mutex_;                           // guards everything below
+  Access::Grant grant_;                                // what the client's credentials earned
+  uint64_t subscribed_ = 0;                            // bit i: Hub::Topics()[i]
+  std::vector<std::deque<PublishedMessage>> pending_;  // by topic index, oldest first
+  std::vector<size_t> queue_length_;                   // by topic index: most kept pending
+  std::vector<int64_t> throttle_ns_;                   // by topic index: rosbridge throttle_rate
+  std::vector<int64_t> last_queued_ns_;                // by topic index: published_ns last queued
+  std::deque<size_t> order_;  // the topic index of each pending message, oldest first
   std::vector<int64_t> channel_subscription_;  // by topic index: Foxglove subscription id, -1
   std::deque<std::pair<std::shared_ptr<const std::string>, bool>> replies_;  // (buffer, binary)
   bool writing_ = false;

@@ -1,4 +1,5 @@
 // The write side of a WebsocketSession: its queue and what its WsBatchWriter takes from it.
+#include <algorithm>
 #include <boost/asio/post.hpp>
 #include <chrono>
 
@@ -20,14 +21,19 @@ void WebsocketSession::Deliver(std::span<const PublishedMessage> messages) {
     const int64_t throttle = throttle_ns_[message.topic];
     if (throttle > 0 && message.published_ns - last_queued_ns_[message.topic] < throttle) continue;
     last_queued_ns_[message.topic] = message.published_ns;
-    PublishedMessage& slot = pending_[message.topic];
-    if (slot.buffer) {
+    std::deque<PublishedMessage>& queue = pending_[message.topic];
+    if (queue.size() >= queue_length_[message.topic]) {
       ++drops_;
       context_->hub->CountDrop();
-    } else {
-      order_.push_back(message.topic);
+      if (queue_length_[message.topic] == 1) {  // the newest only: it takes the old one's place
+        queue.front() = message;
+        continue;
+      }
+      queue.pop_front();
+      order_.erase(std::find(order_.begin(), order_.end(), message.topic));
     }
-    slot = message;
+    queue.push_back(message);
+    order_.push_back(message.topic);
   }
   if (writing_ || (order_.empty() && replies_.empty())) return;
   writing_ = true;
@@ -51,7 +57,8 @@ bool WebsocketSession::TakeBatch(std::vector<WsOutgoing>& batch) {
   for (auto& [reply, binary] : replies_) batch.push_back({std::move(reply), binary});
   replies_.clear();
   for (const size_t topic : order_) {
-    PublishedMessage& slot = pending_[topic];
+    PublishedMessage slot = std::move(pending_[topic].front());
+    pending_[topic].pop_front();
     if (!foxglove_) {
       batch.push_back({std::move(slot.buffer), slot.binary, topic, slot.published_ns});
     } else if (channel_subscription_[topic] >= 0 && slot.msg_offset > 0 &&
@@ -65,7 +72,6 @@ bool WebsocketSession::TakeBatch(std::vector<WsOutgoing>& batch) {
                static_cast<uint32_t>(channel_subscription_[topic]), slot.epoch_ns, msg)),
            true, topic, slot.published_ns});
     }
-    slot = {};
   }
   order_.clear();
   sent_ += batch.size();

@@ -17,8 +17,8 @@ using nlohmann::json;
 class FakePeer : public RosbridgePeer {
  public:
   void Send(const json& message) override { sent.push_back(message); }
-  void SetSubscription(size_t topic, bool on, int64_t throttle_ns) override {
-    subscriptions.push_back({topic, on, throttle_ns});
+  void SetSubscription(size_t topic, bool on, int64_t throttle_ns, size_t queue_length) override {
+    subscriptions.push_back({topic, on, throttle_ns, queue_length});
   }
   void CallService(const std::string& name, const json& args,
                    std::function<void(const ServiceResult&)> done) override {
@@ -35,6 +35,7 @@ class FakePeer : public RosbridgePeer {
     size_t topic;
     bool on;
     int64_t throttle_ns;
+    size_t queue_length;
   };
   std::vector<json> sent;
   std::vector<Subscription> subscriptions;
@@ -79,6 +80,22 @@ TEST_F(Rosbridge, SubscribeWithRosFieldsSetsTheThrottle) {
   EXPECT_TRUE(peer_.subscriptions.back().on);
   Handle({{"op", "unsubscribe"}, {"id", "b"}, {"topic", "/hand/joint_states"}});
   EXPECT_FALSE(peer_.subscriptions.back().on);
+}
+
+TEST_F(Rosbridge, QueueLengthIsTheLongestSubscribersAndBounded) {
+  Handle({{"op", "subscribe"}, {"id", "a"}, {"topic", "/status"}});
+  EXPECT_EQ(peer_.subscriptions.back().queue_length, 1u);  // default: the newest only
+  Handle({{"op", "subscribe"}, {"id", "b"}, {"topic", "/status"}, {"queue_length", 0}});
+  EXPECT_EQ(peer_.subscriptions.back().queue_length, 1u);  // roslib's default 0 is 1
+  Handle({{"op", "subscribe"}, {"id", "c"}, {"topic", "/status"}, {"queue_length", 5}});
+  EXPECT_EQ(peer_.subscriptions.back().queue_length, 5u);
+  Handle({{"op", "subscribe"}, {"id", "d"}, {"topic", "/status"}, {"queue_length", 1000000}});
+  EXPECT_EQ(peer_.subscriptions.back().queue_length, RosbridgeProtocol::kMaxQueueLength);
+  Handle({{"op", "unsubscribe"}, {"id", "d"}, {"topic", "/status"}});
+  EXPECT_EQ(peer_.subscriptions.back().queue_length, 5u);  // c's is now the longest
+  Handle({{"op", "subscribe"}, {"id", "e"}, {"topic", "/status"}, {"queue_length", -1}});
+  EXPECT_EQ(peer_.sent.back()["error"]["code"], "bad_request");
+  EXPECT_EQ(peer_.subscriptions.back().queue_length, 5u);  // refused: nothing changed
 }
 
 TEST_F(Rosbridge, BadSubscriptionsGetStatusErrors) {

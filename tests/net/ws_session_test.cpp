@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <thread>
+#include <vector>
 
 #include "server/api/services.h"
 #include "server/net/http_server.h"
@@ -44,6 +45,37 @@ TEST_F(WsSession, ObserverReceivesPublishedTopicsWithStamps) {
   EXPECT_EQ((*message)["topic"], "/hand/joint_states");
   EXPECT_EQ((*message)["stamp_ns"], 123456789);
   EXPECT_EQ((*message)["msg"]["position"][0], 0.5);
+}
+
+TEST_F(WsSession, QueueLengthKeepsThatManyNewestMessagesOfATopic) {
+  WsClient queued(port(), "/ws");
+  WsClient newest(port(), "/ws");
+  ASSERT_TRUE(queued.ReadOp("hello"));
+  ASSERT_TRUE(newest.ReadOp("hello"));
+  queued.SendJson({{"op", "subscribe"}, {"topic", "/status"}, {"queue_length", 3}, {"id", "q"}});
+  ASSERT_TRUE(queued.ReadOp("subscribed", "q"));
+  ASSERT_TRUE(newest.Subscribe({"/status"}));
+  WaitClients(2);
+  {
+    const Hub::FrameBatch batch(*hub_);  // nothing goes out until it ends: all five queue
+    for (int n = 1; n <= 5; ++n) hub_->Publish("/status", {{"n", n}}, n);
+  }
+  const auto read = [](WsClient& client, size_t count) {
+    std::vector<int> got;
+    while (got.size() < count) {
+      const auto m = client.ReadUntil([](const nlohmann::json& j) { return j.contains("msg"); });
+      if (!m) break;
+      got.push_back((*m)["msg"]["n"]);
+    }
+    return got;
+  };
+  EXPECT_EQ(read(queued, 3), (std::vector<int>{3, 4, 5}));  // the 3 newest, in order
+  EXPECT_EQ(read(newest, 1), (std::vector<int>{5}));
+  // Drops: 2 for the queue of 3, 4 for the newest-only client.
+  EXPECT_EQ(hub_->Stats()["drops"], 6);
+  hub_->Publish("/status", {{"n", 6}}, 6);  // nothing else was left queued
+  EXPECT_EQ(read(queued, 1), (std::vector<int>{6}));
+  EXPECT_EQ(read(newest, 1), (std::vector<int>{6}));
 }
 
 TEST_F(WsSession, CameraFramesGoOnlyToSubscribersAsBinary) {
