@@ -37,7 +37,8 @@ teleop_test(mapping mapping unit LIBS teleop_mapping teleop_urdf)
 teleop_test(grasp grasp unit LIBS teleop_grasp teleop_urdf nlohmann_json::nlohmann_json)
 teleop_test(net net unit
   SOURCES access_test.cpp auth_test.cpp control_test.cpp http_api_test.cpp http_static_test.cpp
-          hub_test.cpp net_fault_test.cpp readme_services_test.cpp rosbridge_protocol_test.cpp
+          hub_test.cpp metrics_test.cpp net_fault_test.cpp readme_services_test.cpp
+          rosbridge_protocol_test.cpp
           foxglove_protocol_test.cpp services_test.cpp tls_test.cpp ws_framing_test.cpp
           ws_session_test.cpp
   LIBS teleop_net)

@@ -92,7 +92,8 @@ std::vector<ServiceSpec> BuildServices() {
        Object(),
        Required({{"fps", "number"}, {"frames", "integer"}, {"timings_us", "object"}}),
        {},
-       "fps, per-stage latency, errors; over REST also `network` (clients, drops)"},
+       "fps, per-stage latency (the last frame's, and `histograms` since the start), errors; "
+       "over REST also `network` (clients, drops)"},
       {"config.get",
        M::kGet,
        "config",

@@ -7,6 +7,7 @@ add_library(teleop_app
   config.cpp
   frame_publisher.cpp
   grasp_monitor.cpp
+  histogram.cpp
   mcap_recording.cpp
   mcap_writer.cpp
   pipeline.cpp

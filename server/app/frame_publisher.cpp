@@ -51,6 +51,13 @@ int64_t FramePublisher::MapToEpoch(int64_t stamp_ns) {
 void FramePublisher::CountFrame(const vision::StereoFrame& frame, const FrameResult& result) {
   ++window_frames_;
   last_timings_ = TimingsJson(result.timings);
+  for (const auto& [key, value] : last_timings_.items()) {
+    const std::string stage = key.ends_with("_us") ? key.substr(0, key.size() - 3) : key;
+    auto it = stage_latency_.find(stage);
+    if (it == stage_latency_.end())
+      it = stage_latency_.emplace(stage, Histogram(StageLatencyBucketsSeconds())).first;
+    it->second.Observe(value.get<double>() * 1e-6);
+  }
   if (!frame.truth) return;
   for (const auto& tip : result.fingertips) {
     const auto truth = frame.truth->find(tip.finger);
@@ -63,6 +70,7 @@ void FramePublisher::CountFrame(const vision::StereoFrame& frame, const FrameRes
     const double error_m = std::sqrt(squared);
     truth_error_sum_m_ += error_m;
     truth_error_max_m_ = std::max(truth_error_max_m_, error_m);
+    truth_error_.Observe(error_m);
     ++truth_error_samples_;
   }
 }
@@ -119,6 +127,13 @@ nlohmann::json FramePublisher::WindowJson() const {
                                 {"samples", truth_error_samples_}};
   }
   return window;
+}
+
+nlohmann::json FramePublisher::HistogramsJson() const {
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& [stage, histogram] : stage_latency_) stages[stage] = histogram.Json();
+  return {{"stage_latency_seconds", std::move(stages)},
+          {"truth_error_meters", truth_error_.Json()}};
 }
 
 void FramePublisher::PublishStats(nlohmann::json stats) {

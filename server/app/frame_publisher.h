@@ -2,12 +2,15 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "server/api/publisher.h"
 #include "server/app/board_preview.h"
+#include "server/app/histogram.h"
 #include "server/app/pipeline.h"
 #include "vision/fingertip.h"
 #include "vision/stereo_calibration.h"
@@ -51,6 +54,10 @@ class FramePublisher {
   int64_t MapToEpoch(int64_t stamp_ns);
   /// This window's figures: {"fps","timings_us","truth_error_mm"?}.
   nlohmann::json WindowJson() const;
+  /// Since the start: {"stage_latency_seconds":{stage (TimingsJson's key without "_us"):
+  /// Histogram::Json},"truth_error_meters":Histogram::Json} (StageLatencyBucketsSeconds,
+  /// TruthErrorBucketsMeters).
+  nlohmann::json HistogramsJson() const;
 
   /// What is added to a capture stamp (ns) to give the Unix-epoch stamp of a published ROS
   /// message: the wall clock minus the capture stamp at the first frame, raised only if a
@@ -77,6 +84,8 @@ class FramePublisher {
   int64_t window_frames_ = 0;
   double truth_error_sum_m_ = 0.0, truth_error_max_m_ = 0.0;
   int64_t truth_error_samples_ = 0;
+  std::map<std::string, Histogram> stage_latency_;
+  Histogram truth_error_{TruthErrorBucketsMeters()};
 };
 
 }  // namespace teleop::server::app

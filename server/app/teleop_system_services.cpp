@@ -63,7 +63,9 @@ struct TeleopSystem::ServiceHandlers {
     return ServiceResult::Ok(s.StateJson());
   }
   static ServiceResult StatsGet(TeleopSystem& s, const nlohmann::json&) {
-    return ServiceResult::Ok(s.StatsJson());
+    nlohmann::json stats = s.StatsJson();
+    stats["histograms"] = s.publisher_.HistogramsJson();
+    return ServiceResult::Ok(std::move(stats));
   }
   static ServiceResult ConfigGet(TeleopSystem& s, const nlohmann::json&) {
     return ServiceResult::Ok(s.pipeline_->GetConfig());

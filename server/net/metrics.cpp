@@ -3,6 +3,7 @@
 #include <cctype>
 #include <set>
 #include <sstream>
+#include <string>
 
 namespace teleop::server::net {
 
@@ -37,9 +38,59 @@ std::string MetricName(const std::string& key) {
   return name;
 }
 
+/// `value` as a Prometheus label value: quotes, backslashes and newlines escaped.
+std::string Label(const std::string& value) {
+  std::string label;
+  for (const char c : value) {
+    if (c == '"' || c == '\\') label += '\\';
+    label += c == '\n' ? std::string("\\n") : std::string(1, c);
+  }
+  return label;
+}
+
+/// A histogram bound as Prometheus writes one (shortest round-trip decimal).
+std::string Bound(double value) {
+  std::ostringstream text;
+  for (int digits = 1; digits <= 17; ++digits) {
+    text.str("");
+    text.precision(digits);
+    text << value;
+    if (std::stod(text.str()) == value) break;
+  }
+  return text.str();
+}
+
+void HistogramHeader(std::ostringstream& out, const std::string& name, const std::string& help) {
+  out << "# HELP " << name << ' ' << help << "\n# TYPE " << name << " histogram\n";
+}
+
+/// One histogram's _bucket (cumulative, le="+Inf" last), _sum and _count lines from
+/// Histogram::Json ({"le","buckets","count","sum"}); `labels` ends with ',' when not empty.
+/// Malformed input gives no lines.
+void HistogramLines(std::ostringstream& out, const std::string& name, const std::string& labels,
+                    const nlohmann::json& histogram) {
+  if (!histogram.is_object() || !histogram.contains("le") || !histogram["le"].is_array() ||
+      !histogram.contains("buckets") || !histogram["buckets"].is_array() ||
+      histogram["le"].size() != histogram["buckets"].size() || !histogram.contains("count") ||
+      !histogram["count"].is_number() || !histogram.contains("sum") ||
+      !histogram["sum"].is_number()) {
+    return;
+  }
+  for (size_t i = 0; i < histogram["le"].size(); ++i) {
+    const nlohmann::json& le = histogram["le"][i];
+    if (!le.is_number()) return;
+    out << name << "_bucket{" << labels << "le=\"" << Bound(le.get<double>()) << "\"} "
+        << Number(histogram["buckets"][i]) << '\n';
+  }
+  const std::string bare = labels.empty() ? "" : "{" + labels.substr(0, labels.size() - 1) + "}";
+  out << name << "_bucket{" << labels << "le=\"+Inf\"} " << Number(histogram["count"]) << '\n'
+      << name << "_sum" << bare << ' ' << Number(histogram["sum"]) << '\n'
+      << name << "_count" << bare << ' ' << Number(histogram["count"]) << '\n';
+}
+
 /// The pipeline's figures (stats.get): counts as counters (`*_total`), the rest as gauges;
-/// the stage latencies and the truth error as one gauge family each, labelled by stage or
-/// statistic (a fixed set of label values).
+/// its "histograms" (FramePublisher::HistogramsJson) as the histograms
+/// teleop_stage_latency_seconds{stage} and teleop_truth_error_meters.
 void RenderSystem(std::ostringstream& out, const nlohmann::json& stats) {
   static const std::set<std::string> kCounts = {"frames",         "frame_errors",
                                                 "vision_errors",  "source_failures",
@@ -53,35 +104,26 @@ void RenderSystem(std::ostringstream& out, const nlohmann::json& stats) {
       Gauge(out, MetricName(key), "gauge", "Pipeline figure " + key + ".", Number(value));
     }
   }
-  if (stats.contains("timings_us") && stats["timings_us"].is_object()) {
-    out << "# HELP teleop_stage_latency_seconds Time of each pipeline stage, last frame.\n"
-        << "# TYPE teleop_stage_latency_seconds gauge\n";
-    for (const auto& [key, value] : stats["timings_us"].items()) {
-      if (!value.is_number()) continue;
-      std::string stage = key.ends_with("_us") ? key.substr(0, key.size() - 3) : key;
-      out << "teleop_stage_latency_seconds{stage=\"" << stage << "\"} "
-          << value.get<double>() * 1e-6 << '\n';
-    }
-  }
-  if (stats.contains("truth_error_mm") && stats["truth_error_mm"].is_object()) {
-    const nlohmann::json& error = stats["truth_error_mm"];
-    out << "# HELP teleop_truth_error_meters 3D fingertip error against the synthetic truth, "
-           "last stats window.\n"
-        << "# TYPE teleop_truth_error_meters gauge\n";
-    for (const char* stat : {"mean", "max"}) {
-      if (error.contains(stat) && error[stat].is_number())
-        out << "teleop_truth_error_meters{stat=\"" << stat << "\"} "
-            << error[stat].get<double>() * 1e-3 << '\n';
-    }
-    Gauge(out, "teleop_truth_error_samples", "gauge",
-          "Fingertips compared with the truth in the last stats window.",
-          Number(error.value("samples", 0)));
-  }
   if (stats.contains("robot") && stats["robot"].is_object()) {
     Gauge(out, "teleop_robot_commands_sent_total", "counter", "Joint commands sent to the robot.",
           Number(stats["robot"].value("sent", 0)));
     Gauge(out, "teleop_robot_errors_total", "counter", "Joint commands the robot output failed.",
           Number(stats["robot"].value("errors", 0)));
+  }
+  if (!stats.contains("histograms") || !stats["histograms"].is_object()) return;
+  const nlohmann::json& histograms = stats["histograms"];
+  if (histograms.contains("stage_latency_seconds") &&
+      histograms["stage_latency_seconds"].is_object()) {
+    HistogramHeader(out, "teleop_stage_latency_seconds",
+                    "Time of each pipeline stage per frame, since the start.");
+    for (const auto& [stage, histogram] : histograms["stage_latency_seconds"].items())
+      HistogramLines(out, "teleop_stage_latency_seconds", "stage=\"" + Label(stage) + "\",",
+                     histogram);
+  }
+  if (histograms.contains("truth_error_meters")) {
+    HistogramHeader(out, "teleop_truth_error_meters",
+                    "3D fingertip error against the synthetic truth, per fingertip and frame.");
+    HistogramLines(out, "teleop_truth_error_meters", "", histograms["truth_error_meters"]);
   }
 }
 

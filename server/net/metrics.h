@@ -29,8 +29,10 @@ class Metrics {
   int64_t ws_sessions_open() const { return ws_open_.load(); }
   /// Prometheus text exposition (version 0.0.4) of these counters and of `hub_stats`
   /// (Hub::Stats()) and `system_stats` (the controller's "stats.get", may be null): counts
-  /// as `*_total` counters, the stage latencies as teleop_stage_latency_seconds{stage}, the
-  /// truth error as teleop_truth_error_meters{stat}; no label value per connection.
+  /// as `*_total` counters, the stage latencies as the histogram
+  /// teleop_stage_latency_seconds{stage}, the truth error as the histogram
+  /// teleop_truth_error_meters (from system_stats' "histograms"); no label value per
+  /// connection.
   std::string Render(const nlohmann::json& hub_stats, const nlohmann::json& system_stats) const;
 
  private:

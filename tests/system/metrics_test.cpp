@@ -53,15 +53,19 @@ TEST(Metrics, LiveMetricsPassPromtoolWithCountersAndStageLatencies) {
   std::string text;
   ASSERT_TRUE(testing::WaitFor([&] {
     text = testing::Request(port, testing::http::verb::get, "/metrics").body;
-    return text.find("teleop_truth_error_meters{stat=\"mean\"}") != std::string::npos;
+    return text.find("teleop_truth_error_meters_bucket{le=\"+Inf\"} ") != std::string::npos &&
+           text.find("teleop_truth_error_meters_count 0\n") == std::string::npos;
   })) << text;
   const auto [status, output] = Promtool(text);
   EXPECT_EQ(status, 0) << output;
   EXPECT_EQ(output, "") << output;  // no lint findings either
   EXPECT_NE(text.find("# TYPE teleop_frames_total counter\n"), std::string::npos);
   EXPECT_NE(text.find("# TYPE teleop_vision_errors_total counter\n"), std::string::npos);
-  EXPECT_NE(text.find("# TYPE teleop_stage_latency_seconds gauge\n"), std::string::npos);
-  EXPECT_NE(text.find("teleop_stage_latency_seconds{stage=\"detect\"}"), std::string::npos);
+  EXPECT_NE(text.find("# TYPE teleop_stage_latency_seconds histogram\n"), std::string::npos);
+  EXPECT_NE(text.find("teleop_stage_latency_seconds_bucket{stage=\"detect\",le=\"0.001\"} "),
+            std::string::npos);
+  EXPECT_NE(text.find("teleop_stage_latency_seconds_count{stage=\"detect\"} "), std::string::npos);
+  EXPECT_NE(text.find("# TYPE teleop_truth_error_meters histogram\n"), std::string::npos);
   EXPECT_EQ(text.find("# TYPE teleop_frames gauge"), std::string::npos);
   EXPECT_EQ(text.find("client=\""), std::string::npos);
   fs::remove_all(tmp);
