@@ -1,4 +1,4 @@
-// An MCAP recording of a real `bh4-teleop serve`, read back with @mcap/core (npm, Foxglove's
+// An MCAP recording (about 2 s) of a real `bh4-teleop serve`, read back with @mcap/core (npm, Foxglove's
 // own reader and writer of the format): every message, the summary's statistics and the CRCs.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -6,7 +6,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { createRequire } from 'node:module';
-import { StartServer, kToken, kWebDir } from './helpers.mjs';
+import { Eventually, StartServer, kToken, kWebDir } from './helpers.mjs';
 
 const require = createRequire(path.join(kWebDir, 'package.json'));
 const { McapIndexedReader, McapStreamReader } = require('@mcap/core');
@@ -65,7 +65,11 @@ test('record/start with mcap writes one MCAP file that @mcap/core reads back who
   assert.equal(started.status, 200, JSON.stringify(started.body));
   assert.equal(started.body.mcap.path, path.join(recording, 'recording.mcap'));
   const startMs = Date.now();
-  await new Promise((r) => setTimeout(r, 2500));
+  // About 2 s of frames: 25 recorded (whatever the machine's load makes the frame rate).
+  await Eventually(async () => {
+    const state = await (await fetch(`${server.origin}/api/v1/state`)).json();
+    return state.record.frames >= 25;
+  }, { timeoutMs: 60000, what: '25 recorded frames' });
   const stopped = await Post('record/stop', {});
   const stopMs = Date.now();
   assert.equal(stopped.status, 200, JSON.stringify(stopped.body));
@@ -73,7 +77,7 @@ test('record/start with mcap writes one MCAP file that @mcap/core reads back who
   assert.equal(again.status, 400, 'a second MCAP recording never overwrites the first');
   assert.match(JSON.stringify(again.body), /recording\.mcap' exists already/);
   const frames = stopped.body.frames;
-  assert.ok(frames >= 20, `only ${frames} frames recorded in 2.5 s`);
+  assert.ok(frames >= 25, `only ${frames} frames recorded`);
 
   const bytes = new Uint8Array(fs.readFileSync(path.join(recording, 'recording.mcap')));
   assert.equal(stopped.body.mcap.bytes, bytes.length);
@@ -150,7 +154,8 @@ test('record/start with mcap writes one MCAP file that @mcap/core reads back who
     assert.equal(name.length, position.length);
   }
   const images = byTopic.get('/camera/left/image_raw/compressed');
-  assert.ok(images.length >= 10, `only ${images.length} left images at 10 Hz in 2.5 s`);
+  // At most one a frame, at most 10 a second: 25 frames take at least 0.8 s (30 fps).
+  assert.ok(images.length >= 5, `only ${images.length} left images in ${frames} frames`);
   const image = Decode(images[0].data);
   assert.equal(image.format, 'jpeg');
   assert.equal(image.frame_id, 'camera_left_optical_frame');
