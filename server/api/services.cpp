@@ -99,7 +99,8 @@ std::vector<ServiceSpec> BuildServices() {
        Object(),
        Required({{"fps", "number"}, {"frames", "integer"}, {"timings_us", "object"}}),
        {},
-       "fps, per-stage latency, errors; over REST also `network` (clients, drops)"},
+       "fps, per-stage latency (the last frame's, and `histograms` since the start), errors; "
+       "over REST also `network` (clients, drops)"},
       {"config.get",
        M::kGet,
        "config",
@@ -269,12 +270,14 @@ std::vector<ServiceSpec> BuildServices() {
        op,
        true,
        false,
-       Required({{"dir", "string"}}),
+       Object({{"dir", "string"}, {"mcap", "boolean"}}, {"dir"}),
        recorder,
-       {{"dir"}, {}},
+       {{"dir", "mcap"}, {}},
        "record in the `images:DIR` layout plus `frames.jsonl`, `replay.jsonl` (the mapper's "
        "inputs) and `stereo.yml` (the calibration in use), so `track --source images:DIR` alone "
-       "replays a recording started mid-run to the same joint states"},
+       "replays a recording started mid-run to the same joint states; `\"mcap\": true` also "
+       "writes `DIR/recording.mcap` (every topic, cameras as foxglove.CompressedImage) for "
+       "Foxglove"},
       {"record.stop",
        M::kPost,
        "record/stop",
@@ -513,6 +516,17 @@ std::vector<ServiceSpec> BuildServices() {
 }
 
 std::vector<TopicSpec> BuildTopics() {
+  const json camera_info = Required({{"header", "object"},
+                                     {"height", "integer"},
+                                     {"width", "integer"},
+                                     {"distortion_model", "string"},
+                                     {"d", "array"},
+                                     {"k", "array"},
+                                     {"r", "array"},
+                                     {"p", "array"},
+                                     {"binning_x", "integer"},
+                                     {"binning_y", "integer"},
+                                     {"roi", "object"}});
   return {
       {"/hand/joint_states", "sensor_msgs/msg/JointState",
        Required({{"header", "object"}, {"name", "array"}, {"position", "array"}}), false, true,
@@ -552,6 +566,13 @@ std::vector<TopicSpec> BuildTopics() {
       {"/camera/right/image_raw/compressed", "sensor_msgs/msg/CompressedImage",
        Required({{"header", "object"}, {"format", "string"}, {"data", "string"}}), false, false,
        "right camera JPEG, base64 in JSON (ROS convention), only while subscribed"},
+      {"/camera/left/camera_info", "sensor_msgs/msg/CameraInfo", camera_info, false, false,
+       "left camera intrinsics, distortion, rectification and projection from the calibration, "
+       "for the image_raw/compressed images (scaled to their size), only while subscribed"},
+      {"/camera/right/camera_info", "sensor_msgs/msg/CameraInfo", camera_info, false, false,
+       "right camera intrinsics, distortion, rectification and projection (P with the "
+       "baseline) from the calibration, for the image_raw/compressed images, only while "
+       "subscribed"},
       {"/calibration/board", "bh4_teleop/msg/BoardDetection",
        Required({{"left", "object"}, {"right", "object"}, {"board", "array"}}), false, false,
        "live chessboard detection, only while subscribed"},

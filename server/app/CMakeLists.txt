@@ -2,6 +2,7 @@
 # the network only through server/api (Publisher, Controller).
 add_library(teleop_app
   board_preview.cpp
+  camera_info.cpp
   command_queue.cpp
   config.cpp
   frame_publisher.cpp
@@ -9,10 +10,14 @@ add_library(teleop_app
   grasp_monitor.cpp
   grasp_quality_worker.cpp
   grasp_trajectory.cpp
+  histogram.cpp
+  mcap_recording.cpp
+  mcap_writer.cpp
   pipeline.cpp
   pipeline_journal.cpp
   pipeline_json.cpp
   recorder.cpp
+  recording_publisher.cpp
   robot_output.cpp
   robot_output_bridge.cpp
   robot_output_config.cpp

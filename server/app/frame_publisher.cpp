@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include "server/app/camera_info.h"
+
 namespace teleop::server::app {
 
 FramePublisher::FramePublisher(Publisher& publisher, CameraStreamOptions cameras)
@@ -51,6 +53,13 @@ int64_t FramePublisher::MapToEpoch(int64_t stamp_ns) {
 void FramePublisher::CountFrame(const vision::StereoFrame& frame, const FrameResult& result) {
   ++window_frames_;
   last_timings_ = TimingsJson(result.timings);
+  for (const auto& [key, value] : last_timings_.items()) {
+    const std::string stage = key.ends_with("_us") ? key.substr(0, key.size() - 3) : key;
+    auto it = stage_latency_.find(stage);
+    if (it == stage_latency_.end())
+      it = stage_latency_.emplace(stage, Histogram(StageLatencyBucketsSeconds())).first;
+    it->second.Observe(value.get<double>() * 1e-6);
+  }
   if (!frame.truth) return;
   for (const auto& tip : result.fingertips) {
     const auto truth = frame.truth->find(tip.finger);
@@ -63,11 +72,13 @@ void FramePublisher::CountFrame(const vision::StereoFrame& frame, const FrameRes
     const double error_m = std::sqrt(squared);
     truth_error_sum_m_ += error_m;
     truth_error_max_m_ = std::max(truth_error_max_m_, error_m);
+    truth_error_.Observe(error_m);
     ++truth_error_samples_;
   }
 }
 
-void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size board) {
+void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size board,
+                                    const vision::StereoCalibration* calibration) {
   board_preview_.Offer(frame, board, publisher_);
   const auto now = Clock::now();
   if (cameras_.rate_hz <= 0 ||
@@ -78,11 +89,19 @@ void FramePublisher::PublishCameras(const vision::StereoFrame& frame, cv::Size b
        {std::pair<std::string, const cv::Mat*>{"left", &frame.left},
         std::pair<std::string, const cv::Mat*>{"right", &frame.right}}) {
     const std::string ros_topic = "/camera/" + camera + "/image_raw/compressed";
+    const std::string info_topic = "/camera/" + camera + "/camera_info";
     const bool page = publisher_.HasSubscribers("/camera/" + camera);
     const bool ros = publisher_.HasSubscribers(ros_topic);
-    if (image->empty() || (!page && !ros)) continue;
-    cv::Mat small;
+    if (image->empty()) continue;
     const double scale = std::min(1.0, static_cast<double>(cameras_.width_px) / image->cols);
+    if (calibration && calibration->image_size == image->size() &&
+        publisher_.HasSubscribers(info_topic)) {
+      publisher_.Publish(
+          info_topic, CameraInfoMsg(*calibration, camera, scale, frame.stamp_ns + epoch_offset_ns_),
+          frame.stamp_ns);
+    }
+    if (!page && !ros) continue;
+    cv::Mat small;
     cv::resize(*image, small, cv::Size(), scale, scale, cv::INTER_AREA);
     std::vector<unsigned char> jpeg;
     cv::imencode(".jpg", small, jpeg, {cv::IMWRITE_JPEG_QUALITY, 75});
@@ -110,6 +129,13 @@ nlohmann::json FramePublisher::WindowJson() const {
                                 {"samples", truth_error_samples_}};
   }
   return window;
+}
+
+nlohmann::json FramePublisher::HistogramsJson() const {
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& [stage, histogram] : stage_latency_) stages[stage] = histogram.Json();
+  return {{"stage_latency_seconds", std::move(stages)},
+          {"truth_error_meters", truth_error_.Json()}};
 }
 
 void FramePublisher::PublishStats(nlohmann::json stats) {

@@ -2,14 +2,18 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "server/api/publisher.h"
 #include "server/app/board_preview.h"
+#include "server/app/histogram.h"
 #include "server/app/pipeline.h"
 #include "vision/fingertip.h"
+#include "vision/stereo_calibration.h"
 #include "vision/stereo_frame.h"
 
 namespace teleop::server::app {
@@ -38,8 +42,11 @@ class FramePublisher {
                      nlohmann::json robot = nullptr);
   /// Counts a processed frame in the stats window: timings, truth error (when known).
   void CountFrame(const vision::StereoFrame& frame, const FrameResult& result);
-  /// Camera JPEGs (when due and subscribed) and the board preview of a `board` chessboard.
-  void PublishCameras(const vision::StereoFrame& frame, cv::Size board);
+  /// Camera JPEGs (when due and subscribed), each camera's CameraInfo from `calibration`
+  /// (when due, subscribed, and made for the frame's image size; nullptr: none) and the
+  /// board preview of a `board` chessboard.
+  void PublishCameras(const vision::StereoFrame& frame, cv::Size board,
+                      const vision::StereoCalibration* calibration = nullptr);
   /// Whether a /stats message is due (once a second).
   bool StatsDue(Clock::time_point now) const;
   /// Publishes /stats: `stats` (the system's figures) plus this window's and the network's,
@@ -49,6 +56,10 @@ class FramePublisher {
   int64_t MapToEpoch(int64_t stamp_ns);
   /// This window's figures: {"fps","timings_us","truth_error_mm"?}.
   nlohmann::json WindowJson() const;
+  /// Since the start: {"stage_latency_seconds":{stage (TimingsJson's key without "_us"):
+  /// Histogram::Json},"truth_error_meters":Histogram::Json} (StageLatencyBucketsSeconds,
+  /// TruthErrorBucketsMeters).
+  nlohmann::json HistogramsJson() const;
 
   /// What is added to a capture stamp (ns) to give the Unix-epoch stamp of a published ROS
   /// message: the wall clock minus the capture stamp at the first frame, raised only if a
@@ -75,6 +86,8 @@ class FramePublisher {
   int64_t window_frames_ = 0;
   double truth_error_sum_m_ = 0.0, truth_error_max_m_ = 0.0;
   int64_t truth_error_samples_ = 0;
+  std::map<std::string, Histogram> stage_latency_;
+  Histogram truth_error_{TruthErrorBucketsMeters()};
 };
 
 }  // namespace teleop::server::app

@@ -17,7 +17,8 @@ using Clock = std::chrono::steady_clock;
 TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
     : options_(std::move(options)),
       source_(options_.source, {options_.reopen_backoff, options_.max_reopen_backoff}),
-      publisher_(publisher, {options_.camera_rate_hz, options_.camera_width_px}),
+      tee_(publisher, [this] { return publisher_.epoch_offset_ns(); }),
+      publisher_(tee_, {options_.camera_rate_hz, options_.camera_width_px}),
       grasps_(options_.grasps_dir) {
   const TeleopConfig config =
       options_.config_path.empty() ? DefaultConfig() : LoadConfigFile(options_.config_path);
@@ -33,7 +34,7 @@ TeleopSystem::TeleopSystem(SystemOptions options, Publisher& publisher)
   CheckRobotOutputJoints(config.robot_output, pipeline_->model());
   if (!options_.robot_spec.empty())
     robot_ = OpenRobotOutput(options_.robot_spec, config.robot_output, options_.ws_link_factory);
-  if (!options_.record_dir.empty()) StartRecording(options_.record_dir);
+  if (!options_.record_dir.empty()) StartRecording(options_.record_dir, options_.record_mcap);
   init_pending_ = options_.auto_init;
 }
 
@@ -121,7 +122,7 @@ void TeleopSystem::OnFrame(vision::StereoFrame& frame) {
   if (robot_) robot_->Send(CommandFrom(result));
   publisher_.CountFrame(frame, result);
   PublishResult(result);
-  publisher_.PublishCameras(frame, calibrator_.board());
+  publisher_.PublishCameras(frame, calibrator_.board(), calibration_ ? &*calibration_ : nullptr);
 }
 
 void TeleopSystem::PublishResult(const FrameResult& result) {
@@ -154,7 +155,7 @@ nlohmann::json TeleopSystem::StateJson() const {
           {"calibrated", pipeline_->calibrated()},
           {"status", publisher_.last_status()},
           {"joint_state", publisher_.last_joint_state()},
-          {"record", recorder_.Json()},
+          {"record", RecordJson()},
           {"source_error", source_.error()},
           {"scene_geometry", pipeline_->mapper().scene().geometry()
                                  ? SceneGeometryJson(*pipeline_->mapper().scene().geometry())
