@@ -18,7 +18,7 @@ int RunServe(const std::vector<std::string>& words) {
                   {"source", "calibration", "hand", "config", "bind", "port", "token", "record",
                    "robot", "allow-origin", "web", "tls-cert", "tls-key", "observers",
                    "observer-token", "audit", "lease-timeout", "session-hours", "grasps"},
-                  {"allow-plaintext"});
+                  {"allow-plaintext", "record-mcap"});
   const int port = args.GetInt("port", 8080);
   if (port < 0 || port > 65535) throw std::invalid_argument("--port must be 0..65535");
 
@@ -35,6 +35,9 @@ int RunServe(const std::vector<std::string>& words) {
   system_options.urdf_path = args.Get("hand", common::DefaultUrdfPath());
   system_options.config_path = args.Get("config");
   system_options.record_dir = args.Get("record");
+  system_options.record_mcap = args.Has("record-mcap");
+  if (system_options.record_mcap && system_options.record_dir.empty())
+    throw std::invalid_argument("--record-mcap needs --record DIR");
   system_options.robot_spec = args.Get("robot");
   system_options.ws_link_factory = net::MakeWsClient;
   if (args.Has("grasps")) system_options.grasps_dir = args.Get("grasps");
@@ -103,7 +106,8 @@ int RunServe(const std::vector<std::string>& words) {
             << "\n  token:    " << server_options.token
             << "\n  audit:    " << server_options.audit_path.string() << std::endl;
   if (!system_options.record_dir.empty())
-    std::cout << "  recording into " << system_options.record_dir << std::endl;
+    std::cout << "  recording into " << system_options.record_dir
+              << (system_options.record_mcap ? " (with recording.mcap)" : "") << std::endl;
 
   int received = 0;
   sigwait(&signals, &received);

@@ -17,7 +17,7 @@ constexpr const char* kUsage =
     "usage: bh4-teleop <command> [options]\n"
     "commands:\n"
     "  serve      [--source SRC] [--calibration FILE] [--hand URDF] [--config FILE]\n"
-    "             [--bind 127.0.0.1] [--port 8080] [--token TOKEN] [--record DIR]\n"
+    "             [--bind 127.0.0.1] [--port 8080] [--token TOKEN] [--record DIR [--record-mcap]]\n"
     "             [--tls-cert FILE --tls-key FILE | --allow-plaintext] [--observers open|token]\n"
     "             [--grasps DIR]\n"
     "  calibrate  --left GLOB --right GLOB --board COLSxROWS --square METRES --output FILE "

@@ -63,8 +63,11 @@ bool IsRobotDescription(const std::string& name) {
 
 }  // namespace
 
-FoxgloveProtocol::FoxgloveProtocol(bool control, std::function<std::string()> robot_description)
-    : control_(control), robot_description_(std::move(robot_description)) {}
+FoxgloveProtocol::FoxgloveProtocol(bool control, std::function<std::string()> robot_description,
+                                   std::function<AssetReply(const std::string& uri)> fetch_asset)
+    : control_(control),
+      robot_description_(std::move(robot_description)),
+      fetch_asset_(std::move(fetch_asset)) {}
 
 std::optional<size_t> FoxgloveProtocol::TopicOfChannel(uint64_t channel) {
   const auto& topics = Topics();
@@ -83,10 +86,25 @@ std::string FoxgloveProtocol::MessageFrame(uint32_t subscription, int64_t stamp_
   return frame;
 }
 
+std::string FoxgloveProtocol::FetchAssetFrame(uint32_t request_id, const AssetReply& reply) {
+  const std::string& error = reply.ok ? std::string() : reply.bytes_or_error;
+  std::string frame;
+  frame.reserve(10 + reply.bytes_or_error.size());
+  frame += static_cast<char>(kFetchAssetResponse);
+  PutU32(frame, request_id);
+  frame += static_cast<char>(reply.ok ? 0 : 1);
+  PutU32(frame, static_cast<uint32_t>(error.size()));
+  frame += error;
+  if (reply.ok) frame += reply.bytes_or_error;
+  return frame;
+}
+
 void FoxgloveProtocol::Greet(FoxglovePeer& peer) const {
+  json capabilities = {"services", "parameters"};
+  if (fetch_asset_) capabilities.push_back("assets");
   peer.Send({{"op", "serverInfo"},
              {"name", "bh4-teleop"},
-             {"capabilities", {"services", "parameters"}},
+             {"capabilities", std::move(capabilities)},
              {"supportedEncodings", {"json"}},
              {"metadata", {{"role", control_ ? "operator" : "observer"}}}});
   json channels = json::array();
@@ -138,11 +156,13 @@ void FoxgloveProtocol::Handle(const std::string& data, bool was_text, FoxglovePe
   if (op == "subscribe") return Subscribe(request, peer);
   if (op == "unsubscribe") return Unsubscribe(request, peer);
   if (op == "getParameters") return GetParameters(request, peer);
+  if (op == "fetchAsset") return FetchAsset(request, peer);
   if (op == "setParameters") return Fail(peer, "parameters are read-only on this server");
   if (op == "advertise" || op == "unadvertise")
     return Fail(peer, "'" + op + "' refused: no topic of this server takes input from clients");
   Fail(peer,
-       "op '" + op + "' is not offered (subscribe, unsubscribe, getParameters, service calls)");
+       "op '" + op +
+           "' is not offered (subscribe, unsubscribe, getParameters, fetchAsset, service calls)");
 }
 
 void FoxgloveProtocol::Subscribe(const json& request, FoxglovePeer& peer) {
@@ -186,6 +206,20 @@ void FoxgloveProtocol::Unsubscribe(const json& request, FoxglovePeer& peer) {
     peer.SetChannelSubscription(it->second, std::nullopt);
     subscriptions_.erase(it);
   }
+}
+
+void FoxgloveProtocol::FetchAsset(const json& request, FoxglovePeer& peer) const {
+  if (!request.contains("requestId") || !request["requestId"].is_number_unsigned() ||
+      request["requestId"] > UINT32_MAX || !request.contains("uri") ||
+      !request["uri"].is_string()) {
+    return Fail(peer, "'fetchAsset' needs an unsigned 'requestId' (u32) and a string 'uri'");
+  }
+  const std::string uri = request["uri"];
+  const AssetReply reply =
+      fetch_asset_
+          ? fetch_asset_(uri)
+          : AssetReply{false, "this server does not offer assets (no 'assets' capability)"};
+  peer.SendBinary(FetchAssetFrame(request["requestId"].get<uint32_t>(), reply));
 }
 
 void FoxgloveProtocol::GetParameters(const json& request, FoxglovePeer& peer) const {

@@ -104,6 +104,26 @@ std::optional<fs::path> ResolveUnder(const fs::path& root, std::string_view url_
   return resolved;
 }
 
+std::optional<fs::path> ResolveRobotAsset(const fs::path& urdf, std::string_view uri) {
+  const fs::path root = urdf.parent_path();
+  std::string relative;
+  if (uri.starts_with("package://")) {
+    const size_t slash = uri.find('/', 10);
+    if (slash == std::string_view::npos) return std::nullopt;
+    relative = uri.substr(slash + 1);
+  } else if (uri.starts_with("file://")) {
+    const fs::path absolute = fs::path(std::string(uri.substr(7))).lexically_normal();
+    const fs::path inside = absolute.lexically_relative(fs::absolute(root).lexically_normal());
+    if (!absolute.is_absolute() || inside.empty() || *inside.begin() == "..") return std::nullopt;
+    relative = inside.generic_string();
+  } else if (uri.find("://") == std::string_view::npos && !uri.starts_with("/")) {
+    relative = uri;
+  } else {
+    return std::nullopt;
+  }
+  return ResolveUnder(root, relative);
+}
+
 StaticFiles::StaticFiles(fs::path web_dir, std::vector<std::string> allowed_packages)
     : web_dir_(std::move(web_dir)), allowed_packages_(std::move(allowed_packages)) {}
 

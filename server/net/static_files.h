@@ -23,6 +23,13 @@ std::optional<std::string> PercentDecode(std::string_view text);
 std::optional<std::filesystem::path> ResolveUnder(const std::filesystem::path& root,
                                                   std::string_view url_path);
 
+/// The file under the URDF's folder that a mesh URI of URDF `urdf` names, as the page's
+/// /api/v1/robot/files/ does: "package://PKG/REL" and a relative "REL" are REL under the
+/// URDF's folder, "file:///ABS" only if ABS lies under it; anything else (http://, an
+/// absolute path elsewhere, "..") is refused (nullopt), as is a file that does not exist.
+std::optional<std::filesystem::path> ResolveRobotAsset(const std::filesystem::path& urdf,
+                                                       std::string_view uri);
+
 /// Static file policy for the page: files of `web_dir`, except that under
 /// "node_modules/" only the packages in `allowed_packages` are served.
 class StaticFiles {

@@ -11,6 +11,7 @@
 #include "server/net/rest_routes.h"
 #include "server/net/rosapi.h"
 #include "server/net/service_calls.h"
+#include "server/net/static_files.h"
 
 namespace teleop::server::net {
 
@@ -22,7 +23,21 @@ namespace asio = boost::asio;
 namespace {
 
 std::atomic<uint64_t> next_session_id{1};
-constexpr size_t kFragmentedLimitFactor = 16;  // a fragmented message: 16 x the frame limit
+constexpr size_t kFragmentedLimitFactor = 16;    // a fragmented message: 16 x the frame limit
+constexpr uintmax_t kMaxAssetBytes = 64u << 20;  // a Foxglove asset (a mesh) at most 64 MiB
+
+/// A Foxglove fetchAsset: the robot file that `uri` names (ResolveRobotAsset), read whole.
+AssetReply RobotAsset(const ServerContext& context, const std::string& uri) {
+  const std::filesystem::path urdf = context.controller.RobotUrdfPath();
+  const auto file = ResolveRobotAsset(urdf, uri);
+  if (!file)
+    return {false, "no robot file for '" + uri + "' (package:// or a path relative to the URDF)"};
+  std::error_code error;
+  const uintmax_t size = std::filesystem::file_size(*file, error);
+  if (error || size > kMaxAssetBytes)
+    return {false, "robot file '" + uri + "' is unreadable or larger than 64 MiB"};
+  return {true, ReadTextFile(file->string())};
+}
 
 }  // namespace
 
@@ -48,7 +63,8 @@ WebsocketSession::WebsocketSession(std::shared_ptr<ServerContext> context, Acces
   if (foxglove) {
     foxglove_ = std::make_unique<FoxgloveProtocol>(
         grant == Access::Grant::kOperator,
-        [context = context_] { return ReadTextFile(context->controller.RobotUrdfPath()); });
+        [context = context_] { return ReadTextFile(context->controller.RobotUrdfPath()); },
+        [context = context_](const std::string& uri) { return RobotAsset(*context, uri); });
   }
   context_->metrics.WsSessionOpened();
 }

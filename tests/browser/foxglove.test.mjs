@@ -137,6 +137,27 @@ test('/robot_description is the URDF the server drives', async () => {
   state.client.close();
 });
 
+test('fetchAsset (capability "assets") answers a robot file by package:// URI and refuses others', async () => {
+  const state = await Connect();
+  assert.ok(state.serverInfo.capabilities.includes('assets'));
+  const Fetch = (uri, requestId) => new Promise((resolve) => {
+    state.client.on('fetchAssetResponse', (r) => { if (r.requestId === requestId) resolve(r); });
+    state.client.fetchAsset(uri, requestId);
+  });
+  // The BH4 URDF draws primitives only, so the one file under its folder a URI can name is the URDF.
+  const ok = await Fetch('package://bh4_description/bh4.urdf', 11);
+  assert.equal(ok.status, 0);
+  const file = fs.readFileSync(path.join(kWebDir, '..', 'urdf', 'bh4.urdf'));
+  assert.deepEqual(Buffer.from(ok.data.buffer, ok.data.byteOffset, ok.data.byteLength), file);
+  for (const [uri, id] of [['package://bh4_description/meshes/none.stl', 12], ['http://example.com/a.stl', 13],
+    ['package://bh4_description/../../etc/passwd', 14]]) {
+    const refused = await Fetch(uri, id);
+    assert.equal(refused.status, 1, uri);
+    assert.match(refused.error, /no robot file/);
+  }
+  state.client.close();
+});
+
 test('estop needs the operator token: refused without it, done with it', async () => {
   const observer = await Connect();
   const refused = await Call(observer, '/estop');

@@ -1,15 +1,21 @@
 // The Foxglove WebSocket protocol (foxglove.websocket.v1) without sockets: the greeting, the
-// subscriptions, service call requests and their binary responses, parameters, bad input.
+// subscriptions, service call requests and their binary responses, parameters, assets (and
+// the robot files a mesh URI may name), bad input.
 // tests/browser/foxglove.test.mjs runs @foxglove/ws-protocol's client against the server.
 #include "server/net/foxglove_protocol.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "server/api/services.h"
 #include "server/net/hub.h"
+#include "server/net/static_files.h"
 
 namespace teleop::server::net {
 namespace {
@@ -213,6 +219,81 @@ TEST(Foxglove, GetParametersAnswersTheRobotDescription) {
   EXPECT_EQ(peer.sent[1]["parameters"].size(), 1u);  // none named: all
   protocol.Handle(R"({"op":"setParameters","parameters":[]})", true, peer);
   EXPECT_EQ(peer.sent.back()["op"], "status");
+}
+
+TEST(Foxglove, FetchAssetAnswersBytesOrAnErrorByRequestId) {
+  FakePeer peer;
+  std::vector<std::string> asked;
+  FoxgloveProtocol protocol(false, nullptr, [&](const std::string& uri) {
+    asked.push_back(uri);
+    return uri == "package://hand/meshes/a.stl" ? AssetReply{true, std::string("so\0lid", 6)}
+                                                : AssetReply{false, "no such file"};
+  });
+  protocol.Greet(peer);
+  const json capabilities = peer.sent[0]["capabilities"];
+  EXPECT_NE(std::find(capabilities.begin(), capabilities.end(), "assets"), capabilities.end());
+
+  protocol.Handle(R"({"op":"fetchAsset","uri":"package://hand/meshes/a.stl","requestId":7})", true,
+                  peer);
+  protocol.Handle(R"({"op":"fetchAsset","uri":"http://elsewhere/x.stl","requestId":8})", true,
+                  peer);
+  ASSERT_EQ(peer.binary.size(), 2u);
+  // Success: 0x04, request id 7, status 0, an empty error, then the bytes (a NUL inside).
+  const std::string ok = peer.binary[0];
+  ASSERT_EQ(ok.size(), 1u + 4 + 1 + 4 + 6);
+  EXPECT_EQ(ok[0], '\x04');
+  EXPECT_EQ(U32At(ok, 1), 7u);
+  EXPECT_EQ(ok[5], '\0');
+  EXPECT_EQ(U32At(ok, 6), 0u);
+  EXPECT_EQ(ok.substr(10), std::string("so\0lid", 6));
+  // Error: status 1 and the message, no data.
+  const std::string error = peer.binary[1];
+  EXPECT_EQ(U32At(error, 1), 8u);
+  EXPECT_EQ(error[5], '\x01');
+  EXPECT_EQ(U32At(error, 6), 12u);
+  EXPECT_EQ(error.substr(10), "no such file");
+  EXPECT_EQ(asked.size(), 2u);
+
+  // Malformed requests are status errors and fetch nothing.
+  protocol.Handle(R"({"op":"fetchAsset","uri":5,"requestId":1})", true, peer);
+  protocol.Handle(R"({"op":"fetchAsset","uri":"a.stl","requestId":-1})", true, peer);
+  EXPECT_EQ(peer.bad, 2);
+  EXPECT_EQ(asked.size(), 2u);
+  EXPECT_EQ(peer.binary.size(), 2u);
+}
+
+TEST(Foxglove, WithoutAnAssetSourceThereIsNoAssetsCapabilityAndFetchesFail) {
+  FakePeer peer;
+  FoxgloveProtocol protocol(false, nullptr);
+  protocol.Greet(peer);
+  const json capabilities = peer.sent[0]["capabilities"];
+  EXPECT_EQ(std::find(capabilities.begin(), capabilities.end(), "assets"), capabilities.end());
+  protocol.Handle(R"({"op":"fetchAsset","uri":"a.stl","requestId":3})", true, peer);
+  ASSERT_EQ(peer.binary.size(), 1u);
+  EXPECT_EQ(peer.binary[0][5], '\x01');
+}
+
+TEST(RobotAssets, PackageRelativeAndFileUrisResolveUnderTheUrdfFolderOnly) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("bh4_assets_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "meshes");
+  { std::ofstream(dir / "meshes" / "a.stl") << "solid"; }
+  { std::ofstream(dir.parent_path() / ("bh4_outside_" + std::to_string(::getpid()))) << "x"; }
+  const fs::path urdf = dir / "hand.urdf";
+  const fs::path mesh = fs::canonical(dir / "meshes" / "a.stl");
+  EXPECT_EQ(ResolveRobotAsset(urdf, "package://any_pkg/meshes/a.stl"), mesh);
+  EXPECT_EQ(ResolveRobotAsset(urdf, "meshes/a.stl"), mesh);
+  EXPECT_EQ(ResolveRobotAsset(urdf, "file://" + (dir / "meshes" / "a.stl").string()), mesh);
+  EXPECT_FALSE(ResolveRobotAsset(urdf, "package://any_pkg/meshes/b.stl"));  // absent
+  EXPECT_FALSE(ResolveRobotAsset(urdf, "package://nopath"));
+  EXPECT_FALSE(ResolveRobotAsset(urdf, "../bh4_outside_" + std::to_string(::getpid())));
+  EXPECT_FALSE(ResolveRobotAsset(
+      urdf,
+      "file://" + (dir.parent_path() / ("bh4_outside_" + std::to_string(::getpid()))).string()));
+  EXPECT_FALSE(ResolveRobotAsset(urdf, "http://example.com/meshes/a.stl"));
+  EXPECT_FALSE(ResolveRobotAsset(urdf, (dir / "meshes" / "a.stl").string()));  // bare absolute
+  fs::remove_all(dir);
+  fs::remove(dir.parent_path() / ("bh4_outside_" + std::to_string(::getpid())));
 }
 
 }  // namespace

@@ -119,11 +119,16 @@ TEST(ServiceTable, SchemaViolationNamesTheMissingOrWrongKey) {
   EXPECT_EQ(SchemaViolation(save.request_schema, {{"path", false}}),
             "'path' must be of type string");
   const ServiceSpec& solve = *FindService("calibration.solve");
-  EXPECT_EQ(
-      SchemaViolation(
-          solve.response_schema,
-          {{"rms", 0.2}, {"epipolar_error", 0.1}, {"baseline_m", 0.06}, {"pairs_used", 12.5}}),
-      "'pairs_used' must be of type integer");
+  EXPECT_EQ(SchemaViolation(solve.response_schema, {{"rms", 0.2},
+                                                    {"epipolar_error", 0.1},
+                                                    {"baseline_m", 0.06},
+                                                    {"pairs_used", 12.5},
+                                                    {"report", json::object()}}),
+            "'pairs_used' must be of type integer");
+  EXPECT_EQ(SchemaViolation(
+                solve.response_schema,
+                {{"rms", 0.2}, {"epipolar_error", 0.1}, {"baseline_m", 0.06}, {"pairs_used", 12}}),
+            "needs 'report'");
 }
 
 TEST(ServiceTable, AuditKeepsListedValuesAndReducesBlobsToTheirSize) {
