@@ -75,9 +75,10 @@ class Pane {
     else this._drawNoImage();
     // Line widths and text at a constant on-screen size whatever the image size.
     const scale = Math.max(1, width / (this.canvas.clientWidth || width));
-    this.drawnCorners = this.board && this.board.found ? this._drawBoard(scale) : 0;
     for (const marker of this.markers) this._drawMarker(marker, scale);
     for (const refusal of this.refused) this._drawRefused(refusal, scale);
+    // The live board last, so no marker tag or refusal cross hides a corner while calibrating.
+    this.drawnCorners = this.board && this.board.found ? this._drawBoard(scale) : 0;
   }
 
   /** A refused candidate: a grey cross and why ("occluded", "not on a white patch", ...). */
