@@ -90,7 +90,9 @@ TEST(ControlLease, OnlyTheHolderCommandsTheOtherIsToldWhoHoldsItAndEstopAlwaysWo
 
 TEST(ControlLease, AHolderThatGoesQuietLosesItAtTheTimeoutAndADroppedOneAtOnce) {
   net::ServerOptions options = WithToken(kToken);
-  options.lease_timeout = std::chrono::milliseconds(300);
+  // Long enough that the calls after `second` takes the lease all fall inside one timeout
+  // on a loaded machine (at 300 ms CI saw `second` go quiet between them).
+  options.lease_timeout = std::chrono::milliseconds(1000);
   FakeServed served(options);
   WsClient second(served.port(), std::string("/ws?token=") + kToken);
   {
