@@ -32,8 +32,7 @@ std::optional<GraspQualityWorker::Result> GraspQualityWorker::Latest() const {
 
 bool GraspQualityWorker::WaitFor(int64_t sequence, std::chrono::milliseconds timeout) const {
   std::unique_lock lock(mutex_);
-  return changed_.wait_for(lock, timeout,
-                           [&] { return latest_ && latest_->sequence >= sequence; });
+  return changed_.wait_for(lock, timeout, [&] { return latest_ && latest_->sequence >= sequence; });
 }
 
 void GraspQualityWorker::Run() {

@@ -28,7 +28,7 @@ class GraspQualityWorker {
     int64_t sequence = 0;  ///< the job's sequence number (Submit's)
     std::shared_ptr<const mapping::SceneGeometry> geometry;  ///< the objects it is for
     std::vector<grasp::GraspQuality> quality;                ///< per object
-    double compute_us = 0.0;  ///< time spent computing it
+    double compute_us = 0.0;                                 ///< time spent computing it
     double latency_us = 0.0;  ///< from Submit to the result being readable
   };
 

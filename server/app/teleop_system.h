@@ -36,7 +36,7 @@ struct SystemOptions {
   std::string config_path;                            ///< --config (JSON), empty: defaults
   std::string record_dir;                             ///< --record: record from the first frame
   bool record_mcap = false;  ///< with record_dir: also DIR/recording.mcap (McapRecording)
-  std::string robot_spec;  ///< --robot udp:HOST:PORT | foxglove:URL/TOPIC | rosbridge:URL/TOPIC
+  std::string robot_spec;    ///< --robot udp:HOST:PORT | foxglove:URL/TOPIC | rosbridge:URL/TOPIC
   WsLinkFactory ws_link_factory;  ///< the network side's WebSocket client (foxglove:, rosbridge:)
   std::string grasps_dir = DefaultGraspsDir().string();  ///< --grasps: the saved grasps
   bool auto_init = true;  ///< start initialization on the first calibrated frame (as `track`)

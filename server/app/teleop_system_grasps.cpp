@@ -101,16 +101,10 @@ ServiceResult TeleopSystem::DeleteGrasp(const nlohmann::json& args) {
 }
 
 ServiceResult TeleopSystem::PlanGrasp(const nlohmann::json& args, bool execute) {
-  ServiceResult error;
-  const auto id = IdArg(args, &error);
-  if (!id) return error;
-  std::optional<nlohmann::json> record;
-  try {
-    record = grasps_.Get(*id);
-  } catch (const std::runtime_error& e) {
-    return ServiceResult::Error(500, "bad_grasp_file", e.what());
-  }
-  if (!record) return ServiceResult::Error(404, "not_found", "no grasp '" + *id + "'");
+  const ServiceResult found = GetGrasp(args);
+  if (found.status != 200) return found;
+  const nlohmann::json* record = &found.body;
+  const std::string id = args["id"];  // GetGrasp checked it
   const mapping::TeleopMapper& mapper = pipeline_->mapper();
   std::optional<GraspTrajectory> planned;
   try {
@@ -133,14 +127,14 @@ ServiceResult TeleopSystem::PlanGrasp(const nlohmann::json& args, bool execute) 
       record->value("hand", nlohmann::json::object()).value("urdf_fnv1a64", "");
   if (saved_hash != UrdfHash(ReadText(options_.urdf_path)))
     return ServiceResult::Error(
-        409, "other_hand", "grasp '" + *id + "' was saved with another URDF than the one driven");
+        409, "other_hand", "grasp '" + id + "' was saved with another URDF than the one driven");
   try {
     pipeline_->PlayTrajectory(planned->trajectory);
   } catch (const std::invalid_argument& e) {
     return ServiceResult::Error(409, "cannot_play", e.what());
   }
   return ServiceResult::Ok({{"playing", true},
-                            {"id", *id},
+                            {"id", id},
                             {"duration_s", planned->trajectory.times_s.back()},
                             {"trajectory", std::move(trajectory)}});
 }

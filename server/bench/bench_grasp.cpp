@@ -1,7 +1,7 @@
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <ctime>
 #include <iostream>
 #include <numbers>
 #include <vector>

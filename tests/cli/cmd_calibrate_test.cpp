@@ -1,3 +1,4 @@
+#include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/wait.h>
 
@@ -6,12 +7,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
 
 #include "vision/stereo_calibration.h"
 
@@ -35,7 +34,8 @@ CliRun Calibrate(const std::string& arguments) {
   if (pipe == nullptr) return run;
   std::array<char, 4096> buffer{};
   size_t n = 0;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.output.append(buffer.data(), n);
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    run.output.append(buffer.data(), n);
   const int status = ::pclose(pipe);
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
@@ -46,7 +46,8 @@ std::string Quote(const std::string& s) { return "'" + s + "'"; }
 class CalibrateCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_TRUE(fs::is_directory(kDocData)) << kDocData << " is missing: install opencv-doc (scripts/setup)";
+    ASSERT_TRUE(fs::is_directory(kDocData))
+        << kDocData << " is missing: install opencv-doc (scripts/setup)";
     std::string pattern = (fs::temp_directory_path() / "calib_cli_XXXXXX").string();
     ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
     dir_ = pattern;
@@ -54,7 +55,9 @@ class CalibrateCli : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  static std::string Doc(const std::string& name) { return Quote(std::string(kDocData) + "/" + name); }
+  static std::string Doc(const std::string& name) {
+    return Quote(std::string(kDocData) + "/" + name);
+  }
 
   fs::path dir_;
 };
@@ -62,8 +65,9 @@ class CalibrateCli : public ::testing::Test {
 TEST_F(CalibrateCli, CalibratesTheOpenCvDocPairs) {
   const std::string out = Path("rig.yml");
   // left[01]*.jpg: the 13 numbered pairs, not the unnumbered left.jpg.
-  const CliRun run = Calibrate("--left " + Doc("left[01]*.jpg") + " --right " + Doc("right[01]*.jpg") +
-                            " --board 9x6 --square 0.025 --output " + Quote(out));
+  const CliRun run =
+      Calibrate("--left " + Doc("left[01]*.jpg") + " --right " + Doc("right[01]*.jpg") +
+                " --board 9x6 --square 0.025 --output " + Quote(out));
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("pairs used: 13"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("pairs skipped: 0"), std::string::npos) << run.output;
@@ -71,8 +75,10 @@ TEST_F(CalibrateCli, CalibratesTheOpenCvDocPairs) {
   EXPECT_NE(run.output.find("baseline"), std::string::npos) << run.output;
   // The report: a distortion model per camera chosen by held-out error, std devs, the
   // predicted 3D error at the default working distance.
-  EXPECT_NE(run.output.find("left camera: distortion model k1,k2"), std::string::npos) << run.output;
-  EXPECT_NE(run.output.find("right camera: distortion model k1,k2"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("left camera: distortion model k1,k2"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("right camera: distortion model k1,k2"), std::string::npos)
+      << run.output;
   EXPECT_NE(run.output.find("(held-out RMS px: none "), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("fx 5"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find(" +- "), std::string::npos) << run.output;
@@ -94,26 +100,28 @@ TEST_F(CalibrateCli, ReportsSkippedPairsAndWhy) {
   fs::copy_file(std::string(kDocData) + "/right06.jpg", Path("r06.jpg"));
   fs::copy_file(std::string(kDocData) + "/left07.jpg", Path("l07.jpg"));
   ASSERT_TRUE(cv::imwrite(Path("r07.jpg"), cv::Mat(480, 640, CV_8UC1, cv::Scalar(128))));
-  const CliRun run = Calibrate("--left " + Quote(Path("l*.jpg")) + " --right " + Quote(Path("r*.jpg")) +
-                            " --output " + Quote(Path("rig.xml")));
+  const CliRun run = Calibrate("--left " + Quote(Path("l*.jpg")) + " --right " +
+                               Quote(Path("r*.jpg")) + " --output " + Quote(Path("rig.xml")));
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("pairs used: 5"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("pairs skipped: 2"), std::string::npos) << run.output;
-  EXPECT_NE(run.output.find("l06.jpg + r06.jpg: unreadable image"), std::string::npos) << run.output;
-  EXPECT_NE(run.output.find("l07.jpg + r07.jpg: board not found in the right image"), std::string::npos)
+  EXPECT_NE(run.output.find("l06.jpg + r06.jpg: unreadable image"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("l07.jpg + r07.jpg: board not found in the right image"),
+            std::string::npos)
       << run.output;
   EXPECT_TRUE(fs::exists(Path("rig.xml")));
 }
 
 TEST_F(CalibrateCli, TooFewPairsWritesNothing) {
   const std::string out = Path("rig.yml");
-  const CliRun run = Calibrate("--left " + Doc("left0[1-3].jpg") + " --right " + Doc("right0[1-3].jpg") +
-                            " --output " + Quote(out));
+  const CliRun run = Calibrate("--left " + Doc("left0[1-3].jpg") + " --right " +
+                               Doc("right0[1-3].jpg") + " --output " + Quote(out));
   EXPECT_NE(run.exit_code, 0);
   EXPECT_NE(run.output.find("too few usable board pairs: 3"), std::string::npos) << run.output;
   EXPECT_FALSE(fs::exists(out));
-  const CliRun none = Calibrate("--left " + Doc("left[01]*.jpg") + " --right " + Doc("right[01]*.jpg") +
-                             " --board 7x7 --output " + Quote(out));
+  const CliRun none = Calibrate("--left " + Doc("left[01]*.jpg") + " --right " +
+                                Doc("right[01]*.jpg") + " --board 7x7 --output " + Quote(out));
   EXPECT_NE(none.exit_code, 0);
   EXPECT_NE(none.output.find("pairs used: 0"), std::string::npos) << none.output;
   EXPECT_NE(none.output.find("board not found"), std::string::npos) << none.output;
@@ -135,7 +143,8 @@ TEST_F(CalibrateCli, RefusesBadArguments) {
       {pairs + " --output " + Quote(Path("rig.txt")), "--output"},
       {pairs + " --output " + Quote(Path("missing/rig.yml")), "does not exist"},
       {pairs + " --bogus 1 --output " + out, "--bogus"},
-      {"--left " + Doc("left0*.jpg") + " --right " + Doc("right[01]*.jpg") + " --output " + out, "counts"},
+      {"--left " + Doc("left0*.jpg") + " --right " + Doc("right[01]*.jpg") + " --output " + out,
+       "counts"},
       {"--left " + Quote(Path("none*.png")) + " --right " + Doc("right0*.jpg") + " --output " + out,
        "no files match"},
   };
