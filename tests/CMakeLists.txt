@@ -15,6 +15,12 @@ function(teleop_test name folder label)
   endif()
   add_executable(${name}_test ${T_SOURCES})
   target_link_libraries(${name}_test PRIVATE ${T_LIBS} GTest::gtest_main teleop_options)
+  # The suites' own code at -O1 (the libraries they test keep the build type's flags): GCC's
+  # -O3 spends most of a cold build on gtest's and Beast's templates in test files
+  # (tests/net/control_test.cpp: 34 s of CPU at -O3, 23.5 s at -O1).
+  if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT TELEOP_SANITIZE)
+    target_compile_options(${name}_test PRIVATE -O1)
+  endif()
   target_compile_definitions(${name}_test PRIVATE
     TELEOP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
