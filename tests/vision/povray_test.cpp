@@ -1,0 +1,157 @@
+// The vision step on images of a second renderer: POV-Ray ray-traced stereo frames
+// (tests/data/povray/, made by scripts/povray_stereo.py) with shading, an area light's soft
+// shadows, antialiasing, a toe-in rig with the exact calibration, dark clutter polygons off any
+// white patch, and two partly occluded markers. See docs/povray_data.md.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <string>
+
+#include "vision/image_folder_source.h"
+#include "vision/marker_detector.h"
+#include "vision/stereo_matcher.h"
+
+namespace teleop::vision {
+namespace {
+
+const std::string kDir = std::string(TELEOP_TEST_DATA_DIR) + "/povray";
+
+// Bounds, mm: measured 0.050 mean and 0.118 max over the 26 unoccluded fingertips of these
+// frames (exact calibration, 2026-12-18); the bounds leave about 2.5x for a detector change and
+// stay well below the paper's 1 mm mean and 2 mm max. An occluded marker is refused or within
+// 1 mm (issue 20); both are refused today.
+constexpr double kMeanBoundMm = 0.12, kMaxBoundMm = 0.30, kOccludedBoundMm = 1.0;
+// A marker found in an image lies this close to the projection of its finger's truth, px:
+// anything else (the clutter hexagon on the wall, the triangle drawn on the hand) was taken.
+constexpr double kOnTruthPx = 1.0;
+
+double ErrorMm(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  return 1e3 * std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                         (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+/// Where `p` (left camera frame, m) lands in image `camera` (0 left, 1 right) of `c`.
+cv::Point2d Project(const StereoCalibration& c, int camera, const std::array<double, 3>& p) {
+  cv::Mat rvec = cv::Mat::zeros(3, 1, CV_64F), tvec = cv::Mat::zeros(3, 1, CV_64F);
+  if (camera == 1) {
+    cv::Rodrigues(c.R, rvec);
+    tvec = c.T;
+  }
+  std::vector<cv::Point2d> out;
+  cv::projectPoints(std::vector<cv::Point3d>{{p[0], p[1], p[2]}}, rvec, tvec,
+                    camera == 0 ? c.M1 : c.M2, camera == 0 ? c.D1 : c.D2, out);
+  return out[0];
+}
+
+/// The detector's options for these frames. The default coarse pass (coarse_factor 4) misses
+/// the ring's hexagon in right/000000.png and right/000005.png (at 313.5, 190.4, 18 px across
+/// its vertices, on a whole patch) although it finds it with the image shifted by one pixel:
+/// CoarseFactorFourMissesOneMarkerPlacement below keeps that on record. Factor 2 finds all.
+MarkerDetectorOptions Options() {
+  MarkerDetectorOptions options;
+  options.coarse_factor = 2;
+  return options;
+}
+
+/// The fingers scenes.json says are partly covered in each frame.
+std::map<int64_t, std::set<std::string>> OccludedFingers() {
+  std::ifstream in(kDir + "/scenes.json");
+  const nlohmann::json scenes = nlohmann::json::parse(in);
+  std::map<int64_t, std::set<std::string>> out;
+  for (const auto& [frame, note] : scenes.items()) {
+    if (note.contains("occluded"))
+      out[std::stoll(frame)] = note["occluded"].get<std::set<std::string>>();
+  }
+  return out;
+}
+
+TEST(PovrayStereo, EveryMarkerFoundWithItsIdentityAndNoClutterTaken) {
+  ImageFolderSource source(kDir, false);
+  ASSERT_TRUE(source.known_calibration().has_value());
+  const StereoCalibration calibration = *source.known_calibration();
+  const std::map<int64_t, std::set<std::string>> occluded = OccludedFingers();
+  ASSERT_EQ(occluded.size(), 2u);
+  StereoTracker tracker(calibration, DefaultFingerMarkers(), Options());
+  std::map<int, std::string> finger_of_edges;
+  for (const FingerMarker& f : tracker.fingers()) finger_of_edges[f.edges] = f.finger;
+
+  StereoFrame frame;
+  int frames = 0, measured = 0, occluded_seen = 0;
+  double sum_mm = 0.0, max_mm = 0.0;
+  while (source.Next(frame) == FrameStatus::kFrame) {
+    ++frames;
+    ASSERT_TRUE(frame.truth.has_value()) << "frame " << frame.index;
+    const std::map<std::string, std::array<double, 3>>& truth = *frame.truth;
+    const StereoResult result = tracker.Process(frame.left, frame.right);
+    ASSERT_TRUE(result.ok()) << result.reason;
+    const auto covered = occluded.find(frame.index);
+    for (const FingertipObservation& tip : result.fingertips) {
+      const bool is_occluded = covered != occluded.end() && covered->second.count(tip.finger);
+      const std::string where = "frame " + std::to_string(frame.index) + " " + tip.finger;
+      if (is_occluded) {
+        ++occluded_seen;
+        if (tip.detected) {
+          EXPECT_LE(ErrorMm(tip.position_m, truth.at(tip.finger)), kOccludedBoundMm) << where;
+        }
+        continue;
+      }
+      EXPECT_TRUE(tip.detected) << where;
+      if (!tip.detected) continue;
+      const double error_mm = ErrorMm(tip.position_m, truth.at(tip.finger));
+      EXPECT_LE(error_mm, kMaxBoundMm) << where;
+      sum_mm += error_mm;
+      max_mm = std::max(max_mm, error_mm);
+      ++measured;
+    }
+    // Identity and clutter: each marker of each image sits on its own finger's truth.
+    for (int camera = 0; camera < 2; ++camera) {
+      for (const MarkerDetection& m : camera == 0 ? result.left_markers : result.right_markers) {
+        const std::string where = "frame " + std::to_string(frame.index) + " camera " +
+                                  std::to_string(camera) + " " + std::to_string(m.edges) +
+                                  "-gon at " + std::to_string(m.centroid_px.x) + "," +
+                                  std::to_string(m.centroid_px.y);
+        ASSERT_TRUE(finger_of_edges.count(m.edges)) << where;
+        const cv::Point2d expected =
+            Project(calibration, camera, truth.at(finger_of_edges.at(m.edges)));
+        EXPECT_LE(cv::norm(m.centroid_px - expected), kOnTruthPx) << where;
+      }
+    }
+  }
+  EXPECT_EQ(frames, 7);
+  EXPECT_EQ(occluded_seen, 2);
+  ASSERT_GT(measured, 0);
+  std::cout << "POV-Ray frames: " << measured << " fingertips, " << sum_mm / measured
+            << " mm mean, " << max_mm << " mm max\n";
+  EXPECT_LE(sum_mm / measured, kMeanBoundMm);
+}
+
+// The miss Options() works around, so that it is seen when the coarse pass changes: the default
+// detector finds every other unoccluded marker of the two frames, and the ring's hexagon once
+// the image moves by one pixel (so the marker itself is fine).
+TEST(PovrayStereo, CoarseFactorFourMissesOneMarkerPlacement) {
+  const cv::Mat right = cv::imread(kDir + "/right/000000.png", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(right.empty());
+  const auto edges_found = [](const cv::Mat& image, MarkerDetectorOptions options) {
+    MarkerDetector detector(options);
+    std::set<int> edges;
+    for (const MarkerDetection& m : detector.Detect(image)) edges.insert(m.edges);
+    return edges;
+  };
+  cv::Mat shifted;
+  cv::warpAffine(right, shifted, cv::Mat(cv::Matx23d(1, 0, 1, 0, 1, 1)), right.size());
+  EXPECT_EQ(edges_found(right, Options()), (std::set<int>{3, 4, 5, 6}));
+  EXPECT_EQ(edges_found(shifted, {}), (std::set<int>{3, 4, 5, 6}));
+  EXPECT_EQ(edges_found(right, {}), (std::set<int>{3, 4, 5}))
+      << "the default coarse pass now finds the ring here: drop Options()' coarse_factor 2";
+}
+
+}  // namespace
+}  // namespace teleop::vision
