@@ -22,6 +22,10 @@ constexpr int kBoardPoses = 20, kBoardHold = 10, kBoardMove = 5;
 constexpr int64_t kFastStillFrames = 24, kFastCycleFrames = 24, kFastCycles = 2,
                   kFastEndFrames = 12;
 constexpr double kTapFrames = 0.150 * kFastFps, kFastPinchFrames = 0.250 * kFastFps;
+// palm-shift: still, the whole hand moves kPalmShiftM along +y of H, still there, back, still.
+constexpr int64_t kShiftStillFrames = 45, kShiftMoveFrames = 18, kShiftHoldFrames = 30,
+                  kShiftEndFrames = 15;
+constexpr double kPalmShiftM = 0.040;
 
 /// Camera-frame axes of the palm frame (columns x, y, z) and its origin.
 cv::Matx33d CameraFromPalmRotation() {
@@ -166,6 +170,15 @@ SyntheticScene HandScene(Action action, double local, double t,
   return scene;
 }
 
+/// Displacement of the whole hand along +y of H at frame `local` of palm-shift, m.
+double PalmShiftAt(int64_t local) {
+  const double f = static_cast<double>(local);
+  const double out_start = kShiftStillFrames,
+               back_start = out_start + kShiftMoveFrames + kShiftHoldFrames;
+  if (f < back_start) return kPalmShiftM * Smoothstep((f - out_start) / kShiftMoveFrames);
+  return kPalmShiftM * (1.0 - Smoothstep((f - back_start) / kShiftMoveFrames));
+}
+
 SyntheticBoardPose Interpolate(const SyntheticBoardPose& a, const SyntheticBoardPose& b, double u) {
   cv::Mat rel_vec;
   cv::Rodrigues(cv::Mat(b.rotation * a.rotation.t()), rel_vec);
@@ -187,8 +200,8 @@ Eigen::Isometry3d SyntheticPalmFromCamera() {
 }
 
 std::vector<std::string> SyntheticScenarioNames() {
-  return {"idle",        "button-press", "pinch",    "grasp",
-          "calibration", "demo",         "fast-tap", "fast-pinch"};
+  return {"idle", "button-press", "pinch",      "grasp",     "calibration",
+          "demo", "fast-tap",     "fast-pinch", "palm-shift"};
 }
 
 void CheckSyntheticScenario(const std::string& scenario) {
@@ -207,6 +220,8 @@ int64_t SyntheticScenarioFrames(const std::string& scenario) {
   if (scenario == "demo") return kIdleFrames + 2 * kActionFrames;
   if (IsFastScenario(scenario))
     return kFastStillFrames + kFastCycles * kFastCycleFrames + kFastEndFrames;
+  if (scenario == "palm-shift")
+    return kShiftStillFrames + 2 * kShiftMoveFrames + kShiftHoldFrames + kShiftEndFrames;
   return kActionFrames;
 }
 
@@ -267,6 +282,12 @@ SyntheticScene SyntheticSceneAt(const std::string& scenario, int64_t index, cv::
   if (scenario == "button-press") return at(Action::kPress, local);
   if (scenario == "pinch") return at(Action::kPinch, local);
   if (scenario == "grasp") return at(Action::kGrasp, local);
+  if (scenario == "palm-shift") {
+    SyntheticScene scene = at(Action::kIdle, local);
+    const cv::Vec3d shift = CameraFromPalmRotation() * cv::Vec3d(0.0, PalmShiftAt(local), 0.0);
+    for (MarkerPose& marker : scene.markers) marker.center_m += shift;
+    return scene;
+  }
   if (IsFastScenario(scenario)) {
     return HandScene(scenario == "fast-tap" ? Action::kPress : Action::kPinch,
                      static_cast<double>(local), t, markers, true);

@@ -51,7 +51,8 @@ struct SyntheticScene {
   std::optional<SyntheticBoardPose> board;  ///< set in the calibration scenario
 };
 
-/// Scenario names: idle, button-press, pinch, grasp, calibration, demo, fast-tap, fast-pinch.
+/// Scenario names: idle, button-press, pinch, grasp, calibration, demo, fast-tap, fast-pinch,
+/// palm-shift.
 std::vector<std::string> SyntheticScenarioNames();
 
 /// Frame rate of the fast scenarios, Hz.
@@ -70,7 +71,9 @@ double SyntheticScenarioFps(const std::string& scenario);
 /// (idle, button-press, pinch), fast-tap and fast-pinch 84 at kFastFps (0.4 s still, two
 /// 0.4 s cycles, 0.2 s still; fast-tap: each cycle starts with the index pressing 25 mm
 /// along -z of H and back in 150 ms, ~0.5 m/s at its fastest; fast-pinch: with the thumb
-/// and the index closing straight and back in 250 ms, the index at up to ~0.65 m/s).
+/// and the index closing straight and back in 250 ms, the index at up to ~0.65 m/s),
+/// palm-shift 126 (1.5 s still, the whole hand moving 40 mm along +y of H in 0.6 s, 1 s
+/// still there, 0.6 s back, 0.5 s still: the palm_motion warning's case).
 /// Throws std::invalid_argument listing the scenarios.
 int64_t SyntheticScenarioFrames(const std::string& scenario);
 

@@ -1,4 +1,5 @@
-// Initialization from the page, then the button-press scenario shows the button pressed.
+// Initialization from the page, then the button-press scenario shows the button pressed, and
+// palm-shift (the whole hand moves 40 mm) raises the palm banner and, with auto_clutch, holds.
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { StartServer, LaunchBrowser, OpenPage, WaitForDebug, SaveScreenshot } from './helpers.mjs';
@@ -81,5 +82,46 @@ test('switching to button-press re-initializes, then the button is pressed', { t
   await WaitForDebug(page, () => window.__bh4.scene && window.__bh4.scene.button.pressed === true
     && document.getElementById('button-state').textContent.startsWith('pressed by index'), null, 15000);
   await SaveScreenshot(page, 'button-press.png');
+  assert.deepEqual(errors, []);
+});
+
+test('the whole hand moving shows the palm banner; auto_clutch holds the robot', { timeout: 60000 }, async () => {
+  await SwitchScenario('palm-shift');
+  await WaitForDebug(page, () => window.__bh4.initState && window.__bh4.initState.reinit === null
+    && window.__bh4.status.initialized && !window.__bh4.status.initializing, null, 20000);
+  // palm-shift moves every fingertip 40 mm after 1.5 s still; the threshold is 15 mm.
+  const warned = await page.waitForFunction(() => {
+    const banner = document.getElementById('palm-banner');
+    const palm = window.__bh4.status.palm_motion;
+    return !banner.hidden && palm && palm.moved && { text: banner.textContent, palm };
+  }, null, { timeout: 15000 });
+  const { text, palm } = await warned.jsonValue();
+  assert.ok(palm.shift_m >= 0.015 && palm.shift_m <= 0.045, `shift ${palm.shift_m} m`);
+  assert.match(text, /^The whole hand moved \d+ mm since initialization: keep the palm still/);
+  assert.equal(palm.auto_clutch, false);
+
+  // The page holds the control lease: the change goes through its socket.
+  const put = await page.evaluate(() => window.__bh4.call('config.put', { palm_motion: { auto_clutch: true } }));
+  assert.ok(put.ok, JSON.stringify(put));
+  assert.equal(put.body.palm_motion.auto_clutch, true);
+  // The next whole-hand move clutches: two different joint-state messages while clutched carry
+  // the same positions, and the banner says it is clutched.
+  await page.evaluate(() => { window.__bh4.heldFrom = null; });
+  const held = await page.waitForFunction(() => {
+    const s = window.__bh4.status;
+    const banner = document.getElementById('palm-banner');
+    if (!(s.clutch && s.palm_motion.auto_clutch && !banner.hidden)) {
+      window.__bh4.heldFrom = null;
+      return false;
+    }
+    const raw = window.__bh4.lastJointState;
+    if (!window.__bh4.heldFrom) window.__bh4.heldFrom = { raw, text: banner.textContent };
+    return raw !== window.__bh4.heldFrom.raw && { first: window.__bh4.heldFrom, last: raw };
+  }, null, { timeout: 20000 });
+  const { first, last } = await held.jsonValue();
+  assert.match(first.text, /clutched until it settles/);
+  const a = JSON.parse(first.raw).msg, b = JSON.parse(last).msg;
+  assert.notDeepEqual(a.header.stamp, b.header.stamp);
+  assert.deepEqual(b.position, a.position);
   assert.deepEqual(errors, []);
 });

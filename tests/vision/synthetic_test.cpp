@@ -74,6 +74,30 @@ TEST(SyntheticRig, OtherSizesScaleTheIntrinsics) {
   EXPECT_THROW(ParseImageSize("64ax480"), std::invalid_argument);
 }
 
+// palm-shift is idle with the whole hand moved: still for 1.5 s, 40 mm along +y of H (the
+// camera's -x, SyntheticPalmFromCamera) in 0.6 s, held 1 s, back in 0.6 s.
+TEST(SyntheticWorld, PalmShiftMovesEveryFingertipTogether) {
+  EXPECT_EQ(SyntheticScenarioFrames("palm-shift"), 126);
+  for (const auto& [frame, shift_m] :
+       {std::pair{10, 0.0}, std::pair{70, 0.040}, std::pair{90, 0.040}, std::pair{120, 0.0}}) {
+    const SyntheticScene moved = SyntheticSceneAt("palm-shift", frame);
+    const SyntheticScene idle = SyntheticSceneAt("idle", frame);
+    ASSERT_EQ(moved.markers.size(), 4u);
+    for (size_t i = 0; i < moved.markers.size(); ++i) {
+      const cv::Vec3d d = moved.markers[i].center_m - idle.markers[i].center_m;
+      EXPECT_NEAR(d[0], -shift_m, 1e-12) << moved.markers[i].finger << " frame " << frame;
+      EXPECT_NEAR(d[1], 0.0, 1e-12);
+      EXPECT_NEAR(d[2], 0.0, 1e-12);
+    }
+  }
+  const SyntheticScene midway = SyntheticSceneAt("palm-shift", 54);
+  const double d =
+      SyntheticSceneAt("idle", 54).markers[0].center_m[0] - midway.markers[0].center_m[0];
+  EXPECT_GT(d, 0.005);
+  EXPECT_LT(d, 0.035);
+}
+
+
 TEST(SyntheticSource, FramesAreDeterministic) {
   SyntheticSource a("demo", false), b("demo", false);
   StereoFrame f1, f2, f3;
