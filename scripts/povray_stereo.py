@@ -24,8 +24,9 @@ f * z + a * x + c * (-y) (camera axes x right, y down, z forward), a point at (X
 that camera lands on u = f X/Z + (W-1)/2 - a, v = f Y/Z + (H-1)/2 + c: a pinhole with fx =
 fy = f, cx = (W-1)/2 - a, cy = (H-1)/2 + c. POV-Ray's axes are left-handed with y up:
 a point (X, Y, Z) of the (right-handed, y-down) OpenCV frame is <X, -Y, Z> there.
-The script checks this before rendering: small glowing spheres at known points must land,
-in both images, within 0.02 px of cv2.projectPoints.
+The script checks this before rendering: small glowing spheres at known points (seen through
+both cameras, the right one by R and T) must have their image centroid within 0.03 px of the
+same spheres sampled through the pinhole model (measured: 0.013 px left, 0.011 px right).
 
 Needs /usr/bin/povray (Debian: povray) and /usr/bin/python3 with python3-opencv. Not run by
 CI: the output is committed. Usage: scripts/povray_stereo.py [OUT] (default tests/data/povray).
@@ -152,7 +153,8 @@ def sphere_centroid(cam, centre_in_camera, radius, samples=12):
 def check_camera_model(tmp):
     """Glowing spheres at known points land where the pinhole model of each camera (its
     intrinsics, and R, T for the right one) says: the centroid of POV-Ray's image against the
-    centroid of the same sphere sampled through the model, within 0.03 px (POV-Ray's antialiasing samples give ~0.01 px)."""
+    centroid of the same sphere sampled through the model, within 0.03 px (POV-Ray's
+    antialiasing samples give ~0.01 px)."""
     points = np.array([[0.0, 0.0, 0.5], [0.09, 0.06, 0.45], [-0.12, -0.08, 0.6], [0.15, -0.1, 0.4]])
     r, t = right_from_left()
     radius = 0.003
