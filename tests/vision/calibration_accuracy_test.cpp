@@ -17,10 +17,11 @@ namespace {
 const cv::Size kSize{1280, 720};
 
 // Every 6th frame of the calibration scenario (the board held and moving between its 20
-// poses), without the held-pose frames accuracy.h's 20-pair set is made of. Measured
-// (2026-12-18): 50 pairs, 0.056 mm mean with the calibration against 0.041 mm with the exact
-// rig, 1.37x. Fewer pairs do not reach 2x: every 8th frame (38 pairs) gave 2.09x; the 20 held
-// poses with every 6th frame (70 pairs) 1.84x and with every 15th (40 pairs) 3.52x.
+// poses), none of them a held-pose frame (those are 15k + 5). Measured (2026-12-18): 50 pairs,
+// 0.056 mm mean with the calibration against 0.041 mm with the exact rig, 1.37x. The figure
+// jumps between neighbouring sets (every 8th frame: 2.09x; every 5th: 3.2x; the 20 held poses
+// with every 6th: 1.84x; docs/performance.md): this guards this one deterministic set (seeded
+// noise) against regressions, it does not show that any 50 views reach 2x.
 constexpr int kEveryNth = 6;
 
 CalibrationResult CalibrateFromMovingBoards() {
