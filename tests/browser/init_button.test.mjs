@@ -122,6 +122,9 @@ test('the whole hand moving shows the palm banner; auto_clutch holds the robot',
   assert.match(first.text, /clutched until it settles/);
   const a = JSON.parse(first.raw).msg, b = JSON.parse(last).msg;
   assert.notDeepEqual(a.header.stamp, b.header.stamp);
-  assert.deepEqual(b.position, a.position);
+  // Held: unchanged to the micro-radian (unheld, a 40 mm hand motion moves joints by ~0.1 rad;
+  // the release's re-anchor may differ in the last digits if it lands between the two).
+  assert.deepEqual(b.name, a.name);
+  a.position.forEach((v, i) => assert.ok(Math.abs(b.position[i] - v) < 1e-6, `${a.name[i]}: ${v} then ${b.position[i]}`));
   assert.deepEqual(errors, []);
 });
