@@ -260,11 +260,15 @@ export class HandView extends EventTarget {
     const center = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3()).length();
     this._grid.position.y = box.min.y - 0.002;
+    this.lookAt(center, size * 1.25);
+  }
+
+  /** Turns the camera to `center` (three.js world, m) from `distance` (m) along `direction`. */
+  lookAt(center, distance, direction = new THREE.Vector3(0.75, 0.55, 0.95)) {
     this._controls.target.copy(center);
-    const direction = new THREE.Vector3(0.75, 0.55, 0.95).normalize();
-    this.camera.position.copy(center).addScaledVector(direction, size * 1.25);
-    this.camera.near = size / 100;
-    this.camera.far = size * 50;
+    this.camera.position.copy(center).addScaledVector(direction.clone().normalize(), distance);
+    this.camera.near = distance / 125;
+    this.camera.far = distance * 40;
     this.camera.updateProjectionMatrix();
     this._controls.update();
     this._dirty = true;

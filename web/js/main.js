@@ -4,6 +4,7 @@ import { ControlLease } from './control_lease.js';
 import { HandView } from './hand_view.js';
 import { GraspView } from './grasp_view.js';
 import { GraspLibrary } from './grasp_library.js';
+import { ObjectPanel } from './object_panel.js';
 import { installTestProbes } from './test_probes.js';
 import { CameraPanes } from './camera_panes.js';
 import { CalibrationWizard } from './calibration_wizard.js';
@@ -47,6 +48,10 @@ const grasp = new GraspView(hand);
 debug.grasp = grasp;
 const graspLibrary = new GraspLibrary(app, hand);
 debug.graspLibrary = graspLibrary;
+const objectPanel = new ObjectPanel(app);
+debug.objectPanel = objectPanel;
+$('btn-object-view').addEventListener('click', () => grasp.frameObjects());
+$('show-cones').addEventListener('change', (event) => grasp.showCones(event.target.checked));
 installTestProbes(debug, hand);
 const cameras = new CameraPanes($('cam-left'), $('cam-right'), $('match-table'), debug);
 const wizard = new CalibrationWizard(app);
@@ -109,7 +114,7 @@ function onPublish({ topic, msg, raw }) {
   switch (topic) {
     case '/hand/joint_states': hand.applyJointState(msg); break;
     case '/vision/markers': cameras.setMarkers(msg); break;
-    case '/scene': debug.scene = msg; hand.setScene(msg); grasp.setScene(msg); showScene(msg); break;
+    case '/scene': debug.scene = msg; hand.setScene(msg); grasp.setScene(msg); objectPanel.setScene(msg); showScene(msg); break;
     case '/stats': telemetry.setStats(msg); break;
     case '/calibration/board':
       if (!wizard.open) break;
@@ -183,6 +188,7 @@ connection.addEventListener('hello', (event) => {
     app.role = event.detail.role;
     debug.role = app.role;
     controls.setRole(app.role);
+    objectPanel.setRole(app.role);
     lease.setRole(app.role);
   }
 });
