@@ -116,14 +116,15 @@ export class GraspView {
   }
 
   /**
-   * Turns the hand view's camera to the objects from `direction` (three.js world axes, y up),
-   * close enough that the contacts show; nothing when no object is drawn.
+   * Turns the hand view's camera to the objects from `direction` (three.js world axes, y up;
+   * by default from the fingertips' side, a little above), close enough that the contacts
+   * show; false when no object is drawn.
    */
-  frameObjects(direction) {
+  frameObjects(direction = new THREE.Vector3(1, 0.25, 0.35)) {
     if (this.objects.children.length === 0) return false;
     this._view.scene.updateMatrixWorld(true);
     const box = new THREE.Box3().setFromObject(this.objects);
-    this._view.lookAt(box.getCenter(new THREE.Vector3()), box.getSize(new THREE.Vector3()).length() * 2.2, direction);
+    this._view.lookAt(box.getCenter(new THREE.Vector3()), box.getSize(new THREE.Vector3()).length() * 2.8, direction);
     return true;
   }
 
