@@ -10,6 +10,7 @@ const kConeEdges = 8;        // grasp/grasp_quality.h QualityOptions::cone_edges
 const kClosureColour = 0x3ecf8e;
 const kOpenColour = 0xf5b942;
 const kObjectColour = 0x8a94a3;
+const kFreshFrames = 3;  // a quality older than this many frames is labelled with its age
 
 function isVector3(value) {
   return Array.isArray(value) && value.length === 3 && value.every(Number.isFinite);
@@ -140,7 +141,7 @@ export class GraspView {
     this.objects.children.forEach((mesh) => {
       mesh.material.color.setHex(closure[mesh.userData.index] ? kClosureColour : kObjectColour);
     });
-    this._setLabels(objects, scene.squeeze_m || {});
+    this._setLabels(objects, scene.squeeze_m || {}, Number(scene.quality_age) || 0);
     this._view.invalidate();
   }
 
@@ -179,8 +180,11 @@ export class GraspView {
     });
   }
 
-  /** One label per object: force closure, epsilon, contacts (and the squeeze on the held one). */
-  _setLabels(objects, squeeze) {
+  /**
+   * One label per object: force closure, epsilon, contacts (and the squeeze on the held one);
+   * a quality the server's quality thread computed `age` frames ago says so.
+   */
+  _setLabels(objects, squeeze, age) {
     const quality = objects.map((_, i) => this.quality.find((q) => q.object === i));
     let held = -1;
     quality.forEach((q, i) => { if (q && q.contacts > 0 && (held < 0 || q.contacts > quality[held].contacts)) held = i; });
@@ -191,7 +195,8 @@ export class GraspView {
       label.visible = !!q;
       if (!q) return;
       const name = objects.length > 1 ? `${objects[i].name}: ` : '';
-      const extra = i === held && squeezeText ? ` · squeeze ${squeezeText}` : '';
+      const extra = (i === held && squeezeText ? ` · squeeze ${squeezeText}` : '') +
+        (age > kFreshFrames ? ` · ${age} frames old` : '');
       label.element.textContent = `${name}${q.force_closure ? 'force closure' : 'no force closure'}` +
         ` · ε ${Number(q.epsilon).toFixed(3)} · ${q.contacts} contacts${extra}`;
       label.element.className = `finger-label grasp-label${q.force_closure ? '' : ' held'}`;
