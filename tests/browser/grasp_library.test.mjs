@@ -31,14 +31,33 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     ({ page, errors } = await OpenPage(browser, server.operatorUrl));
     await WaitForDebug(page, () => window.__bh4.role === 'operator' && window.__bh4.lease() && window.__bh4.lease().you);
     // At a frame whose /scene shows force closure the clutch holds the robot there (the
-    // scenario loops and opens the hand again), then the page's button saves it.
-    await WaitForDebug(page, () => {
-      const q = window.__bh4.scene && window.__bh4.scene.quality;
-      if (!(Array.isArray(q) && q[0] && q[0].force_closure)) return false;
-      if (!window.__clutched) window.__clutched = window.__bh4.call('clutch', { engaged: true });
-      return true;
-    }, null, 30000);
-    assert.ok((await page.evaluate(() => window.__clutched)).ok);
+    // scenario loops and opens the hand again), then the page's button saves it. The quality
+    // runs on its own thread and the page may lag: if the held pose has no force closure once
+    // the quality has caught up, the clutch is released and taken again at the next closure.
+    for (let attempt = 1; ; ++attempt) {
+      await WaitForDebug(page, () => {
+        const q = window.__bh4.scene && window.__bh4.scene.quality;
+        if (!(Array.isArray(q) && q[0] && q[0].force_closure)) return false;
+        if (!window.__clutched) window.__clutched = window.__bh4.call('clutch', { engaged: true });
+        return true;
+      }, null, 30000);
+      assert.ok((await page.evaluate(() => window.__clutched)).ok);
+      const held = await page.waitForFunction(() => {
+        const status = window.__bh4.status;
+        const q = window.__bh4.scene && window.__bh4.scene.quality;
+        if (!(status && status.clutch && Array.isArray(q) && q[0])) return null;
+        // A second (ten polls) after the clutch took hold: the quality of the held pose.
+        window.__heldScenes = (window.__heldScenes || 0) + 1;
+        return window.__heldScenes >= 10 ? { closure: !!q[0].force_closure } : null;
+      }, null, { timeout: 10000, polling: 100 });
+      if ((await held.jsonValue()).closure) break;
+      assert.ok(attempt < 3, 'the clutched pose never kept force closure');
+      await page.evaluate(async () => {
+        await window.__bh4.call('clutch', { engaged: false });
+        window.__clutched = null;
+        window.__heldScenes = 0;
+      });
+    }
     await page.fill('#grasp-name', 'Ball hold');
     await page.click('#btn-grasp-save');
     await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 10000 });
