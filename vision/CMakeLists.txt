@@ -4,6 +4,7 @@ add_library(teleop_vision
   calibration.cpp
   calibration_model.cpp
   calibration_report.cpp
+  encoded_image.cpp
   fingertip.cpp
   frame_source.cpp
   image_folder_source.cpp

@@ -5,12 +5,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include "vision/encoded_image.h"
 
 namespace teleop::vision {
 
@@ -18,13 +19,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool IsImageName(const fs::path& path) {
-  static const std::set<std::string> kExtensions = {".png",  ".jpg", ".jpeg", ".bmp", ".tif",
-                                                    ".tiff", ".pgm", ".ppm",  ".webp"};
+std::string LowerExtension(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
-  return kExtensions.count(ext) > 0 && path.filename().string()[0] != '.';
+  return ext;
+}
+
+bool IsImageName(const fs::path& path) {
+  static const std::set<std::string> kExtensions = {".png",  ".jpg", ".jpeg", ".bmp", ".tif",
+                                                    ".tiff", ".pgm", ".ppm",  ".webp"};
+  return kExtensions.count(LowerExtension(path)) > 0 && path.filename().string()[0] != '.';
 }
 
 std::vector<std::string> ListImages(const fs::path& dir) {
@@ -43,12 +48,19 @@ std::string SizeText(cv::Size s) {
   return std::to_string(s.width) + "x" + std::to_string(s.height);
 }
 
-/// Reads an 8-bit grey or BGR image; empty Mat if unreadable.
-cv::Mat ReadImage(const std::string& path) {
-  cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (image.empty() || image.depth() != CV_8U) return {};
-  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
-  if (image.channels() != 1 && image.channels() != 3) return {};
+/// Reads an 8-bit grey or BGR image through DecodeImage (the live sources' decoder), keeping
+/// a JPEG's bytes in `encoded` (cleared otherwise); empty Mat if unreadable.
+cv::Mat ReadImage(const std::string& path, EncodedImage& encoded) {
+  encoded = {};
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in ? static_cast<std::streamoff>(in.tellg()) : 0;
+  if (size <= 0 || size > std::numeric_limits<int>::max()) return {};
+  cv::Mat bytes(1, static_cast<int>(size), CV_8UC1);
+  in.seekg(0);
+  if (!in.read(bytes.ptr<char>(), size)) return {};
+  cv::Mat image = DecodeImage(bytes);
+  const std::string ext = LowerExtension(path);
+  if (!image.empty() && (ext == ".jpg" || ext == ".jpeg")) encoded = {bytes, "jpg"};
   return image;
 }
 
@@ -83,10 +95,10 @@ ImageFolderSource::ImageFolderSource(const std::string& dir, bool loop) : dir_(d
                                "frames.jsonl");
     }
   }
-  cv::Mat left, right_image;
-  const std::string error = ReadPair(0, left, right_image);
+  StereoFrame first;
+  const std::string error = ReadPair(0, first);
   if (!error.empty()) throw std::runtime_error(error);
-  size_ = left.size();
+  size_ = first.left.size();
   const fs::path calibration = root / "stereo.yml";
   if (fs::exists(calibration)) {
     calibration_ = LoadCalibration(calibration.string());
@@ -134,23 +146,24 @@ void ImageFolderSource::TrimCutOffTail(std::vector<std::string>& right) {
   right = kept;
 }
 
-std::string ImageFolderSource::ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const {
+std::string ImageFolderSource::ReadPair(size_t i, StereoFrame& frame) const {
   const std::string left_path = (fs::path(dir_) / "left" / names_[i]).string();
   const std::string right_path = (fs::path(dir_) / "right" / names_[i]).string();
   for (const std::string& path : {left_path, right_path}) {
     if (!fs::exists(path)) return "cannot read image " + path + " (missing)";
   }
-  left = ReadImage(left_path);
-  if (left.empty()) return "cannot read image " + left_path + " (unreadable, corrupt or not 8-bit)";
-  right = ReadImage(right_path);
-  if (right.empty())
+  frame.left = ReadImage(left_path, frame.left_encoded);
+  if (frame.left.empty())
+    return "cannot read image " + left_path + " (unreadable, corrupt or not 8-bit)";
+  frame.right = ReadImage(right_path, frame.right_encoded);
+  if (frame.right.empty())
     return "cannot read image " + right_path + " (unreadable, corrupt or not 8-bit)";
-  if (left.size() != right.size()) {
-    return "left/right image sizes differ: " + left_path + " is " + SizeText(left.size()) +
-           " but " + right_path + " is " + SizeText(right.size());
+  if (frame.left.size() != frame.right.size()) {
+    return "left/right image sizes differ: " + left_path + " is " + SizeText(frame.left.size()) +
+           " but " + right_path + " is " + SizeText(frame.right.size());
   }
-  if (!size_.empty() && left.size() != size_) {
-    return "image " + left_path + " is " + SizeText(left.size()) + ", the first pair was " +
+  if (!size_.empty() && frame.left.size() != size_) {
+    return "image " + left_path + " is " + SizeText(frame.left.size()) + ", the first pair was " +
            SizeText(size_);
   }
   return {};
@@ -245,7 +258,7 @@ FrameStatus ImageFolderSource::Next(StereoFrame& frame) {
     ++loops_;
   }
   const size_t i = next_++;
-  const std::string error = ReadPair(i, frame.left, frame.right);
+  const std::string error = ReadPair(i, frame);
   if (!error.empty()) {
     last_error_ = error;
     return FrameStatus::kFailed;

@@ -14,10 +14,11 @@ namespace teleop::vision {
 
 /// The `images:DIR` source: DIR/left/ and DIR/right/ hold same-named images (png, jpg,
 /// jpeg, bmp, tif, tiff, pgm, ppm, webp; other files and dot-files are ignored), played
-/// in name order. Optional DIR/frames.jsonl (lines with "frame" and "stamp_ns", e.g. a
-/// recording or `track` output) gives the stamps (with "left_stamp_ns" and "right_stamp_ns",
-/// each camera's: the frame is at the later, StereoFrame::skew_ns their difference) and
-/// DIR/truth.jsonl (lines
+/// in name order. A JPEG's bytes come with its frame (StereoFrame::left_encoded), so a
+/// recording of a JPEG replay keeps them. Optional DIR/frames.jsonl (lines with "frame" and
+/// "stamp_ns", e.g. a recording or `track` output) gives the stamps (with "left_stamp_ns" and
+/// "right_stamp_ns", each camera's: the frame is at the later, StereoFrame::skew_ns their
+/// difference) and DIR/truth.jsonl (lines
 /// {"frame":N,"fingertips":{"thumb":[x,y,z],...}}) the truth; a line belongs to the image
 /// whose numeric name is N (or, for non-numeric names, to the N-th pair). Without
 /// stamps, frame i is at i / 30 s. Images are read as 8-bit grey or BGR. A recording cut
@@ -63,8 +64,9 @@ class ImageFolderSource : public FrameSource {
   int64_t StampOf(int64_t key) const;
   /// Ends the source for good (a loop whose stamps would overflow int64).
   FrameStatus EndOverflowed();
-  /// Reads pair `i`; returns an error message, empty on success.
-  std::string ReadPair(size_t i, cv::Mat& left, cv::Mat& right) const;
+  /// Reads pair `i` into `frame`'s images (a JPEG's bytes into its encoded images); returns
+  /// an error message, empty on success.
+  std::string ReadPair(size_t i, StereoFrame& frame) const;
 
   std::string dir_;
   bool loop_;

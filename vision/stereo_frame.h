@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "vision/encoded_image.h"
 #include "vision/stereo_calibration.h"
 
 namespace teleop::vision {
@@ -19,6 +20,9 @@ struct StereoFrame {
   int64_t stamp_ns = 0;  ///< the frame's capture time, ns: the later image's (mid-exposure)
   int64_t skew_ns = 0;   ///< right image's capture time minus the left's, ns (0: together)
   cv::Mat left, right;   ///< 8-bit images (grey or BGR), same size
+  /// Each image as its camera delivered it (an MJPEG webcam's JPEG), when the source has it:
+  /// DecodeImage of these bytes gives `left` / `right` exactly; empty otherwise.
+  EncodedImage left_encoded, right_encoded;
   /// The left image's capture time, ns.
   int64_t LeftStampNs() const { return skew_ns > 0 ? stamp_ns - skew_ns : stamp_ns; }
   /// The right image's capture time, ns.

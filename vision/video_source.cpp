@@ -1,11 +1,13 @@
 #include "vision/video_source.h"
 
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
 #include "common/steady_clock.h"
+#include "vision/encoded_image.h"
 
 namespace teleop::vision {
 
@@ -27,6 +29,22 @@ int64_t DriverStampNs(cv::VideoCapture& capture, int64_t before_ns, int64_t afte
   if (std::isfinite(driver_ms) && driver_ns >= before_ns - 200'000'000 && driver_ns <= after_ns)
     return driver_ns;
   return before_ns + (after_ns - before_ns) / 2;
+}
+
+/// True if `capture` delivers Motion JPEG (fourcc MJPG or JPEG): every frame a whole JPEG.
+bool IsMotionJpeg(const cv::VideoCapture& capture) {
+  const int fourcc = static_cast<int>(capture.get(cv::CAP_PROP_FOURCC));
+  std::string code(4, ' ');
+  for (int i = 0; i < 4; ++i) code[i] = static_cast<char>(std::tolower((fourcc >> (8 * i)) & 0xFF));
+  return code == "mjpg" || code == "jpeg";
+}
+
+/// Decodes a raw (still encoded) frame into `image`, keeping its bytes in `encoded`; false
+/// if the bytes are not a readable JPEG.
+bool DecodeDelivered(const cv::Mat& delivered, cv::Mat& image, EncodedImage& encoded) {
+  image = IsJpeg(delivered) ? DecodeImage(delivered) : cv::Mat();
+  encoded = image.empty() ? EncodedImage{} : EncodedImage{delivered, "jpg"};
+  return !image.empty();
 }
 
 }  // namespace
@@ -52,13 +70,15 @@ VideoPairSource::VideoPairSource(const std::string& left_path, const std::string
 }
 
 void VideoPairSource::Open() {
-  left_.open(left_path_, cv::CAP_FFMPEG);
-  if (!left_.isOpened())
-    throw std::runtime_error("cannot open video " + left_path_ + " (unreadable or unknown format)");
-  right_.open(right_path_, cv::CAP_FFMPEG);
-  if (!right_.isOpened())
-    throw std::runtime_error("cannot open video " + right_path_ +
-                             " (unreadable or unknown format)");
+  for (int side = 0; side < 2; ++side) {
+    const std::string& path = side == 0 ? left_path_ : right_path_;
+    cv::VideoCapture& capture = side == 0 ? left_ : right_;
+    capture.open(path, cv::CAP_FFMPEG);
+    if (!capture.isOpened())
+      throw std::runtime_error("cannot open video " + path + " (unreadable or unknown format)");
+    // Motion JPEG read raw (FFmpeg's packets, before decoding): the frames' own JPEG bytes.
+    raw_[side] = IsMotionJpeg(capture) && capture.set(cv::CAP_PROP_FORMAT, -1);
+  }
 }
 
 FrameStatus VideoPairSource::Next(StereoFrame& frame) {
@@ -67,14 +87,33 @@ FrameStatus VideoPairSource::Next(StereoFrame& frame) {
     Open();
     ok = left_.grab() && right_.grab();
   }
-  if (!ok || !left_.retrieve(frame.left) || !right_.retrieve(frame.right) || frame.left.empty() ||
-      frame.right.empty()) {
+  std::array<cv::Mat, 2> delivered;  // fresh buffers: a frame's encoded bytes stay its own
+  if (!ok || !left_.retrieve(delivered[0]) || !right_.retrieve(delivered[1]) ||
+      delivered[0].empty() || delivered[1].empty()) {
     return FrameStatus::kEnd;
   }
-  frame.index = index_;
-  frame.stamp_ns = static_cast<int64_t>(index_ * 1e9 / fps_);
+  const int64_t index = index_++;
+  for (int side = 0; side < 2; ++side) {
+    cv::Mat& image = side == 0 ? frame.left : frame.right;
+    EncodedImage& encoded = side == 0 ? frame.left_encoded : frame.right_encoded;
+    if (!raw_[side]) {
+      image = delivered[side];
+      encoded = {};
+    } else if (!DecodeDelivered(delivered[side], image, encoded)) {
+      last_error_ = "video " + (side == 0 ? left_path_ : right_path_) + " frame " +
+                    std::to_string(index) + " is not a readable JPEG";
+      return FrameStatus::kFailed;
+    }
+  }
+  if (frame.left.size() != frame.right.size()) {
+    last_error_ = "video frame " + std::to_string(index) + ": left and right sizes differ";
+    return FrameStatus::kFailed;
+  }
+  frame.index = index;
+  frame.stamp_ns = static_cast<int64_t>(index * 1e9 / fps_);
+  frame.skew_ns = 0;
   frame.truth.reset();
-  ++index_;
+  last_error_.clear();
   return FrameStatus::kFrame;
 }
 
@@ -91,6 +130,7 @@ CameraSource::CameraSource(const std::vector<std::string>& devices, bool side_by
 
 std::string CameraSource::OpenAll() {
   captures_.clear();
+  raw_.clear();
   for (const std::string& device : devices_) {
     if (!IsIndex(device) && !std::filesystem::exists(device)) {
       return "cannot open camera " + device + ": no such device";
@@ -99,10 +139,17 @@ std::string CameraSource::OpenAll() {
     const bool opened = IsIndex(device) ? capture->open(std::stoi(device), cv::CAP_V4L2)
                                         : capture->open(device, cv::CAP_V4L2);
     if (!opened || !capture->isOpened()) return "cannot open camera " + device;
+    // MJPEG first (before the size: the driver picks sizes per format): at 720p and more
+    // webcams give full rate only in MJPEG, and the recorder keeps its bytes.
+    capture->set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
     if (options_.width > 0) capture->set(cv::CAP_PROP_FRAME_WIDTH, options_.width);
     if (options_.height > 0) capture->set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
     if (options_.fps > 0) capture->set(cv::CAP_PROP_FPS, options_.fps);
     fps_ = capture->get(cv::CAP_PROP_FPS);
+    // Two cameras in MJPEG: the driver's undecoded buffers (decoded once in Next). One
+    // side-by-side device cannot keep per-camera bytes: OpenCV decodes it.
+    raw_.push_back(!side_by_side_ && IsMotionJpeg(*capture) &&
+                   capture->set(cv::CAP_PROP_CONVERT_RGB, 0));
     captures_.push_back(std::move(capture));
   }
   return {};
@@ -132,9 +179,16 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
   }
   if (captures_.size() == 1) stamps_ns[1] = stamps_ns[0];
   std::vector<cv::Mat> images(captures_.size());
+  std::array<EncodedImage, 2> encoded;
   for (size_t i = 0; i < captures_.size(); ++i) {
     if (!captures_[i]->retrieve(images[i]) || images[i].empty()) {
       return Fail("camera " + devices_[i] + " returned an empty frame");
+    }
+    const cv::Mat delivered = images[i];  // keeps the bytes while images[i] takes the pixels
+    if (raw_[i] && !DecodeDelivered(delivered, images[i], encoded[i])) {
+      // One damaged frame (USB trouble): skip it, the device stays open.
+      last_error_ = "camera " + devices_[i] + " delivered a damaged JPEG frame";
+      return FrameStatus::kFailed;
     }
   }
   if (side_by_side_) {
@@ -149,6 +203,8 @@ FrameStatus CameraSource::Next(StereoFrame& frame) {
     frame.left = images[0];
     frame.right = images[1];
   }
+  frame.left_encoded = encoded[0];
+  frame.right_encoded = encoded[1];
   frame.index = index_++;
   frame.SetCameraStamps(stamps_ns[0], stamps_ns[1]);
   frame.truth.reset();

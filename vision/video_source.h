@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <memory>
 #include <opencv2/videoio.hpp>
@@ -12,7 +13,10 @@ namespace teleop::vision {
 
 /// The `video:LEFT,RIGHT` source: two video files read with cv::VideoCapture, frame by
 /// frame together; it ends when either ends. Stamps: frame i at i / (the file's fps,
-/// 30 if unknown). Images as decoded (8-bit BGR).
+/// 30 if unknown). Motion JPEG files are read raw: each frame's JPEG bytes come with it
+/// (StereoFrame::left_encoded), decoded by DecodeImage (8-bit grey or BGR, as `images:`
+/// decodes a recording of them); other codecs (H.264, ...) as FFmpeg decodes them (8-bit
+/// BGR). A frame that does not decode gives kFailed (last_error() names it) and is skipped.
 class VideoPairSource : public FrameSource {
  public:
   /// Throws std::runtime_error if a file is missing or cannot be decoded, or if the
@@ -21,6 +25,7 @@ class VideoPairSource : public FrameSource {
 
   FrameStatus Next(StereoFrame& frame) override;
   std::string Describe() const override { return "video:" + left_path_ + "," + right_path_; }
+  std::string last_error() const override { return last_error_; }
   double fps() const override { return fps_; }
 
  private:
@@ -29,6 +34,8 @@ class VideoPairSource : public FrameSource {
   std::string left_path_, right_path_;
   bool loop_;
   cv::VideoCapture left_, right_;
+  std::array<bool, 2> raw_{};  ///< left, right: Motion JPEG read as undecoded packets
+  std::string last_error_;
   double fps_ = 30.0;
   int64_t index_ = 0;
 };
@@ -42,11 +49,14 @@ struct CaptureOptions {
 
 /// The `cameras:L,R` (two devices) and `sbs:DEV` (one side-by-side device, split into
 /// its left and right halves) sources. A device is an index (`0`) or a path
-/// (`/dev/video0`), opened through V4L2. Both devices are grabbed first and then
-/// retrieved; each image is stamped with its driver's capture stamp (steady clock), or
-/// its grab's midpoint when the driver gives none, so the frame's skew_ns is the cameras'
-/// own (sbs: 0). A device that
-/// stops delivering: Next returns kFailed with last_error() set, and later calls try
+/// (`/dev/video0`), opened through V4L2 and asked for MJPEG: two cameras that deliver it
+/// give their undecoded JPEG buffers (StereoFrame::left_encoded, decoded once by
+/// DecodeImage, so a recording keeps the bytes and replays to the same pixels); a device
+/// without MJPEG, and sbs:, as OpenCV decodes them. A damaged JPEG frame gives kFailed
+/// (last_error() says so) and is skipped, the device staying open. Both devices are grabbed first
+/// and then retrieved; each image is stamped with its driver's capture stamp (steady clock), or its
+/// grab's midpoint when the driver gives none, so the frame's skew_ns is the cameras' own (sbs: 0).
+/// A device that stops delivering: Next returns kFailed with last_error() set, and later calls try
 /// to reopen it at most once a second (kFailed until it is back).
 class CameraSource : public FrameSource {
  public:
@@ -69,6 +79,7 @@ class CameraSource : public FrameSource {
   bool side_by_side_;
   CaptureOptions options_;
   std::vector<std::unique_ptr<cv::VideoCapture>> captures_;
+  std::vector<bool> raw_;  ///< per device: MJPEG delivered undecoded (CAP_PROP_CONVERT_RGB off)
   bool failed_ = false;
   std::chrono::steady_clock::time_point last_attempt_{};
   std::string last_error_;

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
@@ -11,10 +12,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// Writes `image` as DIR/.NAME, then renames it to DIR/NAME: a visible image is whole.
-bool WriteImage(const fs::path& dir, const std::string& name, const cv::Mat& image) {
+/// Writes `image` as DIR/.NAME, then renames it to DIR/NAME: a visible image is whole. The
+/// encoded bytes as they are when there are some (NAME has their format), else a PNG.
+bool WriteImage(const fs::path& dir, const std::string& name, const cv::Mat& image,
+                const vision::EncodedImage& encoded) {
   const fs::path hidden = dir / ("." + name), target = dir / name;
-  if (!cv::imwrite(hidden.string(), image)) return false;
+  if (encoded.empty()) {
+    if (!cv::imwrite(hidden.string(), image)) return false;
+  } else {
+    std::ofstream out(hidden, std::ios::binary | std::ios::trunc);
+    out.write(encoded.bytes.ptr<char>(), static_cast<std::streamsize>(encoded.bytes.total()));
+    out.close();
+    if (!out) return false;
+  }
   std::error_code ec;
   fs::rename(hidden, target, ec);
   return !ec;
@@ -72,18 +82,26 @@ void Recorder::AppendReplay(const nlohmann::json& entry) {
 
 bool Recorder::Write(const vision::StereoFrame& frame, nlohmann::json track_line) {
   if (!file_.is_open()) return false;
-  char name[32];
-  std::snprintf(name, sizeof name, "%06lld.png", static_cast<long long>(frames_));
+  // Both cameras' bytes as delivered, or both images as PNG: left/ and right/ names match.
+  const bool as_delivered = !frame.left_encoded.empty() && !frame.right_encoded.empty() &&
+                            frame.left_encoded.format == frame.right_encoded.format;
+  const vision::EncodedImage none;
+  char number[32];
+  std::snprintf(number, sizeof number, "%06lld", static_cast<long long>(frames_));
+  const std::string name =
+      std::string(number) + "." + (as_delivered ? frame.left_encoded.format : "png");
   const fs::path root(dir_);
   bool ok = false;
   try {
-    ok = WriteImage(root / "left", name, frame.left) &&
-         WriteImage(root / "right", name, frame.right);
+    ok = WriteImage(root / "left", name, frame.left, as_delivered ? frame.left_encoded : none) &&
+         WriteImage(root / "right", name, frame.right, as_delivered ? frame.right_encoded : none);
   } catch (const cv::Exception& e) {
     last_error_ = e.what();
   }
   if (ok) {
     track_line["frame"] = frames_;
+    track_line["left_image"] = "left/" + name;
+    track_line["right_image"] = "right/" + name;
     file_ << track_line.dump() << '\n';
     file_.flush();
     ok = static_cast<bool>(file_);

@@ -10,14 +10,15 @@
 
 namespace teleop::server::app {
 
-/// Writes a recording in DESIGN.md §6's layout while serving: DIR/left/NNNNNN.png,
-/// DIR/right/NNNNNN.png (lossless, each written under a dot-name then renamed, so a
-/// visible image is always whole) and DIR/frames.jsonl (one track line a frame,
-/// append-only, flushed per line, written after both images), so `track --source
-/// images:DIR` replays it; a recording cut off anywhere replays up to its last complete
-/// line. DIR/replay.jsonl (optional, StartReplayLog) keeps the pipeline's journal so a
-/// recording started mid-run replays to the same joint states. Not thread-safe: used
-/// from the pipeline thread.
+/// Writes a recording in DESIGN.md §6's layout while serving: DIR/left/NNNNNN.EXT and
+/// DIR/right/NNNNNN.EXT (each written under a dot-name then renamed, so a visible image is
+/// always whole): the cameras' own bytes when the frame has both (StereoFrame::left_encoded,
+/// e.g. .jpg from MJPEG webcams), else lossless .png; and DIR/frames.jsonl (one track line a
+/// frame with "left_image" and "right_image", the files' paths in DIR; append-only, flushed
+/// per line, written after both images), so `track --source images:DIR` replays it; a recording cut
+/// off anywhere replays up to its last complete line. DIR/replay.jsonl (optional, StartReplayLog)
+/// keeps the pipeline's journal so a recording started mid-run replays to the same joint states.
+/// Not thread-safe: used from the pipeline thread.
 class Recorder {
  public:
   /// Starts recording into `dir` (created; must not already hold frames.jsonl).

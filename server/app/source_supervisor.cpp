@@ -31,6 +31,9 @@ vision::FrameStatus SourceSupervisor::Next(vision::StereoFrame& frame) {
   if (!source_) return vision::FrameStatus::kNotReady;
   const auto now = Clock::now();
   vision::FrameStatus status;
+  // Sources that deliver no encoded images leave these alone: never keep a former source's.
+  frame.left_encoded = {};
+  frame.right_encoded = {};
   try {
     status = source_->Next(frame);
   } catch (const std::exception& e) {

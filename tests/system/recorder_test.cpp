@@ -68,6 +68,42 @@ TEST(Recorder, WritesTheImagesFolderLayout) {
   fs::remove_all(dir);
 }
 
+TEST(Recorder, KeepsTheCamerasBytesWhenBothHaveThemElsePng) {
+  const fs::path dir = TempDir("teleop_recorder_bytes");
+  Recorder recorder;
+  recorder.Start(dir.string());
+  vision::StereoFrame frame;
+  frame.left = cv::Mat(48, 64, CV_8UC1, cv::Scalar(10));
+  frame.right = cv::Mat(48, 64, CV_8UC1, cv::Scalar(200));
+  // Bytes that are not what the pixels encode to: only a copy of them gives them back.
+  const std::string bytes[2] = {"\xFF\xD8\xFF left bytes", "\xFF\xD8\xFF right bytes"};
+  const cv::Mat left_bytes(1, static_cast<int>(bytes[0].size()), CV_8UC1,
+                           const_cast<char*>(bytes[0].data()));
+  const cv::Mat right_bytes(1, static_cast<int>(bytes[1].size()), CV_8UC1,
+                            const_cast<char*>(bytes[1].data()));
+  frame.left_encoded = {left_bytes, "jpg"};
+  frame.right_encoded = {right_bytes, "jpg"};
+  ASSERT_TRUE(recorder.Write(frame, {{"stamp_ns", 1}}));
+  frame.right_encoded = {};  // one camera without its bytes: both as PNG (names must match)
+  ASSERT_TRUE(recorder.Write(frame, {{"stamp_ns", 2}}));
+  recorder.Stop();
+  const auto read = [](const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  EXPECT_EQ(read(dir / "left/000000.jpg"), bytes[0]);
+  EXPECT_EQ(read(dir / "right/000000.jpg"), bytes[1]);
+  EXPECT_TRUE(fs::exists(dir / "left/000001.png"));
+  EXPECT_TRUE(fs::exists(dir / "right/000001.png"));
+  EXPECT_FALSE(fs::exists(dir / "left/000001.jpg"));
+  const auto lines = ReadLines(dir / "frames.jsonl");
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0]["left_image"], "left/000000.jpg");
+  EXPECT_EQ(lines[0]["right_image"], "right/000000.jpg");
+  EXPECT_EQ(lines[1]["right_image"], "right/000001.png");
+  fs::remove_all(dir);
+}
+
 TEST(Recorder, ServeRecordingReplaysToTheSameTrack) {
   const fs::path dir = TempDir("teleop_recorder_replay");
   auto hub = std::make_shared<Hub>();

@@ -190,10 +190,24 @@ TEST_F(SourceFolder, VideoRoundTripMjpg) {
   }
   auto source = OpenSource("video:" + left + "," + right, false);
   EXPECT_NEAR(source->fps(), 30.0, 0.01);
+  const auto read = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string left_file = read(left);
   StereoFrame frame;
   for (int i = 0; i < 5; ++i) {
     ASSERT_EQ(source->Next(frame), FrameStatus::kFrame);
     ASSERT_EQ(frame.left.size(), size);
+    // Motion JPEG is read raw: the frame carries a JPEG the file holds, and its pixels are
+    // what decoding that JPEG gives.
+    ASSERT_FALSE(frame.left_encoded.empty());
+    EXPECT_EQ(frame.left_encoded.format, "jpg");
+    const std::string jpeg(frame.left_encoded.bytes.ptr<char>(), frame.left_encoded.bytes.total());
+    EXPECT_NE(left_file.find(jpeg), std::string::npos);
+    const cv::Mat decoded = cv::imdecode(frame.left_encoded.bytes, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(decoded.type(), frame.left.type());
+    EXPECT_EQ(cv::norm(decoded, frame.left, cv::NORM_INF), 0.0);
     cv::Mat grey;
     cv::extractChannel(frame.left, grey, 0);
     EXPECT_LT(cv::norm(grey, frames[i].left, cv::NORM_L1) / size.area(), 4.0);
@@ -202,6 +216,30 @@ TEST_F(SourceFolder, VideoRoundTripMjpg) {
   EXPECT_EQ(source->Next(frame), FrameStatus::kEnd);
   auto looping = OpenSource("video:" + left + "," + right, true);
   for (int i = 0; i < 7; ++i) ASSERT_EQ(looping->Next(frame), FrameStatus::kFrame) << i;
+}
+
+TEST_F(SourceFolder, JpegImagesComeWithTheirBytesAndDecodeAsImread) {
+  const std::vector<StereoFrame> frames = WritePairs(1);
+  std::vector<uchar> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", frames[0].left, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80}));
+  fs::remove(dir_ / "left/000000.png");
+  fs::remove(dir_ / "right/000000.png");
+  for (const char* side : {"left", "right"})
+    std::ofstream(dir_ / side / "000000.jpg", std::ios::binary)
+        .write(reinterpret_cast<const char*>(jpeg.data()),
+               static_cast<std::streamsize>(jpeg.size()));
+  auto source = OpenSource("images:" + dir_.string(), false);
+  StereoFrame frame;
+  ASSERT_EQ(source->Next(frame), FrameStatus::kFrame);
+  ASSERT_FALSE(frame.left_encoded.empty());
+  EXPECT_EQ(frame.left_encoded.format, "jpg");
+  EXPECT_EQ(std::vector<uchar>(frame.right_encoded.bytes.begin<uchar>(),
+                               frame.right_encoded.bytes.end<uchar>()),
+            jpeg);
+  const cv::Mat want = cv::imread((dir_ / "left/000000.jpg").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(frame.left.size(), want.size());
+  EXPECT_EQ(cv::norm(frame.left, want, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(frame.left, frames[0].left, cv::NORM_INF), 0.0);  // it is the JPEG's
 }
 
 TEST_F(SourceFolder, VideoMissingOrCorruptFile) {
