@@ -91,14 +91,17 @@ TEST(VideoCodecs, H264AndMjpegTrackWithinOneAndAHalfTimesOfPng) {
   const std::map<std::string, std::string> codecs = {
       {"h264.mp4", "-c:v libx264 -preset veryfast -crf 18 -tune grain -pix_fmt yuv420p"},
       {"mjpeg.avi", "-c:v mjpeg -q:v 3 -pix_fmt yuvj420p"}};
+  // One ffmpeg for the four files: its start-up, not the encoding, is most of its time.
+  std::string cmd = "ffmpeg -hide_banner -loglevel error -y";
+  for (const char* side : {"left", "right"})
+    cmd += " -framerate 30 -i " + (dir / side / "%06d.png").string();
   for (const auto& [file, args] : codecs) {
-    for (const char* side : {"left", "right"}) {
-      const std::string cmd = "ffmpeg -hide_banner -loglevel error -y -framerate 30 -i " +
-                              (dir / side / "%06d.png").string() + " " + args + " " +
-                              (dir / (std::string(side) + "_" + file)).string();
-      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    for (const std::string side : {"left", "right"}) {
+      cmd += " -map " + std::string(side == "left" ? "0" : "1") + " " + args + " " +
+             (dir / (side + "_" + file)).string();
     }
   }
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
 
   const StereoCalibration calibration = *synthetic.known_calibration();
   const Score png = Track(*OpenSource("images:" + dir.string(), false), calibration, truth);
