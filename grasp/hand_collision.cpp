@@ -9,6 +9,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -23,6 +24,9 @@ Eigen::Isometry3d FromUrdfPose(const ::urdf::Pose& pose) {
   out.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
   return out;
 }
+
+// Contacts a collision query keeps between a mesh and an object (the deepest counts).
+constexpr size_t kDepthContacts = 16;
 
 // Radius of a ball about the shape's origin that holds it (m).
 double BoundingRadius(const fcl::CollisionGeometryd& g) {
@@ -200,6 +204,31 @@ std::vector<HandContact> ContactFinder::Find(
     }
   }
   return contacts;
+}
+
+std::vector<double> ContactFinder::LinkDepths(const std::vector<Eigen::Isometry3d>& link_in_palm,
+                                              const std::vector<char>& check) const {
+  std::vector<double> depth(link_in_palm.size(), -std::numeric_limits<double>::infinity());
+  for (size_t o = 0; o < objects_.size(); ++o) {
+    const Geometry& g = *geometry_[o];
+    const Eigen::Isometry3d& palm_from_object = objects_[o].palm_from_object;
+    for (const auto& shape : hand_->impl().shapes) {
+      const auto link = static_cast<size_t>(shape.link);
+      if (link >= link_in_palm.size() || link >= check.size() || !check[link]) continue;
+      const Eigen::Isometry3d palm_from_shape = link_in_palm[link] * shape.link_from_shape;
+      const double centres =
+          (palm_from_shape.translation() - palm_from_object.translation()).norm();
+      if (centres > shape.bounding_radius_m + g.bounding_radius_m) continue;
+      // A mesh reports one contact per intersecting triangle pair: keep the deepest of a few.
+      fcl::CollisionRequestd request(kDepthContacts, true);
+      fcl::CollisionResultd result;
+      fcl::collide(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object, request,
+                   result);
+      for (size_t c = 0; c < result.numContacts(); ++c)
+        depth[link] = std::max(depth[link], result.getContact(c).penetration_depth);
+    }
+  }
+  return depth;
 }
 
 }  // namespace teleop::grasp

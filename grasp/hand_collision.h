@@ -65,6 +65,11 @@ class ContactFinder {
   /// Contacts at the link poses `link_in_palm` (indexed like HandModel::links(), from
   /// LinkPosesInRoot): at most one per collision shape and object, the deepest.
   std::vector<HandContact> Find(const std::vector<Eigen::Isometry3d>& link_in_palm) const;
+  /// Per link (indexed like `link_in_palm`): how deep its deepest collision shape goes into
+  /// any object (m), or -infinity where none touches; only links with `check[link]` set are
+  /// tested (the others are -infinity). Collision queries only, no distances: cheaper than Find.
+  std::vector<double> LinkDepths(const std::vector<Eigen::Isometry3d>& link_in_palm,
+                                 const std::vector<char>& check) const;
 
   const std::vector<Object>& objects() const { return objects_; }
   double margin_m() const { return margin_m_; }

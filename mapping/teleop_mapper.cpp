@@ -279,6 +279,18 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
+void TeleopMapper::StopLinksAtContact(Eigen::VectorXd& desired, double dt_s) {
+  const std::shared_ptr<const SceneGeometry>& geometry = scene_.geometry();
+  if (!options_.collision || geometry->objects.empty()) return;
+  if (link_stop_for_ != geometry) {
+    link_stop_.emplace(model_, options_.collision, geometry->objects, geometry->contact_margin_m);
+    link_stop_for_ = geometry;
+  }
+  // Checked where the limiter will take the hand, so the pose commanded is the pose checked.
+  const auto reached = [&](const Eigen::VectorXd& q) { return limiter_.Step(commanded_, q, dt_s); };
+  desired = link_stop_->Apply(commanded_, desired, reached).positions;
+}
+
 MapperOutput TeleopMapper::Update(const HandObservation& observed) {
   // Followers take the observation of the finger they follow; markerless fingers hold.
   HandObservation obs = observed;
@@ -342,6 +354,7 @@ MapperOutput TeleopMapper::Update(const HandObservation& observed) {
   } else if (initialized_ && !estop_ && !clutch_ && !collecting) {
     Eigen::VectorXd desired = commanded_;
     MapFingers(filtered, clean, desired);
+    StopLinksAtContact(desired, dt_s);
     commanded_ = limiter_.Step(commanded_, desired, dt_s);
   }
   last_ = MakeOutput(obs.stamp_ns, dt_s, previous);

@@ -2,10 +2,12 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "grasp/link_stop.h"
 #include "mapping/auto_home.h"
 #include "mapping/ik.h"
 #include "mapping/initializer.h"
@@ -43,6 +45,10 @@ struct MapperOptions {
   /// Per finger: radius of its fingertip's collision ball (m), the clearance scene objects
   /// keep the tip target at (missing: 0).
   std::vector<double> tip_radius_m;
+  /// The hand's collision geometry. Set: with scene objects, every link that would still
+  /// enter an object after the IK is stopped at contact (grasp::LinkStop, before the joint
+  /// limiter). Null: only the fingertip targets keep out of the objects.
+  std::shared_ptr<const grasp::HandCollision> collision;
   /// Robot start pose r_iR(0): independent joints in model.independent_joints() order.
   /// Empty: the model's HomePositions(). Initialization returns to it; the scene is placed
   /// from it. Must lie within the joint limits.
@@ -194,6 +200,8 @@ class TeleopMapper {
   void ChooseHome();
   void MapFingers(const std::vector<Eigen::Vector3d>& filtered, const HandObservation& obs,
                   Eigen::VectorXd& desired);
+  /// Stops the links of `desired` that would enter a scene object (options_.collision).
+  void StopLinksAtContact(Eigen::VectorXd& desired, double dt_s);
   MapperOutput MakeOutput(int64_t stamp_ns, double dt_s, const Eigen::VectorXd& previous);
 
   urdf::HandModel model_;
@@ -228,8 +236,10 @@ class TeleopMapper {
   double last_ik_us_ = 0.0;
   AutoHomeResult auto_home_;
   double auto_home_ms_ = 0.0;
-  std::vector<Eigen::Vector3d> targets_;    ///< MapFingers' IK targets (reused)
-  std::vector<FingerIkResult> ik_results_;  ///< MapFingers' IK results (reused)
+  std::vector<Eigen::Vector3d> targets_;      ///< MapFingers' IK targets (reused)
+  std::vector<FingerIkResult> ik_results_;    ///< MapFingers' IK results (reused)
+  std::optional<grasp::LinkStop> link_stop_;  ///< built for link_stop_for_'s objects
+  std::shared_ptr<const SceneGeometry> link_stop_for_;
 };
 
 }  // namespace teleop::mapping

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "grasp/hand_collision.h"
 #include "mapping/scene.h"
 #include "mapping_fixture.h"
 
@@ -74,6 +75,69 @@ TEST_F(ObjectScene, TheMapperStopsTheTipAtTheSurfaceAndReportsTheSqueeze) {
   EXPECT_NEAR((f.target_in_palm - centre).norm(), 0.013, 1e-9);  // the operator's target
   EXPECT_NEAR((f.tip_in_palm - centre).norm(), 0.023, 5e-4);     // the robot's tip: on it
   EXPECT_EQ(out.fingers[model_.FingerIndex("middle")].squeeze_m, 0.0);
+}
+
+// Deepest penetration (m) of any link of the hand into `object` at `positions`.
+double DeepestLink(const urdf::HandModel& model,
+                   const std::shared_ptr<const grasp::HandCollision>& collision,
+                   const grasp::Object& object, const Eigen::VectorXd& positions) {
+  double deepest = -1.0;
+  for (const grasp::HandContact& c :
+       grasp::ContactFinder(collision, {object})
+           .Find(model.LinkPosesInRoot(model.FullPositions(positions))))
+    deepest = std::max(deepest, c.depth_m);
+  return deepest;
+}
+
+TEST_F(ObjectScene, LinksBehindTheTipStopAtContact) {
+  const auto collision = grasp::HandCollision::FromFile(TELEOP_SOURCE_DIR "/urdf/bh4.urdf", model_);
+  // A 20 mm box 3 mm under the index proximal link (radius 10 mm, x 50..100 mm, y 30 mm):
+  // flexing the index to reach 30 mm down takes the proximal link into it, while the tip
+  // target (x ~160 mm) stays far from it.
+  ObjectOptions box;
+  box.object.shape = grasp::ShapeType::kBox;
+  box.object.box_size_m = {0.02, 0.02, 0.02};
+  box.center_m = Eigen::Vector3d(0.075, 0.03, -0.023);
+  MapperOptions options = Options();
+  options.scene.objects = {box};
+  options.tip_radius_m = {0.008, 0.008, 0.008, 0.008};
+  TeleopMapper tips_only(model_, options);
+  options.collision = collision;
+  TeleopMapper stopped(model_, options);
+  const grasp::Object& placed = stopped.scene().geometry()->objects[0];
+  EXPECT_LT(DeepestLink(model_, collision, placed, stopped.last().positions), -0.002);
+  Initialize(tips_only);
+  frame_ = 0;
+  Initialize(stopped);
+  const int index = model_.FingerIndex("index");
+  MapperOutput a, b;
+  for (int i = 0; i < 40; ++i) {
+    const HandObservation obs = Observe(Moved(index, {0, 0, -0.03 / stopped.k()[index]}));
+    a = tips_only.Update(obs);
+    b = stopped.Update(obs);
+    EXPECT_LE(DeepestLink(model_, collision, placed, b.positions), 0.001 + 1e-6) << i;
+    EXPECT_EQ(b.limit_violations, 0);
+  }
+  // The tips-only mapper's target projection leaves the tip clear and the proximal link deep.
+  EXPECT_EQ(a.fingers[index].squeeze_m, 0.0);
+  EXPECT_GT(DeepestLink(model_, collision, placed, a.positions), 0.004);
+  // Stopped at contact: touching within the margin, short of the target.
+  EXPECT_GT(DeepestLink(model_, collision, placed, b.positions), -0.001);
+  EXPECT_GT((b.fingers[index].tip_in_palm - b.fingers[index].target_in_palm).norm(), 0.005);
+}
+
+TEST_F(ObjectScene, WithoutObjectsTheLinkStopChangesNothing) {
+  MapperOptions options = Options();
+  TeleopMapper plain(model_, options);
+  options.collision = grasp::HandCollision::FromFile(TELEOP_SOURCE_DIR "/urdf/bh4.urdf", model_);
+  TeleopMapper with_collision(model_, options);
+  Initialize(plain);
+  frame_ = 0;
+  Initialize(with_collision);
+  for (int i = 0; i < 20; ++i) {
+    const HandObservation obs = Observe(Moved(model_.FingerIndex("index"), {0, 0, -0.002 * i}));
+    EXPECT_EQ(plain.Update(obs).positions, with_collision.Update(obs).positions);
+  }
 }
 
 TEST_F(ObjectScene, RefusesBadObjects) {
