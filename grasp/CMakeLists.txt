@@ -2,6 +2,8 @@ add_library(teleop_grasp
   grasp_quality.cpp
   hand_collision.cpp
   link_stop.cpp
+  mesh_depth.cpp
+  mesh_file.cpp
   object.cpp)
 target_include_directories(teleop_grasp PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(teleop_grasp PRIVATE ${urdfdom_INCLUDE_DIRS})

@@ -8,10 +8,15 @@
 #include <fcl/narrowphase/distance.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+
+#include "grasp/mesh_depth.h"
+#include "grasp/mesh_file.h"
 
 namespace teleop::grasp {
 namespace {
@@ -25,8 +30,26 @@ Eigen::Isometry3d FromUrdfPose(const ::urdf::Pose& pose) {
   return out;
 }
 
-// Contacts a collision query keeps between a mesh and an object (the deepest counts).
-constexpr size_t kDepthContacts = 16;
+// Contacts a collision query keeps between a mesh and an object (their faces give the depth).
+constexpr size_t kDepthContacts = 32;
+
+// How deep two geometries overlap (m), nullopt if they do not touch; `*probe` (if given)
+// gets a point of the overlap, palm frame. Meshes: MeshCollisionDepth.
+std::optional<double> Penetration(const fcl::CollisionGeometryd& a, const Eigen::Isometry3d& pose_a,
+                                  const fcl::CollisionGeometryd& b, const Eigen::Isometry3d& pose_b,
+                                  Eigen::Vector3d* probe) {
+  fcl::CollisionRequestd request(kDepthContacts, true);
+  fcl::CollisionResultd result;
+  fcl::collide(&a, pose_a, &b, pose_b, request, result);
+  if (result.numContacts() == 0) return std::nullopt;
+  if (probe) *probe = result.getContact(0).pos;
+  const bool mesh = a.getObjectType() == fcl::OT_BVH || b.getObjectType() == fcl::OT_BVH;
+  if (mesh) return MeshCollisionDepth(result, pose_a, pose_b);
+  double depth = result.getContact(0).penetration_depth;
+  for (size_t k = 1; k < result.numContacts(); ++k)
+    depth = std::max(depth, result.getContact(k).penetration_depth);
+  return depth;
+}
 
 // Radius of a ball about the shape's origin that holds it (m).
 double BoundingRadius(const fcl::CollisionGeometryd& g) {
@@ -36,6 +59,39 @@ double BoundingRadius(const fcl::CollisionGeometryd& g) {
     return std::hypot(c->radius, 0.5 * c->lz);
   }
   return 1e9;
+}
+
+// The FCL model of a URDF collision mesh, scaled per axis; `*bounding_radius_m` gets the
+// radius of a ball about the shape's origin that holds it. Errors name the link and file.
+std::shared_ptr<fcl::CollisionGeometryd> LoadMeshShape(const std::string& uri,
+                                                       const Eigen::Vector3d& scale,
+                                                       const std::string& urdf_dir,
+                                                       const std::string& link,
+                                                       double* bounding_radius_m) {
+  const std::string who = "hand collision: link " + link + ": mesh " + uri + ": ";
+  if (!scale.allFinite() || !(scale.array() > 0.0).all())
+    throw std::runtime_error(who + "the scale must be positive");
+  TriangleMesh mesh;
+  try {
+    mesh = LoadMeshFile(ResolveMeshUri(uri, urdf_dir));
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(who + e.what());
+  }
+  std::vector<fcl::Vector3d> vertices;
+  vertices.reserve(mesh.vertices.size());
+  *bounding_radius_m = 0.0;
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    vertices.push_back(v.cwiseProduct(scale));
+    *bounding_radius_m = std::max(*bounding_radius_m, vertices.back().norm());
+  }
+  std::vector<fcl::Triangle> triangles;
+  triangles.reserve(mesh.triangles.size());
+  for (const Eigen::Vector3i& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
+  auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  bvh->beginModel(static_cast<int>(triangles.size()), static_cast<int>(vertices.size()));
+  bvh->addSubModel(vertices, triangles);
+  bvh->endModel();
+  return bvh;
 }
 
 }  // namespace
@@ -60,7 +116,8 @@ HandCollision::HandCollision() : impl_(std::make_unique<Impl>()) {}
 HandCollision::~HandCollision() = default;
 
 std::shared_ptr<const HandCollision> HandCollision::FromString(const std::string& xml,
-                                                               const urdf::HandModel& model) {
+                                                               const urdf::HandModel& model,
+                                                               const std::string& urdf_dir) {
   const ::urdf::ModelInterfaceSharedPtr parsed = ::urdf::parseURDF(xml);
   if (!parsed) throw std::runtime_error("hand collision: the URDF does not parse");
   std::shared_ptr<HandCollision> out(new HandCollision());
@@ -93,12 +150,20 @@ std::shared_ptr<const HandCollision> HandCollision::FromString(const std::string
           shape.geometry = std::make_shared<fcl::Cylinderd>(cyl.radius, cyl.length);
           break;
         }
+        case ::urdf::Geometry::MESH: {
+          const auto& mesh = static_cast<const ::urdf::Mesh&>(*c->geometry);
+          const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+          shape.geometry =
+              LoadMeshShape(mesh.filename, scale, urdf_dir, link->name, &shape.bounding_radius_m);
+          ++out->mesh_count_;
+          break;
+        }
         default:
-          ++out->skipped_meshes_;
           continue;
       }
       shape.geometry->computeLocalAABB();
-      shape.bounding_radius_m = BoundingRadius(*shape.geometry);
+      if (c->geometry->type != ::urdf::Geometry::MESH)
+        shape.bounding_radius_m = BoundingRadius(*shape.geometry);
       impl.shapes.push_back(std::move(shape));
     }
   }
@@ -111,7 +176,7 @@ std::shared_ptr<const HandCollision> HandCollision::FromFile(const std::string& 
   if (!file) throw std::runtime_error("hand collision: cannot read " + path);
   std::stringstream text;
   text << file.rdbuf();
-  return FromString(text.str(), model);
+  return FromString(text.str(), model, std::filesystem::path(path).parent_path().string());
 }
 
 int HandCollision::shape_count() const { return static_cast<int>(impl_->shapes.size()); }
@@ -176,26 +241,21 @@ std::vector<HandContact> ContactFinder::Find(
           (palm_from_shape.translation() - palm_from_object.translation()).norm();
       if (centres > shape.bounding_radius_m + g.bounding_radius_m + margin_m_) continue;
 
-      fcl::DistanceRequestd distance_request(true);
-      fcl::DistanceResultd distance;
-      fcl::distance(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object,
-                    distance_request, distance);
-      if (distance.min_distance > margin_m_) continue;
       HandContact contact;
       contact.link = shape.link;
       contact.object = static_cast<int>(o);
-      Eigen::Vector3d probe = distance.nearest_points[0];
-      if (distance.min_distance > 0.0) {
-        contact.depth_m = -distance.min_distance;
+      Eigen::Vector3d probe;
+      if (const std::optional<double> depth =
+              Penetration(*shape.geometry, palm_from_shape, *g.shape, palm_from_object, &probe)) {
+        contact.depth_m = *depth;
       } else {
-        fcl::CollisionRequestd collision_request(1, true);
-        fcl::CollisionResultd collision;
-        fcl::collide(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object,
-                     collision_request, collision);
-        if (collision.numContacts() > 0) {
-          probe = collision.getContact(0).pos;
-          contact.depth_m = collision.getContact(0).penetration_depth;
-        }
+        fcl::DistanceRequestd distance_request(true);
+        fcl::DistanceResultd distance;
+        fcl::distance(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object,
+                      distance_request, distance);
+        if (distance.min_distance > margin_m_) continue;
+        contact.depth_m = -std::max(0.0, distance.min_distance);
+        probe = distance.nearest_points[0];
       }
       const SurfacePoint surface = ClosestSurfacePoint(object, probe);
       contact.point_m = surface.point_m;
@@ -219,13 +279,9 @@ std::vector<double> ContactFinder::LinkDepths(const std::vector<Eigen::Isometry3
       const double centres =
           (palm_from_shape.translation() - palm_from_object.translation()).norm();
       if (centres > shape.bounding_radius_m + g.bounding_radius_m) continue;
-      // A mesh reports one contact per intersecting triangle pair: keep the deepest of a few.
-      fcl::CollisionRequestd request(kDepthContacts, true);
-      fcl::CollisionResultd result;
-      fcl::collide(shape.geometry.get(), palm_from_shape, g.shape.get(), palm_from_object, request,
-                   result);
-      for (size_t c = 0; c < result.numContacts(); ++c)
-        depth[link] = std::max(depth[link], result.getContact(c).penetration_depth);
+      if (const std::optional<double> d =
+              Penetration(*shape.geometry, palm_from_shape, *g.shape, palm_from_object, nullptr))
+        depth[link] = std::max(depth[link], *d);
     }
   }
   return depth;

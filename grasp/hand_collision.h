@@ -21,24 +21,28 @@ struct HandContact {
   double depth_m = 0.0;
 };
 
-/// The hand's collision geometry: the URDF's <collision> spheres, boxes and cylinders, per
-/// link (FCL shapes). Mesh collisions are not loaded (counted in skipped_meshes()).
+/// The hand's collision geometry: the URDF's <collision> spheres, boxes, cylinders and meshes
+/// (STL or OBJ files, with the URDF's scale, as FCL OBBRSS bounding-volume trees), per link.
 /// Immutable after loading; shared by the contact finders built on it.
 class HandCollision {
  public:
-  /// Reads the <collision> elements of URDF text for the links of `model`. Throws
-  /// std::runtime_error when the text does not parse.
+  /// Reads the <collision> elements of URDF text for the links of `model`; mesh URIs are
+  /// resolved against `urdf_dir` (ResolveMeshUri). Throws std::runtime_error when the text
+  /// does not parse, or naming the link and the file when a mesh is missing, unreadable,
+  /// malformed or of another format (COLLADA is not read).
   static std::shared_ptr<const HandCollision> FromString(const std::string& xml,
-                                                         const urdf::HandModel& model);
-  /// Like FromString on the file at `path`; throws std::runtime_error naming it if unreadable.
+                                                         const urdf::HandModel& model,
+                                                         const std::string& urdf_dir = "");
+  /// Like FromString on the file at `path` (meshes under its folder); throws
+  /// std::runtime_error naming it if unreadable.
   static std::shared_ptr<const HandCollision> FromFile(const std::string& path,
                                                        const urdf::HandModel& model);
   ~HandCollision();
 
-  /// Number of collision shapes loaded.
+  /// Number of collision shapes loaded, meshes included.
   int shape_count() const;
-  /// Number of mesh collision elements that were skipped.
-  int skipped_meshes() const { return skipped_meshes_; }
+  /// Number of those shapes that are meshes.
+  int mesh_count() const { return mesh_count_; }
   /// Radius of a collision sphere centred on link `link`'s origin (a rounded fingertip), or
   /// 0 if it has none (m).
   double TipRadius(int link) const;
@@ -49,7 +53,7 @@ class HandCollision {
  private:
   HandCollision();
   std::unique_ptr<Impl> impl_;
-  int skipped_meshes_ = 0;
+  int mesh_count_ = 0;
 };
 
 /// Finds the contacts between a hand and a fixed set of objects (FCL distance and collision

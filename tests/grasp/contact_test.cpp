@@ -36,7 +36,7 @@ class ContactTest : public ::testing::Test {
 
 TEST_F(ContactTest, LoadsTheBh4CollisionPrimitives) {
   EXPECT_EQ(hand_->shape_count(), 21);  // every <collision> of bh4.urdf is a primitive
-  EXPECT_EQ(hand_->skipped_meshes(), 0);
+  EXPECT_EQ(hand_->mesh_count(), 0);
   EXPECT_DOUBLE_EQ(hand_->TipRadius(index_tip_), 0.008);
 }
 
