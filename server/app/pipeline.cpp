@@ -32,12 +32,13 @@ bool SameFingerTable(const TeleopConfig& a, const TeleopConfig& b) {
 
 }  // namespace
 
-// The fingertip ball radii of the hand's collision geometry, per finger (objects keep the
-// tip targets that far out).
-static mapping::MapperOptions WithTipRadii(mapping::MapperOptions options,
-                                           const grasp::HandCollision* collision,
-                                           const urdf::HandModel& model) {
+// The hand's collision geometry (links stopped at contact) and its fingertip ball radii, per
+// finger (objects keep the tip targets that far out).
+static mapping::MapperOptions WithTipRadii(
+    mapping::MapperOptions options, const std::shared_ptr<const grasp::HandCollision>& collision,
+    const urdf::HandModel& model) {
   if (!collision) return options;
+  options.collision = collision;
   for (const auto& finger : model.fingers())
     options.tip_radius_m.push_back(collision->TipRadius(finger.tip_link));
   return options;
@@ -51,7 +52,7 @@ struct Pipeline::Impl {
         config(std::move(c)),
         palm_from_camera(config.palm_from_camera ? *config.palm_from_camera
                                                  : vision::SyntheticPalmFromCamera()),
-        mapper(model, WithTipRadii(MapperOptionsFor(config, model), collision.get(), model)),
+        mapper(model, WithTipRadii(MapperOptionsFor(config, model), collision, model)),
         grasp_monitor(std::move(collision), model),
         markers(FingerMarkers(config)),
         tracker(markers),

@@ -74,5 +74,21 @@ TEST(GraspQualityWorker, GivesTheSynchronousQualityOfTheContactsHandedOver) {
       0);
 }
 
+TEST(GraspQualityWorker, GetsNothingToDoWithoutObjects) {
+  // `serve` without objects: no contacts, no handover, the worker never wakes.
+  auto pipeline = Pipeline::Create(Bh4(), std::nullopt, DefaultConfig());
+  GraspMonitor async(pipeline->collision(), pipeline->model());
+  async.SetAsynchronous(true);
+  for (int i = 0; i < 3; ++i) {
+    const GraspState state =
+        async.Evaluate(pipeline->mapper().last().scene.geometry, pipeline->model().HomePositions());
+    EXPECT_FALSE(state.active);
+    EXPECT_TRUE(state.contacts.empty());
+    EXPECT_EQ(state.us, 0.0);
+  }
+  EXPECT_FALSE(async.worker()->Latest().has_value());
+  EXPECT_FALSE(async.worker()->WaitFor(1, std::chrono::milliseconds(0)));
+}
+
 }  // namespace
 }  // namespace teleop::server::app
