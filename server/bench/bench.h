@@ -7,8 +7,8 @@ namespace teleop::server::bench {
 /// Each returns its figures as JSON keys (DESIGN.md §9); a figure it cannot
 /// measure yet is null, never made up. Progress goes to stderr.
 nlohmann::json BenchIk();
-/// Contacts + grasp quality per frame, BH4 and one ball: grasp_contacts_quality_us_median, _p99,
-/// grasp_contacts_per_frame_mean, grasp_force_closure_frames.
+/// The grasp side per frame (link stop, contacts, quality), BH4 with no object (grasp_idle_*) and
+/// with one ball (grasp_frame_*, grasp_link_stop_*, grasp_contacts_quality_*), wall and CPU.
 nlohmann::json BenchGrasp();
 nlohmann::json BenchVision();
 nlohmann::json BenchNetwork();
