@@ -111,7 +111,7 @@ TEST_F(ObjectScene, LinksBehindTheTipStopAtContact) {
   Initialize(stopped);
   const int index = model_.FingerIndex("index");
   MapperOutput a, b;
-  for (int i = 0; i < 40; ++i) {
+  for (int i = 0; i < 15; ++i) {  // 5 rad/s at 30 Hz: the index gets there in a few frames
     const HandObservation obs = Observe(Moved(index, {0, 0, -0.03 / stopped.k()[index]}));
     a = tips_only.Update(obs);
     b = stopped.Update(obs);
