@@ -7,6 +7,7 @@ add_library(teleop_mapping
   one_euro_filter.cpp
   palm_frame.cpp
   palm_motion.cpp
+  pinch_assist.cpp
   safety.cpp
   scene.cpp
   teleop_mapper.cpp

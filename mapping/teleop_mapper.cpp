@@ -82,7 +82,7 @@ TeleopMapper::TeleopMapper(const urdf::HandModel& model, MapperOptions options)
       ik_(model_, options_.ik),
       limiter_(model_, options_.safety),
       initializer_(FingerNames(model_), options_.init),
-      scene_(model_, options_.scene, options_.home),
+      scene_(model_, PlacedScene(options_.scene), options_.home),
       filters_(model_.fingers().size(), OneEuroFilter3(options_.filter)),
       tracks_(model_.fingers().size()) {
   for (size_t i = 0; i < model_.fingers().size(); ++i)
@@ -159,6 +159,7 @@ void TeleopMapper::SetHumanLength(int finger, double length_m) {
 void TeleopMapper::SetRobotFromHuman(const Eigen::Matrix3d& rotation) {
   CheckRotation(rotation, "R_RH");
   options_.robot_from_human = rotation;
+  scene_ = Scene(model_, PlacedScene(options_.scene), options_.home);
   Reanchor();
 }
 
@@ -178,12 +179,13 @@ void TeleopMapper::SetInitOptions(const InitOptions& options) {
 }
 
 void TeleopMapper::SetSceneOptions(const SceneOptions& options) {
-  scene_ = Scene(model_, options, options_.home);
+  scene_ = Scene(model_, PlacedScene(options), options_.home);
   options_.scene = options;
 }
 
 void TeleopMapper::SetHome(const Eigen::VectorXd& home) {
   options_.auto_home = false;
+  pinch_assist_.reset();
   Eigen::VectorXd resolved = ResolvedHome(model_, home);
   scene_ = Scene(model_, options_.scene, resolved);
   options_.home = std::move(resolved);
@@ -198,6 +200,10 @@ void TeleopMapper::SetLockedJoints(const std::vector<int>& variables) {
   options.locked_variables = variables;
   ik_ = HandIk(model_, options);
   options_.ik = std::move(options);
+  if (pinch_assist_) {
+    const int a = pinch_assist_->finger_a(), b = pinch_assist_->finger_b();
+    pinch_assist_.emplace(model_, a, b, options_.ik, options_.auto_home_options.pinch_gap_m);
+  }
   Reanchor();
 }
 
@@ -219,14 +225,26 @@ void TeleopMapper::ChooseHome() {
   }
   input.k = k();
   input.robot_from_human = options_.robot_from_human;
-  input.scene = options_.scene;
+  input.scene = PlacedScene(options_.scene);
   input.ik = options_.ik;
   input.base = options_.home;
   auto_home_ = ChooseAutoHome(model_, input, options_.auto_home_options);
   options_.home = auto_home_.home;
-  scene_ = Scene(model_, options_.scene, options_.home);
+  scene_ = Scene(model_, input.scene, options_.home);
+  const int a = model_.FingerIndex(options_.scene.pinch.finger_a);
+  const int b = model_.FingerIndex(options_.scene.pinch.finger_b);
+  pinch_assist_.reset();
+  if (a >= 0 && b >= 0 && a != b)
+    pinch_assist_.emplace(model_, a, b, options_.ik, options_.auto_home_options.pinch_gap_m);
   auto_home_ms_ =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+SceneOptions TeleopMapper::PlacedScene(SceneOptions scene) const {
+  // robot.home "auto": the button is pushed the way the operator's press (-z of H) is mapped.
+  if (options_.auto_home && !scene.button.push_axis)
+    scene.button.push_axis = options_.robot_from_human * -Eigen::Vector3d::UnitZ();
+  return scene;
 }
 
 void TeleopMapper::FinishInitialization() {
@@ -260,6 +278,17 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
     }
     if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
     t.target = t.anchor_r + ratios[i] * options_.robot_from_human * (filtered[i] - t.anchor_h);
+  }
+  if (pinch_assist_) {
+    const auto a = static_cast<size_t>(pinch_assist_->finger_a());
+    const auto b = static_cast<size_t>(pinch_assist_->finger_b());
+    if (a < obs.tips.size() && b < obs.tips.size() && obs.tips[a].detected && obs.tips[b].detected)
+      pinch_assist_->Apply(tracks_[a].anchor_h, tracks_[b].anchor_h, filtered[a], filtered[b],
+                           desired, tracks_[a].target, tracks_[b].target);
+  }
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;
+    FingerTrack& t = tracks_[i];
     // Objects first, its own step: the IK gets a target on the surface, never inside.
     const double tip_radius = i < options_.tip_radius_m.size() ? options_.tip_radius_m[i] : 0.0;
     const SurfaceTarget surface = scene_.ConstrainToSurface(t.target, tip_radius);

@@ -10,6 +10,7 @@
 #include "mapping/ik.h"
 #include "mapping/initializer.h"
 #include "mapping/one_euro_filter.h"
+#include "mapping/pinch_assist.h"
 #include "mapping/safety.h"
 #include "mapping/scene.h"
 #include "mapping/trajectory_player.h"
@@ -192,6 +193,9 @@ class TeleopMapper {
   void FinishInitialization();
   /// robot.home "auto": chooses and installs the start pose from the initializer's mean.
   void ChooseHome();
+  /// `scene` as placed: with robot.home "auto" and no push axis, the button is pushed along
+  /// the mapped press, R_RH (-z of H).
+  SceneOptions PlacedScene(SceneOptions scene) const;
   void MapFingers(const std::vector<Eigen::Vector3d>& filtered, const HandObservation& obs,
                   Eigen::VectorXd& desired);
   MapperOutput MakeOutput(int64_t stamp_ns, double dt_s, const Eigen::VectorXd& previous);
@@ -228,8 +232,9 @@ class TeleopMapper {
   double last_ik_us_ = 0.0;
   AutoHomeResult auto_home_;
   double auto_home_ms_ = 0.0;
-  std::vector<Eigen::Vector3d> targets_;    ///< MapFingers' IK targets (reused)
-  std::vector<FingerIkResult> ik_results_;  ///< MapFingers' IK results (reused)
+  std::optional<PinchAssist> pinch_assist_;  ///< robot.home "auto": the pinch meets (set at init)
+  std::vector<Eigen::Vector3d> targets_;     ///< MapFingers' IK targets (reused)
+  std::vector<FingerIkResult> ik_results_;   ///< MapFingers' IK results (reused)
 };
 
 }  // namespace teleop::mapping

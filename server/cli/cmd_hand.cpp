@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -7,6 +8,8 @@
 #include <vector>
 
 #include "mapping/ik.h"
+#include "mapping/palm_frame.h"
+#include "mapping/pinch_assist.h"
 #include "mapping/scene.h"
 #include "mapping/teleop_mapper.h"
 #include "server/app/config.h"
@@ -109,12 +112,17 @@ void CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& optio
             << " in the robot palm frame; R_RH maps the human +x there"
             << Format(" with %.0f deg error\n", angle * 180.0 / M_PI);
   if (angle > M_PI / 4) {
+    // The rotation read off the model: fingers' direction for x, the knuckle line toward
+    // the thumb for y.
+    const Eigen::Vector3d rpy =
+        mapping::RpyFromRotation(mapping::RobotFromHumanOf(model, options.home));
     report.Problem("palm.R_RH",
                    "maps the human fingers' direction (+x) to " +
                        Format("[%.2f, %.2f, %.2f]", mapped.x(), mapped.y(), mapped.z()) + ", " +
                        Format("%.0f deg", angle * 180.0 / M_PI) +
                        " from where the robot's fingers point; choose R_RH so that "
-                       "R_RH * [1,0,0] is that direction");
+                       "R_RH * [1,0,0] is that direction, e.g. read off the hand: " +
+                       Format("{\"rpy\": [%.4f, %.4f, %.4f]}", rpy[0], rpy[1], rpy[2]));
   }
 }
 
@@ -122,7 +130,10 @@ void CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& optio
 void CheckTasks(const urdf::HandModel& model, const mapping::MapperOptions& options,
                 Report& report) {
   mapping::HandIk ik(model, options.ik);
-  const mapping::Scene scene(model, options.scene, options.home);
+  mapping::SceneOptions scene_options = options.scene;
+  if (options.auto_home && !scene_options.button.push_axis)  // as the mapper places it
+    scene_options.button.push_axis = options.robot_from_human * -Eigen::Vector3d::UnitZ();
+  const mapping::Scene scene(model, scene_options, options.home);
   const Eigen::VectorXd full = model.FullPositions(options.home);
   const int a = model.FingerIndex(options.scene.pinch.finger_a);
   const int b = model.FingerIndex(options.scene.pinch.finger_b);
@@ -146,9 +157,28 @@ void CheckTasks(const urdf::HandModel& model, const mapping::MapperOptions& opti
       report.Problem(
           "fingers." + options.scene.pinch.finger_b + ".tip_link",
           "the pinch fingers can never meet; check the tip links or scene.pinch.fingers");
+    if (options.auto_home && a != b) {
+      // robot.home "auto" draws the closing pinch targets to a point both tips reach.
+      mapping::PinchAssist assist(model, a, b, options.ik, options.auto_home_options.pinch_gap_m);
+      const Eigen::Vector3d meet = assist.MeetingPoint(
+          0.5 * (model.TipInPalm(a, full) + model.TipInPalm(b, full)), options.home);
+      double miss = 0.0;
+      for (int f : {a, b}) {
+        Eigen::VectorXd q = options.home;
+        miss = std::max(miss, ik.SolveFinger(f, meet, q).error_m);
+      }
+      std::cout << "pinch assist (robot.home \"auto\"): the closing pinch targets are drawn to "
+                << Format("[%.1f, %.1f, %.1f] mm", meet.x() * 1e3, meet.y() * 1e3, meet.z() * 1e3)
+                << Format(", which both tips reach within %.1f mm\n", miss * 1e3);
+    }
   }
   const int button = model.FingerIndex(options.scene.button.finger);
   if (button >= 0) {
+    if (options.auto_home && !options.scene.button.push_axis) {
+      const Eigen::Vector3d& axis = *scene_options.button.push_axis;
+      std::cout << "button (robot.home \"auto\"): pushed along the mapped press R_RH * [0,0,-1] = "
+                << Format("[%.2f, %.2f, %.2f]", axis.x(), axis.y(), axis.z()) << "\n";
+    }
     const mapping::ButtonGeometry& g = scene.button();
     const Eigen::Vector3d pressed = g.top_center_m + g.push_axis * (g.threshold_m + 0.001);
     Eigen::VectorXd q = options.home;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <string>
 
 #include "tests/cli/track_run.h"
@@ -72,11 +73,65 @@ TEST(TrackAbilityAutoHome, ButtonPressedWithinFollowerLimits) {
   EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
 
-TEST(TrackAbilityAutoHome, PinchStaysWithinFollowerLimits) {
+// The Ability's index has one joint: the pinch assist draws the closing targets to a point
+// the index curve and the thumb both reach.
+TEST(TrackAbilityAutoHome, PinchClosesWithinFollowerLimits) {
   const TrackRun run = Track("ability_pinch", "--source synthetic:pinch" + kAbility);
   ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_GT(run.lines.front()["scene"]["pinch"]["distance_m"].get<double>(), 0.05);
+  EXPECT_LT(ClosestPinch(run), 0.015) << run.summary;
+  EXPECT_TRUE(PinchClosed(run)) << run.summary;
   EXPECT_EQ(CountAllViolations(run, Ability()), 0);
   EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
+// The Allegro with "auto" and no scene.button.push_axis: the button is pushed along the
+// mapped press, R_RH (-z of H), so the press it is placed for is the one the operator makes.
+const std::string kAllegroAuto =
+    " --hand " TELEOP_TEST_DATA_DIR "/allegro_hand_right.urdf --config " TELEOP_TEST_DATA_DIR
+    "/allegro_auto_config.json";
+
+teleop::urdf::HandModel Allegro() {
+  return teleop::urdf::HandModel::FromFile(TELEOP_TEST_DATA_DIR "/allegro_hand_right.urdf",
+                                           {{"thumb", "link_15.0_tip"},
+                                            {"index", "link_3.0_tip"},
+                                            {"middle", "link_7.0_tip"},
+                                            {"ring", "link_11.0_tip"}});
+}
+
+TEST(TrackAllegroAutoHome, ButtonPressedWithoutPushAxis) {
+  const TrackRun run = Track("allegro_button", "--source synthetic:button-press" + kAllegroAuto);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_FALSE(PinchClosed(run)) << run.summary;
+  EXPECT_EQ(CountAllViolations(run, Allegro()), 0);
+}
+
+TEST(TrackAllegroAutoHome, PinchCloses) {
+  const TrackRun run = Track("allegro_pinch", "--source synthetic:pinch" + kAllegroAuto);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_LT(ClosestPinch(run), 0.015) << run.summary;
+  EXPECT_EQ(CountAllViolations(run, Allegro()), 0);
+}
+
+// The BH4 itself with "auto" (no other configuration).
+TEST(TrackBh4AutoHome, PinchClosesAndButtonPressed) {
+  const std::string config = ::testing::TempDir() + "bh4_auto.json";
+  std::FILE* f = std::fopen(config.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("{\"robot\": {\"home\": \"auto\"}}", f);
+  std::fclose(f);
+  const TrackRun pinch = Track("bh4_auto_pinch", "--source synthetic:pinch --config " + config);
+  ASSERT_EQ(pinch.exit_code, 0) << pinch.summary;
+  EXPECT_LT(ClosestPinch(pinch), 0.015) << pinch.summary;
+  const TrackRun press =
+      Track("bh4_auto_button", "--source synthetic:button-press --config " + config);
+  ASSERT_EQ(press.exit_code, 0) << press.summary;
+  EXPECT_TRUE(PressedBy(press, "index")) << press.summary;
+  const teleop::urdf::HandModel bh4 = teleop::urdf::HandModel::FromFile(
+      TELEOP_SOURCE_DIR "/urdf/bh4.urdf", teleop::urdf::HandModel::DefaultFingers());
+  EXPECT_EQ(CountAllViolations(pinch, bh4) + CountAllViolations(press, bh4), 0);
+  std::remove(config.c_str());
 }
 
 }  // namespace

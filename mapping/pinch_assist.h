@@ -1,0 +1,50 @@
+#pragma once
+
+#include <Eigen/Core>
+
+#include "mapping/ik.h"
+#include "urdf/hand_model.h"
+
+namespace teleop::mapping {
+
+/// The pinch of robot.home "auto": as the operator's two pinch fingertips close, their mapped
+/// robot targets are drawn to one point both robot fingertips can reach, so the pinch closes
+/// on any hand whose two workspaces meet, however differently k_i and R_RH map the two human
+/// motions (a one-joint index follows a curve the mapped thumb target seldom crosses). The
+/// pull grows smoothly with the closure (0 at the initialization distance, 1 when the markers
+/// are `closed_gap_m` apart); a free motion that does not bring the two tips together is not
+/// changed. Not thread-safe.
+class PinchAssist {
+ public:
+  /// `ik`: the mapper's solver options; the fingers' shared joints (a wrist) are kept where
+  /// they are while the meeting point is sought. Throws std::invalid_argument for a finger
+  /// index out of range, equal fingers or closed_gap_m < 0.
+  PinchAssist(const urdf::HandModel& model, int finger_a, int finger_b, IkOptions ik,
+              double closed_gap_m);
+
+  /// Closure of the pinch in [0, 1]: 0 while the human tips are `start_apart_m` or more
+  /// apart, 1 at `closed_gap_m` or closer, linear between (0 when start <= closed + 5 mm).
+  static double Closure(double start_apart_m, double apart_m, double closed_gap_m);
+
+  /// A point near `midpoint_r` (robot palm frame, m) that both fingertips reach from joints
+  /// `q` (independent): alternating IK projections onto the two workspaces.
+  Eigen::Vector3d MeetingPoint(const Eigen::Vector3d& midpoint_r, const Eigen::VectorXd& q);
+
+  /// Moves the mapped targets `target_a_r`, `target_b_r` (robot palm frame, m) toward their
+  /// meeting point by the smoothstep of the closure of the human tips (`start_*_h` at the
+  /// anchor, `now_*_h` this frame; human palm frame, m). Returns the closure used.
+  double Apply(const Eigen::Vector3d& start_a_h, const Eigen::Vector3d& start_b_h,
+               const Eigen::Vector3d& now_a_h, const Eigen::Vector3d& now_b_h,
+               const Eigen::VectorXd& q, Eigen::Vector3d& target_a_r, Eigen::Vector3d& target_b_r);
+
+  int finger_a() const { return a_; }  ///< model finger index of the first pinch finger
+  int finger_b() const { return b_; }  ///< model finger index of the second pinch finger
+
+ private:
+  int a_, b_;
+  double closed_gap_m_;
+  HandIk ik_;
+  Eigen::VectorXd work_;
+};
+
+}  // namespace teleop::mapping
