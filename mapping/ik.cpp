@@ -9,12 +9,15 @@
 #include <stdexcept>
 #include <string>
 
+#include "mapping/ik_step.h"
+
 namespace teleop::mapping {
 
 namespace {
 
 constexpr int kMaxHalvings = 6;
-constexpr int kMaxRestarts = 64;
+constexpr int kMaxRestarts = kMaxIkRestarts;
+constexpr size_t kMaxGroupSeeded = 8;  // group members whose own joints restarts reseed
 constexpr int kPrimes[kMaxFingerVariables] = {2, 3, 5, 7, 11, 13, 17, 19};
 
 /// Radical inverse of `index` in `base`: the Halton sequence coordinate in (0, 1).
@@ -39,37 +42,6 @@ void SeedRange(double lower, double upper, double& from, double& to) {
 double Home(double lower, double upper) { return std::clamp(0.0, lower, upper); }
 
 bool IsFree(unsigned mask, int k) { return (mask >> k) & 1u; }
-
-/// The damped least squares step for the active (free, not pushing out of a limit)
-/// variables; false when no variable can move.
-bool ActiveSetStep(const FingerChain& chain, const FingerVector& q, const FingerJacobian& jacobian,
-                   const Eigen::Vector3d& error, unsigned free_mask, double damping2,
-                   FingerVector& step) {
-  if (chain.size() == 0) return false;
-  free_mask &= (1u << chain.size()) - 1u;
-  FingerJacobian active = jacobian;
-  for (int k = 0; k < chain.size(); ++k) {
-    if (!IsFree(free_mask, k)) active.col(k).setZero();
-  }
-  for (int pass = 0; pass <= chain.size(); ++pass) {
-    Eigen::Matrix3d normal = active * active.transpose();
-    normal.diagonal().array() += damping2;
-    step = active.transpose() * normal.llt().solve(error);
-    bool dropped = false;
-    for (int k = 0; k < chain.size(); ++k) {
-      if (!IsFree(free_mask, k)) continue;
-      const bool out_low = q[k] <= chain.lower()[k] && step[k] < 0.0;
-      const bool out_high = q[k] >= chain.upper()[k] && step[k] > 0.0;
-      if (out_low || out_high) {
-        free_mask &= ~(1u << k);
-        active.col(k).setZero();
-        dropped = true;
-      }
-    }
-    if (!dropped) break;
-  }
-  return free_mask != 0 && step.allFinite() && step.cwiseAbs().maxCoeff() > 0.0;
-}
 
 }  // namespace
 
@@ -146,6 +118,19 @@ void HandIk::GroupSharedFingers(const std::vector<bool>& locked) {
       }
     }
   }
+  std::vector<int> fingers_on(locked.size(), 0);
+  for (const FingerChain& chain : chains_) {
+    for (int v : chain.variables()) ++fingers_on[static_cast<size_t>(v)];
+  }
+  for (int f = 0; f < fingers; ++f) {
+    const FingerChain& chain = chains_[static_cast<size_t>(f)];
+    unsigned mask = 0;
+    for (int k = 0; k < chain.size(); ++k) {
+      const auto v = static_cast<size_t>(chain.variables()[k]);
+      if (!locked[v] && fingers_on[v] == 1) mask |= 1u << k;
+    }
+    alone_mask_.push_back(mask);
+  }
   std::vector<int> free_variables;
   for (size_t v = 0; v < locked.size(); ++v) {
     if (!locked[v]) free_variables.push_back(static_cast<int>(v));
@@ -159,6 +144,7 @@ void HandIk::GroupSharedFingers(const std::vector<bool>& locked) {
     if (members.size() < 2 || members.front() != f) continue;
     for (int g : members) group_of_[static_cast<size_t>(g)] = static_cast<int>(groups_.size());
     groups_.emplace_back(chains_, members, free_variables);
+    group_memory_.emplace_back();
   }
   for (int f = 0; f < fingers; ++f) {
     const int g = root(f);
@@ -207,10 +193,82 @@ void HandIk::SolveHand(const std::vector<Eigen::Vector3d>& targets_in_palm,
     if (group < 0) {
       results[f] = Solve(static_cast<int>(f), targets_in_palm[f], owned_mask_[f], independent);
     } else if (groups_[static_cast<size_t>(group)].members().front() == static_cast<int>(f)) {
-      groups_[static_cast<size_t>(group)].Solve(chains_, targets_in_palm, options_, independent,
-                                                results);
+      SolveGroup(static_cast<size_t>(group), targets_in_palm, independent, results);
     }
   }
+}
+
+void HandIk::SolveGroup(size_t group, const std::vector<Eigen::Vector3d>& targets,
+                        Eigen::VectorXd& independent, std::vector<FingerIkResult>& results) {
+  FingerGroupIk& solver = groups_[group];
+  GroupMemory& memory = group_memory_[group];
+  const std::vector<int>& members = solver.members();
+  // Summed error of the members (+inf targets count as 0: they hold) and whether all met.
+  const auto score = [&](const std::vector<FingerIkResult>& r, bool& converged) {
+    double sum = 0.0;
+    converged = true;
+    for (int m : members) {
+      const FingerIkResult& one = r[static_cast<size_t>(m)];
+      if (std::isfinite(one.error_m)) sum += one.error_m;
+      converged = converged && one.status == IkStatus::kConverged;
+    }
+    return sum;
+  };
+  group_start_ = independent;
+  solver.Solve(chains_, targets, options_, independent, results);
+  bool converged = false;
+  double best = score(results, converged);
+  bool still_out = memory.clamped && memory.output.size() == independent.size() &&
+                   memory.output == group_start_ && memory.restart_targets.size() == members.size();
+  for (size_t i = 0; still_out && i < members.size(); ++i) {
+    still_out = (targets[static_cast<size_t>(members[i])] - memory.restart_targets[i]).norm() <
+                options_.restart_skip_m;
+  }
+  if (!converged && !still_out && options_.restarts > 0) {
+    memory.restart_targets.clear();
+    for (int m : members) memory.restart_targets.push_back(targets[static_cast<size_t>(m)]);
+    std::array<std::array<int, kMaxIkRestarts>, kMaxGroupSeeded> nearest{};
+    std::vector<int> count;
+    for (size_t i = 0; i < members.size() && i < nearest.size(); ++i) {
+      const int m = members[i];
+      count.push_back(targets[static_cast<size_t>(m)].allFinite()
+                          ? NearestSamples(m, targets[static_cast<size_t>(m)], nearest[i])
+                          : 0);
+    }
+    group_results_.resize(results.size());
+    int iterations = results[static_cast<size_t>(members.front())].iterations;
+    for (int r = 0; r < options_.restarts && !converged; ++r) {
+      group_trial_ = group_start_;
+      for (size_t i = 0; i < count.size(); ++i) {
+        const auto m = static_cast<size_t>(members[i]);
+        const FingerChain& chain = chains_[m];
+        const auto mid = [&](int k) { return Home(chain.lower()[k], chain.upper()[k]); };
+        for (int k = 0; k < chain.size(); ++k) {
+          const int v = chain.variables()[k];
+          if (IsFree(alone_mask_[m], k) && r < count[i]) {
+            group_trial_[v] =
+                sample_q_[m][static_cast<size_t>(nearest[i][static_cast<size_t>(r)])][k];
+          } else if (IsFree(owned_mask_[m], k) && !IsFree(alone_mask_[m], k) && r % 2 == 1) {
+            group_trial_[v] = mid(k);  // a shared joint (a wrist) back to its home
+          }
+        }
+      }
+      solver.Solve(chains_, targets, options_, group_trial_, group_results_);
+      iterations += group_results_[static_cast<size_t>(members.front())].iterations;
+      bool trial_converged = false;
+      const double trial = score(group_results_, trial_converged);
+      if (trial_converged || trial < best - options_.tolerance_m) {
+        best = trial;
+        converged = trial_converged;
+        independent = group_trial_;
+        for (int m : members)
+          results[static_cast<size_t>(m)] = group_results_[static_cast<size_t>(m)];
+      }
+    }
+    for (int m : members) results[static_cast<size_t>(m)].iterations = iterations;
+  }
+  memory.clamped = !converged;
+  memory.output = independent;
 }
 
 int HandIk::Descend(const FingerChain& chain, const Eigen::Vector3d& target, unsigned free_mask,
@@ -227,8 +285,10 @@ int HandIk::Descend(const FingerChain& chain, const Eigen::Vector3d& target, uns
     // Residual-proportional damping (Levenberg-Marquardt style): far from a reachable
     // target the Gauss-Newton step is poor and this turns it toward the gradient.
     const double residual_damping = options_.residual_damping * error;
-    if (!ActiveSetStep(chain, q, jacobian, residual, free_mask,
-                       damping2 + residual_damping * residual_damping, step)) {
+    std::array<bool, kMaxFingerVariables> active{};
+    for (int k = 0; k < chain.size(); ++k) active[static_cast<size_t>(k)] = IsFree(free_mask, k);
+    if (!ActiveSetDlsStep(jacobian, q, chain.lower(), chain.upper(), residual,
+                          damping2 + residual_damping * residual_damping, active, step)) {
       break;
     }
     const double largest = step.cwiseAbs().maxCoeff();
@@ -255,13 +315,10 @@ int HandIk::Descend(const FingerChain& chain, const Eigen::Vector3d& target, uns
   return iterations;
 }
 
-void HandIk::Restart(int finger, const Eigen::Vector3d& target, unsigned free_mask,
-                     const FingerVector& start, FingerVector& best, double& best_error,
-                     FingerIkResult& result) const {
+int HandIk::NearestSamples(int finger, const Eigen::Vector3d& target,
+                           std::array<int, kMaxIkRestarts>& nearest) const {
   // The `restarts` samples whose tips are nearest the target, kept sorted by distance.
   const int wanted = options_.restarts;
-  if (wanted == 0) return;
-  std::array<int, kMaxRestarts> nearest{};
   std::array<double, kMaxRestarts> distance{};
   int count = 0;
   const std::vector<Eigen::Vector3d>& tips = sample_tip_[static_cast<size_t>(finger)];
@@ -276,6 +333,15 @@ void HandIk::Restart(int finger, const Eigen::Vector3d& target, unsigned free_ma
     distance[static_cast<size_t>(slot)] = d;
     nearest[static_cast<size_t>(slot)] = s;
   }
+  return count;
+}
+
+void HandIk::Restart(int finger, const Eigen::Vector3d& target, unsigned free_mask,
+                     const FingerVector& start, FingerVector& best, double& best_error,
+                     FingerIkResult& result) const {
+  if (options_.restarts == 0) return;
+  std::array<int, kMaxRestarts> nearest{};
+  const int count = NearestSamples(finger, target, nearest);
   const FingerChain& chain = chains_[static_cast<size_t>(finger)];
   for (int r = 0; r < count && best_error > options_.tolerance_m; ++r) {
     const FingerVector& seed = sample_q_[static_cast<size_t>(finger)]

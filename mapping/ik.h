@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <vector>
 
 #include "mapping/ik_chain.h"
@@ -55,6 +56,15 @@ class HandIk {
   /// One damped least squares descent from `q`; returns the iterations used.
   int Descend(const FingerChain& chain, const Eigen::Vector3d& target, unsigned free_mask,
               FingerVector& q, Eigen::Vector3d& tip, double& error) const;
+  /// Indices of the `options_.restarts` samples of `finger` whose tips are nearest `target`,
+  /// nearest first, into `nearest`; returns how many.
+  int NearestSamples(int finger, const Eigen::Vector3d& target,
+                     std::array<int, kMaxIkRestarts>& nearest) const;
+  /// Solves group `group`; when a member ends unconverged, re-solves from starts whose
+  /// fingers' own variables come from their samples nearest their targets (the shared ones
+  /// kept, or at home on every second restart) and keeps the smallest summed error.
+  void SolveGroup(size_t group, const std::vector<Eigen::Vector3d>& targets,
+                  Eigen::VectorXd& independent, std::vector<FingerIkResult>& results);
   /// Descents from the samples nearest the target; keeps the best in `best`.
   void Restart(int finger, const Eigen::Vector3d& target, unsigned free_mask,
                const FingerVector& start, FingerVector& best, double& best_error,
@@ -81,6 +91,17 @@ class HandIk {
     Eigen::Vector3d restart_target = Eigen::Vector3d::Zero();
   };
   std::vector<ClampMemory> memory_;
+  std::vector<unsigned> alone_mask_;  ///< per finger: free local variables on no other chain
+  /// Per group, for restart_skip_m: whether the last solve ended unconverged, its output and
+  /// the targets of the last restarted solve.
+  struct GroupMemory {
+    bool clamped = false;
+    Eigen::VectorXd output;
+    std::vector<Eigen::Vector3d> restart_targets;
+  };
+  std::vector<GroupMemory> group_memory_;
+  Eigen::VectorXd group_start_, group_trial_;  ///< SolveGroup's workspaces
+  std::vector<FingerIkResult> group_results_;
 };
 
 }  // namespace teleop::mapping

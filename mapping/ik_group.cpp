@@ -1,9 +1,10 @@
 #include "mapping/ik_group.h"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "mapping/ik_step.h"
 
 namespace teleop::mapping {
 
@@ -103,25 +104,10 @@ void FingerGroupIk::Solve(const std::vector<FingerChain>& chains,
   const double damping2 = options.damping * options.damping;
   while (iterations < options.max_iterations && !all_within(residual)) {
     ++iterations;
-    // Active set: a variable at a bound whose step points outward is dropped and re-solved.
-    Eigen::MatrixXd active = jacobian;
     const double lambda2 = damping2 + std::pow(options.residual_damping * error, 2);
     Eigen::VectorXd step;
-    for (Eigen::Index pass = 0; pass <= n; ++pass) {
-      Eigen::MatrixXd normal = active.transpose() * active;
-      normal.diagonal().array() += lambda2;
-      step = normal.ldlt().solve(active.transpose() * residual);
-      bool dropped = false;
-      for (Eigen::Index c = 0; c < n; ++c) {
-        if (active.col(c).isZero(0.0)) continue;
-        if ((x[c] <= lower_[c] && step[c] < 0.0) || (x[c] >= upper_[c] && step[c] > 0.0)) {
-          active.col(c).setZero();
-          dropped = true;
-        }
-      }
-      if (!dropped) break;
-    }
-    if (!step.allFinite() || n == 0 || !(step.cwiseAbs().maxCoeff() > 0.0)) break;
+    std::vector<char> active(static_cast<size_t>(n), 1);
+    if (!ActiveSetDlsStep(jacobian, x, lower_, upper_, residual, lambda2, active, step)) break;
     const double largest = step.cwiseAbs().maxCoeff();
     if (largest > options.max_step_rad) step *= options.max_step_rad / largest;
     double improvement = -1.0;

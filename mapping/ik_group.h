@@ -11,8 +11,9 @@ namespace teleop::mapping {
 /// Fingers whose chains share a variable (a wrist), solved together: every member's
 /// fingertip task is one block of a single damped least squares problem over the union of
 /// their free variables, so a shared joint serves all of them at once instead of the first
-/// finger alone. Same active set, step cap, halving and stall rules as HandIk's per-finger
-/// descent; no sampled restarts. Not thread-safe; reusable (its workspace is kept).
+/// finger alone. Same damped least squares step (ik_step.h), step cap, halving and stall
+/// rules as HandIk's per-finger descent; one descent from the given start (HandIk restarts
+/// it from sampled seeds). Not thread-safe; reusable (its workspace is kept).
 class FingerGroupIk {
  public:
   /// `members`: finger indices into `chains`; `free_variables`: independent-vector indices the

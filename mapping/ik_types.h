@@ -5,6 +5,9 @@
 
 namespace teleop::mapping {
 
+/// Most sampled restarts a solve may make (IkOptions::restarts).
+inline constexpr int kMaxIkRestarts = 64;
+
 /// Options of the per-finger damped least squares solver. HandIk's constructor throws
 /// std::invalid_argument for an impossible value (non-positive tolerance, damping, step
 /// or iteration count, negative stall, residual_damping, seed_samples or restart_skip_m, restarts
