@@ -2,12 +2,19 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 namespace teleop::mapping {
 namespace {
 
-constexpr int kProjections = 12;       // alternating projections per meeting point
+// Alternating projections per meeting point: few when starting from the last one, more
+// from the hand's pose (the first frame of a pinch, or `hand check`).
+constexpr int kWarmProjections = 6, kColdProjections = 40;
 constexpr double kMinTravelM = 0.005;  // a pinch that starts closed has nothing to assist
+// Below this closure nothing is pulled (and no meeting point sought): a press or a free
+// motion that brings the two tips a little closer stays the plain mapping.
+constexpr double kPullFrom = 0.2;
+constexpr int kMeetingIterations = 30;  // per projection: the solves start warm
 
 /// The solver options with the two fingers' shared (not owned) variables locked.
 IkOptions MeetingOptions(const urdf::HandModel& model, int a, int b, IkOptions options) {
@@ -20,6 +27,10 @@ IkOptions MeetingOptions(const urdf::HandModel& model, int a, int b, IkOptions o
       if (!std::binary_search(owned.begin(), owned.end(), v)) options.locked_variables.push_back(v);
     }
   }
+  // Warm, short descents: each projection starts where the last one (or frame) ended.
+  options.restarts = 0;
+  options.seed_samples = 0;
+  options.max_iterations = std::min(options.max_iterations, kMeetingIterations);
   return options;
 }
 
@@ -32,6 +43,12 @@ PinchAssist::PinchAssist(const urdf::HandModel& model, int finger_a, int finger_
       closed_gap_m_(closed_gap_m),
       ik_(model, MeetingOptions(model, finger_a, finger_b, std::move(ik))) {
   if (!(closed_gap_m >= 0)) throw std::invalid_argument("pinch assist: closed_gap_m must be >= 0");
+  // Every variable that is not one of the two fingers' own (free) joints.
+  std::vector<bool> own(model.independent_joints().size(), false);
+  for (int f : {a_, b_})
+    for (int v : model.OwnedVariables(f)) own[static_cast<size_t>(v)] = true;
+  for (size_t v = 0; v < own.size(); ++v)
+    if (!own[v]) shared_.push_back(static_cast<int>(v));
 }
 
 double PinchAssist::Closure(double start_apart_m, double apart_m, double closed_gap_m) {
@@ -43,12 +60,21 @@ double PinchAssist::Closure(double start_apart_m, double apart_m, double closed_
 Eigen::Vector3d PinchAssist::MeetingPoint(const Eigen::Vector3d& midpoint_r,
                                           const Eigen::VectorXd& q) {
   Eigen::Vector3d point = midpoint_r;
-  work_ = q;
-  for (int i = 0; i < kProjections; ++i) {
+  // Each finger's own joints start where the last meeting point left them (warm from frame
+  // to frame); everything else, shared joints included, where the hand is now.
+  const bool warm = warm_.size() == q.size();
+  if (warm) {
+    work_ = warm_;
+    for (int v : shared_) work_[v] = q[v];
+  } else {
+    work_ = q;
+  }
+  for (int i = 0; i < (warm ? kWarmProjections : kColdProjections); ++i) {
     const Eigen::Vector3d on_b = ik_.SolveFinger(b_, point, work_).tip_in_palm;
     const Eigen::Vector3d on_a = ik_.SolveFinger(a_, on_b, work_).tip_in_palm;
     point = 0.5 * (on_a + on_b);
   }
+  warm_ = work_;
   return point;
 }
 
@@ -58,8 +84,12 @@ double PinchAssist::Apply(const Eigen::Vector3d& start_a_h, const Eigen::Vector3
                           Eigen::Vector3d& target_b_r) {
   const double closure =
       Closure((start_a_h - start_b_h).norm(), (now_a_h - now_b_h).norm(), closed_gap_m_);
-  if (closure <= 0.0) return 0.0;
-  const double pull = closure * closure * (3.0 - 2.0 * closure);
+  if (closure <= kPullFrom) {
+    warm_.resize(0);  // the next pinch starts from the hand's pose
+    return closure;
+  }
+  const double u = (closure - kPullFrom) / (1.0 - kPullFrom);
+  const double pull = u * u * (3.0 - 2.0 * u);
   const Eigen::Vector3d meet = MeetingPoint(0.5 * (target_a_r + target_b_r), q);
   target_a_r += pull * (meet - target_a_r);
   target_b_r += pull * (meet - target_b_r);

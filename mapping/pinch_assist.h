@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "mapping/ik.h"
 #include "urdf/hand_model.h"
@@ -32,7 +33,8 @@ class PinchAssist {
 
   /// Moves the mapped targets `target_a_r`, `target_b_r` (robot palm frame, m) toward their
   /// meeting point by the smoothstep of the closure of the human tips (`start_*_h` at the
-  /// anchor, `now_*_h` this frame; human palm frame, m). Returns the closure used.
+  /// anchor, `now_*_h` this frame; human palm frame, m), rescaled so that nothing moves up
+  /// to a closure of 0.2 (no meeting point is sought there). Returns the closure.
   double Apply(const Eigen::Vector3d& start_a_h, const Eigen::Vector3d& start_b_h,
                const Eigen::Vector3d& now_a_h, const Eigen::Vector3d& now_b_h,
                const Eigen::VectorXd& q, Eigen::Vector3d& target_a_r, Eigen::Vector3d& target_b_r);
@@ -44,7 +46,8 @@ class PinchAssist {
   int a_, b_;
   double closed_gap_m_;
   HandIk ik_;
-  Eigen::VectorXd work_;
+  std::vector<int> shared_;      ///< independent variables not owned by either finger
+  Eigen::VectorXd work_, warm_;  ///< meeting-point solve; its last result (empty: none)
 };
 
 }  // namespace teleop::mapping

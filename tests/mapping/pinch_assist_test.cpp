@@ -7,6 +7,7 @@
 #include <string>
 
 #include "mapping/palm_frame.h"
+#include "mapping/teleop_mapper.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::mapping {
@@ -74,6 +75,27 @@ TEST(PinchAssist, ClosedPinchMovesBothTargetsToOnePoint) {
   EXPECT_NEAR(assist.Apply(start_a, start_b, mid + half_gap, mid - half_gap, home, a, b), 1.0,
               1e-9);
   EXPECT_LT((a - b).norm(), 1e-9);
+}
+
+// robot.home "auto" without scene.button.push_axis: the button is pushed along the mapped
+// press, R_RH (0, 0, -1), also after a scene change; without "auto" along the index's
+// flexion at home (here not that direction).
+TEST(MapperAutoHomeButton, PushedAlongTheMappedPress) {
+  const urdf::HandModel model = Bh4();
+  MapperOptions o;
+  o.robot_from_human = RotationFromRpy(0.0, 0.4, 0.2);
+  const Eigen::Vector3d mapped = o.robot_from_human * Eigen::Vector3d(0.0, 0.0, -1.0);
+  o.auto_home = true;
+  TeleopMapper mapper(model, o);
+  EXPECT_LT((mapper.scene().button().push_axis - mapped).norm(), 1e-12);
+  SceneOptions wider = o.scene;
+  wider.button.half_width_m = 0.02;
+  mapper.SetSceneOptions(wider);
+  EXPECT_LT((mapper.scene().button().push_axis - mapped).norm(), 1e-12);
+  EXPECT_FALSE(mapper.options().scene.button.push_axis.has_value());  // the option stays unset
+  o.auto_home = false;
+  const TeleopMapper fixed(model, o);
+  EXPECT_GT((fixed.scene().button().push_axis - mapped).norm(), 0.1);
 }
 
 // R_RH read off the model: identity for the BH4 (its palm frame has the human axes) and
