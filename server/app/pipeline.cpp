@@ -56,11 +56,6 @@ struct Pipeline::Impl {
         markers(FingerMarkers(config)),
         tracker(markers),
         palm_motion(config.palm_motion) {
-    // Full-frame search every frame: a recording started mid-run must replay to the same
-    // micrometre, and a window's local levels differ slightly from the full frame's.
-    vision::WindowOptions full_frame;
-    full_frame.enabled = false;
-    tracker.SetWindowOptions(full_frame);
     if (calibration) tracker.SetCalibration(*calibration);
     journal.Reset(ConfigToJson(config));
     for (int j : model.independent_joints()) joint_names.push_back(model.joints()[j].name);
@@ -193,6 +188,8 @@ FrameResult Pipeline::ProcessObservations(
 vision::StereoResult Pipeline::Track(const vision::StereoFrame& frame) {
   return impl_->tracker.Process(frame);
 }
+
+void Pipeline::RestartTracking() { impl_->tracker.ResetTracks(); }
 
 FrameResult Pipeline::Process(const vision::StereoFrame& frame) {
   const auto t0 = Clock::now();

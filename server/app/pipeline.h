@@ -115,6 +115,11 @@ class Pipeline {
   /// The vision step of Process alone (vision::StereoTracker: detect both images, match,
   /// triangulate; camera frame). Changes no mapper state; `bench` times this call.
   vision::StereoResult Track(const vision::StereoFrame& frame);
+  /// Forgets the image tracks that seed the search windows (and carry a camera skew): the
+  /// next frame is searched whole and tracked as by a new Pipeline, so a recording that
+  /// starts here replays to the same fingertips (a window's local levels differ from the
+  /// full frame's by micrometres).
+  void RestartTracking();
   /// Maps already triangulated fingertips (camera frame, e.g. a replay or a test) as if
   /// frame `frame` had produced them: camera -> palm -> TeleopMapper.
   FrameResult ProcessObservations(int64_t frame, int64_t stamp_ns,

@@ -23,6 +23,8 @@ void TeleopSystem::StartRecording(const std::string& dir, bool mcap) {
   } else {
     mcap_.reset();
   }
+  // The replay starts without image tracks (a full-frame search): so does the live run.
+  pipeline_->RestartTracking();
   RecordCalibration();
   if (!recorder_.StartReplayLog(pipeline_->journal().Header(), pipeline_->journal().lines())) {
     std::cerr << "serve: recording without a replay log: " << recorder_.last_error() << "\n";

@@ -9,6 +9,7 @@
 
 #include "vision/stereo_frame.h"
 #include "vision/synthetic_rig.h"
+#include "vision/synthetic_source.h"
 #include "vision/synthetic_world.h"
 
 namespace teleop::server::app {
@@ -112,6 +113,42 @@ TEST(PipelineSynthetic, TrackIsTheVisionStepOfProcessAndChangesNoMapperState) {
         << r.fingertips[i].finger;
   }
   EXPECT_EQ(r.left_markers.size(), tracked.left_markers.size());
+}
+
+// serve searches tracking windows; a recording starting mid-run restarts the tracking, so
+// its replay (a new Pipeline from the recording's first frame) sees the same fingertips.
+TEST(PipelineSynthetic, ARestartedTrackingSeesWhatANewPipelineSees) {
+  const vision::SyntheticSource source("pinch", false, {640, 480});
+  auto live = Bh4Pipeline(source.known_calibration());
+  auto replay = Bh4Pipeline(source.known_calibration());
+  auto unrestarted = Bh4Pipeline(source.known_calibration());
+  constexpr int kStart = 8, kEnd = 24;
+  vision::StereoFrame frame;
+  double unrestarted_worst_m = 0.0;
+  for (int i = 0; i <= kEnd; ++i) {
+    source.Render(i, frame);
+    if (i == kStart) live->RestartTracking();
+    const vision::StereoResult a = live->Track(frame);
+    const vision::StereoResult c = unrestarted->Track(frame);
+    if (i < kStart) continue;
+    const vision::StereoResult b = replay->Track(frame);
+    ASSERT_EQ(a.fingertips.size(), b.fingertips.size());
+    for (size_t f = 0; f < a.fingertips.size(); ++f) {
+      EXPECT_TRUE(a.fingertips[f].detected) << "frame " << i << " " << a.fingertips[f].finger;
+      EXPECT_EQ(a.fingertips[f].detected, b.fingertips[f].detected) << "frame " << i;
+      EXPECT_EQ(a.fingertips[f].position_m, b.fingertips[f].position_m)
+          << "frame " << i << " " << a.fingertips[f].finger;
+      for (int k = 0; k < 3; ++k) {
+        unrestarted_worst_m =
+            std::max(unrestarted_worst_m,
+                     std::abs(c.fingertips[f].position_m[k] - b.fingertips[f].position_m[k]));
+      }
+    }
+  }
+  // The windows are in use: without the restart the same frames give (slightly) other
+  // fingertips, since a window's local levels are not the whole image's.
+  EXPECT_GT(unrestarted_worst_m, 0.0);
+  std::printf("without the restart: up to %.3g um off\n", 1e6 * unrestarted_worst_m);
 }
 
 TEST(PipelineSynthetic, UncalibratedFramesDetectMarkersAndTriangulateNothing) {
