@@ -49,7 +49,7 @@ std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double 
     if (patch_radii_[k] > 0.0f || !along_[k]) ++patch_rays;
   }
   if (smear.length_px <= 0.0) found = borders;
-  if (2 * found < patch_rays) return MarkerRefusal::kNotOnPatch;
+  if (found == 0 || 2 * found < patch_rays) return MarkerRefusal::kNotOnPatch;
   // Rays that meet the border early: something darker than the patch cuts into it
   // (white beyond the usual border is only another patch touching this one).
   std::vector<float>& radii = scratch_;

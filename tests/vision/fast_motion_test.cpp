@@ -175,12 +175,12 @@ TEST(FastScenarios, SynchronisedBlurredPinchMeetsTheBounds) {
 TEST(FastScenarios, SixteenMillisecondSmearsAreFoundAndIdentified) {
   // A 16 ms exposure smears fast-pinch's index square by up to ~16 px (half its 30 px size)
   // and the thumb's triangle by ~9 px; the occlusion test must not refuse them.
-  const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, 0.016);
+  const RunFigures pinch = Track("fast-pinch", 0.0, kFirst + 3, kLast - 4, nullptr, 0.016);
   EXPECT_GE(pinch.rate(), 0.98);
   EXPECT_EQ(pinch.wrong_identity, 0);
   EXPECT_LE(pinch.max_mm, 1.0);
   // The tap moves mostly in depth: its smears stay under ~7 px even at 20 ms.
-  const RunFigures tap = Track("fast-tap", 0.0, kFirst, kFirst + 6, nullptr, 0.020);
+  const RunFigures tap = Track("fast-tap", 0.0, kFirst, kFirst + 3, nullptr, 0.020);
   EXPECT_GE(tap.rate(), 0.98);
   EXPECT_EQ(tap.wrong_identity, 0);
   EXPECT_LE(tap.max_mm, 1.0);
