@@ -2,12 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
 #include "vision/marker_shape.h"
-#include "vision/marker_smear.h"
 
 namespace teleop::vision {
 namespace {
@@ -22,9 +20,6 @@ inline float Bilinear(const cv::Mat& grey, float x, float y) {
   const float bottom = r1[0] + fx * (r1[1] - r1[0]);
   return top + fy * (bottom - top);
 }
-
-// Smears shorter than this are not looked for, px.
-constexpr double kMinSmearPx = 3.0;
 
 // Whitened radii of a regular polygon lie in [1.41, 2.83] (triangle) .. 2 (disc).
 constexpr float kRayStart = 0.8f, kRayEnd = 3.6f;
@@ -43,7 +38,6 @@ MarkerRefiner::MarkerRefiner(const MarkerDetectorOptions& options) : options_(op
   ring_white_.resize(options_.ray_count);
   ring_at_.resize(options_.ray_count);
   patch_radii_.resize(options_.ray_count);
-  along_.resize(options_.ray_count);
 }
 
 RefineOutcome MarkerRefiner::Refuse(MarkerRefusal reason) {
@@ -87,12 +81,10 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   const double white_enough = black + options_.white_fraction * (white - black);
   const auto ring_rays = std::count_if(ring_white_.begin(), ring_white_.end(),
                                        [&](float w) { return w >= white_enough; });
-  const bool ring_whole = ring_rays >= options_.min_ring_rays_fraction * options_.ray_count;
-  // Mostly ringed by white: a marker with something over part of it, or smeared.
-  const auto ring_outcome = [&] {
+  if (ring_rays < options_.min_ring_rays_fraction * options_.ray_count) {
+    // Mostly ringed by white: a marker with something over part of it.
     return 4 * ring_rays >= 3 * options_.ray_count ? Refuse(MarkerRefusal::kOccluded) : kNothing;
-  };
-  if (!ring_whole && 2 * ring_rays < options_.ray_count) return kNothing;
+  }
 
   const double threshold = 0.5 * (black + white);
   if (std::abs(threshold - threshold0) > 0.03 * (white - black) &&
@@ -102,36 +94,37 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   const PolygonFit fit = FitRegularPolygon(radii_, options_.min_edges, options_.max_edges);
   if (fit.edges == 0 || fit.harmonic < options_.min_harmonic ||
       fit.residual > options_.max_shape_residual) {
-    return ring_whole ? Refuse(MarkerRefusal::kNotPolygon) : ring_outcome();
+    return Refuse(MarkerRefusal::kNotPolygon);
   }
+  // The paper's "surrounded by a larger white area": the ring must be a patch brighter
+  // than what lies beyond it, whole and concentric (else something covers part of it).
   const int borders =
       FindPatchBorder(grey, white - options_.patch_drop * (white - black),
                       static_cast<float>(options_.max_patch_ratio * fit.circumradius));
-  Smear smear;  // none, unless the tests need one
-  if (std::optional<MarkerRefusal> refusal = Check(fit, white_enough, borders, {})) {
-    // A whole marker smeared along its motion fails these tests along the smear only. Tried:
-    // the direction where the white ring is greyest, then the one whose smear fits the
-    // outline best; of the lengths along the first that explain every failure, the one whose
-    // outline fits best (it also sets how far the centroid gathers the smeared darkness).
-    const double longest = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
-    double best = std::numeric_limits<double>::infinity();
-    for (int attempt = 0; attempt < 2 && smear.length_px == 0.0; ++attempt) {
-      const cv::Point2d direction =
-          attempt == 0 ? RingSmearDirection() : OutlineSmearDirection(fit);
-      for (double length = kMinSmearPx; length <= longest; length += 1.0) {
-        double deviation = 0.0;
-        if (!Check(fit, white_enough, borders, {direction, length}, &deviation) &&
-            deviation < best) {
-          best = deviation;
-          smear = {direction, length};
-        }
-      }
-    }
-    if (smear.length_px == 0.0) return ring_whole ? Refuse(*refusal) : ring_outcome();
+  if (2 * borders < options_.ray_count) return Refuse(MarkerRefusal::kNotOnPatch);
+  // Rays that meet the border early: something darker than the patch cuts into it
+  // (white beyond the usual border is only another patch touching this one).
+  std::vector<float> found;
+  for (float r : patch_radii_) {
+    if (r > 0.0f) found.push_back(r);
+  }
+  std::nth_element(found.begin(), found.begin() + found.size() / 2, found.end());
+  const double early = (1.0 - options_.max_patch_spread) * found[found.size() / 2];
+  const auto bitten = std::count_if(patch_radii_.begin(), patch_radii_.end(),
+                                    [&](float r) { return r < 0.0f || (r > 0.0f && r < early); });
+  if (bitten > (1.0 - options_.min_patch_rays_fraction) * options_.ray_count)
+    return Refuse(MarkerRefusal::kOccluded);
+  // A cut outline: one ray off the polygon by more than a fraction of its size, or than
+  // the rounding blur gives a small polygon's corners.
+  const double circumradius_px = fit.circumradius * std::sqrt(l11_ * l22_);
+  const double deviation_px = fit.max_deviation * circumradius_px;
+  if (deviation_px > std::max(options_.max_outline_deviation * circumradius_px,
+                              options_.max_outline_deviation_px)) {
+    return Refuse(MarkerRefusal::kOccluded);
   }
 
   double area = 0;
-  const cv::Point2d centroid = WeightedCentroid(grey, black, white, smear, &area);
+  const cv::Point2d centroid = WeightedCentroid(grey, black, white, &area);
   // The paper's position test: the centre and its 8-neighbourhood are dark.
   const int cx = static_cast<int>(std::lround(centroid.x)),
             cy = static_cast<int>(std::lround(centroid.y));
@@ -146,7 +139,12 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   marker.centroid_px = centroid;
   marker.area_px = area;
   marker.outline.clear();
-  for (const cv::Point2d& p : FittedPolygon(fit)) marker.outline.emplace_back(p);
+  for (int j = 0; j < fit.edges; ++j) {
+    const double angle = fit.vertex_angle + 2.0 * std::numbers::pi * j / fit.edges;
+    const double qx = fit.circumradius * std::cos(angle), qy = fit.circumradius * std::sin(angle);
+    marker.outline.emplace_back(static_cast<float>(centre_x_ + l11_ * qx),
+                                static_cast<float>(centre_y_ + l21_ * qx + l22_ * qy));
+  }
   return RefineOutcome::kMarker;
 }
 
@@ -331,7 +329,7 @@ int MarkerRefiner::FindPatchBorder(const cv::Mat& grey, double exit_level, float
 }
 
 cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, double white,
-                                            const Smear& smear, double* area) {
+                                            double* area) {
   // White level as a plane through the white ring samples (lighting gradients).
   const double white_enough = black + options_.white_fraction * (white - black);
   cv::Matx33d normal = cv::Matx33d::zeros();
@@ -345,27 +343,14 @@ cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, d
   cv::Vec3d plane(white, 0, 0);
   if (cv::determinant(normal) > 1e-9) cv::solve(normal, rhs, plane, cv::DECOMP_CHOLESKY);
 
-  // The region dilated by a few pixels, and along a smear by half its length (the smear
-  // spreads the polygon's darkness that far beyond the mid-level outline).
-  const int reach = static_cast<int>(std::ceil(0.5 * smear.length_px));
-  const int d = options_.centroid_dilate_px + reach;
+  const int d = options_.centroid_dilate_px;
   const cv::Rect box = cv::Rect(region_box_.x - d, region_box_.y - d, region_box_.width + 2 * d,
                                 region_box_.height + 2 * d) &
                        roi_;
   const cv::Mat mask(roi_.height, roi_.width, CV_8UC1, mask_.data());
   const cv::Mat sub = mask(cv::Rect(box.x - roi_.x, box.y - roi_.y, box.width, box.height));
   if (d > 0) {
-    cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {2 * d + 1, 2 * d + 1});
-    if (reach > 0) {
-      kernel.setTo(0);
-      const cv::Point2d half = 0.5 * smear.length_px * smear.direction;
-      cv::line(kernel, cv::Point2d(d, d) - half, cv::Point2d(d, d) + half, 1);
-      const int r = options_.centroid_dilate_px;
-      if (r > 0)
-        cv::dilate(kernel, kernel,
-                   cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}));
-    }
-    cv::dilate(sub, dilated_, kernel);
+    cv::dilate(sub, dilated_, cv::getStructuringElement(cv::MORPH_RECT, {2 * d + 1, 2 * d + 1}));
   } else {
     sub.copyTo(dilated_);
   }

@@ -3,13 +3,10 @@
 #include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <optional>
 #include <vector>
 
 #include "vision/fingertip.h"
 #include "vision/marker_options.h"
-#include "vision/marker_shape.h"
-#include "vision/marker_smear.h"
 
 namespace teleop::vision {
 
@@ -29,9 +26,7 @@ enum class RefineOutcome {
 
 /// Full-resolution identification of one marker around a seed: local black/white levels,
 /// the dark region, the paper's tests, the sub-pixel radial outline and its edge count,
-/// and the grey-level weighted centroid. A marker smeared along its motion (up to about
-/// half its size) is recognised as such: the tests excuse the rays along the smear and
-/// compare the outline with the smeared polygon's. Keeps work buffers: not thread-safe.
+/// and the grey-level weighted centroid. Keeps work buffers: not thread-safe.
 class MarkerRefiner {
  public:
   /// `options` must already be valid (MarkerDetector checks them).
@@ -49,24 +44,7 @@ class MarkerRefiner {
   bool CastRays(const cv::Mat& grey, double threshold, bool with_ring);
   RefineOutcome Refuse(MarkerRefusal reason);
   int FindPatchBorder(const cv::Mat& grey, double exit_level, float reach);
-  /// The position and occlusion tests of a fitted candidate, the rays along `smear` excused
-  /// (none when its length is 0); the first refusal, or nothing when it passes. Sets
-  /// `deviation_px` (when given and the outline is reached) to the outline's largest deviation.
-  std::optional<MarkerRefusal> Check(const PolygonFit& fit, double white_enough, int borders,
-                                     const Smear& smear, double* deviation_px = nullptr);
-  /// The image direction (unit) along which the white ring is greyest.
-  cv::Point2d RingSmearDirection() const;
-  /// The image direction (of 16) whose smear by the polygon's circumradius fits the outline best.
-  cv::Point2d OutlineSmearDirection(const PolygonFit& fit);
-  /// Largest distance, px, between the measured outline and the fitted polygon's smeared
-  /// mid-level outline (its size refitted within 10 %).
-  double SmearedDeviationPx(const PolygonFit& fit, const Smear& smear);
-  /// The fitted polygon's vertices, image px.
-  std::vector<cv::Point2d> FittedPolygon(const PolygonFit& fit) const;
-  /// Ray k's unit image direction; `len`: image px per whitened unit along it.
-  cv::Point2f RayDirection(int k, float* len) const;
-  cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, const Smear& smear,
-                               double* area);
+  cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, double* area);
 
   MarkerDetectorOptions options_;
   std::vector<float> ray_cos_, ray_sin_;
@@ -85,9 +63,6 @@ class MarkerRefiner {
   // Whitened radius of the patch border per ray; 0: none within reach; -1: no patch at all
   // (the ray leaves the outline into something darker than the patch).
   std::vector<float> patch_radii_;
-  std::vector<uint8_t> along_;  // per ray: along the smear (Check)
-  std::vector<float> scratch_;
-  std::vector<double> predicted_;  // smeared outline radius per ray, px
   RefusedMarker refused_;
   cv::Mat dilated_;
 };

@@ -51,10 +51,9 @@ struct RunFigures {
 /// Renders frames [first, last] once and tracks them with the skew carried across and,
 /// when `uncorrected` is given, as if the cameras had exposed together.
 RunFigures Track(const std::string& scenario, double skew_s, int first, int last,
-                 RunFigures* uncorrected = nullptr, double exposure_s = -1.0) {
+                 RunFigures* uncorrected = nullptr) {
   SyntheticTiming timing;
   timing.skew_s = skew_s;
-  timing.exposure_s = exposure_s;
   timing.exposure_samples = 8;
   const SyntheticSource source(scenario, false, kSize, {}, timing);
   StereoTracker carried(*source.known_calibration()), together(*source.known_calibration());
@@ -170,20 +169,6 @@ TEST(FastScenarios, SynchronisedBlurredPinchMeetsTheBounds) {
   EXPECT_GE(f.rate(), 0.98);
   EXPECT_EQ(f.wrong_identity, 0);
   EXPECT_LE(f.max_mm, 1.0);
-}
-
-TEST(FastScenarios, SixteenMillisecondSmearsAreFoundAndIdentified) {
-  // A 16 ms exposure smears fast-pinch's index square by up to ~16 px (half its 30 px size)
-  // and the thumb's triangle by ~9 px; the occlusion test must not refuse them.
-  const RunFigures pinch = Track("fast-pinch", 0.0, kFirst + 3, kLast - 4, nullptr, 0.016);
-  EXPECT_GE(pinch.rate(), 0.98);
-  EXPECT_EQ(pinch.wrong_identity, 0);
-  EXPECT_LE(pinch.max_mm, 1.0);
-  // The tap moves mostly in depth: its smears stay under ~7 px even at 20 ms.
-  const RunFigures tap = Track("fast-tap", 0.0, kFirst, kFirst + 3, nullptr, 0.020);
-  EXPECT_GE(tap.rate(), 0.98);
-  EXPECT_EQ(tap.wrong_identity, 0);
-  EXPECT_LE(tap.max_mm, 1.0);
 }
 
 TEST(FastScenarios, AFiveMillisecondSkewIsCarriedAcross) {

@@ -12,7 +12,6 @@
 
 #include "vision/marker_detector.h"
 #include "vision/marker_drawing.h"
-#include "vision/marker_smear.h"
 #include "vision/stereo_matcher.h"
 
 namespace teleop::vision {
@@ -207,12 +206,12 @@ TEST(MarkerOcclusionTest, PartlyCoveredMarkersAreRefusedOrAccurate) {
 }
 
 // A marker smeared by a straight motion during the exposure (a line kernel of `length`
-// px at `angle`, up to half the marker's 40 px): its centre is the centre at mid-exposure.
+// px at `angle`): its centre is the centre at mid-exposure.
 TEST(MarkerOcclusionTest, MotionBlurIsNotTakenForOcclusion) {
   MarkerDetector detector;
   int seed = 0;
   for (int edges = 3; edges <= 6; ++edges) {
-    for (const double length : {4.0, 8.0, 12.0, 16.0, 20.0}) {
+    for (const double length : {4.0, 8.0, 12.0}) {
       const double angle = 0.7 * edges + 0.3 * length;
       cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
       const cv::Point2d truth = AddMarker(image, {100.2, 99.6}, 40.0, edges, 0.4 * edges);
@@ -235,37 +234,14 @@ TEST(MarkerOcclusionTest, MotionBlurIsNotTakenForOcclusion) {
       std::string why;
       for (const RefusedMarker& r : detector.refused())
         why += std::string(" ") + MarkerRefusalName(r.reason);
-      if (edges == 3 && length == 20.0) {
-        // Half its size: the triangle's corner across the motion is gone (no polygon left to
-        // identify), so it is refused, never reported with another edge count.
-        EXPECT_TRUE(markers.empty()) << why;
-        continue;
-      }
       ASSERT_EQ(markers.size(), 1u) << "edges " << edges << " smear " << length << why;
       EXPECT_EQ(markers[0].edges, edges) << "smear " << length;
-      // A long smear of a triangle (asymmetric about its centre) pulls the weighted centroid
-      // by up to ~1.2 px (0.45 mm) at 12 px, ~1.8 px (0.69 mm) at 16 px.
-      EXPECT_LT(cv::norm(markers[0].centroid_px - truth) * kPolygonMm / 40.0,
-                length <= 12.0 ? 0.5 : 0.8)
+      // The weighted centroid's mask is the thresholded region: a long smear of a triangle
+      // (asymmetric about its centre) pulls it by up to ~1.2 px (0.45 mm) here.
+      EXPECT_LT(cv::norm(markers[0].centroid_px - truth) * kPolygonMm / 40.0, 0.5)
           << "edges " << edges << " smear " << length;
     }
   }
-}
-
-TEST(MarkerOcclusionTest, SmearedCoverIsTheShareOfTheSegmentInsideThePolygon) {
-  // The square [0, 10]^2 (counter-clockwise in x right, y down: increasing angle).
-  const std::vector<cv::Point2d> square{{0, 0}, {10, 0}, {10, 10}, {0, 10}};
-  const Smear along_x{{1.0, 0.0}, 4.0}, along_y{{0.0, 1.0}, 4.0}, diagonal{{0.6, 0.8}, 10.0};
-  EXPECT_NEAR(SmearedCover(square, {5, 5}, along_x), 1.0, 1e-12);
-  EXPECT_NEAR(SmearedCover(square, {1, 5}, along_x), 0.75, 1e-12);   // [-1, 3] -> [0, 3]
-  EXPECT_NEAR(SmearedCover(square, {11, 5}, along_x), 0.25, 1e-12);  // [9, 13] -> [9, 10]
-  EXPECT_NEAR(SmearedCover(square, {13, 5}, along_x), 0.0, 1e-12);
-  EXPECT_NEAR(SmearedCover(square, {5, 9.5}, along_y), 0.625, 1e-12);  // [7.5, 11.5]
-  // From (2, 1): t in [-5, 5] along (0.6, 0.8) stays inside while y = 1 + 0.8 t >= 0 (t >= -1.25)
-  // and x = 2 + 0.6 t <= 10: [-1.25, 5], 6.25 of 10.
-  EXPECT_NEAR(SmearedCover(square, {2, 1}, diagonal), 0.625, 1e-12);
-  EXPECT_NEAR(SmearedCover(square, {5, 5}, Smear{{1.0, 0.0}, 0.0}), 1.0, 1e-12);
-  EXPECT_NEAR(SmearedCover(square, {-1, 5}, Smear{{1.0, 0.0}, 0.0}), 0.0, 1e-12);
 }
 
 TEST(MarkerOcclusionTest, RefusesBadPatchOptions) {
