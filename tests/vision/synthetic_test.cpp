@@ -4,11 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <stdexcept>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "vision/marker_sheet.h"
 #include "vision/synthetic_board.h"
@@ -32,7 +31,8 @@ cv::Point2d Project(const StereoCalibration& c, int camera, const std::array<dou
 }
 
 double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                   (a[2] - b[2]) * (a[2] - b[2]));
 }
 
 Eigen::Vector3d InPalm(const std::array<double, 3>& p) {
@@ -49,7 +49,8 @@ TEST(SyntheticRig, CalibrationIsConsistent) {
   EXPECT_EQ(c.board_rows, 6);
   EXPECT_EQ(c.pairs_used, 0);
   // A 3D point projects to an undistorted pair that satisfies x2^T F x1 = 0.
-  for (const std::array<double, 3>& p : {std::array<double, 3>{0.05, -0.02, 0.5}, {-0.1, 0.08, 0.7}}) {
+  for (const std::array<double, 3>& p :
+       {std::array<double, 3>{0.05, -0.02, 0.5}, {-0.1, 0.08, 0.7}}) {
     std::vector<cv::Point2d> l{Project(c, 0, p)}, r{Project(c, 1, p)}, lu, ru;
     cv::undistortPoints(l, lu, c.M1, c.D1, cv::noArray(), c.M1);
     cv::undistortPoints(r, ru, c.M2, c.D2, cv::noArray(), c.M2);
@@ -97,7 +98,6 @@ TEST(SyntheticWorld, PalmShiftMovesEveryFingertipTogether) {
   EXPECT_LT(d, 0.035);
 }
 
-
 TEST(SyntheticSource, FramesAreDeterministic) {
   SyntheticSource a("demo", false), b("demo", false);
   StereoFrame f1, f2, f3;
@@ -124,12 +124,14 @@ TEST(SyntheticSource, TruthProjectsOntoTheMarkers) {
       for (int camera = 0; camera < 2; ++camera) {
         const cv::Mat& image = camera == 0 ? frame.left : frame.right;
         const cv::Point2d px = Project(c, camera, p);
-        const cv::Point at(static_cast<int>(std::lround(px.x)), static_cast<int>(std::lround(px.y)));
+        const cv::Point at(static_cast<int>(std::lround(px.x)),
+                           static_cast<int>(std::lround(px.y)));
         ASSERT_TRUE(cv::Rect(0, 0, image.cols, image.rows).contains(at));
         EXPECT_LT(image.at<uchar>(at), 70) << finger << " frame " << index << " camera " << camera;
         // The white patch: bright pixels within ~11 mm (22 px) of the centre.
         double brightest = 0;
-        cv::minMaxLoc(image(cv::Rect(at - cv::Point(20, 20), cv::Size(41, 41))), nullptr, &brightest);
+        cv::minMaxLoc(image(cv::Rect(at - cv::Point(20, 20), cv::Size(41, 41))), nullptr,
+                      &brightest);
         EXPECT_GT(brightest, 170) << finger;
       }
     }
@@ -158,7 +160,8 @@ TEST(SyntheticRenderer, MarkerCentroidIsTheProjectedDiscCentre) {
           sy += w * v;
         }
       }
-      EXPECT_LT(std::hypot(sx / sum - px.x, sy / sum - px.y), 0.06) << finger << " camera " << camera;
+      EXPECT_LT(std::hypot(sx / sum - px.x, sy / sum - px.y), 0.06)
+          << finger << " camera " << camera;
     }
   }
 }
@@ -168,7 +171,8 @@ TEST(SyntheticScenario, ButtonPressMovesTheIndexAlongMinusPalmZ) {
   StereoFrame rest, pressed;
   source.Render(0, rest);
   source.Render(45 + 22, pressed);  // middle of the first press
-  const Eigen::Vector3d delta = InPalm(pressed.truth->at("index")) - InPalm(rest.truth->at("index"));
+  const Eigen::Vector3d delta =
+      InPalm(pressed.truth->at("index")) - InPalm(rest.truth->at("index"));
   EXPECT_LT(delta.z(), -0.022);
   EXPECT_LT(std::abs(delta.y()), 0.002);
   for (const char* other : {"thumb", "middle", "ring"}) {
@@ -202,7 +206,8 @@ TEST(SyntheticScenario, IdleTremorIsSmallButPresent) {
   for (int64_t i = 1; i < SyntheticScenarioFrames("idle"); ++i) {
     const SyntheticScene scene = SyntheticSceneAt("idle", i);
     for (size_t k = 0; k < scene.markers.size(); ++k) {
-      max_move = std::max(max_move, cv::norm(scene.markers[k].center_m - first.markers[k].center_m));
+      max_move =
+          std::max(max_move, cv::norm(scene.markers[k].center_m - first.markers[k].center_m));
     }
   }
   (void)zero;
@@ -258,7 +263,8 @@ TEST(SyntheticCalibration, BoardsAreFoundAndCornersAreAccurate) {
     for (int camera = 0; camera < 2; ++camera) {
       const cv::Mat& image = camera == 0 ? frame.left : frame.right;
       std::vector<cv::Point2f> corners;
-      if (!cv::findChessboardCorners(image, {9, 6}, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+      if (!cv::findChessboardCorners(image, {9, 6}, corners,
+                                     cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
         both = false;
         continue;
       }
@@ -267,7 +273,8 @@ TEST(SyntheticCalibration, BoardsAreFoundAndCornersAreAccurate) {
       // Compare with the projected true corners (either ordering of the detection).
       std::vector<double> errors(2, 0.0);
       for (int i = 0; i < 54; ++i) {
-        const cv::Vec3d p = poses[k].rotation * cv::Vec3d((i % 9) * 0.025, (i / 9) * 0.025, 0) + poses[k].translation;
+        const cv::Vec3d p = poses[k].rotation * cv::Vec3d((i % 9) * 0.025, (i / 9) * 0.025, 0) +
+                            poses[k].translation;
         const cv::Point2d truth = Project(c, camera, {p[0], p[1], p[2]});
         errors[0] = std::max(errors[0], cv::norm(cv::Point2d(corners[i]) - truth));
         errors[1] = std::max(errors[1], cv::norm(cv::Point2d(corners[53 - i]) - truth));
@@ -288,7 +295,8 @@ TEST(SyntheticCalibration, HandScenariosHaveNoBoard) {
 }
 
 TEST(SyntheticMarkerSheet, PngIsTrueScaleAndItsBoardIsFound) {
-  const std::string path = (std::filesystem::temp_directory_path() / "teleop_marker_sheet_test.png").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "teleop_marker_sheet_test.png").string();
   WriteMarkerSheet(path);
   std::ifstream in(path, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -308,12 +316,15 @@ TEST(SyntheticMarkerSheet, PngIsTrueScaleAndItsBoardIsFound) {
 
 TEST(SyntheticMarkerSheet, SvgHasTheBoardMarkersAndSizes) {
   const std::string svg = MarkerSheetSvg();
-  EXPECT_NE(svg.find("width=\"297mm\" height=\"210mm\" viewBox=\"0 0 297 210\""), std::string::npos);
+  EXPECT_NE(svg.find("width=\"297mm\" height=\"210mm\" viewBox=\"0 0 297 210\""),
+            std::string::npos);
   size_t polygons = 0;
-  for (size_t at = svg.find("<polygon"); at != std::string::npos; at = svg.find("<polygon", at + 1)) ++polygons;
+  for (size_t at = svg.find("<polygon"); at != std::string::npos; at = svg.find("<polygon", at + 1))
+    ++polygons;
   EXPECT_EQ(polygons, 35u + 4u);  // half of the 10x7 squares, rounded up, and four markers
-  for (const char* text : {"9x6 inner corners, 25 mm squares, 250 x 175 mm", "thumb: 3 edges", "index: 4 edges",
-                           "middle: 5 edges", "ring: 6 edges", "patch 22 mm", "100 mm"}) {
+  for (const char* text :
+       {"9x6 inner corners, 25 mm squares, 250 x 175 mm", "thumb: 3 edges", "index: 4 edges",
+        "middle: 5 edges", "ring: 6 edges", "patch 22 mm", "100 mm"}) {
     EXPECT_NE(svg.find(text), std::string::npos) << text;
   }
   EXPECT_THROW(WriteMarkerSheet("/tmp/sheet.pdf"), std::invalid_argument);
