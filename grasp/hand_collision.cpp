@@ -153,8 +153,13 @@ std::shared_ptr<const HandCollision> HandCollision::FromString(const std::string
         case ::urdf::Geometry::MESH: {
           const auto& mesh = static_cast<const ::urdf::Mesh&>(*c->geometry);
           const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
-          shape.geometry =
-              LoadMeshShape(mesh.filename, scale, urdf_dir, link->name, &shape.bounding_radius_m);
+          try {
+            shape.geometry =
+                LoadMeshShape(mesh.filename, scale, urdf_dir, link->name, &shape.bounding_radius_m);
+          } catch (const std::runtime_error& e) {
+            out->skipped_meshes_.push_back(e.what());
+            continue;
+          }
           ++out->mesh_count_;
           break;
         }

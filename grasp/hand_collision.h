@@ -28,8 +28,10 @@ class HandCollision {
  public:
   /// Reads the <collision> elements of URDF text for the links of `model`; mesh URIs are
   /// resolved against `urdf_dir` (ResolveMeshUri). Throws std::runtime_error when the text
-  /// does not parse, or naming the link and the file when a mesh is missing, unreadable,
-  /// malformed or of another format (COLLADA is not read).
+  /// does not parse. A mesh that is missing, unreadable, malformed or of another format
+  /// (COLLADA is not read) is left out, with a message naming the link and the file in
+  /// skipped_meshes(): a URDF fetched without its meshes still drives the hand (its other
+  /// collision shapes still count).
   static std::shared_ptr<const HandCollision> FromString(const std::string& xml,
                                                          const urdf::HandModel& model,
                                                          const std::string& urdf_dir = "");
@@ -43,6 +45,8 @@ class HandCollision {
   int shape_count() const;
   /// Number of those shapes that are meshes.
   int mesh_count() const { return mesh_count_; }
+  /// Why each collision mesh that could not be loaded was left out (one line each).
+  const std::vector<std::string>& skipped_meshes() const { return skipped_meshes_; }
   /// Radius of a collision sphere centred on link `link`'s origin (a rounded fingertip), or
   /// 0 if it has none (m).
   double TipRadius(int link) const;
@@ -54,6 +58,7 @@ class HandCollision {
   HandCollision();
   std::unique_ptr<Impl> impl_;
   int mesh_count_ = 0;
+  std::vector<std::string> skipped_meshes_;
 };
 
 /// Finds the contacts between a hand and a fixed set of objects (FCL distance and collision

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <iostream>
 #include <stdexcept>
 #include <utility>
 
@@ -144,6 +145,8 @@ std::unique_ptr<Pipeline> Pipeline::Create(const std::string& urdf_path,
                                            TeleopConfig config) {
   urdf::HandModel model = urdf::HandModel::FromFile(urdf_path, FingerSpecs(config));
   auto collision = grasp::HandCollision::FromFile(urdf_path, model);
+  for (const std::string& skipped : collision->skipped_meshes())
+    std::cerr << "warning: " << skipped << " (left out of the contacts)\n";
   return std::make_unique<Pipeline>(std::move(model), std::move(calibration), std::move(config),
                                     std::move(collision));
 }

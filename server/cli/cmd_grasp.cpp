@@ -45,6 +45,8 @@ int RunGrasp(const std::vector<std::string>& words) {
       args.Has("config") ? app::LoadConfigFile(args.Get("config")) : app::DefaultConfig();
   const urdf::HandModel model = urdf::HandModel::FromFile(urdf_path, app::FingerSpecs(config));
   const auto collision = grasp::HandCollision::FromFile(urdf_path, model);
+  for (const std::string& skipped : collision->skipped_meshes())
+    std::cerr << "warning: " << skipped << " (left out of the contacts)\n";
   // The configuration's first object, placed on this hand as `serve` places it; without one,
   // the object saved with the grasp.
   std::optional<grasp::Object> configured;

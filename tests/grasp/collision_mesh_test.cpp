@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -38,7 +39,8 @@ class CollisionMeshTest : public ::testing::Test {
     ball.palm_from_object.translation() = centre;
     return ContactFinder(HandCollision::FromFile(kUrdf, *model_), {ball}, 0.001).Find(poses_);
   }
-  // The error message of loading URDF text whose pad_link mesh is `filename`, under dir_.
+  // Why loading URDF text whose pad_link mesh is `filename` (under dir_) left the mesh out:
+  // the one message of skipped_meshes() ("" if it loaded or was not left out alone).
   std::string LoadError(const std::string& filename) const {
     const std::string xml =
         R"(<robot name="m"><link name="palm"/><link name="pad_link"><collision>)"
@@ -50,12 +52,9 @@ class CollisionMeshTest : public ::testing::Test {
         R"(effort="1"/></joint><link name="tip"/><joint name="t" type="fixed">)"
         R"(<parent link="pad_link"/><child link="tip"/></joint></robot>)";
     const urdf::HandModel model = urdf::HandModel::FromString(xml, {{"f", "tip"}});
-    try {
-      HandCollision::FromString(xml, model, dir_.string());
-    } catch (const std::runtime_error& e) {
-      return e.what();
-    }
-    return "";
+    const auto collision = HandCollision::FromString(xml, model, dir_.string());
+    if (collision->shape_count() != 0 || collision->skipped_meshes().size() != 1) return "";
+    return collision->skipped_meshes().front();
   }
   void Write(const std::string& name, const std::string& bytes) const {
     std::ofstream(dir_ / name, std::ios::binary) << bytes;
@@ -123,7 +122,7 @@ TEST_F(CollisionMeshTest, ReadsBinaryAndAsciiStl) {
   EXPECT_EQ(pad.triangles.size(), 12u);
 }
 
-TEST_F(CollisionMeshTest, AMissingOrBrokenMeshIsOneErrorNamingTheLinkAndFile) {
+TEST_F(CollisionMeshTest, AMissingOrBrokenMeshIsLeftOutWithAMessageNamingTheLinkAndFile) {
   const auto names = [](const std::string& message, const std::string& file) {
     return message.find("link pad_link") != std::string::npos &&
            message.find(file) != std::string::npos;
@@ -151,6 +150,30 @@ TEST_F(CollisionMeshTest, ResolvesMeshUrisLikeThePage) {
   EXPECT_EQ(ResolveMeshUri("/m/a.stl", "/h"), "/m/a.stl");
   EXPECT_THROW(ResolveMeshUri("package://hand", "/h"), std::runtime_error);
   EXPECT_THROW(ResolveMeshUri("https://x/a.stl", "/h"), std::runtime_error);
+}
+
+// A URDF fetched without its mesh files still drives the hand: the BH4 with a collision mesh
+// that is not there added to its palm keeps every one of its own shapes.
+TEST(CollisionMeshSkip, AHandWhoseMeshFileIsMissingKeepsItsOtherShapes) {
+  const std::string path = std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf";
+  std::ifstream file(path);
+  std::stringstream text;
+  text << file.rdbuf();
+  const std::string xml = text.str();
+  const urdf::HandModel model = urdf::HandModel::FromString(xml, urdf::HandModel::DefaultFingers());
+  const auto plain = HandCollision::FromString(xml, model);
+  ASSERT_GT(plain->shape_count(), 0);
+  std::string edited = xml;
+  const std::string palm = "<link name=\"palm\">";
+  ASSERT_NE(edited.find(palm), std::string::npos);
+  edited.insert(edited.find(palm) + palm.size(),
+                "<collision><geometry><mesh filename=\"meshes/palm.stl\"/></geometry></collision>");
+  const auto skipped = HandCollision::FromString(edited, model, "/nonexistent");
+  EXPECT_EQ(skipped->shape_count(), plain->shape_count());
+  ASSERT_EQ(skipped->skipped_meshes().size(), 1u);
+  EXPECT_NE(skipped->skipped_meshes()[0].find("link palm"), std::string::npos);
+  EXPECT_NE(skipped->skipped_meshes()[0].find("meshes/palm.stl"), std::string::npos);
+  EXPECT_TRUE(plain->skipped_meshes().empty());
 }
 
 }  // namespace
