@@ -42,16 +42,22 @@ double ClosestPinch(const TrackRun& run) {
   return closest;
 }
 
-// The Shadow hand's wrist joints lie on every finger's chain.
-TEST(TrackShadowAutoHome, PinchCloses) {
-  const TrackRun run = Track("shadow_pinch", "--source synthetic:pinch" + kShadow);
+// A pinch run that starts open, closes under the 15 mm threshold and keeps every joint
+// (followers included) inside its limits.
+void ExpectPinchClosesWithinLimits(const TrackRun& run, const teleop::urdf::HandModel& hand) {
   ASSERT_EQ(run.exit_code, 0) << run.summary;
   ASSERT_EQ(run.lines.size(), 150u);
   EXPECT_GT(run.lines.front()["scene"]["pinch"]["distance_m"].get<double>(), 0.05);
   EXPECT_LT(ClosestPinch(run), 0.015) << run.summary;
   EXPECT_TRUE(PinchClosed(run)) << run.summary;
-  EXPECT_EQ(CountAllViolations(run, Shadow()), 0);
+  EXPECT_EQ(CountAllViolations(run, hand), 0);
   EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
+// The Shadow hand's wrist joints lie on every finger's chain.
+TEST(TrackShadowAutoHome, PinchCloses) {
+  ExpectPinchClosesWithinLimits(Track("shadow_pinch", "--source synthetic:pinch" + kShadow),
+                                Shadow());
 }
 
 TEST(TrackShadowAutoHome, ButtonPressed) {
@@ -76,13 +82,8 @@ TEST(TrackAbilityAutoHome, ButtonPressedWithinFollowerLimits) {
 // The Ability's index has one joint: the pinch assist draws the closing targets to a point
 // the index curve and the thumb both reach.
 TEST(TrackAbilityAutoHome, PinchClosesWithinFollowerLimits) {
-  const TrackRun run = Track("ability_pinch", "--source synthetic:pinch" + kAbility);
-  ASSERT_EQ(run.exit_code, 0) << run.summary;
-  EXPECT_GT(run.lines.front()["scene"]["pinch"]["distance_m"].get<double>(), 0.05);
-  EXPECT_LT(ClosestPinch(run), 0.015) << run.summary;
-  EXPECT_TRUE(PinchClosed(run)) << run.summary;
-  EXPECT_EQ(CountAllViolations(run, Ability()), 0);
-  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+  ExpectPinchClosesWithinLimits(Track("ability_pinch", "--source synthetic:pinch" + kAbility),
+                                Ability());
 }
 
 // The Allegro with "auto" and no scene.button.push_axis: the button is pushed along the

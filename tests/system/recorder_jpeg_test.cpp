@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -13,6 +12,7 @@
 #include "server/app/recorder.h"
 #include "server/app/teleop_system.h"
 #include "server/net/hub.h"
+#include "tests/support/recording_files.h"
 #include "tests/support/wait.h"
 #include "vision/stereo_calibration.h"
 #include "vision/synthetic_source.h"
@@ -23,24 +23,12 @@ namespace {
 using namespace app;  // NOLINT: the system tests drive the application behind the network
 
 namespace fs = std::filesystem;
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
+using testing::ReadLines;
+using testing::TempDir;
 
 std::string ReadBytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-std::vector<nlohmann::json> ReadLines(const fs::path& path) {
-  std::vector<nlohmann::json> lines;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) lines.push_back(nlohmann::json::parse(line));
-  return lines;
 }
 
 uintmax_t FolderBytes(const fs::path& dir) {

@@ -12,6 +12,7 @@
 #include "server/app/pipeline.h"
 #include "server/app/teleop_system.h"
 #include "server/net/hub.h"
+#include "tests/support/recording_files.h"
 #include "tests/support/wait.h"
 #include "vision/stereo_calibration.h"
 
@@ -22,24 +23,12 @@ using namespace app;  // NOLINT: the system tests drive the application behind t
 using namespace net;  // NOLINT
 
 namespace fs = std::filesystem;
+using testing::ReadLines;
+using testing::TempDir;
 
 /// How long a running system may take for the frames a test waits for: 12-24 frames are
 /// under a second at the source rate, but not on a loaded machine under sanitizers.
 constexpr std::chrono::seconds kFramesTimeout{20};
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
-std::vector<nlohmann::json> ReadLines(const fs::path& path) {
-  std::vector<nlohmann::json> lines;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) lines.push_back(nlohmann::json::parse(line));
-  return lines;
-}
 
 TEST(Recorder, WritesTheImagesFolderLayout) {
   const fs::path dir = TempDir("teleop_recorder_layout");
