@@ -44,12 +44,17 @@ test('the 3D canvas is not blank', { timeout: 30000 }, async () => {
 });
 
 test('the joints the page applies are the ones the server sent', { timeout: 30000 }, async () => {
-  // Wait for a pose away from zero (the demo presses the button), so an unapplied
-  // message (URDF joints start at 0) cannot pass.
-  await WaitForDebug(page, () => Object.values(window.__bh4.applied).some((v) => Math.abs(v) > 0.05), null, 20000);
-  const { raw, applied, joints } = await page.evaluate(() => ({
-    raw: window.__bh4.lastJointState, applied: window.__bh4.applied, joints: window.__bh4.robot.joints,
-  }));
+  // Take the message, the applied values and the page's joints in one evaluation, once
+  // the message holds a pose away from zero (the demo presses the button, then goes
+  // home), so an unapplied message (URDF joints start at 0) cannot pass, and a later
+  // message back at home cannot arrive between the wait and the read.
+  const snapshot = await page.waitForFunction(() => {
+    const probe = window.__bh4;
+    const last = probe.lastJointState;
+    if (!last || !JSON.parse(last).msg.position.some((v) => Math.abs(v) > 0.05)) return null;
+    return { raw: last, applied: probe.applied, joints: probe.robot.joints };
+  }, null, { timeout: 20000, polling: 100 });
+  const { raw, applied, joints } = await snapshot.jsonValue();
   const message = JSON.parse(raw);
   assert.equal(message.op, 'publish');
   assert.equal(message.topic, '/hand/joint_states');
