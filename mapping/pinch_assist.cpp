@@ -58,7 +58,7 @@ double PinchAssist::Closure(double start_apart_m, double apart_m, double closed_
 }
 
 Eigen::Vector3d PinchAssist::MeetingPoint(const Eigen::Vector3d& midpoint_r,
-                                          const Eigen::VectorXd& q) {
+                                          const Eigen::VectorXd& q, double* gap_m) {
   Eigen::Vector3d point = midpoint_r;
   // Each finger's own joints start where the last meeting point left them (warm from frame
   // to frame); everything else, shared joints included, where the hand is now.
@@ -73,6 +73,7 @@ Eigen::Vector3d PinchAssist::MeetingPoint(const Eigen::Vector3d& midpoint_r,
     const Eigen::Vector3d on_b = ik_.SolveFinger(b_, point, work_).tip_in_palm;
     const Eigen::Vector3d on_a = ik_.SolveFinger(a_, on_b, work_).tip_in_palm;
     point = 0.5 * (on_a + on_b);
+    if (gap_m) *gap_m = (on_a - on_b).norm();
   }
   warm_ = work_;
   return point;
@@ -85,7 +86,7 @@ double PinchAssist::Apply(const Eigen::Vector3d& start_a_h, const Eigen::Vector3
   const double closure =
       Closure((start_a_h - start_b_h).norm(), (now_a_h - now_b_h).norm(), closed_gap_m_);
   if (closure <= kPullFrom) {
-    warm_.resize(0);  // the next pinch starts from the hand's pose
+    Forget();  // the next pinch starts from the hand's pose
     return closure;
   }
   const double u = (closure - kPullFrom) / (1.0 - kPullFrom);

@@ -28,8 +28,16 @@ class PinchAssist {
   static double Closure(double start_apart_m, double apart_m, double closed_gap_m);
 
   /// A point near `midpoint_r` (robot palm frame, m) that both fingertips reach from joints
-  /// `q` (independent): alternating IK projections onto the two workspaces.
-  Eigen::Vector3d MeetingPoint(const Eigen::Vector3d& midpoint_r, const Eigen::VectorXd& q);
+  /// `q` (independent): alternating IK projections onto the two workspaces (warm from the
+  /// last call's joints until Forget() or a pinch that opens). `gap_m`, when given, receives
+  /// the distance of the two reached tips of the last projection: how closely the pinch
+  /// closes there.
+  Eigen::Vector3d MeetingPoint(const Eigen::Vector3d& midpoint_r, const Eigen::VectorXd& q,
+                               double* gap_m = nullptr);
+  /// The next MeetingPoint starts cold, from the hand's pose.
+  void Forget() { warm_.resize(0); }
+  /// The joints (independent) the last MeetingPoint ended at: both tips near the point.
+  const Eigen::VectorXd& meeting_joints() const { return warm_; }
 
   /// Moves the mapped targets `target_a_r`, `target_b_r` (robot palm frame, m) toward their
   /// meeting point by the smoothstep of the closure of the human tips (`start_*_h` at the

@@ -90,6 +90,7 @@ TeleopMapper::TeleopMapper(const urdf::HandModel& model, MapperOptions options)
   std::vector<bool> optional;
   for (const auto& f : options_.fingers) optional.push_back(!f.marker && f.follow < 0);
   initializer_.set_optional(std::move(optional));
+  ResetPinchAssist();
   commanded_ = options_.home;
   last_ = MakeOutput(0, 0.0, commanded_);
 }
@@ -103,108 +104,16 @@ std::vector<double> TeleopMapper::k() const {
   return out;
 }
 
-void TeleopMapper::StartInitialization() { initializer_.Start(); }
-
-void TeleopMapper::EStop() {
-  estop_ = true;
-  player_.reset();  // frozen now; after resume the operator's hand drives again
-}
-
-void TeleopMapper::Play(const JointTrajectory& trajectory) {
-  if (!initialized_) throw std::invalid_argument("the hand is not initialized");
-  player_.emplace(trajectory, commanded_);
-  play_elapsed_s_ = 0.0;
-  homing_ = false;
-}
-
-void TeleopMapper::CancelPlay() {
-  if (!player_) return;
-  player_.reset();
-  Reanchor();
-}
-
-void TeleopMapper::Resume() {
-  if (estop_) Reanchor();
-  estop_ = false;
-}
-
-void TeleopMapper::SetClutch(bool engaged) {
-  if (clutch_ && !engaged) Reanchor();
-  clutch_ = engaged;
-}
-
-void TeleopMapper::Reanchor() {
-  for (auto& t : tracks_) t.anchored = false;
-}
-
-void TeleopMapper::SetK(int finger, std::optional<double> k) {
-  if (finger < 0 || finger >= static_cast<int>(tracks_.size()))
-    throw std::invalid_argument("SetK: finger index out of range");
-  if (k && !(*k > 0))
-    throw std::invalid_argument("fingers." + model_.fingers()[finger].name + ".k must be > 0");
-  options_.fingers[finger].k = k;
-  tracks_[finger].anchored = false;
-}
-
-void TeleopMapper::SetHumanLength(int finger, double length_m) {
-  if (finger < 0 || finger >= static_cast<int>(tracks_.size()))
-    throw std::invalid_argument("SetHumanLength: finger index out of range");
-  if (!(length_m > 0))
-    throw std::invalid_argument("fingers." + model_.fingers()[finger].name +
-                                ".human_length_m must be > 0");
-  options_.fingers[finger].human_length_m = length_m;
-  tracks_[finger].anchored = false;
-}
-
-void TeleopMapper::SetRobotFromHuman(const Eigen::Matrix3d& rotation) {
-  CheckRotation(rotation, "R_RH");
-  options_.robot_from_human = rotation;
-  scene_ = Scene(model_, PlacedScene(options_.scene), options_.home);
-  Reanchor();
-}
-
-void TeleopMapper::SetFilterOptions(const FilterOptions& options) {
-  options_.filter = options;
-  for (auto& f : filters_) f.set_options(options);
-}
-
-void TeleopMapper::SetSafetyOptions(const SafetyOptions& options) {
-  limiter_ = JointLimiter(model_, options);
-  options_.safety = options;
-}
-
-void TeleopMapper::SetInitOptions(const InitOptions& options) {
-  initializer_.set_options(options);
-  options_.init = options;
-}
-
-void TeleopMapper::SetSceneOptions(const SceneOptions& options) {
-  scene_ = Scene(model_, PlacedScene(options), options_.home);
-  options_.scene = options;
-}
-
 void TeleopMapper::SetHome(const Eigen::VectorXd& home) {
-  options_.auto_home = false;
-  pinch_assist_.reset();
   Eigen::VectorXd resolved = ResolvedHome(model_, home);
-  scene_ = Scene(model_, options_.scene, resolved);
+  options_.auto_home = false;
+  ResetPinchAssist();
+  scene_ = Scene(model_, PlacedScene(options_.scene), resolved);
   options_.home = std::move(resolved);
   if (initialized_) {
     homing_ = true;
     Reanchor();
   }
-}
-
-void TeleopMapper::SetLockedJoints(const std::vector<int>& variables) {
-  IkOptions options = options_.ik;
-  options.locked_variables = variables;
-  ik_ = HandIk(model_, options);
-  options_.ik = std::move(options);
-  if (pinch_assist_) {
-    const int a = pinch_assist_->finger_a(), b = pinch_assist_->finger_b();
-    pinch_assist_.emplace(model_, a, b, options_.ik, options_.auto_home_options.pinch_gap_m);
-  }
-  Reanchor();
 }
 
 void TeleopMapper::AnchorFinger(int finger, const Eigen::Vector3d& observed_h) {
@@ -228,21 +137,18 @@ void TeleopMapper::ChooseHome() {
   input.scene = PlacedScene(options_.scene);
   input.ik = options_.ik;
   input.base = options_.home;
+  input.velocity_limits = limiter_.velocity_limits();
   auto_home_ = ChooseAutoHome(model_, input, options_.auto_home_options);
   options_.home = auto_home_.home;
   scene_ = Scene(model_, input.scene, options_.home);
-  const int a = model_.FingerIndex(options_.scene.pinch.finger_a);
-  const int b = model_.FingerIndex(options_.scene.pinch.finger_b);
-  pinch_assist_.reset();
-  if (a >= 0 && b >= 0 && a != b)
-    pinch_assist_.emplace(model_, a, b, options_.ik, options_.auto_home_options.pinch_gap_m);
+  ResetPinchAssist();  // restarts cold from the new pose
   auto_home_ms_ =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 SceneOptions TeleopMapper::PlacedScene(SceneOptions scene) const {
   // robot.home "auto": the button is pushed the way the operator's press (-z of H) is mapped.
-  if (options_.auto_home && !scene.button.push_axis)
+  if ((options_.auto_home || options_.mapped_push_axis) && !scene.button.push_axis)
     scene.button.push_axis = options_.robot_from_human * -Eigen::Vector3d::UnitZ();
   return scene;
 }
@@ -266,14 +172,16 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
                               const HandObservation& obs, Eigen::VectorXd& desired) {
   const std::vector<double> ratios = k();
   const auto t0 = std::chrono::steady_clock::now();
+  const auto seen = [&](size_t i) { return i < obs.tips.size() && obs.tips[i].detected; };
   // A finger not seen holds: its target is where its tip is (which matters when it shares a
-  // joint, e.g. a wrist, with a finger that moves).
-  const Eigen::VectorXd full = model_.FullPositions(desired);
+  // joint, e.g. a wrist, with a finger that moves). The full pose only when one is not seen.
+  std::optional<Eigen::VectorXd> full;
   targets_.resize(tracks_.size());
   for (size_t i = 0; i < tracks_.size(); ++i) {
     FingerTrack& t = tracks_[i];
-    if (!(i < obs.tips.size() && obs.tips[i].detected)) {
-      targets_[i] = model_.TipInPalm(static_cast<int>(i), full);
+    if (!seen(i)) {
+      if (!full) full = model_.FullPositions(desired);
+      targets_[i] = model_.TipInPalm(static_cast<int>(i), *full);
       continue;
     }
     if (!t.anchored) AnchorFinger(static_cast<int>(i), filtered[i]);
@@ -282,12 +190,12 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
   if (pinch_assist_) {
     const auto a = static_cast<size_t>(pinch_assist_->finger_a());
     const auto b = static_cast<size_t>(pinch_assist_->finger_b());
-    if (a < obs.tips.size() && b < obs.tips.size() && obs.tips[a].detected && obs.tips[b].detected)
+    if (seen(a) && seen(b))
       pinch_assist_->Apply(tracks_[a].anchor_h, tracks_[b].anchor_h, filtered[a], filtered[b],
                            desired, tracks_[a].target, tracks_[b].target);
   }
   for (size_t i = 0; i < tracks_.size(); ++i) {
-    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;
+    if (!seen(i)) continue;
     FingerTrack& t = tracks_[i];
     // Objects first, its own step: the IK gets a target on the surface, never inside.
     const double tip_radius = i < options_.tip_radius_m.size() ? options_.tip_radius_m[i] : 0.0;
@@ -298,7 +206,7 @@ void TeleopMapper::MapFingers(const std::vector<Eigen::Vector3d>& filtered,
   ik_.SolveHand(targets_, desired, ik_results_);
   for (int v : options_.ik.locked_variables) desired[v] = options_.home[v];  // held at home
   for (size_t i = 0; i < tracks_.size(); ++i) {
-    if (!(i < obs.tips.size() && obs.tips[i].detected)) continue;
+    if (!seen(i)) continue;
     FingerTrack& t = tracks_[i];
     const FingerIkResult& r = ik_results_[i];
     t.clamped = r.status == IkStatus::kClamped && r.error_m > options_.safety.workspace_tolerance_m;

@@ -58,6 +58,12 @@ struct MapperOptions {
   /// the operator's measured start pose (`home` is the search's start and holds locked joints).
   bool auto_home = false;
   AutoHomeOptions auto_home_options;  ///< the motions and budget of the automatic start pose
+  /// scene.pinch.assist: the closing pinch targets are drawn to a point both tips reach
+  /// (PinchAssist). Always on with auto_home; this keeps it with a saved (explicit) home.
+  bool pinch_assist = false;
+  /// scene.button.push_axis "mapped": with no push axis set, the button is pushed along the
+  /// mapped press R_RH (-z of H). Always on with auto_home; this keeps it with a saved home.
+  bool mapped_push_axis = false;
 };
 
 /// Adult default human finger length (m) for a finger name (thumb 0.060, index 0.075,
@@ -163,9 +169,13 @@ class TeleopMapper {
   /// an initialized hand returns to it (velocity-limited) and re-anchors. Throws
   /// std::invalid_argument on a wrong size or a position outside the joint limits.
   void SetHome(const Eigen::VectorXd& home);
-  /// Turns robot.home "auto" on or off; it takes effect at the next initialization (off: the
-  /// home in force stays until SetHome).
-  void SetAutoHome(bool enabled) { options_.auto_home = enabled; }
+  /// Turns robot.home "auto" on or off; the start pose is chosen at the next initialization
+  /// (off: the home in force stays until SetHome). The pinch assist and the mapped push axis
+  /// follow at once.
+  void SetAutoHome(bool enabled);
+  /// Turns the pinch assist and the mapped push axis on or off for an explicit home (both
+  /// stay on with robot.home "auto"); re-places the scene.
+  void SetTaskAids(bool pinch_assist, bool mapped_push_axis);
   /// Holds the independent joints `variables` at their home value from now on (the IK
   /// no longer moves them; they return home velocity-limited). Throws
   /// std::invalid_argument for an index out of range.
@@ -199,8 +209,11 @@ class TeleopMapper {
   void FinishInitialization();
   /// robot.home "auto": chooses and installs the start pose from the initializer's mean.
   void ChooseHome();
-  /// `scene` as placed: with robot.home "auto" and no push axis, the button is pushed along
-  /// the mapped press, R_RH (-z of H).
+  /// Builds the pinch assist when it is on (auto_home or pinch_assist) for the pinch fingers,
+  /// else drops it.
+  void ResetPinchAssist();
+  /// `scene` as placed: with robot.home "auto" (or mapped_push_axis) and no push axis, the
+  /// button is pushed along the mapped press, R_RH (-z of H).
   SceneOptions PlacedScene(SceneOptions scene) const;
   void MapFingers(const std::vector<Eigen::Vector3d>& filtered, const HandObservation& obs,
                   Eigen::VectorXd& desired);
@@ -240,7 +253,7 @@ class TeleopMapper {
   double last_ik_us_ = 0.0;
   AutoHomeResult auto_home_;
   double auto_home_ms_ = 0.0;
-  std::optional<PinchAssist> pinch_assist_;   ///< robot.home "auto": the pinch meets (set at init)
+  std::optional<PinchAssist> pinch_assist_;   ///< auto_home or pinch_assist: the pinch meets
   std::vector<Eigen::Vector3d> targets_;      ///< MapFingers' IK targets (reused)
   std::vector<FingerIkResult> ik_results_;    ///< MapFingers' IK results (reused)
   std::optional<grasp::LinkStop> link_stop_;  ///< built for link_stop_for_'s objects

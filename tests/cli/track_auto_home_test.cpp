@@ -86,6 +86,34 @@ TEST(TrackAbilityAutoHome, PinchClosesWithinFollowerLimits) {
                                 Ability());
 }
 
+// The Inspire hand (one-joint fingers with followers, 0.5 rad/s joints) configured as
+// `hand check` says: its suggested R_RH, and robot.home "auto". The start pose must leave the
+// index extended enough to press along the mapped press (+x of its palm) yet close enough to
+// the thumb for the velocity limits to close the pinch while the operator's stays closed.
+const std::string kInspire = " --hand " TELEOP_TEST_DATA_DIR
+                             "/inspire_hand/inspire_hand_right.urdf --config " TELEOP_TEST_DATA_DIR
+                             "/inspire_hand/inspire_config.json";
+
+teleop::urdf::HandModel Inspire() {
+  return teleop::urdf::HandModel::FromFile(TELEOP_TEST_DATA_DIR
+                                           "/inspire_hand/inspire_hand_right.urdf",
+                                           teleop::urdf::HandModel::DefaultFingers());
+}
+
+TEST(TrackInspireAutoHome, PinchClosesWithinLimits) {
+  ExpectPinchClosesWithinLimits(Track("inspire_pinch", "--source synthetic:pinch" + kInspire),
+                                Inspire());
+}
+
+TEST(TrackInspireAutoHome, ButtonPressedWithinLimits) {
+  const TrackRun run = Track("inspire_button", "--source synthetic:button-press" + kInspire);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_FALSE(PinchClosed(run)) << run.summary;
+  EXPECT_EQ(CountAllViolations(run, Inspire()), 0);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
 // The Allegro with "auto" and no scene.button.push_axis: the button is pushed along the
 // mapped press, R_RH (-z of H), so the press it is placed for is the one the operator makes.
 const std::string kAllegroAuto =

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "mapping/palm_frame.h"
+#include "mapping/safety.h"
 #include "mapping/teleop_mapper.h"
 #include "urdf/hand_model.h"
 
@@ -64,20 +66,42 @@ double MappedPinchGap(const urdf::HandModel& model, const AutoHomeInput& input,
   return (thumb - index).norm();
 }
 
-void ExpectModelledPinchTargetsMeet(const urdf::HandModel& model) {
+// From the URDF home the mapped targets of the closing pinch stay far apart; from the chosen
+// pose the pinch assist closes it (the gap its meeting point leaves is under the 15 mm
+// threshold), and the pinch starts open.
+void ExpectAssistedPinchCloses(const urdf::HandModel& model) {
   const AutoHomeInput input = InputFor(model);
-  // From the URDF home the mapped targets of the closing pinch stay far apart.
   ASSERT_GT(MappedPinchGap(model, input, input.base, 0.02), 0.01) << model.name();
   const AutoHomeResult r = ChooseAutoHome(model, input);
-  EXPECT_LT(MappedPinchGap(model, input, r.home, 0.02), 0.005) << model.name();
+  EXPECT_LT(r.assisted_pinch_m, 0.01) << model.name();
   EXPECT_NEAR(r.pinch_distance_m, MappedPinchGap(model, input, r.home, 0.02), 1e-9);
+  EXPECT_GT((Tip(model, 0, r.home) - Tip(model, 1, r.home)).norm(), 0.015) << model.name();
   EXPECT_TRUE(model.LimitProblem(r.home).empty()) << model.LimitProblem(r.home);
 }
 
-TEST(AutoHome, ModelledPinchTargetsMeetOnTheBh4) { ExpectModelledPinchTargetsMeet(Bh4()); }
+TEST(AutoHome, AssistedPinchClosesOnTheBh4) { ExpectAssistedPinchCloses(Bh4()); }
 
 // The Shadow's wrist lies on every finger's chain.
-TEST(AutoHome, ModelledPinchTargetsMeetOnTheShadow) { ExpectModelledPinchTargetsMeet(Shadow()); }
+TEST(AutoHome, AssistedPinchClosesOnTheShadow) { ExpectAssistedPinchCloses(Shadow()); }
+
+// The Inspire (0.5 rad/s joints, one-joint index) with its R_RH: the press along the mapped
+// axis needs the index nearly straight, the pinch needs it bent toward the thumb. Scored
+// with the velocity limits, the chosen pose does both within the operator's motion time.
+TEST(AutoHome, InspireScoresPressAndPinchWithinTheVelocityLimits) {
+  const urdf::HandModel model =
+      Load(std::string(TELEOP_TEST_DATA_DIR) + "/inspire_hand/inspire_hand_right.urdf",
+           urdf::HandModel::DefaultFingers());
+  AutoHomeInput input = InputFor(model);
+  input.robot_from_human = RotationFromRpy(-1.4223, -1.5401, 1.4223);
+  input.scene.button.push_axis = input.robot_from_human * -Eigen::Vector3d::UnitZ();
+  input.velocity_limits = JointLimiter(model, {}).velocity_limits();
+  const AutoHomeResult r = ChooseAutoHome(model, input);
+  EXPECT_GE(r.press_depth_m, input.scene.button.threshold_m);
+  EXPECT_LT(r.assisted_pinch_m, input.scene.pinch.threshold_m);
+  EXPECT_TRUE(model.LimitProblem(r.home).empty()) << model.LimitProblem(r.home);
+  std::printf("inspire: press depth %.1f mm, assisted pinch %.1f mm, %d evaluations\n",
+              r.press_depth_m * 1e3, r.assisted_pinch_m * 1e3, r.evaluations);
+}
 
 TEST(AutoHome, StaysWithinEveryLimitMimicFollowersIncluded) {
   const urdf::HandModel model = Ability();
@@ -185,6 +209,61 @@ TEST(MapperAutoHome, InitializationChoosesThePoseAndThePinchCloses) {
     closed = closed || out.scene.pinch.closed;
   }
   EXPECT_TRUE(closed) << out.scene.pinch.distance_m;
+}
+
+// A saved automatic pose (GET config: robot.auto_home copied into robot.home, with
+// scene.pinch.assist true and scene.button.push_axis "mapped", as GET reports them under
+// "auto") behaves as "auto" did: the same button, the same joints frame by frame.
+TEST(MapperAutoHome, SavedPoseWithItsAidsBehavesTheSame) {
+  const urdf::HandModel model = Bh4();
+  MapperOptions o;
+  o.filter.enabled = false;
+  o.robot_from_human = RotationFromRpy(0.0, 0.3, 0.1);
+  o.auto_home = true;
+  TeleopMapper automatic(model, o);
+  int64_t frame = 0;
+  std::vector<HandObservation> frames;
+  auto add = [&](const std::vector<Eigen::Vector3d>& tips) {
+    HandObservation obs;
+    obs.stamp_ns = frame++ * 33333333;
+    for (const auto& t : tips) obs.tips.push_back({true, t});
+    frames.push_back(obs);
+  };
+  for (int i = 0; i < o.init.frames + 60; ++i) add(kRest);  // initialize, then settle at home
+  const Eigen::Vector3d d = kRest[1] - kRest[0];
+  const Eigen::Vector3d closing = 0.5 * (d.norm() - 0.02) * d.normalized();
+  for (int i = 1; i <= 40; ++i) {
+    std::vector<Eigen::Vector3d> tips = kRest;
+    tips[0] += std::min(1.0, i / 20.0) * closing;
+    tips[1] -= std::min(1.0, i / 20.0) * closing;
+    add(tips);
+  }
+  automatic.StartInitialization();
+  std::vector<MapperOutput> expected;
+  for (const auto& obs : frames) expected.push_back(automatic.Update(obs));
+  MapperOptions saved = o;
+  saved.auto_home = false;
+  saved.home = automatic.options().home;
+  saved.pinch_assist = true;
+  saved.mapped_push_axis = true;
+  TeleopMapper copy(model, saved);
+  EXPECT_LT((copy.scene().button().top_center_m - automatic.scene().button().top_center_m).norm(),
+            1e-12);
+  EXPECT_LT((copy.scene().button().push_axis - automatic.scene().button().push_axis).norm(), 1e-12);
+  copy.StartInitialization();
+  const size_t moving = static_cast<size_t>(o.init.frames + 60);
+  bool closed = false;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const MapperOutput out = copy.Update(frames[i]);
+    if (i < moving) continue;  // "auto" returns from the URDF home, the copy starts there
+    EXPECT_TRUE(out.positions.isApprox(expected[i].positions, 1e-9)) << "frame " << i;
+    closed = closed || out.scene.pinch.closed;
+  }
+  EXPECT_TRUE(closed);
+  // Without the aids the same pose places the button along the index's flexion instead.
+  saved.pinch_assist = saved.mapped_push_axis = false;
+  const TeleopMapper plain(model, saved);
+  EXPECT_GT((plain.scene().button().push_axis - automatic.scene().button().push_axis).norm(), 0.05);
 }
 
 }  // namespace
