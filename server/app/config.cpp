@@ -210,7 +210,7 @@ void ApplySafety(mapping::SafetyOptions& o, const json& j) {
     o.default_velocity = Positive(j["default_velocity"], "safety.default_velocity");
 }
 
-void ApplyButton(mapping::ButtonOptions& b, const json& j) {
+void ApplyButton(mapping::ButtonOptions& b, bool& mapped, const json& j) {
   const std::string w = "scene.button";
   CheckKeys(j, w,
             {"top_center_m", "push_axis", "finger", "offset_m", "half_width_m", "travel_m",
@@ -220,7 +220,10 @@ void ApplyButton(mapping::ButtonOptions& b, const json& j) {
                          ? std::nullopt
                          : std::optional(Vector3(j["top_center_m"], w + ".top_center_m"));
   if (j.contains("push_axis")) {
-    if (j["push_axis"].is_null()) {
+    mapped = j["push_axis"].is_string();
+    if (mapped && j["push_axis"].get<std::string>() != "mapped")
+      Fail(w + ".push_axis", "must be [x, y, z], \"mapped\" or null");
+    if (j["push_axis"].is_null() || mapped) {
       b.push_axis.reset();
     } else {
       const Eigen::Vector3d axis = Vector3(j["push_axis"], w + ".push_axis");
@@ -236,9 +239,10 @@ void ApplyButton(mapping::ButtonOptions& b, const json& j) {
   if (b.threshold_m > b.travel_m) Fail(w + ".threshold_m", "must not exceed travel_m");
 }
 
-void ApplyScene(mapping::SceneOptions& o, const json& j) {
+void ApplyScene(TeleopConfig& c, const json& j) {
+  mapping::SceneOptions& o = c.scene;
   CheckKeys(j, "scene", {"button", "pinch", "objects", "contact_margin_m"});
-  if (j.contains("button")) ApplyButton(o.button, j["button"]);
+  if (j.contains("button")) ApplyButton(o.button, c.push_axis_mapped, j["button"]);
   if (j.contains("objects")) o.objects = ParseSceneObjects(j["objects"], "scene.objects");
   if (j.contains("contact_margin_m")) {
     o.contact_margin_m = Number(j["contact_margin_m"], "scene.contact_margin_m");
@@ -246,7 +250,11 @@ void ApplyScene(mapping::SceneOptions& o, const json& j) {
   }
   if (j.contains("pinch")) {
     const json& p = j["pinch"];
-    CheckKeys(p, "scene.pinch", {"fingers", "threshold_m"});
+    CheckKeys(p, "scene.pinch", {"fingers", "threshold_m", "assist"});
+    if (p.contains("assist")) {
+      if (!p["assist"].is_boolean()) Fail("scene.pinch.assist", "must be true or false");
+      c.pinch_assist = p["assist"].get<bool>();
+    }
     if (p.contains("fingers")) {
       if (!p["fingers"].is_array() || p["fingers"].size() != 2)
         Fail("scene.pinch.fingers", "must be an array of 2 finger names");
@@ -361,7 +369,7 @@ TeleopConfig ApplyConfigJson(const TeleopConfig& base, const nlohmann::json& pat
   if (patch.contains("filter")) ApplyFilter(c.filter, patch["filter"]);
   if (patch.contains("safety")) ApplySafety(c.safety, patch["safety"]);
   if (patch.contains("palm_motion")) ApplyPalmMotion(c.palm_motion, patch["palm_motion"]);
-  if (patch.contains("scene")) ApplyScene(c.scene, patch["scene"]);
+  if (patch.contains("scene")) ApplyScene(c, patch["scene"]);
   if (patch.contains("robot")) ApplyRobot(c, patch["robot"]);
   if (patch.contains("robot_output"))
     c.robot_output = ApplyRobotOutputJson(c.robot_output, patch["robot_output"]);
@@ -400,8 +408,13 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
                 c.palm_from_camera ? TransformToJson(*c.palm_from_camera) : json(nullptr)},
                {"R_RH", MatrixJson(c.robot_from_human)}};
   const auto& b = c.scene.button;
+  // The push axis and the pinch assist in force: robot.home "auto" turns both on, so a copy
+  // of robot.auto_home into robot.home (config.save included) keeps what "auto" did.
+  const bool mapped = c.push_axis_mapped || c.robot_home_auto;
   json button = {{"top_center_m", b.top_center_m ? VectorJson(*b.top_center_m) : json(nullptr)},
-                 {"push_axis", b.push_axis ? VectorJson(*b.push_axis) : json(nullptr)},
+                 {"push_axis", b.push_axis ? VectorJson(*b.push_axis)
+                               : mapped    ? json("mapped")
+                                           : json(nullptr)},
                  {"finger", b.finger},
                  {"offset_m", b.offset_m},
                  {"half_width_m", b.half_width_m},
@@ -431,7 +444,8 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
            {{"button", button},
             {"pinch",
              {{"fingers", {c.scene.pinch.finger_a, c.scene.pinch.finger_b}},
-              {"threshold_m", c.scene.pinch.threshold_m}}},
+              {"threshold_m", c.scene.pinch.threshold_m},
+              {"assist", c.pinch_assist || c.robot_home_auto}}},
             {"objects", SceneObjectsJson(c.scene.objects)},
             {"contact_margin_m", c.scene.contact_margin_m}}},
           {"robot",
@@ -478,6 +492,8 @@ mapping::MapperOptions MapperOptionsFor(const TeleopConfig& config, const urdf::
   o.scene = config.scene;
   o.home = RobotHome(config, model);
   o.auto_home = config.robot_home_auto;
+  o.pinch_assist = config.pinch_assist;
+  o.mapped_push_axis = config.push_axis_mapped;
   for (size_t i = 0; i < config.locked_joints.size(); ++i) {
     const std::string where = "robot.locked_joints[" + std::to_string(i) + "]";
     const int index = model.JointIndex(config.locked_joints[i]);

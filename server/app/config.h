@@ -35,9 +35,9 @@ struct FingerConfig {
 ///  "filter":{"enabled","min_cutoff_hz","beta","d_cutoff_hz"},
 ///  "safety":{"lost_timeout_s","stale_timeout_s","max_dt_s","velocity_scale","default_velocity",
 ///          "workspace_tolerance_m"},
-///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|null,"finger",
+///  "scene":{"button":{"top_center_m":[x,y,z]|null,"push_axis":[x,y,z]|"mapped"|null,"finger",
 ///           "offset_m","half_width_m","travel_m","threshold_m"},
-///           "pinch":{"fingers":[A,B],"threshold_m"}},
+///           "pinch":{"fingers":[A,B],"threshold_m","assist":bool}},
 ///  "robot":{"home":"auto"|{JOINT:rad|null},"locked_joints":[JOINT,...],
 ///           "auto_home":{JOINT:rad} (read-only report of the chosen pose, ignored)},
 ///  "robot_output":{...} (RobotOutputConfig: what --robot foxglove:/rosbridge: sends)}
@@ -60,6 +60,11 @@ struct TeleopConfig {
   /// robot.home "auto": the start pose is chosen at each initialization from the operator's
   /// start pose (mapping::ChooseAutoHome); GET config reports it as robot.auto_home.
   bool robot_home_auto = false;
+  /// scene.pinch.assist: the pinch assist with an explicit robot.home ("auto" has it anyway).
+  bool pinch_assist = false;
+  /// scene.button.push_axis "mapped": pushed along R_RH (0,0,-1) with an explicit robot.home
+  /// ("auto" does it anyway when no push axis is set).
+  bool push_axis_mapped = false;
   /// robot.locked_joints: independent joints held at their home value (e.g. a wrist).
   std::vector<std::string> locked_joints;
   /// robot_output: message type, joint order, offset/scale, rate of --robot foxglove:/rosbridge:.

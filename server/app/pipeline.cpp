@@ -355,6 +355,7 @@ void Pipeline::SetConfig(const json& patch) {
   s.mapper.SetFilterOptions(options.filter);
   s.mapper.SetSafetyOptions(options.safety);
   s.mapper.SetInitOptions(options.init);
+  s.mapper.SetTaskAids(options.pinch_assist, options.mapped_push_axis);
   s.mapper.SetSceneOptions(options.scene);
   if (next.robot_home_auto && !s.config.robot_home_auto) {
     s.mapper.SetAutoHome(true);
