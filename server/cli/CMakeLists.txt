@@ -6,6 +6,7 @@ add_library(teleop_cli
   cmd_cert.cpp
   cmd_grasp.cpp
   cmd_hand.cpp
+  hand_rehearsal.cpp
   cmd_markers.cpp
   cmd_render.cpp
   cmd_serve.cpp

@@ -9,12 +9,11 @@
 
 #include "mapping/ik.h"
 #include "mapping/palm_frame.h"
-#include "mapping/pinch_assist.h"
-#include "mapping/scene.h"
 #include "mapping/teleop_mapper.h"
 #include "server/app/config.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
+#include "server/cli/hand_rehearsal.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::server::cli {
@@ -95,7 +94,8 @@ Eigen::Vector3d WorkspaceSize(const mapping::FingerChain& chain) {
   return high - low;
 }
 
-void CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& options,
+/// Whether R_RH maps the human fingers' direction within 45 deg of the robot's.
+bool CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& options,
                const Eigen::VectorXd& full, Report& report) {
   // Human fingers point along +x of the human palm frame; R_RH must turn that into the
   // direction the robot's fingers point (palm root to tips, at home).
@@ -103,7 +103,7 @@ void CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& optio
   for (size_t f = 0; f < model.fingers().size(); ++f) {
     if (model.fingers()[f].name != "thumb") pointing += model.TipInPalm(static_cast<int>(f), full);
   }
-  if (pointing.norm() < 1e-9) return;
+  if (pointing.norm() < 1e-9) return true;
   pointing.normalize();
   const Eigen::Vector3d mapped = options.robot_from_human * Eigen::Vector3d::UnitX();
   const double angle = std::acos(std::clamp(pointing.dot(mapped), -1.0, 1.0));
@@ -123,75 +123,108 @@ void CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& optio
                        " from where the robot's fingers point; choose R_RH so that "
                        "R_RH * [1,0,0] is that direction, e.g. read off the hand: " +
                        Format("{\"rpy\": [%.4f, %.4f, %.4f]}", rpy[0], rpy[1], rpy[2]));
+    return false;
   }
+  return true;
 }
 
-/// Whether the pinch fingers meet at their midpoint and the button finger presses, from home.
-void CheckTasks(const urdf::HandModel& model, const mapping::MapperOptions& options,
-                Report& report) {
-  mapping::HandIk ik(model, options.ik);
-  mapping::SceneOptions scene_options = options.scene;
-  if (options.auto_home && !scene_options.button.push_axis)  // as the mapper places it
-    scene_options.button.push_axis = options.robot_from_human * -Eigen::Vector3d::UnitZ();
-  const mapping::Scene scene(model, scene_options, options.home);
-  const Eigen::VectorXd full = model.FullPositions(options.home);
+/// Whether the pinch fingers' workspaces come within the threshold at all (any start pose).
+void CheckPinchReach(const urdf::HandModel& model, const mapping::MapperOptions& options,
+                     Report& report) {
   const int a = model.FingerIndex(options.scene.pinch.finger_a);
   const int b = model.FingerIndex(options.scene.pinch.finger_b);
-  if (a >= 0 && b >= 0) {
-    // Closest approach of the two fingertips over samples of their joint bounds.
-    const std::vector<Eigen::Vector3d> tips_a = SampleTips(ik.chain(a)),
-                                       tips_b = SampleTips(ik.chain(b));
-    double closest = INFINITY;
-    for (const auto& p : tips_a)
-      for (const auto& q : tips_b) closest = std::min(closest, (p - q).squaredNorm());
-    closest = std::sqrt(closest);
-    const double home_apart = (model.TipInPalm(a, full) - model.TipInPalm(b, full)).norm();
-    const bool ok = closest < options.scene.pinch.threshold_m;
-    std::cout << "pinch " << options.scene.pinch.finger_a << "-" << options.scene.pinch.finger_b
-              << Format(
-                     ": %.1f mm apart at home; the workspaces come within %.1f mm "
-                     "(threshold %.1f mm): ",
-                     home_apart * 1e3, closest * 1e3, options.scene.pinch.threshold_m * 1e3)
-              << (ok ? "reachable" : "NOT reachable") << "\n";
-    if (!ok)
-      report.Problem(
-          "fingers." + options.scene.pinch.finger_b + ".tip_link",
-          "the pinch fingers can never meet; check the tip links or scene.pinch.fingers");
-    if (options.auto_home && a != b) {
-      // robot.home "auto" draws the closing pinch targets to a point both tips reach.
-      mapping::PinchAssist assist(model, a, b, options.ik, options.auto_home_options.pinch_gap_m);
-      const Eigen::Vector3d meet = assist.MeetingPoint(
-          0.5 * (model.TipInPalm(a, full) + model.TipInPalm(b, full)), options.home);
-      double miss = 0.0;
-      for (int f : {a, b}) {
-        Eigen::VectorXd q = options.home;
-        miss = std::max(miss, ik.SolveFinger(f, meet, q).error_m);
-      }
-      std::cout << "pinch assist (robot.home \"auto\"): the closing pinch targets are drawn to "
-                << Format("[%.1f, %.1f, %.1f] mm", meet.x() * 1e3, meet.y() * 1e3, meet.z() * 1e3)
-                << Format(", which both tips reach within %.1f mm\n", miss * 1e3);
-    }
+  if (a < 0 || b < 0) return;
+  const mapping::HandIk ik(model, options.ik);
+  // Closest approach of the two fingertips over samples of their joint bounds.
+  const std::vector<Eigen::Vector3d> tips_a = SampleTips(ik.chain(a)),
+                                     tips_b = SampleTips(ik.chain(b));
+  double closest = INFINITY;
+  for (const auto& p : tips_a)
+    for (const auto& q : tips_b) closest = std::min(closest, (p - q).squaredNorm());
+  closest = std::sqrt(closest);
+  const Eigen::VectorXd full = model.FullPositions(options.home);
+  const double home_apart = (model.TipInPalm(a, full) - model.TipInPalm(b, full)).norm();
+  const bool ok = closest < options.scene.pinch.threshold_m;
+  std::cout << "pinch " << options.scene.pinch.finger_a << "-" << options.scene.pinch.finger_b
+            << Format(
+                   ": %.1f mm apart at the URDF or configured home; the workspaces come within "
+                   "%.1f mm (threshold %.1f mm): ",
+                   home_apart * 1e3, closest * 1e3, options.scene.pinch.threshold_m * 1e3)
+            << (ok ? "reachable" : "NOT reachable") << "\n";
+  if (!ok)
+    report.Problem("fingers." + options.scene.pinch.finger_b + ".tip_link",
+                   "the pinch fingers can never meet; check the tip links or scene.pinch.fingers");
+}
+
+std::string JointValues(const urdf::HandModel& model, const Eigen::VectorXd& q) {
+  std::string out;
+  for (size_t v = 0; v < model.independent_joints().size(); ++v)
+    out += (out.empty() ? "\"" : ", \"") + model.joints()[model.independent_joints()[v]].name +
+           Format("\": %.3f", q[static_cast<Eigen::Index>(v)]);
+  return "{" + out + "}";
+}
+
+/// The key that fixes a task the rehearsal failed: R_RH first, then the start pose.
+std::string FixKey(const mapping::MapperOptions& options, bool palm_ok, const std::string& key,
+                   std::string& what) {
+  if (!palm_ok) {
+    what += "; fix palm.R_RH first (above)";
+    return "palm.R_RH";
   }
-  const int button = model.FingerIndex(options.scene.button.finger);
-  if (button >= 0) {
-    if (options.auto_home && !options.scene.button.push_axis) {
-      const Eigen::Vector3d& axis = *scene_options.button.push_axis;
-      std::cout << "button (robot.home \"auto\"): pushed along the mapped press R_RH * [0,0,-1] = "
-                << Format("[%.2f, %.2f, %.2f]", axis.x(), axis.y(), axis.z()) << "\n";
-    }
-    const mapping::ButtonGeometry& g = scene.button();
-    const Eigen::Vector3d pressed = g.top_center_m + g.push_axis * (g.threshold_m + 0.001);
-    Eigen::VectorXd q = options.home;
-    const mapping::FingerIkResult r = ik.SolveFinger(button, pressed, q);
-    const bool ok = r.error_m < 0.001;
-    std::cout << "button (" << options.scene.button.finger << "): pressing it from home "
-              << (ok ? "is reachable" : Format("misses by %.1f mm", r.error_m * 1e3)) << "\n";
-    if (!ok)
-      report.Problem("scene.button.push_axis", "the button finger cannot push along " +
-                                                   Format("[%.2f, %.2f, %.2f]", g.push_axis.x(),
-                                                          g.push_axis.y(), g.push_axis.z()) +
-                                                   " from home; set the push axis or robot.home");
+  if (!options.auto_home) {
+    what += "; set robot.home to \"auto\" (the start pose is then chosen for these motions)";
+    return "robot.home";
   }
+  return key;
+}
+
+/// Plays the synthetic pinch and button press through the mapper, from the start pose the
+/// run will use (robot.home "auto": the pose it chooses for the synthetic operator).
+void CheckTasks(const urdf::HandModel& model, const mapping::MapperOptions& options,
+                const std::vector<vision::FingerMarker>& markers, bool palm_ok, Report& report) {
+  const Rehearsal pinch = Rehearse(model, options, markers, "pinch");
+  const Rehearsal press = Rehearse(model, options, markers, "button-press");
+  std::cout << "rehearsal: the synthetic operator's ground-truth fingertips through the mapper, "
+            << (options.auto_home ? "from the pose robot.home \"auto\" chooses"
+                                  : "from the configured robot.home")
+            << " (what track --source synthetic:pinch and synthetic:button-press get)\n";
+  if (options.auto_home && pinch.initialized)
+    std::cout << "robot.home \"auto\" chose " << JointValues(model, pinch.home) << "\n";
+  for (const Rehearsal* r : {&pinch, &press}) {
+    if (r->initialized) continue;
+    report.Problem("init", "synthetic:" + r->scenario + " did not initialize (" + r->refusal +
+                               "); give each finger with a marker a marker_edges");
+    return;
+  }
+  const double threshold = options.scene.pinch.threshold_m;
+  std::cout << "pinch (synthetic:pinch): closest " << Format("%.1f mm", pinch.min_pinch_m * 1e3)
+            << Format(" (threshold %.1f mm): ", threshold * 1e3)
+            << (pinch.pinch_closed ? "closes" : "does NOT close")
+            << "; joint limit violations: " << pinch.limit_violations << "\n";
+  const std::string& finger = options.scene.button.finger;
+  const bool pressed =
+      std::find(press.pressed_by.begin(), press.pressed_by.end(), finger) != press.pressed_by.end();
+  std::cout << "button (synthetic:button-press): "
+            << (pressed ? "pressed by " + finger + " in " + std::to_string(press.press_frames) +
+                              " frames"
+                        : "NOT pressed by " + finger)
+            << "; joint limit violations: " << press.limit_violations << "\n";
+  if (!pinch.pinch_closed) {
+    std::string what = Format("the synthetic pinch stays %.1f mm apart", pinch.min_pinch_m * 1e3);
+    const std::string key = FixKey(options, palm_ok, "scene.pinch.threshold_m", what);
+    report.Problem(key, what);
+  }
+  if (!pressed) {
+    std::string what = "the synthetic press does not push the button with the " + finger;
+    const std::string key = FixKey(options, palm_ok, "scene.button.push_axis", what);
+    if (key == "scene.button.push_axis")
+      what += "; set the direction the finger can push along (robot palm frame)";
+    report.Problem(key, what);
+  }
+  if (pinch.limit_violations + press.limit_violations > 0)
+    report.Problem("safety.velocity_scale",
+                   std::to_string(pinch.limit_violations + press.limit_violations) +
+                       " joint limit violations in the rehearsal");
 }
 
 }  // namespace
@@ -253,11 +286,9 @@ int RunHand(const std::vector<std::string>& words) {
       std::cout << "  (shared joints are solved once for all fingers on them; "
                    "robot.locked_joints holds them at home instead)\n";
   }
-  CheckPalm(model, options, full, report);
-  CheckTasks(model, options, report);
-  if (options.auto_home)
-    std::cout << "robot.home: \"auto\": the start pose is chosen at each initialization from the "
-                 "operator's start pose (the checks above use the URDF home)\n";
+  const bool palm_ok = CheckPalm(model, options, full, report);
+  CheckPinchReach(model, options, report);
+  CheckTasks(model, options, app::FingerMarkers(config), palm_ok, report);
   for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";
   std::cout << (report.problems.empty()
                     ? "hand check: no problems\n"

@@ -73,13 +73,56 @@ TEST(HandCheck, HomeThatPushesAMimicFollowerOutIsRefusedNamingIt) {
   std::remove(config.c_str());
 }
 
+// The Inspire with robot.home "auto" only: R_RH is 90 deg off, which the check names (with
+// the rotation to use) and blames for what the rehearsal does not do.
+TEST(HandCheck, InspireWithAutoHomeOnlyNamesRRH) {
+  const std::string config = WriteConfig("inspire_auto", R"({"robot": {"home": "auto"}})");
+  const CheckRun run =
+      HandCheck("inspire_auto", "--hand " + kData + "/inspire_hand/inspire_hand_right.urdf" +
+                                    " --config " + config);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.out.find("problem: palm.R_RH"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("{\"rpy\": [-1.4223, -1.5401, 1.4223]}"), std::string::npos) << run.out;
+  std::remove(config.c_str());
+}
+
+// Configured as the check says, the rehearsal (the synthetic pinch and press through the
+// mapper, from the pose "auto" chooses) closes the pinch and presses the button.
+TEST(HandCheck, InspireAsSuggestedHasNoProblems) {
+  const CheckRun run =
+      HandCheck("inspire", "--hand " + kData + "/inspire_hand/inspire_hand_right.urdf --config " +
+                               kData + "/inspire_hand/inspire_config.json");
+  EXPECT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("robot.home \"auto\" chose {"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("(synthetic:pinch): closest"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find(": closes; joint limit violations: 0"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("(synthetic:button-press): pressed by index"), std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("hand check: no problems"), std::string::npos) << run.out;
+}
+
+// A push axis the index cannot push along (sideways): the rehearsal's press fails and the
+// check names the key, though the URDF home alone says nothing about it.
+TEST(HandCheck, ButtonTheRehearsalCannotPressIsAProblem) {
+  const std::string config =
+      WriteConfig("inspire_axis", R"({"palm": {"R_RH": {"rpy": [-1.4223, -1.5401, 1.4223]}},
+                          "robot": {"home": "auto"}, "scene": {"button": {"push_axis": [0, 1, 0]}}})");
+  const CheckRun run =
+      HandCheck("inspire_axis", "--hand " + kData + "/inspire_hand/inspire_hand_right.urdf" +
+                                    " --config " + config);
+  EXPECT_NE(run.exit_code, 0);
+  EXPECT_NE(run.out.find("NOT pressed by index"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("problem: scene.button.push_axis"), std::string::npos) << run.out;
+  std::remove(config.c_str());
+}
+
 TEST(HandCheck, ShadowFixtureWithAutoHome) {
   const CheckRun run =
       HandCheck("shadow", "--hand " + kData + "/shadow_hand/shadow_hand_right.urdf --config " +
                               kData + "/shadow_hand/shadow_config.json");
   EXPECT_NE(run.out.find("finger index: tip link 'fftip'"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("shared WRJ2, WRJ1"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("robot.home: \"auto\""), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("robot.home \"auto\" chose {"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("pinch thumb-index"), std::string::npos) << run.out;
 }
 
