@@ -183,6 +183,33 @@ TEST(ConfigRobotHome, AutoTurnsOnTheAutomaticStartPose) {
   EXPECT_FALSE(MapperOptionsFor(fixed, model).auto_home);
 }
 
+// Under "auto" GET config shows the pinch assist and the mapped push axis as in force; the
+// same file with robot.home replaced by a pose keeps both (the saved auto home behaves the
+// same). Without "auto" they are off unless set; a wrong push_axis word is refused.
+TEST(ConfigRobotHome, SavedAutoHomeKeepsThePinchAssistAndTheMappedPushAxis) {
+  const TeleopConfig automatic =
+      ApplyConfigJson(DefaultConfig(), json::parse(R"({"robot":{"home":"auto"}})"));
+  json saved = ConfigToJson(automatic);
+  EXPECT_EQ(saved["scene"]["pinch"]["assist"], true);
+  EXPECT_EQ(saved["scene"]["button"]["push_axis"], "mapped");
+  saved["robot"]["home"] = {{"index_abduction", 0.1}};
+  const TeleopConfig kept = ApplyConfigJson(DefaultConfig(), saved);
+  const urdf::HandModel model = urdf::HandModel::FromFile(
+      std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf", FingerSpecs(kept));
+  const mapping::MapperOptions o = MapperOptionsFor(kept, model);
+  EXPECT_FALSE(o.auto_home);
+  EXPECT_TRUE(o.pinch_assist);
+  EXPECT_TRUE(o.mapped_push_axis);
+  EXPECT_FALSE(o.scene.button.push_axis.has_value());
+  const mapping::MapperOptions plain = MapperOptionsFor(DefaultConfig(), model);
+  EXPECT_FALSE(plain.pinch_assist || plain.mapped_push_axis);
+  EXPECT_TRUE(ConfigToJson(DefaultConfig())["scene"]["button"]["push_axis"].is_null());
+  EXPECT_EQ(ErrorOf(json::parse(R"({"scene":{"button":{"push_axis":"down"}}})")),
+            "config: scene.button.push_axis must be [x, y, z], \"mapped\" or null");
+  EXPECT_EQ(ErrorOf(json::parse(R"({"scene":{"pinch":{"assist":1}}})")),
+            "config: scene.pinch.assist must be true or false");
+}
+
 TEST(ConfigSafety, WorkspaceTolerance) {
   EXPECT_EQ(ErrorOf(json::parse(R"({"safety":{"workspace_tolerance_m":-0.001}})")),
             "config: safety.workspace_tolerance_m must be >= 0");

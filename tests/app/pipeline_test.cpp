@@ -370,9 +370,18 @@ TEST(PipelineControl, AutoHomeIsReportedAndCanBeKept) {
   }
   EXPECT_TRUE(home.isApprox(pipeline->mapper().options().home, 1e-12));
   EXPECT_GT((home - model.HomePositions()).norm(), 0.1);  // not the URDF home
-  pipeline->SetConfig(json{{"robot", {{"home", chosen}}}});
+  // GET shows the aids "auto" uses; putting the whole report back with the pose keeps them.
+  json report = pipeline->GetConfig();
+  EXPECT_EQ(report["scene"]["pinch"]["assist"], true);
+  EXPECT_EQ(report["scene"]["button"]["push_axis"], "mapped");
+  const Eigen::Vector3d axis = pipeline->mapper().scene().button().push_axis;
+  report["robot"]["home"] = chosen;
+  report["robot"].erase("auto_home");
+  pipeline->SetConfig(report);
   EXPECT_FALSE(pipeline->mapper().options().auto_home);
   EXPECT_TRUE(pipeline->mapper().options().home.isApprox(home, 1e-12));
+  EXPECT_TRUE(pipeline->mapper().options().pinch_assist);
+  EXPECT_LT((pipeline->mapper().scene().button().push_axis - axis).norm(), 1e-12);
 }
 
 TEST(PipelineControl, InitEstopClutchAndStaleThroughThePipeline) {
