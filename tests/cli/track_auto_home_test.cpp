@@ -35,10 +35,14 @@ teleop::urdf::HandModel Ability() {
                                            teleop::urdf::HandModel::DefaultFingers());
 }
 
+// Closest pinch while the hand follows the operator (not while it initializes or returns
+// to the chosen pose: the straight joint path home can pass the tips close by).
 double ClosestPinch(const TrackRun& run) {
   double closest = 1e9;
-  for (const auto& line : run.lines)
+  for (const auto& line : run.lines) {
+    if (!line["status"]["hold_reason"].is_null()) continue;
     closest = std::min(closest, line["scene"]["pinch"]["distance_m"].get<double>());
+  }
   return closest;
 }
 
