@@ -35,10 +35,14 @@ teleop::urdf::HandModel Ability() {
                                            teleop::urdf::HandModel::DefaultFingers());
 }
 
+// Closest pinch while the hand follows the operator (not while it initializes or returns
+// to the chosen pose: the straight joint path home can pass the tips close by).
 double ClosestPinch(const TrackRun& run) {
   double closest = 1e9;
-  for (const auto& line : run.lines)
+  for (const auto& line : run.lines) {
+    if (!line["status"]["hold_reason"].is_null()) continue;
     closest = std::min(closest, line["scene"]["pinch"]["distance_m"].get<double>());
+  }
   return closest;
 }
 
@@ -84,6 +88,34 @@ TEST(TrackAbilityAutoHome, ButtonPressedWithinFollowerLimits) {
 TEST(TrackAbilityAutoHome, PinchClosesWithinFollowerLimits) {
   ExpectPinchClosesWithinLimits(Track("ability_pinch", "--source synthetic:pinch" + kAbility),
                                 Ability());
+}
+
+// The Inspire hand (one-joint fingers with followers, 0.5 rad/s joints) configured as
+// `hand check` says: its suggested R_RH, and robot.home "auto". The start pose must leave the
+// index extended enough to press along the mapped press (+x of its palm) yet close enough to
+// the thumb for the velocity limits to close the pinch while the operator's stays closed.
+const std::string kInspire = " --hand " TELEOP_TEST_DATA_DIR
+                             "/inspire_hand/inspire_hand_right.urdf --config " TELEOP_TEST_DATA_DIR
+                             "/inspire_hand/inspire_config.json";
+
+teleop::urdf::HandModel Inspire() {
+  return teleop::urdf::HandModel::FromFile(TELEOP_TEST_DATA_DIR
+                                           "/inspire_hand/inspire_hand_right.urdf",
+                                           teleop::urdf::HandModel::DefaultFingers());
+}
+
+TEST(TrackInspireAutoHome, PinchClosesWithinLimits) {
+  ExpectPinchClosesWithinLimits(Track("inspire_pinch", "--source synthetic:pinch" + kInspire),
+                                Inspire());
+}
+
+TEST(TrackInspireAutoHome, ButtonPressedWithinLimits) {
+  const TrackRun run = Track("inspire_button", "--source synthetic:button-press" + kInspire);
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_FALSE(PinchClosed(run)) << run.summary;
+  EXPECT_EQ(CountAllViolations(run, Inspire()), 0);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
 
 // The Allegro with "auto" and no scene.button.push_axis: the button is pushed along the
