@@ -12,7 +12,9 @@ add_library(teleop_vision
   marker_detector.cpp
   marker_drawing.cpp
   marker_refiner.cpp
+  marker_refiner_checks.cpp
   marker_shape.cpp
+  marker_smear.cpp
   marker_sheet.cpp
   marker_tracks.cpp
   opencv_threads.cpp

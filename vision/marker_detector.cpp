@@ -66,7 +66,7 @@ MarkerDetectorOptions MarkerDetector::Checked(const MarkerDetectorOptions& optio
   return options;
 }
 
-MarkerList MarkerDetector::Detect(const cv::Mat& image) {
+MarkerList MarkerDetector::Detect(const cv::Mat& image, std::span<const MarkerMotion> motions) {
   if (image.empty() || image.depth() != CV_8U ||
       (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
     throw std::invalid_argument(
@@ -79,6 +79,7 @@ MarkerList MarkerDetector::Detect(const cv::Mat& image) {
   }
   MarkerList markers;
   refused_.clear();
+  motions_ = motions;
   if (grey->cols < 4 * options_.coarse_factor || grey->rows < 4 * options_.coarse_factor)
     return markers;
   CoarsePass(*grey);
@@ -97,6 +98,7 @@ MarkerList MarkerDetector::Detect(const cv::Mat& image) {
         });
     if (!duplicate) markers.push_back(std::move(marker));
   }
+  motions_ = {};
   return markers;
 }
 
@@ -172,6 +174,7 @@ RefineOutcome MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob,
   MarkerSeed input;
   input.seed_px = {seed_x, seed_y};
   input.white0 = white0;
+  input.motions = motions_;
   const double half = 0.5 * f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1);
   // Far enough for the patch border (max_patch_ratio radii) of a polygon a little larger
   // than its coarse blob.

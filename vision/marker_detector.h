@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <span>
 #include <vector>
 
 #include "vision/fingertip.h"
@@ -25,8 +26,10 @@ class MarkerDetector {
   explicit MarkerDetector(MarkerDetectorOptions options = {});
 
   /// Markers of `image` (CV_8UC1, CV_8UC3 BGR or CV_8UC4 BGRA), in no particular order.
-  /// Throws std::invalid_argument on an empty image or another type.
-  MarkerList Detect(const cv::Mat& image);
+  /// `motions` (px of `image`): the tracked fingers' motions, so that a marker smeared along
+  /// its finger's motion is not refused as occluded (MarkerRefiner); none: every marker is
+  /// judged as a still one. Throws std::invalid_argument on an empty image or another type.
+  MarkerList Detect(const cv::Mat& image, std::span<const MarkerMotion> motions = {});
 
   /// The candidates the last Detect refused after finding a white ring around them
   /// (dark clutter on grey, partly covered markers, non-polygons), with the reason.
@@ -50,6 +53,7 @@ class MarkerDetector {
   MaskBlobWorkspace blob_work_;
   std::vector<MaskBlob> blobs_;
   std::vector<RefusedMarker> refused_;
+  std::span<const MarkerMotion> motions_;  // the running Detect's
 };
 
 }  // namespace teleop::vision

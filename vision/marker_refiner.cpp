@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vision/marker_shape.h"
+#include "vision/marker_smear.h"
 
 namespace teleop::vision {
 namespace {
@@ -38,6 +39,7 @@ MarkerRefiner::MarkerRefiner(const MarkerDetectorOptions& options) : options_(op
   ring_white_.resize(options_.ray_count);
   ring_at_.resize(options_.ray_count);
   patch_radii_.resize(options_.ray_count);
+  along_.resize(options_.ray_count);
 }
 
 RefineOutcome MarkerRefiner::Refuse(MarkerRefusal reason) {
@@ -81,10 +83,16 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   const double white_enough = black + options_.white_fraction * (white - black);
   const auto ring_rays = std::count_if(ring_white_.begin(), ring_white_.end(),
                                        [&](float w) { return w >= white_enough; });
-  if (ring_rays < options_.min_ring_rays_fraction * options_.ray_count) {
-    // Mostly ringed by white: a marker with something over part of it.
+  const bool ring_whole = ring_rays >= options_.min_ring_rays_fraction * options_.ray_count;
+  // Mostly ringed by white: a marker with something over part of it (or smeared).
+  const auto ring_outcome = [&] {
     return 4 * ring_rays >= 3 * options_.ray_count ? Refuse(MarkerRefusal::kOccluded) : kNothing;
-  }
+  };
+  // Only a moving finger's marker may be smeared (its edge count is checked after the fit).
+  const double region_radius = 0.5 * std::hypot(region_box_.width, region_box_.height);
+  const std::optional<MarkerMotion> motion =
+      MotionNear(seed.motions, {centre_x_, centre_y_}, region_radius);
+  if (!ring_whole && (!motion || 2 * ring_rays < options_.ray_count)) return ring_outcome();
 
   const double threshold = 0.5 * (black + white);
   if (std::abs(threshold - threshold0) > 0.03 * (white - black) &&
@@ -94,37 +102,20 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   const PolygonFit fit = FitRegularPolygon(radii_, options_.min_edges, options_.max_edges);
   if (fit.edges == 0 || fit.harmonic < options_.min_harmonic ||
       fit.residual > options_.max_shape_residual) {
-    return Refuse(MarkerRefusal::kNotPolygon);
+    return ring_whole ? Refuse(MarkerRefusal::kNotPolygon) : ring_outcome();
   }
-  // The paper's "surrounded by a larger white area": the ring must be a patch brighter
-  // than what lies beyond it, whole and concentric (else something covers part of it).
   const int borders =
       FindPatchBorder(grey, white - options_.patch_drop * (white - black),
                       static_cast<float>(options_.max_patch_ratio * fit.circumradius));
-  if (2 * borders < options_.ray_count) return Refuse(MarkerRefusal::kNotOnPatch);
-  // Rays that meet the border early: something darker than the patch cuts into it
-  // (white beyond the usual border is only another patch touching this one).
-  std::vector<float> found;
-  for (float r : patch_radii_) {
-    if (r > 0.0f) found.push_back(r);
-  }
-  std::nth_element(found.begin(), found.begin() + found.size() / 2, found.end());
-  const double early = (1.0 - options_.max_patch_spread) * found[found.size() / 2];
-  const auto bitten = std::count_if(patch_radii_.begin(), patch_radii_.end(),
-                                    [&](float r) { return r < 0.0f || (r > 0.0f && r < early); });
-  if (bitten > (1.0 - options_.min_patch_rays_fraction) * options_.ray_count)
-    return Refuse(MarkerRefusal::kOccluded);
-  // A cut outline: one ray off the polygon by more than a fraction of its size, or than
-  // the rounding blur gives a small polygon's corners.
-  const double circumradius_px = fit.circumradius * std::sqrt(l11_ * l22_);
-  const double deviation_px = fit.max_deviation * circumradius_px;
-  if (deviation_px > std::max(options_.max_outline_deviation * circumradius_px,
-                              options_.max_outline_deviation_px)) {
-    return Refuse(MarkerRefusal::kOccluded);
+  Smear smear;  // none, unless the tests need one and the finger's motion explains it
+  if (std::optional<MarkerRefusal> refusal = Check(fit, white_enough, borders, {})) {
+    if (motion && motion->edges == fit.edges)
+      smear = FitSmear(grey, black, white, fit, white_enough, borders, *motion);
+    if (smear.length_px == 0.0) return ring_whole ? Refuse(*refusal) : ring_outcome();
   }
 
   double area = 0;
-  const cv::Point2d centroid = WeightedCentroid(grey, black, white, &area);
+  const cv::Point2d centroid = WeightedCentroid(grey, black, white, smear, &area);
   // The paper's position test: the centre and its 8-neighbourhood are dark.
   const int cx = static_cast<int>(std::lround(centroid.x)),
             cy = static_cast<int>(std::lround(centroid.y));
@@ -139,12 +130,7 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   marker.centroid_px = centroid;
   marker.area_px = area;
   marker.outline.clear();
-  for (int j = 0; j < fit.edges; ++j) {
-    const double angle = fit.vertex_angle + 2.0 * std::numbers::pi * j / fit.edges;
-    const double qx = fit.circumradius * std::cos(angle), qy = fit.circumradius * std::sin(angle);
-    marker.outline.emplace_back(static_cast<float>(centre_x_ + l11_ * qx),
-                                static_cast<float>(centre_y_ + l21_ * qx + l22_ * qy));
-  }
+  for (const cv::Point2d& p : FittedPolygon(fit)) marker.outline.emplace_back(p);
   return RefineOutcome::kMarker;
 }
 
@@ -329,7 +315,7 @@ int MarkerRefiner::FindPatchBorder(const cv::Mat& grey, double exit_level, float
 }
 
 cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, double white,
-                                            double* area) {
+                                            const Smear& smear, double* area) {
   // White level as a plane through the white ring samples (lighting gradients).
   const double white_enough = black + options_.white_fraction * (white - black);
   cv::Matx33d normal = cv::Matx33d::zeros();
@@ -343,14 +329,27 @@ cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, d
   cv::Vec3d plane(white, 0, 0);
   if (cv::determinant(normal) > 1e-9) cv::solve(normal, rhs, plane, cv::DECOMP_CHOLESKY);
 
-  const int d = options_.centroid_dilate_px;
+  // The region dilated by a few pixels, and along a smear by half its length (the smear
+  // spreads the polygon's darkness that far beyond the mid-level outline).
+  const int reach = static_cast<int>(std::ceil(0.5 * smear.length_px));
+  const int d = options_.centroid_dilate_px + reach;
   const cv::Rect box = cv::Rect(region_box_.x - d, region_box_.y - d, region_box_.width + 2 * d,
                                 region_box_.height + 2 * d) &
                        roi_;
   const cv::Mat mask(roi_.height, roi_.width, CV_8UC1, mask_.data());
   const cv::Mat sub = mask(cv::Rect(box.x - roi_.x, box.y - roi_.y, box.width, box.height));
   if (d > 0) {
-    cv::dilate(sub, dilated_, cv::getStructuringElement(cv::MORPH_RECT, {2 * d + 1, 2 * d + 1}));
+    cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {2 * d + 1, 2 * d + 1});
+    if (reach > 0) {
+      kernel.setTo(0);
+      const cv::Point2d half = 0.5 * smear.length_px * smear.direction;
+      cv::line(kernel, cv::Point2d(d, d) - half, cv::Point2d(d, d) + half, 1);
+      const int r = options_.centroid_dilate_px;
+      if (r > 0)
+        cv::dilate(kernel, kernel,
+                   cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}));
+    }
+    cv::dilate(sub, dilated_, kernel);
   } else {
     sub.copyTo(dilated_);
   }

@@ -3,10 +3,14 @@
 #include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "vision/fingertip.h"
 #include "vision/marker_options.h"
+#include "vision/marker_shape.h"
+#include "vision/marker_smear.h"
 
 namespace teleop::vision {
 
@@ -15,6 +19,9 @@ struct MarkerSeed {
   cv::Point seed_px;  ///< a pixel inside the dark polygon
   double white0 = 0;  ///< provisional white level of the patch (grey level)
   cv::Rect roi;       ///< region that holds the polygon and its white ring
+  /// The tracked fingers' motions (px of `grey`): a candidate near a moving finger's
+  /// prediction may be that finger's marker smeared along its motion. Empty: none is.
+  std::span<const MarkerMotion> motions;
 };
 
 /// What MarkerRefiner::Refine made of a seed.
@@ -26,7 +33,12 @@ enum class RefineOutcome {
 
 /// Full-resolution identification of one marker around a seed: local black/white levels,
 /// the dark region, the paper's tests, the sub-pixel radial outline and its edge count,
-/// and the grey-level weighted centroid. Keeps work buffers: not thread-safe.
+/// and the grey-level weighted centroid. A marker smeared along its finger's tracked motion
+/// (MarkerSeed::motions) is recognised as such: the length is fitted along the motion's
+/// direction, up to its sweep; the tests excuse the rays along the smear, want the patch cut on
+/// both sides of it and the outline to be the swept polygon's. Without a motion (a still or
+/// slow finger, an untracked image) a marker is judged unsmeared. Keeps work buffers: not
+/// thread-safe.
 class MarkerRefiner {
  public:
   /// `options` must already be valid (MarkerDetector checks them).
@@ -44,7 +56,32 @@ class MarkerRefiner {
   bool CastRays(const cv::Mat& grey, double threshold, bool with_ring);
   RefineOutcome Refuse(MarkerRefusal reason);
   int FindPatchBorder(const cv::Mat& grey, double exit_level, float reach);
-  cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, double* area);
+  /// The position and occlusion tests of a fitted candidate, the rays along `smear` excused
+  /// (none when its length is 0); the first refusal, or nothing when it passes. Sets
+  /// `deviation_px` (when given and the outline is reached) to the outline's largest deviation.
+  std::optional<MarkerRefusal> Check(const PolygonFit& fit, double white_enough, int borders,
+                                     const Smear& smear, double* deviation_px = nullptr);
+  /// The smear along `motion` that passes Check with the best outline fit (length 0: none).
+  Smear FitSmear(const cv::Mat& grey, double black, double white, const PolygonFit& fit,
+                 double white_enough, int borders, const MarkerMotion& motion);
+  /// From the centre along `direction` (unit, image px): the distance from where the grey
+  /// level passes a quarter of the way from black to white to where it passes half way; -1
+  /// when not within `reach` px or the region.
+  double EdgeRampPx(const cv::Mat& grey, double black, double white, const cv::Point2d& direction,
+                    double reach) const;
+  /// The smear length along `direction` the edge ramps at both ends say, px (0: none, or
+  /// the ends disagree).
+  double MeasuredSmearPx(const cv::Mat& grey, double black, double white,
+                         const cv::Point2d& direction, double reach) const;
+  /// Largest distance, px, between the measured outline and the fitted polygon's smeared
+  /// mid-level outline (its size refitted within 10 %).
+  double SmearedDeviationPx(const PolygonFit& fit, const Smear& smear);
+  /// The fitted polygon's vertices, image px.
+  std::vector<cv::Point2d> FittedPolygon(const PolygonFit& fit) const;
+  /// Ray k's unit image direction; `len`: image px per whitened unit along it.
+  cv::Point2f RayDirection(int k, float* len) const;
+  cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, const Smear& smear,
+                               double* area);
 
   MarkerDetectorOptions options_;
   std::vector<float> ray_cos_, ray_sin_;
@@ -63,6 +100,9 @@ class MarkerRefiner {
   // Whitened radius of the patch border per ray; 0: none within reach; -1: no patch at all
   // (the ray leaves the outline into something darker than the patch).
   std::vector<float> patch_radii_;
+  std::vector<uint8_t> along_;  // per ray: along the smear (Check)
+  std::vector<float> scratch_;
+  std::vector<double> predicted_;  // smeared outline radius per ray, px
   RefusedMarker refused_;
   cv::Mat dilated_;
 };

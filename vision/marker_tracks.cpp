@@ -20,6 +20,25 @@ cv::Point2d Lagrange(const double* t, const cv::Point2d* p, int n, double at) {
   return out;
 }
 
+/// The slope of that polynomial at `at` (per second): the sum over i of p[i] times the
+/// derivative of its basis polynomial, by the product rule.
+cv::Point2d LagrangeSlope(const double* t, const cv::Point2d* p, int n, double at) {
+  cv::Point2d out(0, 0);
+  for (int i = 0; i < n; ++i) {
+    double slope = 0.0;
+    for (int m = 0; m < n; ++m) {
+      if (m == i) continue;
+      double term = 1.0 / (t[i] - t[m]);
+      for (int j = 0; j < n; ++j) {
+        if (j != i && j != m) term *= (at - t[j]) / (t[i] - t[j]);
+      }
+      slope += term;
+    }
+    out += slope * p[i];
+  }
+  return out;
+}
+
 }  // namespace
 
 void ImageTrack::Add(int64_t stamp_ns, const cv::Point2d& px) {
@@ -45,6 +64,20 @@ std::optional<cv::Point2d> ImageTrack::Predict(int64_t stamp_ns) const {
   }
   if (n == 0) return std::nullopt;
   return Lagrange(t, p, n, 1e-9 * static_cast<double>(stamp_ns - stamps_ns_[0]));
+}
+
+std::optional<cv::Point2d> ImageTrack::Velocity(int64_t stamp_ns) const {
+  if (count_ < 2 || stamp_ns < stamps_ns_[0]) return std::nullopt;
+  double t[3];
+  cv::Point2d p[3];
+  int n = 0;
+  for (int i = 0; i < count_; ++i) {
+    if (stamp_ns - stamps_ns_[i] > kMaxAgeNs) break;
+    t[n] = 1e-9 * static_cast<double>(stamps_ns_[i] - stamps_ns_[0]);
+    p[n++] = px_[i];
+  }
+  if (n < 2) return std::nullopt;
+  return LagrangeSlope(t, p, n, 1e-9 * static_cast<double>(stamp_ns - stamps_ns_[0]));
 }
 
 cv::Point2d ImageTrack::Extrapolate(int64_t stamp_ns, const cv::Point2d& px,
@@ -89,6 +122,20 @@ void MarkerTracks::Update(int64_t stamp_ns, const MarkerList& markers) {
       all_found_ = false;
     }
   }
+}
+
+std::vector<MarkerMotion> MarkerTracks::Motions(int64_t stamp_ns) const {
+  std::vector<MarkerMotion> motions;
+  for (size_t f = 0; f < fingers_.size(); ++f) {
+    const ImageTrack& track = tracks_[f];
+    if (track.size() == 0 || track.last_stamp_ns() >= stamp_ns) continue;
+    const std::optional<cv::Point2d> at = track.Predict(stamp_ns);
+    const std::optional<cv::Point2d> velocity = track.Velocity(stamp_ns);
+    if (!at || !velocity) continue;
+    const double period_s = 1e-9 * static_cast<double>(stamp_ns - track.last_stamp_ns());
+    motions.push_back({fingers_[f].edges, *at, *velocity * period_s});
+  }
+  return motions;
 }
 
 const ImageTrack* MarkerTracks::TrackOfEdges(int edges) const {

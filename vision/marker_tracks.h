@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "vision/fingertip.h"
+#include "vision/marker_smear.h"
 
 namespace teleop::vision {
 
@@ -31,6 +32,9 @@ class ImageTrack {
   /// The position at `stamp_ns` predicted from the samples no older than kMaxAgeNs before it
   /// (nullopt without any, or when `stamp_ns` is before the newest sample).
   std::optional<cv::Point2d> Predict(int64_t stamp_ns) const;
+  /// The image velocity at `stamp_ns`, px/s: the slope of Predict's polynomial (nullopt
+  /// when Predict has fewer than two samples to go on).
+  std::optional<cv::Point2d> Velocity(int64_t stamp_ns) const;
   /// Carries a new measurement `px` at `stamp_ns` to `target_ns` along the track: the
   /// polynomial through it and the samples before it (no older than kMaxAgeNs), evaluated
   /// at `target_ns`; `px` itself without earlier samples.
@@ -61,6 +65,10 @@ class MarkerTracks {
   double size_px(size_t finger) const { return sizes_px_[finger]; }
   /// Whether the last Update took a marker for every finger.
   bool all_found() const { return all_found_; }
+  /// Each tracked finger's motion at `stamp_ns` (a later stamp than its last sample): its
+  /// predicted position and its velocity times the time since that sample (a frame period on
+  /// consecutive frames). They only let a smear along the motion through the occlusion tests.
+  std::vector<MarkerMotion> Motions(int64_t stamp_ns) const;
   /// The track of the finger whose marker has `edges` edges (nullptr: none).
   const ImageTrack* TrackOfEdges(int edges) const;
   /// Forgets everything.

@@ -43,10 +43,12 @@ MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
   }
   last_size_ = image.size();
   full_frame_ = windows_.empty();
+  // The fingers' tracked motions: a marker smeared along its finger's is not refused.
+  std::vector<MarkerMotion> motions = tracks_.Motions(stamp_ns);
   if (full_frame_) {
     frames_since_full_ = 0;
     windows_.push_back(cv::Rect(cv::Point(0, 0), image.size()));
-    MarkerList markers = detector_.Detect(image);
+    MarkerList markers = detector_.Detect(image, motions);
     refused_ = detector_.refused();
     return markers;
   }
@@ -54,8 +56,11 @@ MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
   MarkerList markers;
   for (const cv::Rect& window : windows_) {
     const cv::Point2d offset(window.x, window.y);
+    for (MarkerMotion& motion : motions) motion.at_px -= offset;
+    MarkerList found = detector_.Detect(image(window), motions);
+    for (MarkerMotion& motion : motions) motion.at_px += offset;
     // Windows may overlap (fingers close together): a marker seen in two is taken once.
-    for (MarkerDetection& m : detector_.Detect(image(window))) {
+    for (MarkerDetection& m : found) {
       m.centroid_px += offset;
       const bool again = std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& o) {
         return cv::norm(o.centroid_px - m.centroid_px) < 0.5 * std::sqrt(o.area_px);

@@ -51,9 +51,10 @@ struct RunFigures {
 /// Renders frames [first, last] once and tracks them with the skew carried across and,
 /// when `uncorrected` is given, as if the cameras had exposed together.
 RunFigures Track(const std::string& scenario, double skew_s, int first, int last,
-                 RunFigures* uncorrected = nullptr) {
+                 RunFigures* uncorrected = nullptr, double exposure_s = -1.0) {
   SyntheticTiming timing;
   timing.skew_s = skew_s;
+  timing.exposure_s = exposure_s;
   timing.exposure_samples = 8;
   const SyntheticSource source(scenario, false, kSize, {}, timing);
   StereoTracker carried(*source.known_calibration()), together(*source.known_calibration());
@@ -169,6 +170,36 @@ TEST(FastScenarios, SynchronisedBlurredPinchMeetsTheBounds) {
   EXPECT_GE(f.rate(), 0.98);
   EXPECT_EQ(f.wrong_identity, 0);
   EXPECT_LE(f.max_mm, 1.0);
+}
+
+TEST(FastScenarios, LongExposureSmearsAreFoundAlongTheFingersMotion) {
+  // 12 and 16 ms smear fast-pinch's index square by up to ~12 and ~16 px (half its 30 px
+  // size) and the thumb's triangle by up to ~9 px: refused as occluded without the fingers'
+  // tracked motions, found with them. Frames of the first closure (tracks started on the three
+  // still frames before it).
+  for (const double exposure_s : {0.012, 0.016}) {
+    const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, exposure_s);
+    EXPECT_GE(pinch.rate(), 0.98) << exposure_s;
+    EXPECT_EQ(pinch.wrong_identity, 0) << exposure_s;
+    EXPECT_LE(pinch.max_mm, 1.0) << exposure_s;
+  }
+  // The tap moves mostly in depth: its smears stay under ~7 px even at 20 ms.
+  const RunFigures tap = Track("fast-tap", 0.0, kFirst, kFirst + 5, nullptr, 0.020);
+  EXPECT_GE(tap.rate(), 0.98);
+  EXPECT_EQ(tap.wrong_identity, 0);
+  EXPECT_LE(tap.max_mm, 1.0);
+}
+
+TEST(FastScenarios, TwentyMillisecondSmearsAreFoundOrLostNeverWrong) {
+  // At 20 ms (longer than the 16.7 ms frame period) the pinch's index and thumb are lost on
+  // some frames: the start of the stroke (the tracks still say "still", so no smear is
+  // allowed) and the closed pinch (the smeared patches run together). Measured 73.4 % on these
+  // frames, 91.4 % over the whole play (the 98 % target is not met at 20 ms). What is
+  // reported keeps its identity and the 1 mm bound.
+  const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, 0.020);
+  EXPECT_GE(pinch.rate(), 0.7);
+  EXPECT_EQ(pinch.wrong_identity, 0);
+  EXPECT_LE(pinch.max_mm, 1.0);
 }
 
 TEST(FastScenarios, AFiveMillisecondSkewIsCarriedAcross) {

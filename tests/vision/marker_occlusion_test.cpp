@@ -12,6 +12,7 @@
 
 #include "vision/marker_detector.h"
 #include "vision/marker_drawing.h"
+#include "vision/marker_smear.h"
 #include "vision/stereo_matcher.h"
 
 namespace teleop::vision {
@@ -205,43 +206,163 @@ TEST(MarkerOcclusionTest, PartlyCoveredMarkersAreRefusedOrAccurate) {
   EXPECT_GT(refused_occluded, (static_cast<int>(cases.size()) - found) / 2);
 }
 
-// A marker smeared by a straight motion during the exposure (a line kernel of `length`
-// px at `angle`): its centre is the centre at mid-exposure.
+// Smears `image` by a straight motion of `length` px along `d` during the exposure (a line
+// kernel, symmetric about its middle, so the mid-exposure centre stays where it was drawn).
+void Smear(cv::Mat& image, cv::Point2d d, double length) {
+  const int size = static_cast<int>(std::ceil(length)) | 1;
+  cv::Mat kernel(size, size, CV_32F, cv::Scalar(0));
+  const cv::Point2d mid(size / 2, size / 2);
+  for (int i = 0; i <= 64; ++i) {
+    const cv::Point2d p = mid + d * (length * (i / 64.0 - 0.5));
+    kernel.at<float>(static_cast<int>(std::lround(p.y)), static_cast<int>(std::lround(p.x))) +=
+        1.0f;
+  }
+  kernel /= cv::sum(kernel)[0];
+  cv::Mat flipped;
+  cv::flip(kernel, flipped, -1);
+  kernel = 0.5 * (kernel + flipped);
+  cv::filter2D(image, image, -1, kernel);
+}
+
+// A finger's tracked motion: its marker at `at`, sweeping `sweep` px in a frame period.
+std::vector<MarkerMotion> MotionOf(int edges, cv::Point2d at, cv::Point2d sweep) {
+  return {MarkerMotion{edges, at, sweep}};
+}
+
+// A marker smeared by a straight motion during the exposure (a line kernel of `length` px at
+// `angle`): up to 12 px on its 40 px it passes as a still marker; longer smears only with its
+// finger's motion (the exposure unknown: the sweep of a frame period, 1.5x the smear), and
+// then its centre is the centre at mid-exposure.
 TEST(MarkerOcclusionTest, MotionBlurIsNotTakenForOcclusion) {
   MarkerDetector detector;
   int seed = 0;
   for (int edges = 3; edges <= 6; ++edges) {
-    for (const double length : {4.0, 8.0, 12.0}) {
+    for (const double length : {4.0, 8.0, 12.0, 16.0, 20.0}) {
       const double angle = 0.7 * edges + 0.3 * length;
+      const cv::Point2d d(std::cos(angle), std::sin(angle));
       cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
       const cv::Point2d truth = AddMarker(image, {100.2, 99.6}, 40.0, edges, 0.4 * edges);
-      const int size = static_cast<int>(std::ceil(length)) | 1;
-      cv::Mat kernel(size, size, CV_32F, cv::Scalar(0));
-      const cv::Point2d mid(size / 2, size / 2), d(std::cos(angle), std::sin(angle));
-      for (int i = 0; i <= 64; ++i) {
-        const cv::Point2d p = mid + d * (length * (i / 64.0 - 0.5));
-        kernel.at<float>(static_cast<int>(std::lround(p.y)), static_cast<int>(std::lround(p.x))) +=
-            1.0f;
-      }
-      kernel /= cv::sum(kernel)[0];
-      // A symmetric kernel about its middle keeps the centroid at mid-exposure.
-      cv::Mat flipped;
-      cv::flip(kernel, flipped, -1);
-      kernel = 0.5 * (kernel + flipped);
-      cv::filter2D(image, image, -1, kernel);
+      Smear(image, d, length);
       Finish(image, 0.6, 3.0, 300 + seed++);
-      const MarkerList markers = detector.Detect(image);
-      std::string why;
-      for (const RefusedMarker& r : detector.refused())
-        why += std::string(" ") + MarkerRefusalName(r.reason);
-      ASSERT_EQ(markers.size(), 1u) << "edges " << edges << " smear " << length << why;
-      EXPECT_EQ(markers[0].edges, edges) << "smear " << length;
-      // The weighted centroid's mask is the thresholded region: a long smear of a triangle
-      // (asymmetric about its centre) pulls it by up to ~1.2 px (0.45 mm) here.
-      EXPECT_LT(cv::norm(markers[0].centroid_px - truth) * kPolygonMm / 40.0, 0.5)
-          << "edges " << edges << " smear " << length;
+      const std::string what =
+          "edges " + std::to_string(edges) + " smear " + std::to_string(static_cast<int>(length));
+      const auto why = [&] {
+        std::string out;
+        for (const RefusedMarker& r : detector.refused())
+          out += std::string(" ") + MarkerRefusalName(r.reason);
+        return out;
+      };
+      const MarkerList still = detector.Detect(image);
+      if (length <= 12.0) {
+        ASSERT_EQ(still.size(), 1u) << what << why();
+        EXPECT_EQ(still[0].edges, edges) << what;
+        // The weighted centroid's mask is the thresholded region: a long smear of a triangle
+        // (asymmetric about its centre) pulls it by up to ~1.2 px (0.45 mm) here.
+        EXPECT_LT(cv::norm(still[0].centroid_px - truth) * kPolygonMm / 40.0, 0.5) << what;
+      }
+      const std::vector<MarkerMotion> motion = MotionOf(edges, truth, d * (1.5 * length));
+      const MarkerList moving = detector.Detect(image, motion);
+      if (edges == 3 && length == 20.0) {
+        // Half its size: the triangle's corner across the motion is gone (no polygon left to
+        // identify), so it is refused, never reported with another edge count.
+        EXPECT_TRUE(moving.empty()) << why();
+        continue;
+      }
+      ASSERT_EQ(moving.size(), 1u) << what << why();
+      EXPECT_EQ(moving[0].edges, edges) << what;
+      EXPECT_LT(cv::norm(moving[0].centroid_px - truth) * kPolygonMm / 40.0,
+                length <= 12.0 ? 0.5 : 0.8)
+          << what;
     }
   }
+}
+
+// A smear needs the finger's motion to explain it: too slow a finger, a motion across the
+// smear, another finger's motion or one predicted elsewhere, and the long smear is refused as
+// occluded. (The length is only bounded by the sweep: a 4 px allowance along the right
+// direction already lets this 18 px smear through.)
+TEST(MarkerOcclusionTest, ASmearNotAlongItsFingersMotionIsRefused) {
+  MarkerDetector detector;
+  const cv::Point2d d(0.8, 0.6), across(-0.6, 0.8);
+  // (A hexagon smeared by 18 px still passes as a still marker; a triangle is refused.)
+  for (int edges = 4; edges <= 5; ++edges) {
+    cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
+    const cv::Point2d truth = AddMarker(image, {100.2, 99.6}, 40.0, edges, 0.3 * edges);
+    Smear(image, d, 18.0);
+    Finish(image, 0.6, 3.0, 500 + edges);
+    const std::string what = "edges " + std::to_string(edges);
+    ASSERT_EQ(detector.Detect(image, MotionOf(edges, truth, d * 20.0)).size(), 1u) << what;
+    EXPECT_TRUE(detector.Detect(image).empty()) << what;
+    EXPECT_TRUE(detector.Detect(image, MotionOf(edges, truth, d * 2.5)).empty()) << what;
+    EXPECT_TRUE(detector.Detect(image, MotionOf(edges, truth, across * 20.0)).empty()) << what;
+    EXPECT_TRUE(detector.Detect(image, MotionOf(edges + 1, truth, d * 20.0)).empty()) << what;
+    EXPECT_TRUE(
+        detector.Detect(image, MotionOf(edges, truth + cv::Point2d(40, 0), d * 20.0)).empty())
+        << what;
+    ASSERT_FALSE(detector.refused().empty()) << what;
+    EXPECT_EQ(detector.refused()[0].reason, MarkerRefusal::kOccluded) << what;
+  }
+}
+
+// A moving finger's marker partly covered (another marker's white patch, as the index's over
+// the thumb in a pinch, or a finger of skin), smeared or not, with the finger's motion given:
+// along the motion (where a smear would cut it) or across it. Refused, or within 1 mm.
+TEST(MarkerOcclusionTest, AMovingMarkerPartlyCoveredIsRefusedNotTakenForASmear) {
+  MarkerDetector detector;
+  const double diameter = 36.0, r = diameter / 2, mm_per_px = kPolygonMm / diameter;
+  int cases = 0, refused = 0, seed = 0;
+  double max_error_mm = 0.0;
+  for (int edges = 3; edges <= 6; ++edges) {
+    const double motion_angle = 0.9 * edges;
+    const cv::Point2d d(std::cos(motion_angle), std::sin(motion_angle));
+    for (const double smear : {0.0, 8.0, 14.0}) {
+      for (const double side : {0.0, kPi, 0.5 * kPi}) {  // ahead, behind, across
+        const cv::Point2d u(std::cos(motion_angle + side), std::sin(motion_angle + side));
+        for (const double cover : {0.15, 0.3, 0.45}) {
+          for (const int occluder : {0, 1}) {
+            cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
+            const cv::Point2d centre(100.3, 99.8);
+            const cv::Point2d truth = AddMarker(image, centre, diameter, edges, 0.3 * edges);
+            if (smear > 0.0) Smear(image, d, smear);
+            if (occluder == 0) {
+              const double patch_r = r * kPatchRatio;
+              const cv::Point2d other = centre + u * (r * (1.0 - cover) + patch_r);
+              DrawMarker(image, RegularPolygon(other, r, 4, 0.3),
+                         RegularPolygon(other, patch_r, 96));
+            } else {
+              const cv::Point2d tip = centre + u * (r * (1.0 - cover));
+              const cv::Point2d normal(-u.y, u.x);
+              DrawMarker(image,
+                         {tip + normal * 8.0, tip - normal * 8.0, tip - normal * 8.0 + u * 120.0,
+                          tip + normal * 8.0 + u * 120.0},
+                         {}, 168.0, 0.0);
+            }
+            Finish(image, 0.8, 4.0, 700 + seed++);
+            // The finger moves fast: a frame period sweeps 20 px (the exposure shorter).
+            const MarkerList markers = detector.Detect(image, MotionOf(edges, truth, d * 20.0));
+            ++cases;
+            const MarkerDetection* m = Near(markers, truth, r);
+            if (!m) {
+              const RefusedMarker* why = RefusedNear(detector, truth, r);
+              EXPECT_NE(why, nullptr);
+              if (why) ++refused;
+              continue;
+            }
+            const std::string what = "edges " + std::to_string(edges) + " smear " +
+                                     std::to_string(smear) + " side " + std::to_string(side) +
+                                     " cover " + std::to_string(cover) + " occluder " +
+                                     std::to_string(occluder);
+            EXPECT_EQ(m->edges, edges) << what;
+            const double error_mm = cv::norm(m->centroid_px - truth) * mm_per_px;
+            max_error_mm = std::max(max_error_mm, error_mm);
+            EXPECT_LT(error_mm, 1.0) << what;
+          }
+        }
+      }
+    }
+  }
+  std::printf("moving and covered: %d cases, %d refused, the others within %.3f mm\n", cases,
+              refused, max_error_mm);
 }
 
 TEST(MarkerOcclusionTest, RefusesBadPatchOptions) {

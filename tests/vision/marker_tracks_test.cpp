@@ -80,5 +80,42 @@ TEST(MarkerTracks, EachFingerFollowsItsOwnMarkerNearestItsPrediction) {
   EXPECT_EQ(fresh.TrackOfEdges(7), nullptr);
 }
 
+TEST(ImageTrack, VelocityIsTheSlopeOfThePrediction) {
+  ImageTrack track;
+  EXPECT_FALSE(track.Velocity(0));
+  track.Add(0, Accelerating(0.0));
+  EXPECT_FALSE(track.Velocity(16 * kMs));  // one sample: no motion known
+  for (int k = 1; k < 3; ++k) track.Add(k * 16 * kMs, Accelerating(k * 0.016));
+  // v(t) = (400 + 3000 t, -200 + 1000 t) px/s, exactly for the parabola.
+  const std::optional<cv::Point2d> v = track.Velocity(48 * kMs);
+  ASSERT_TRUE(v);
+  EXPECT_NEAR(v->x, 400.0 + 3000.0 * 0.048, 1e-6);
+  EXPECT_NEAR(v->y, -200.0 + 1000.0 * 0.048, 1e-6);
+  EXPECT_FALSE(track.Velocity(16 * kMs));  // before the newest sample
+}
+
+TEST(MarkerTracks, MotionsAreEachTrackedFingersPredictionAndSweep) {
+  MarkerTracks tracks;  // thumb 3, index 4, middle 5, ring 6
+  const auto at = [](int edges, cv::Point2d p) {
+    MarkerDetection m;
+    m.edges = edges;
+    m.centroid_px = p;
+    m.area_px = 400.0;
+    return m;
+  };
+  // The index moves 6 px a frame along x; the thumb stands still; the others are not seen.
+  for (int k = 0; k < 3; ++k)
+    tracks.Update(k * 16 * kMs, {at(4, {100.0 + 6.0 * k, 50.0}), at(3, {20.0, 30.0})});
+  const std::vector<MarkerMotion> motions = tracks.Motions(48 * kMs);
+  ASSERT_EQ(motions.size(), 2u);
+  for (const MarkerMotion& m : motions) {
+    const bool index = m.edges == 4;
+    EXPECT_NEAR(m.at_px.x, index ? 118.0 : 20.0, 1e-6);
+    EXPECT_NEAR(m.sweep_px.x, index ? 6.0 : 0.0, 1e-6);  // 375 px/s over the 16 ms since
+    EXPECT_NEAR(m.sweep_px.y, 0.0, 1e-6);
+  }
+  EXPECT_TRUE(tracks.Motions(32 * kMs).empty());  // not after the last samples
+}
+
 }  // namespace
 }  // namespace teleop::vision

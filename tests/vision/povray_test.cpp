@@ -133,6 +133,85 @@ TEST(PovrayStereo, EveryMarkerFoundWithItsIdentityAndNoClutterTaken) {
   EXPECT_LE(sum_mm / measured, kMeanBoundMm);
 }
 
+// The same frames as a sequence (their stamps, 30 Hz): the image tracks give each finger's
+// motion, so a candidate near a moving finger may be taken for a smear. The partly covered
+// markers (frame 5's index, frame 6's thumb under the index's patch) must still be refused or
+// within 1 mm, the others found as before: a cover is not a smear.
+TEST(PovrayStereo, AsATrackedSequenceACoveredMarkerIsNotTakenForASmear) {
+  ImageFolderSource source(kDir, false);
+  const StereoCalibration calibration = *source.known_calibration();
+  const std::map<int64_t, std::set<std::string>> occluded = OccludedFingers();
+  StereoTracker tracker(calibration, DefaultFingerMarkers(), Options());
+  // Full frames: the poses jump between these frames (tens of px), past what windows follow.
+  WindowOptions full;
+  full.enabled = false;
+  tracker.SetWindowOptions(full);
+  StereoFrame frame;
+  int frames = 0, occluded_seen = 0;
+  double max_mm = 0.0, thumb_sweep_px = 0.0;
+  while (source.Next(frame) == FrameStatus::kFrame) {
+    ++frames;
+    const std::vector<MarkerMotion> motions =
+        tracker.left_search().tracks().Motions(frame.stamp_ns);
+    const StereoResult result = tracker.Process(frame);
+    ASSERT_TRUE(result.ok()) << result.reason;
+    const auto covered = occluded.find(frame.index);
+    for (const FingertipObservation& tip : result.fingertips) {
+      const std::string where = "frame " + std::to_string(frame.index) + " " + tip.finger;
+      const bool is_occluded = covered != occluded.end() && covered->second.count(tip.finger);
+      if (is_occluded) ++occluded_seen;
+      if (!is_occluded) {
+        EXPECT_TRUE(tip.detected) << where;
+      }
+      if (!tip.detected) continue;
+      const double error_mm = ErrorMm(tip.position_m, frame.truth->at(tip.finger));
+      EXPECT_LE(error_mm, is_occluded ? kOccludedBoundMm : kMaxBoundMm) << where;
+      if (!is_occluded) max_mm = std::max(max_mm, error_mm);
+    }
+    for (const MarkerMotion& m : motions) {
+      if (m.edges == 3 && frame.index == 6) thumb_sweep_px = cv::norm(m.sweep_px);
+    }
+  }
+  EXPECT_EQ(frames, 7);
+  EXPECT_EQ(occluded_seen, 2);
+  // The thumb jumps between these poses: its track calls it fast (a smear model applies).
+  EXPECT_GT(thumb_sweep_px, kMinSweepPx);
+  std::cout << "POV-Ray frames tracked: " << max_mm << " mm max, frame 6's thumb sweeps "
+            << thumb_sweep_px << " px\n";
+}
+
+// Frame 6's thumb, half under the index's white patch, given the fastest motion a finger could
+// have (20 px a frame period) along the line to the index (where the cover cuts it, as a smear
+// would), away from it, and across: a cover is not a smear, so it is refused or on its truth.
+TEST(PovrayStereo, TheCoveredThumbIsNotTakenForASmearWhateverItsMotion) {
+  ImageFolderSource source(kDir, false);
+  const StereoCalibration calibration = *source.known_calibration();
+  StereoFrame frame;
+  while (source.Next(frame) == FrameStatus::kFrame && frame.index != 6) {
+  }
+  ASSERT_EQ(frame.index, 6);
+  MarkerDetector detector(Options());
+  int refused = 0;
+  for (int camera = 0; camera < 2; ++camera) {
+    const cv::Point2d thumb = Project(calibration, camera, frame.truth->at("thumb"));
+    const cv::Point2d index = Project(calibration, camera, frame.truth->at("index"));
+    const cv::Point2d toward = (index - thumb) / cv::norm(index - thumb);
+    for (const cv::Point2d d : {toward, -toward, cv::Point2d(-toward.y, toward.x)}) {
+      const std::vector<MarkerMotion> motion{{3, thumb, d * 20.0}};
+      for (const MarkerDetection& m :
+           detector.Detect(camera == 0 ? frame.left : frame.right, motion)) {
+        if (m.edges == 3) {
+          EXPECT_LE(cv::norm(m.centroid_px - thumb), kOnTruthPx)
+              << "camera " << camera << " d " << d << " toward " << toward;
+        }
+      }
+      for (const RefusedMarker& r : detector.refused())
+        refused += cv::norm(r.centre_px - thumb) < 10.0;
+    }
+  }
+  std::cout << "frame 6's covered thumb with a fast motion given: refused " << refused << " of 6\n";
+}
+
 // The miss Options() works around, so that it is seen when the coarse pass changes: the default
 // detector finds every other unoccluded marker of the two frames, and the ring's hexagon once
 // the image moves by one pixel (so the marker itself is fine).
