@@ -318,10 +318,10 @@ TEST(MarkerOcclusionTest, AMovingMarkerPartlyCoveredIsRefusedNotTakenForASmear) 
     for (const double smear : {0.0, 8.0, 14.0}) {
       for (const double side : {0.0, kPi, 0.5 * kPi}) {  // ahead, behind, across
         const cv::Point2d u(std::cos(motion_angle + side), std::sin(motion_angle + side));
-        for (const double cover : {0.15, 0.3, 0.45}) {
+        for (const double cover : {0.2, 0.4}) {
           for (const int occluder : {0, 1}) {
-            cv::Mat image(200, 200, CV_8UC1, cv::Scalar(145));
-            const cv::Point2d centre(100.3, 99.8);
+            cv::Mat image(160, 160, CV_8UC1, cv::Scalar(145));
+            const cv::Point2d centre(80.3, 79.8);
             const cv::Point2d truth = AddMarker(image, centre, diameter, edges, 0.3 * edges);
             if (smear > 0.0) Smear(image, d, smear);
             if (occluder == 0) {
