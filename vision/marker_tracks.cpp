@@ -1,6 +1,7 @@
 #include "vision/marker_tracks.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 namespace teleop::vision {
@@ -37,6 +38,24 @@ cv::Point2d LagrangeSlope(const double* t, const cv::Point2d* p, int n, double a
     out += slope * p[i];
   }
   return out;
+}
+
+/// A finger's motion in a camera that lost it (`own`) as the other camera (`other`) saw it
+/// since (MarkerTracks::Motions); nullopt when the other has not seen it later.
+std::optional<MarkerMotion> CarriedMotion(const ImageTrack& own, const ImageTrack& other, int edges,
+                                          int64_t stamp_ns) {
+  // Only when the partner saw the finger after this camera last did (a loss here).
+  if (other.size() < 2 || other.last_stamp_ns() <= own.last_stamp_ns() ||
+      other.last_stamp_ns() >= stamp_ns)
+    return std::nullopt;
+  const int64_t period_ns = stamp_ns - other.last_stamp_ns();
+  // The partner's sample of this camera's last frame (a skew apart, under half a period).
+  const std::optional<cv::Point2d> then = other.SampleNear(own.last_stamp_ns(), period_ns / 2);
+  const std::optional<cv::Point2d> now = other.Predict(stamp_ns);
+  const std::optional<cv::Point2d> velocity = other.Velocity(stamp_ns);
+  const std::optional<cv::Point2d> last = own.Predict(own.last_stamp_ns());
+  if (!then || !now || !velocity || !last) return std::nullopt;
+  return MarkerMotion{edges, *last + (*now - *then), *velocity * (1e-9 * period_ns)};
 }
 
 }  // namespace
@@ -78,6 +97,19 @@ std::optional<cv::Point2d> ImageTrack::Velocity(int64_t stamp_ns) const {
   }
   if (n < 2) return std::nullopt;
   return LagrangeSlope(t, p, n, 1e-9 * static_cast<double>(stamp_ns - stamps_ns_[0]));
+}
+
+std::optional<cv::Point2d> ImageTrack::SampleNear(int64_t stamp_ns, int64_t within_ns) const {
+  std::optional<cv::Point2d> best;
+  int64_t best_gap = within_ns;
+  for (int i = 0; i < count_; ++i) {
+    const int64_t gap = std::abs(stamps_ns_[i] - stamp_ns);
+    if (gap <= best_gap) {
+      best_gap = gap;
+      best = px_[i];
+    }
+  }
+  return best;
 }
 
 cv::Point2d ImageTrack::Extrapolate(int64_t stamp_ns, const cv::Point2d& px,
@@ -124,11 +156,19 @@ void MarkerTracks::Update(int64_t stamp_ns, const MarkerList& markers) {
   }
 }
 
-std::vector<MarkerMotion> MarkerTracks::Motions(int64_t stamp_ns) const {
+std::vector<MarkerMotion> MarkerTracks::Motions(int64_t stamp_ns,
+                                                const MarkerTracks* partner) const {
   std::vector<MarkerMotion> motions;
   for (size_t f = 0; f < fingers_.size(); ++f) {
     const ImageTrack& track = tracks_[f];
     if (track.size() == 0 || track.last_stamp_ns() >= stamp_ns) continue;
+    if (partner && f < partner->tracks_.size() && partner->fingers_[f].edges == fingers_[f].edges) {
+      if (std::optional<MarkerMotion> carried =
+              CarriedMotion(track, partner->tracks_[f], fingers_[f].edges, stamp_ns)) {
+        motions.push_back(*carried);
+        continue;
+      }
+    }
     const std::optional<cv::Point2d> at = track.Predict(stamp_ns);
     const std::optional<cv::Point2d> velocity = track.Velocity(stamp_ns);
     if (!at || !velocity) continue;

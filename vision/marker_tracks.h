@@ -35,6 +35,8 @@ class ImageTrack {
   /// The image velocity at `stamp_ns`, px/s: the slope of Predict's polynomial (nullopt
   /// when Predict has fewer than two samples to go on).
   std::optional<cv::Point2d> Velocity(int64_t stamp_ns) const;
+  /// The sample nearest `stamp_ns`, if one is within `within_ns` of it.
+  std::optional<cv::Point2d> SampleNear(int64_t stamp_ns, int64_t within_ns) const;
   /// Carries a new measurement `px` at `stamp_ns` to `target_ns` along the track: the
   /// polynomial through it and the samples before it (no older than kMaxAgeNs), evaluated
   /// at `target_ns`; `px` itself without earlier samples.
@@ -68,7 +70,12 @@ class MarkerTracks {
   /// Each tracked finger's motion at `stamp_ns` (a later stamp than its last sample): its
   /// predicted position and its velocity times the time since that sample (a frame period on
   /// consecutive frames). They only let a smear along the motion through the occlusion tests.
-  std::vector<MarkerMotion> Motions(int64_t stamp_ns) const;
+  /// `partner`: the other camera's tracks of the same finger table. A finger this camera has
+  /// lost since the partner last saw it (no sample here for the partner's latest frames) moves
+  /// as the partner saw it: this camera's last sample carried by the partner's displacement
+  /// since then, the partner's velocity for the sweep (a near-parallel rig's cameras see alike
+  /// image motions; depth motion differs by the disparity's change).
+  std::vector<MarkerMotion> Motions(int64_t stamp_ns, const MarkerTracks* partner = nullptr) const;
   /// The track of the finger whose marker has `edges` edges (nullptr: none).
   const ImageTrack* TrackOfEdges(int edges) const;
   /// Forgets everything.

@@ -270,8 +270,8 @@ StereoResult StereoTracker::Process(const StereoFrame& frame) {
     return std::move(*refused);
   const int64_t left_ns = frame.LeftStampNs(), right_ns = frame.RightStampNs();
   const auto t0 = Clock::now();
-  MarkerList left_markers = left_search_.Detect(frame.left, left_ns);
-  MarkerList right_markers = right_search_.Detect(frame.right, right_ns);
+  MarkerList left_markers = left_search_.Detect(frame.left, left_ns, &right_search_.tracks());
+  MarkerList right_markers = right_search_.Detect(frame.right, right_ns, &left_search_.tracks());
   const auto t1 = Clock::now();
   StereoResult result = matcher_
                             ? StereoResult{}

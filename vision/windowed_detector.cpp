@@ -34,7 +34,8 @@ std::vector<cv::Rect> WindowedDetector::PredictedWindows(int64_t stamp_ns, cv::S
   return windows;
 }
 
-MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
+MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns,
+                                    const MarkerTracks* partner) {
   windows_.clear();
   refused_.clear();
   if (options_.enabled && image.size() == last_size_ &&
@@ -44,7 +45,7 @@ MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
   last_size_ = image.size();
   full_frame_ = windows_.empty();
   // The fingers' tracked motions: a marker smeared along its finger's is not refused.
-  std::vector<MarkerMotion> motions = tracks_.Motions(stamp_ns);
+  std::vector<MarkerMotion> motions = tracks_.Motions(stamp_ns, partner);
   if (full_frame_) {
     frames_since_full_ = 0;
     windows_.push_back(cv::Rect(cv::Point(0, 0), image.size()));

@@ -38,8 +38,9 @@ class WindowedDetector {
   WindowedDetector(std::vector<FingerMarker> fingers, MarkerDetectorOptions detector_options = {},
                    WindowOptions options = {});
 
-  /// Markers of `image` captured at `stamp_ns` (full-image pixel coordinates).
-  MarkerList Detect(const cv::Mat& image, int64_t stamp_ns);
+  /// Markers of `image` captured at `stamp_ns` (full-image pixel coordinates). `partner`:
+  /// the other camera's tracks, for the motion of a finger lost here (MarkerTracks::Motions).
+  MarkerList Detect(const cv::Mat& image, int64_t stamp_ns, const MarkerTracks* partner = nullptr);
   /// Feeds the markers taken from this image (Detect's) to the tracks.
   void Update(int64_t stamp_ns, const MarkerList& markers);
   /// The refused candidates of the last Detect (full-image coordinates).

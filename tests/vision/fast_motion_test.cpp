@@ -193,11 +193,11 @@ TEST(FastScenarios, LongExposureSmearsAreFoundAlongTheFingersMotion) {
 TEST(FastScenarios, TwentyMillisecondSmearsAreFoundOrLostNeverWrong) {
   // At 20 ms (longer than the 16.7 ms frame period) the pinch's index and thumb are lost on
   // some frames: the start of the stroke (the tracks still say "still", so no smear is
-  // allowed) and the closed pinch (the smeared patches run together). Measured 73.4 % on these
-  // frames, 91.4 % over the whole play (the 98 % target is not met at 20 ms). What is
+  // allowed) and the closed pinch (the smeared patches run together). Measured 78.1 % on these
+  // frames, 92.6 % over the whole play (the 98 % target is not met at 20 ms). What is
   // reported keeps its identity and the 1 mm bound.
   const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, 0.020);
-  EXPECT_GE(pinch.rate(), 0.7);
+  EXPECT_GE(pinch.rate(), 0.75);
   EXPECT_EQ(pinch.wrong_identity, 0);
   EXPECT_LE(pinch.max_mm, 1.0);
 }

@@ -117,5 +117,39 @@ TEST(MarkerTracks, MotionsAreEachTrackedFingersPredictionAndSweep) {
   EXPECT_TRUE(tracks.Motions(32 * kMs).empty());  // not after the last samples
 }
 
+TEST(MarkerTracks, AFingerLostHereMovesAsTheOtherCameraSawIt) {
+  const auto at = [](int edges, cv::Point2d p) {
+    MarkerDetection m;
+    m.edges = edges;
+    m.centroid_px = p;
+    m.area_px = 400.0;
+    return m;
+  };
+  // Both cameras see the index still at frames 0-1; at frame 2 it moves 5 px along x in the
+  // right image and this (left) camera loses it.
+  MarkerTracks left, right;
+  for (int k = 0; k < 2; ++k) {
+    left.Update(k * 16 * kMs, {at(4, {200.0, 50.0})});
+    right.Update(k * 16 * kMs, {at(4, {150.0, 50.0})});
+  }
+  left.Update(32 * kMs, {});
+  right.Update(32 * kMs, {at(4, {155.0, 50.0})});
+  const std::vector<MarkerMotion> alone = left.Motions(48 * kMs);
+  ASSERT_EQ(alone.size(), 1u);
+  EXPECT_NEAR(cv::norm(alone[0].sweep_px), 0.0, 1e-9);  // its own track says still
+  const std::vector<MarkerMotion> carried = left.Motions(48 * kMs, &right);
+  ASSERT_EQ(carried.size(), 1u);
+  // The right's parabola through 150, 150, 155 (p = 150 + 5/512 t (t - 16), t in ms): at 48 ms
+  // 165, 15 px on from frame 1 (the left's last sample); slope 781.25 px/s there, 12.5 px over
+  // the 16 ms period.
+  EXPECT_NEAR(carried[0].at_px.x, 215.0, 1e-6);
+  EXPECT_NEAR(carried[0].at_px.y, 50.0, 1e-6);
+  EXPECT_NEAR(carried[0].sweep_px.x, 12.5, 1e-6);
+  // A finger both cameras see keeps its own motion.
+  left.Update(48 * kMs, {at(4, {215.0, 50.0})});
+  right.Update(48 * kMs, {at(4, {165.0, 50.0})});
+  EXPECT_NEAR(left.Motions(64 * kMs, &right)[0].at_px.x, left.Motions(64 * kMs)[0].at_px.x, 1e-9);
+}
+
 }  // namespace
 }  // namespace teleop::vision
