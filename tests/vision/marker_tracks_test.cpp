@@ -80,5 +80,76 @@ TEST(MarkerTracks, EachFingerFollowsItsOwnMarkerNearestItsPrediction) {
   EXPECT_EQ(fresh.TrackOfEdges(7), nullptr);
 }
 
+TEST(ImageTrack, VelocityIsTheSlopeOfThePrediction) {
+  ImageTrack track;
+  EXPECT_FALSE(track.Velocity(0));
+  track.Add(0, Accelerating(0.0));
+  EXPECT_FALSE(track.Velocity(16 * kMs));  // one sample: no motion known
+  for (int k = 1; k < 3; ++k) track.Add(k * 16 * kMs, Accelerating(k * 0.016));
+  // v(t) = (400 + 3000 t, -200 + 1000 t) px/s, exactly for the parabola.
+  const std::optional<cv::Point2d> v = track.Velocity(48 * kMs);
+  ASSERT_TRUE(v);
+  EXPECT_NEAR(v->x, 400.0 + 3000.0 * 0.048, 1e-6);
+  EXPECT_NEAR(v->y, -200.0 + 1000.0 * 0.048, 1e-6);
+  EXPECT_FALSE(track.Velocity(16 * kMs));  // before the newest sample
+}
+
+TEST(MarkerTracks, MotionsAreEachTrackedFingersPredictionAndSweep) {
+  MarkerTracks tracks;  // thumb 3, index 4, middle 5, ring 6
+  const auto at = [](int edges, cv::Point2d p) {
+    MarkerDetection m;
+    m.edges = edges;
+    m.centroid_px = p;
+    m.area_px = 400.0;
+    return m;
+  };
+  // The index moves 6 px a frame along x; the thumb stands still; the others are not seen.
+  for (int k = 0; k < 3; ++k)
+    tracks.Update(k * 16 * kMs, {at(4, {100.0 + 6.0 * k, 50.0}), at(3, {20.0, 30.0})});
+  const std::vector<MarkerMotion> motions = tracks.Motions(48 * kMs);
+  ASSERT_EQ(motions.size(), 2u);
+  for (const MarkerMotion& m : motions) {
+    const bool index = m.edges == 4;
+    EXPECT_NEAR(m.at_px.x, index ? 118.0 : 20.0, 1e-6);
+    EXPECT_NEAR(m.sweep_px.x, index ? 6.0 : 0.0, 1e-6);  // 375 px/s over the 16 ms since
+    EXPECT_NEAR(m.sweep_px.y, 0.0, 1e-6);
+  }
+  EXPECT_TRUE(tracks.Motions(32 * kMs).empty());  // not after the last samples
+}
+
+TEST(MarkerTracks, AFingerLostHereMovesAsTheOtherCameraSawIt) {
+  const auto at = [](int edges, cv::Point2d p) {
+    MarkerDetection m;
+    m.edges = edges;
+    m.centroid_px = p;
+    m.area_px = 400.0;
+    return m;
+  };
+  // Both cameras see the index still at frames 0-1; at frame 2 it moves 5 px along x in the
+  // right image and this (left) camera loses it.
+  MarkerTracks left, right;
+  for (int k = 0; k < 2; ++k) {
+    left.Update(k * 16 * kMs, {at(4, {200.0, 50.0})});
+    right.Update(k * 16 * kMs, {at(4, {150.0, 50.0})});
+  }
+  left.Update(32 * kMs, {});
+  right.Update(32 * kMs, {at(4, {155.0, 50.0})});
+  const std::vector<MarkerMotion> alone = left.Motions(48 * kMs);
+  ASSERT_EQ(alone.size(), 1u);
+  EXPECT_NEAR(cv::norm(alone[0].sweep_px), 0.0, 1e-9);  // its own track says still
+  const std::vector<MarkerMotion> carried = left.Motions(48 * kMs, &right);
+  ASSERT_EQ(carried.size(), 1u);
+  // The right's parabola through 150, 150, 155 (p = 150 + 5/512 t (t - 16), t in ms): at 48 ms
+  // 165, 15 px on from frame 1 (the left's last sample); slope 781.25 px/s there, 12.5 px over
+  // the 16 ms period.
+  EXPECT_NEAR(carried[0].at_px.x, 215.0, 1e-6);
+  EXPECT_NEAR(carried[0].at_px.y, 50.0, 1e-6);
+  EXPECT_NEAR(carried[0].sweep_px.x, 12.5, 1e-6);
+  // A finger both cameras see keeps its own motion.
+  left.Update(48 * kMs, {at(4, {215.0, 50.0})});
+  right.Update(48 * kMs, {at(4, {165.0, 50.0})});
+  EXPECT_NEAR(left.Motions(64 * kMs, &right)[0].at_px.x, left.Motions(64 * kMs)[0].at_px.x, 1e-9);
+}
+
 }  // namespace
 }  // namespace teleop::vision
