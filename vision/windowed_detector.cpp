@@ -24,14 +24,31 @@ std::vector<cv::Rect> WindowedDetector::PredictedWindows(int64_t stamp_ns, cv::S
     if (!at || !last || tracks_.size_px(f) <= 0.0 || track.last_stamp_ns() >= stamp_ns) return {};
     const double half =
         options_.size_factor * tracks_.size_px(f) + cv::norm(*at - *last) + kWindowMarginPx;
-    const cv::Rect window = cv::Rect(cv::Point(static_cast<int>(std::floor(at->x - half)),
-                                               static_cast<int>(std::floor(at->y - half))),
-                                     cv::Point(static_cast<int>(std::ceil(at->x + half)) + 1,
-                                               static_cast<int>(std::ceil(at->y + half)) + 1)) &
-                            image;
+    // Even corners: a large marker's 2x2-mean refinement sees the blocks the full frame does.
+    const int x0 = static_cast<int>(std::floor(at->x - half)) & ~1,
+              y0 = static_cast<int>(std::floor(at->y - half)) & ~1;
+    const cv::Rect window =
+        cv::Rect(cv::Point(x0, y0), cv::Point(static_cast<int>(std::ceil(at->x + half)) + 1,
+                                              static_cast<int>(std::ceil(at->y + half)) + 1)) &
+        image;
     if (window.area() > 0) windows.push_back(window);
   }
   return windows;
+}
+
+bool WindowedDetector::CutByWindow(const MarkerDetection& m, const cv::Rect& window,
+                                   cv::Size image) const {
+  double radius = 0.0;  // circumradius, px
+  for (const cv::Point2f& p : m.outline)
+    radius = std::max(radius, cv::norm(cv::Point2d(p) - m.centroid_px));
+  // The refinement reads the white ring out to max(ratio * edge, edge + min) from the centre
+  // (MarkerDetectorOptions::white_ring_ratio), plus a pixel of interpolation.
+  const MarkerDetectorOptions& o = detector_.options();
+  const double reach = std::max(o.white_ring_ratio * radius, radius + o.white_ring_min_px) + 2.0;
+  const cv::Point2d c = m.centroid_px;  // window pixels
+  return (window.x > 0 && c.x < reach) || (window.y > 0 && c.y < reach) ||
+         (window.br().x < image.width && c.x > window.width - 1 - reach) ||
+         (window.br().y < image.height && c.y > window.height - 1 - reach);
 }
 
 MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
@@ -54,8 +71,11 @@ MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns) {
   MarkerList markers;
   for (const cv::Rect& window : windows_) {
     const cv::Point2d offset(window.x, window.y);
-    // Windows may overlap (fingers close together): a marker seen in two is taken once.
+    // Windows may overlap (fingers close together): a marker seen in two is taken once, and
+    // only from a window that holds its whole white ring (another finger's window may cut it,
+    // which moves its centre).
     for (MarkerDetection& m : detector_.Detect(image(window))) {
+      if (CutByWindow(m, window, image.size())) continue;
       m.centroid_px += offset;
       const bool again = std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& o) {
         return cv::norm(o.centroid_px - m.centroid_px) < 0.5 * std::sqrt(o.area_px);

@@ -59,6 +59,9 @@ class WindowedDetector {
   /// The windows around the fingers' predictions (one per finger, they may overlap);
   /// empty if a finger has none.
   std::vector<cv::Rect> PredictedWindows(int64_t stamp_ns, cv::Size size) const;
+  /// Whether `window` (of an image of `image` size) cuts into the white ring of `m` (found in
+  /// the window, window pixels): where a full-frame search would read more of the image.
+  bool CutByWindow(const MarkerDetection& m, const cv::Rect& window, cv::Size image) const;
 
   WindowOptions options_;
   MarkerDetector detector_;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -109,6 +110,42 @@ TEST(WindowedDetector, StereoTrackerHoldsNoPredictionForALostFinger) {
   const StereoResult r = tracker.Process(frame);
   for (const FingertipObservation& tip : r.fingertips)
     EXPECT_EQ(tip.detected, tip.finger != "index") << tip.finger;
+}
+
+// On `pinch` at 640x480 the ring's marker lies in the middle finger's window too, near its
+// edge: taken from there, its white ring was cut and its centre moved by up to 0.08 px (0.36 mm
+// in 3D). A marker is taken only from a window that holds its whole ring, so windows and full
+// frames agree (measured 0.0086 px, 0.030 mm; before: 0.079 px, 0.362 mm).
+TEST(WindowedDetector, WindowsAndFullFramesGiveTheSameFingertipsOnAPinch) {
+  const SyntheticSource source("pinch", false, {640, 480});
+  StereoTracker windowed(*source.known_calibration()), full(*source.known_calibration());
+  WindowOptions off;
+  off.enabled = false;
+  full.SetWindowOptions(off);
+  constexpr int kFrames = 120;
+  int full_passes = 0, compared = 0;
+  double max_mm = 0.0;
+  for (int i = 0; i < kFrames; ++i) {
+    StereoFrame frame;
+    source.Render(i * source.frames() / kFrames, frame);
+    frame.stamp_ns = i * kPeriodNs;
+    const StereoResult a = windowed.Process(frame), b = full.Process(frame);
+    full_passes += windowed.left_search().full_frame() ? 1 : 0;
+    ASSERT_EQ(a.fingertips.size(), b.fingertips.size());
+    for (size_t k = 0; k < a.fingertips.size(); ++k) {
+      const FingertipObservation &p = a.fingertips[k], &q = b.fingertips[k];
+      EXPECT_EQ(p.detected, q.detected) << "frame " << i << " " << p.finger;
+      if (!p.detected || !q.detected) continue;
+      double d2 = 0.0;
+      for (int j = 0; j < 3; ++j)
+        d2 += (p.position_m[j] - q.position_m[j]) * (p.position_m[j] - q.position_m[j]);
+      max_mm = std::max(max_mm, 1e3 * std::sqrt(d2));
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 3 * kFrames);
+  EXPECT_LT(full_passes, kFrames / 5);  // the windows were searched
+  EXPECT_LT(max_mm, 0.06);
 }
 
 TEST(WindowedDetector, RefusesBadOptions) {
