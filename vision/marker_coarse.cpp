@@ -19,8 +19,9 @@ void HalveRows(const uint8_t* a, const uint8_t* b, int out_width, uint8_t* out) 
   for (; x + 16 <= out_width; x += 16) {
     const __m128i v0 = _mm_avg_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 2 * x)),
                                     _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 2 * x)));
-    const __m128i v1 = _mm_avg_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 2 * x + 16)),
-                                    _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 2 * x + 16)));
+    const __m128i v1 =
+        _mm_avg_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 2 * x + 16)),
+                     _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 2 * x + 16)));
     const __m128i even = _mm_packus_epi16(_mm_and_si128(v0, low), _mm_and_si128(v1, low));
     const __m128i odd = _mm_packus_epi16(_mm_srli_epi16(v0, 8), _mm_srli_epi16(v1, 8));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(out + x), _mm_avg_epu8(even, odd));
@@ -34,35 +35,39 @@ void HalveRows(const uint8_t* a, const uint8_t* b, int out_width, uint8_t* out) 
 
 }  // namespace
 
-void DecimateMean(const cv::Mat& src, int factor, cv::Mat& dst) {
+void DecimateMean(const cv::Mat& src, int factor, cv::Mat& dst, std::vector<uint8_t>& work) {
   CV_Assert(src.type() == CV_8UC1 && (factor == 2 || factor == 4));
   const int width = src.cols / factor, height = src.rows / factor;
   dst.create(height, width, CV_8UC1);
   if (factor == 2) {
-    for (int y = 0; y < height; ++y) HalveRows(src.ptr<uint8_t>(2 * y), src.ptr<uint8_t>(2 * y + 1), width, dst.ptr<uint8_t>(y));
+    for (int y = 0; y < height; ++y)
+      HalveRows(src.ptr<uint8_t>(2 * y), src.ptr<uint8_t>(2 * y + 1), width, dst.ptr<uint8_t>(y));
     return;
   }
   // The middle two rows of each block only (4 wide x 2 high): half the memory traffic,
   // which dominates on images fresh from a camera. +32 bytes of slack for full vectors.
-  std::vector<uint8_t> middle(2 * static_cast<size_t>(width) + 32);
+  work.resize(2 * static_cast<size_t>(width) + 32);
   for (int y = 0; y < height; ++y) {
-    HalveRows(src.ptr<uint8_t>(4 * y + 1), src.ptr<uint8_t>(4 * y + 2), 2 * width, middle.data());
-    HalveRows(middle.data(), middle.data(), width, dst.ptr<uint8_t>(y));
+    HalveRows(src.ptr<uint8_t>(4 * y + 1), src.ptr<uint8_t>(4 * y + 2), 2 * width, work.data());
+    HalveRows(work.data(), work.data(), width, dst.ptr<uint8_t>(y));
   }
 }
 
-void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile_min) {
+void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile_min,
+                  std::vector<uint8_t>& work) {
   CV_Assert(src.type() == CV_8UC1 && tile > 0);
   const int tw = (src.cols + tile - 1) / tile, th = (src.rows + tile - 1) / tile;
   tile_max.create(th, tw, CV_8UC1);
   tile_min.create(th, tw, CV_8UC1);
-  std::vector<uint8_t> col_max(src.cols), col_min(src.cols);
+  work.resize(2 * static_cast<size_t>(src.cols));
+  uint8_t* const col_max = work.data();
+  uint8_t* const col_min = work.data() + src.cols;
   for (int ty = 0; ty < th; ++ty) {
     const int y0 = ty * tile, y1 = std::min(src.rows, y0 + tile);
-    std::memcpy(col_max.data(), src.ptr<uint8_t>(y0), src.cols);
-    std::memcpy(col_min.data(), src.ptr<uint8_t>(y0), src.cols);
-    uint8_t* __restrict hi = col_max.data();
-    uint8_t* __restrict lo = col_min.data();
+    std::memcpy(col_max, src.ptr<uint8_t>(y0), src.cols);
+    std::memcpy(col_min, src.ptr<uint8_t>(y0), src.cols);
+    uint8_t* __restrict hi = col_max;
+    uint8_t* __restrict lo = col_min;
     const int width = src.cols;
     for (int y = y0 + 1; y < y1; ++y) {
       const uint8_t* __restrict row = src.ptr<uint8_t>(y);
@@ -88,6 +93,34 @@ void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile
 
 namespace {
 
+// Max (kMax) or min over the rows of `m` within `radius` of each row, then the same along
+// each row, written back to `m`. Padding with the neutral value clips the square.
+template <bool kMax>
+void Spread(cv::Mat& m, int radius, std::vector<uint8_t>& work) {
+  const auto take = [](uint8_t a, uint8_t b) { return kMax ? std::max(a, b) : std::min(a, b); };
+  const int w = m.cols, h = m.rows;
+  work.assign(static_cast<size_t>(w) * h + w + 2 * radius, kMax ? 0 : 255);
+  uint8_t* columns = work.data();  // h x w: the vertical pass
+  uint8_t* padded = columns + static_cast<size_t>(w) * h + radius;
+  for (int y = 0; y < h; ++y) {
+    uint8_t* __restrict out = columns + static_cast<size_t>(y) * w;
+    std::memcpy(out, m.ptr<uint8_t>(std::max(0, y - radius)), w);
+    for (int r = std::max(0, y - radius) + 1; r <= std::min(h - 1, y + radius); ++r) {
+      const uint8_t* __restrict in = m.ptr<uint8_t>(r);
+      for (int x = 0; x < w; ++x) out[x] = take(out[x], in[x]);
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    std::memcpy(padded, columns + static_cast<size_t>(y) * w, w);
+    uint8_t* __restrict out = m.ptr<uint8_t>(y);
+    std::memcpy(out, padded - radius, w);
+    for (int s = 1 - radius; s <= radius; ++s) {
+      const uint8_t* __restrict in = padded + s;
+      for (int x = 0; x < w; ++x) out[x] = take(out[x], in[x]);
+    }
+  }
+}
+
 int Root(std::vector<MaskBlobWorkspace::Run>& runs, int i) {
   while (runs[i].parent != i) {
     runs[i].parent = runs[runs[i].parent].parent;
@@ -108,8 +141,14 @@ void Unite(std::vector<MaskBlobWorkspace::Run>& runs, int a, int b) {
 
 }  // namespace
 
-void FindMaskBlobs(const cv::Mat& mask, const cv::Mat& values, int max_side, MaskBlobWorkspace& work,
-                   std::vector<MaskBlob>& blobs) {
+void SpreadExtremes(cv::Mat& tile_max, cv::Mat& tile_min, int radius, std::vector<uint8_t>& work) {
+  CV_Assert(tile_max.type() == CV_8UC1 && tile_min.type() == CV_8UC1 && radius >= 0);
+  Spread<true>(tile_max, radius, work);
+  Spread<false>(tile_min, radius, work);
+}
+
+void FindMaskBlobs(const cv::Mat& mask, const cv::Mat& values, int max_side,
+                   MaskBlobWorkspace& work, std::vector<MaskBlob>& blobs) {
   CV_Assert(mask.type() == CV_8UC1 && values.type() == CV_8UC1 && mask.size() == values.size());
   const int w = mask.cols, h = mask.rows;
   auto& runs = work.runs;
@@ -138,12 +177,12 @@ void FindMaskBlobs(const cv::Mat& mask, const cv::Mat& values, int max_side, Mas
       runs.push_back({y, start, x, index});
     }
     if (y == 0) continue;
-    // 8-connectivity: runs of the previous row that overlap [start - 1, end].
+    // 4-connectivity: runs of the previous row that share a column with [start, end).
     int p = work.row_first[y - 1];
     const int p_end = work.row_first[y];
     for (int i = work.row_first[y]; i < static_cast<int>(runs.size()); ++i) {
-      while (p < p_end && runs[p].x1 < runs[i].x0) ++p;  // ends before start - 1
-      for (int q = p; q < p_end && runs[q].x0 <= runs[i].x1; ++q) Unite(runs, i, q);
+      while (p < p_end && runs[p].x1 <= runs[i].x0) ++p;  // ends before start
+      for (int q = p; q < p_end && runs[q].x0 < runs[i].x1; ++q) Unite(runs, i, q);
     }
   }
   work.row_first[h] = static_cast<int>(runs.size());
@@ -165,7 +204,8 @@ void FindMaskBlobs(const cv::Mat& mask, const cv::Mat& values, int max_side, Mas
     b.x0 = std::min(b.x0, r.x0);
     b.x1 = std::max(b.x1, r.x1 - 1);
     b.y1 = std::max(b.y1, r.y);
-    if (r.y == 0 || r.y == h - 1 || r.x0 == 0 || r.x1 == w) work.keep[root] = 2;  // touches the border
+    if (r.y == 0 || r.y == h - 1 || r.x0 == 0 || r.x1 == w)
+      work.keep[root] = 2;  // touches the border
   }
   for (int i = 0; i < static_cast<int>(runs.size()); ++i) {
     if (work.keep[i] != 1) continue;

@@ -13,11 +13,29 @@ namespace teleop::vision {
 namespace {
 
 constexpr int kTile = 4;  // coarse pixels per side of a local-level tile
+// Up to this many tiles (a search window's), SpreadExtremes beats cv::dilate / cv::erode.
+constexpr size_t kSmallTileGrid = 400;
+
+// The options of a refinement on a 2x2-mean image: the sizes in pixels halved.
+MarkerDetectorOptions Halved(MarkerDetectorOptions o) {
+  o.min_marker_px *= 0.5;
+  o.max_marker_px *= 0.5;
+  o.white_ring_min_px *= 0.5;
+  o.max_outline_deviation_px *= 0.5;
+  o.centroid_dilate_px = (o.centroid_dilate_px + 1) / 2;
+  return o;
+}
+
+// A point of the 2x2-mean image whose (0, 0) pixel covers full pixels `origin` + {0, 1}^2, in
+// full-image pixels.
+cv::Point2d FromHalf(const cv::Point2d& p, cv::Point origin) {
+  return {2.0 * p.x + 0.5 + origin.x, 2.0 * p.y + 0.5 + origin.y};
+}
 
 }  // namespace
 
 MarkerDetector::MarkerDetector(MarkerDetectorOptions options)
-    : options_(Checked(options)), refiner_(options_) {}
+    : options_(Checked(options)), refiner_(options_), half_refiner_(Halved(options_)) {}
 
 MarkerDetectorOptions MarkerDetector::Checked(const MarkerDetectorOptions& options) {
   const auto& o = options;
@@ -89,7 +107,7 @@ MarkerList MarkerDetector::Detect(const cv::Mat& image) {
   for (const MaskBlob& blob : blobs_) {
     MarkerDetection marker;
     const RefineOutcome outcome = Refine(*grey, blob, marker);
-    if (outcome == RefineOutcome::kRefused) refused_.push_back(refiner_.refused());
+    if (outcome == RefineOutcome::kRefused) refused_.push_back(last_refused_);
     if (outcome != RefineOutcome::kMarker) continue;
     const bool duplicate =
         std::any_of(markers.begin(), markers.end(), [&](const MarkerDetection& m) {
@@ -102,16 +120,20 @@ MarkerList MarkerDetector::Detect(const cv::Mat& image) {
 
 void MarkerDetector::CoarsePass(const cv::Mat& grey) {
   const int f = options_.coarse_factor;
-  DecimateMean(grey, f, coarse_);
-  TileExtremes(coarse_, kTile, tile_max_, tile_min_);
+  DecimateMean(grey, f, coarse_, work_);
+  TileExtremes(coarse_, kTile, tile_max_, tile_min_, work_);
   // Local white/black: extremes over a window reaching from a big polygon's centre to
   // its patch.
   const double reach = 0.5 * options_.max_marker_px * options_.white_ring_ratio + 2.0 * f;
   const int radius = static_cast<int>(std::ceil(reach / (kTile * f)));
-  const cv::Mat kernel =
-      cv::getStructuringElement(cv::MORPH_RECT, {2 * radius + 1, 2 * radius + 1});
-  cv::dilate(tile_max_, tile_max_, kernel);
-  cv::erode(tile_min_, tile_min_, kernel);
+  if (tile_max_.total() <= kSmallTileGrid) {
+    SpreadExtremes(tile_max_, tile_min_, radius, work_);
+  } else {
+    if (kernel_.rows != 2 * radius + 1)
+      kernel_ = cv::getStructuringElement(cv::MORPH_RECT, {2 * radius + 1, 2 * radius + 1});
+    cv::dilate(tile_max_, tile_max_, kernel_);
+    cv::erode(tile_min_, tile_min_, kernel_);
+  }
 
   // Dark where below the local mid level, and only where the local contrast is enough
   // (coarse averaging halves a small marker's contrast).
@@ -182,7 +204,33 @@ RefineOutcome MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob,
                cv::Point(static_cast<int>(centre.x + reach) + 1,
                          static_cast<int>(centre.y + reach) + 1)) &
       cv::Rect(0, 0, grey.cols, grey.rows);
-  return refiner_.Refine(grey, input, marker);
+  if (f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1) >= kHalveAbovePx)
+    return RefineHalved(grey, input, marker);
+  const RefineOutcome outcome = refiner_.Refine(grey, input, marker);
+  if (outcome == RefineOutcome::kRefused) last_refused_ = refiner_.refused();
+  return outcome;
+}
+
+RefineOutcome MarkerDetector::RefineHalved(const cv::Mat& grey, MarkerSeed seed,
+                                           MarkerDetection& marker) {
+  // Even-aligned, so the 2x2 blocks are the same whatever window the image was cut from
+  // at even offsets.
+  const cv::Point origin(seed.roi.x & ~1, seed.roi.y & ~1);
+  const cv::Rect aligned(origin, cv::Point(origin.x + (seed.roi.br().x - origin.x) / 2 * 2,
+                                           origin.y + (seed.roi.br().y - origin.y) / 2 * 2));
+  DecimateMean(grey(aligned), 2, half_, work_);
+  seed.seed_px = (seed.seed_px - origin) / 2;
+  seed.roi = cv::Rect(0, 0, half_.cols, half_.rows);
+  const RefineOutcome outcome = half_refiner_.Refine(half_, seed, marker);
+  if (outcome == RefineOutcome::kRefused) {
+    last_refused_ = half_refiner_.refused();
+    last_refused_.centre_px = FromHalf(last_refused_.centre_px, origin);
+  }
+  if (outcome != RefineOutcome::kMarker) return outcome;
+  marker.centroid_px = FromHalf(marker.centroid_px, origin);
+  marker.area_px *= 4.0;
+  for (cv::Point2f& p : marker.outline) p = cv::Point2f(FromHalf(p, origin));
+  return outcome;
 }
 
 }  // namespace teleop::vision

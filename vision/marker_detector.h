@@ -17,8 +17,13 @@ namespace teleop::vision {
 /// paper's tests (centre and its 8-neighbourhood dark, surrounded by a larger white
 /// area, whole and brighter than what surrounds it), a sub-pixel radial outline whose
 /// dominant harmonic gives the edge count (after removing the affine distortion of a
-/// tilted marker), and a grey-level weighted centroid. Keeps work buffers: not thread-safe, use one
-/// detector per thread.
+/// tilted marker), and a grey-level weighted centroid. A marker over kHalveAbovePx across is
+/// refined on a 2x2-mean copy of its region (its cost grows with its pixels; the centroid of
+/// a 2x2 mean is that of the full image, and the marker is still >= 20 px across). Keeps work
+/// buffers: not thread-safe, use one detector per thread.
+/// Markers whose coarse blob is at least this wide, px, are refined at half resolution.
+constexpr double kHalveAbovePx = 40.0;
+
 class MarkerDetector {
  public:
   /// Throws std::invalid_argument on impossible options.
@@ -39,17 +44,24 @@ class MarkerDetector {
   static MarkerDetectorOptions Checked(const MarkerDetectorOptions& options);
   void CoarsePass(const cv::Mat& grey);
   RefineOutcome Refine(const cv::Mat& grey, const MaskBlob& blob, MarkerDetection& marker);
+  /// Refine on a 2x2-mean copy of `seed.roi` (a large marker), in full-image pixels.
+  RefineOutcome RefineHalved(const cv::Mat& grey, MarkerSeed seed, MarkerDetection& marker);
 
   MarkerDetectorOptions options_;
   MarkerRefiner refiner_;
+  MarkerRefiner half_refiner_;   // options_ with pixel sizes halved
+  cv::Mat half_;                 // RefineHalved's decimated region
   cv::Mat coarse_;               // decimated grey
   cv::Mat tile_max_, tile_min_;  // local white / black per tile of coarse pixels
   cv::Mat dark_;                 // coarse dark mask
   cv::Mat grey_;                 // converted input when it is colour
   std::vector<uint8_t> threshold_row_;
+  std::vector<uint8_t> work_;  // scratch of the coarse pass
+  cv::Mat kernel_;             // the local levels' square
   MaskBlobWorkspace blob_work_;
   std::vector<MaskBlob> blobs_;
   std::vector<RefusedMarker> refused_;
+  RefusedMarker last_refused_;  // the last Refine's, when it refused
 };
 
 }  // namespace teleop::vision

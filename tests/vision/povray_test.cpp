@@ -51,16 +51,6 @@ cv::Point2d Project(const StereoCalibration& c, int camera, const std::array<dou
   return out[0];
 }
 
-/// The detector's options for these frames. The default coarse pass (coarse_factor 4) misses
-/// the ring's hexagon in right/000000.png and right/000005.png (at 313.5, 190.4, 18 px across
-/// its vertices, on a whole patch) although it finds it with the image shifted by one pixel:
-/// CoarseFactorFourMissesOneMarkerPlacement below keeps that on record. Factor 2 finds all.
-MarkerDetectorOptions Options() {
-  MarkerDetectorOptions options;
-  options.coarse_factor = 2;
-  return options;
-}
-
 /// The fingers scenes.json says are partly covered in each frame.
 std::map<int64_t, std::set<std::string>> OccludedFingers() {
   std::ifstream in(kDir + "/scenes.json");
@@ -79,7 +69,7 @@ TEST(PovrayStereo, EveryMarkerFoundWithItsIdentityAndNoClutterTaken) {
   const StereoCalibration calibration = *source.known_calibration();
   const std::map<int64_t, std::set<std::string>> occluded = OccludedFingers();
   ASSERT_EQ(occluded.size(), 2u);
-  StereoTracker tracker(calibration, DefaultFingerMarkers(), Options());
+  StereoTracker tracker(calibration);
   std::map<int, std::string> finger_of_edges;
   for (const FingerMarker& f : tracker.fingers()) finger_of_edges[f.edges] = f.finger;
 
@@ -133,24 +123,41 @@ TEST(PovrayStereo, EveryMarkerFoundWithItsIdentityAndNoClutterTaken) {
   EXPECT_LE(sum_mm / measured, kMeanBoundMm);
 }
 
-// The miss Options() works around, so that it is seen when the coarse pass changes: the default
-// detector finds every other unoccluded marker of the two frames, and the ring's hexagon once
-// the image moves by one pixel (so the marker itself is fine).
-TEST(PovrayStereo, CoarseFactorFourMissesOneMarkerPlacement) {
-  const cv::Mat right = cv::imread(kDir + "/right/000000.png", cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(right.empty());
-  const auto edges_found = [](const cv::Mat& image, MarkerDetectorOptions options) {
+// The default coarse pass (coarse_factor 4) once missed the ring's hexagon in right/000000.png
+// and right/000005.png (at 313.5, 190.4, 18 px across its vertices): its coarse blob touched,
+// across a corner, the dark shadow below its patch's thin lower rim, and the merged region (down
+// to the image border) was dropped. The coarse blobs are 4-connected now: every unoccluded marker is found in both
+// (frame 5 covers the index), at the place coarse_factor 2 finds it, and with the image moved
+// by a pixel.
+TEST(PovrayStereo, CoarseFactorFourFindsEveryMarkerPlacement) {
+  const auto found = [](const cv::Mat& image, MarkerDetectorOptions options) {
     MarkerDetector detector(options);
-    std::set<int> edges;
-    for (const MarkerDetection& m : detector.Detect(image)) edges.insert(m.edges);
-    return edges;
+    std::map<int, cv::Point2d> at;
+    for (const MarkerDetection& m : detector.Detect(image)) at[m.edges] = m.centroid_px;
+    return at;
   };
-  cv::Mat shifted;
-  cv::warpAffine(right, shifted, cv::Mat(cv::Matx23d(1, 0, 1, 0, 1, 1)), right.size());
-  EXPECT_EQ(edges_found(right, Options()), (std::set<int>{3, 4, 5, 6}));
-  EXPECT_EQ(edges_found(shifted, {}), (std::set<int>{3, 4, 5, 6}));
-  EXPECT_EQ(edges_found(right, {}), (std::set<int>{3, 4, 5}))
-      << "the default coarse pass now finds the ring here: drop Options()' coarse_factor 2";
+  MarkerDetectorOptions factor_two;
+  factor_two.coarse_factor = 2;
+  for (const auto& [name, edges] :
+       {std::pair<std::string, std::set<int>>{"000000", {3, 4, 5, 6}}, {"000005", {3, 5, 6}}}) {
+    const cv::Mat right = cv::imread(kDir + "/right/" + name + ".png", cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(right.empty()) << name;
+    cv::Mat shifted;
+    cv::warpAffine(right, shifted, cv::Mat(cv::Matx23d(1, 0, 1, 0, 1, 1)), right.size());
+    const std::map<int, cv::Point2d> four = found(right, {}), two = found(right, factor_two);
+    std::set<int> four_edges, shifted_edges;
+    for (const auto& [e, p] : four) four_edges.insert(e);
+    for (const auto& [e, p] : found(shifted, {})) shifted_edges.insert(e);
+    EXPECT_EQ(four_edges, edges) << name;
+    EXPECT_EQ(shifted_edges, edges) << name;
+    ASSERT_TRUE(four.count(6)) << name;
+    EXPECT_NEAR(four.at(6).x, 313.5, 0.5) << name;
+    EXPECT_NEAR(four.at(6).y, 190.4, 0.5) << name;
+    for (const auto& [e, p] : four) {
+      ASSERT_TRUE(two.count(e)) << name << " " << e;
+      EXPECT_LT(cv::norm(p - two.at(e)), 0.05) << name << " " << e;
+    }
+  }
 }
 
 }  // namespace
