@@ -93,31 +93,45 @@ void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile
 
 namespace {
 
-// Max (kMax) or min over the rows of `m` within `radius` of each row, then the same along
-// each row, written back to `m`. Padding with the neutral value clips the square.
+// out[i] = max (kMax) or min of in[j] over j in [i - radius, i + radius] and [0, n), for the n
+// values in[0], in[step], ..., into out[0], out[out_step], ... (not in place). When
+// n <= 2 radius + 1 every range reaches an end of the line: a prefix or a suffix extreme, O(n).
+template <bool kMax>
+void Slide(const uint8_t* in, int n, ptrdiff_t step, int radius, uint8_t* out, ptrdiff_t out_step,
+           uint8_t* prefix, uint8_t* suffix) {
+  const auto take = [](uint8_t a, uint8_t b) { return kMax ? std::max(a, b) : std::min(a, b); };
+  if (n <= 2 * radius + 1) {
+    prefix[0] = in[0];
+    for (int i = 1; i < n; ++i) prefix[i] = take(prefix[i - 1], in[i * step]);
+    suffix[n - 1] = in[(n - 1) * step];
+    for (int i = n - 2; i >= 0; --i) suffix[i] = take(suffix[i + 1], in[i * step]);
+    for (int i = 0; i < n; ++i)
+      out[i * out_step] = i <= radius ? prefix[std::min(n - 1, i + radius)] : suffix[i - radius];
+    return;
+  }
+  for (int i = 0; i < n; ++i) {
+    const int last = std::min(n - 1, i + radius);
+    uint8_t v = in[std::max(0, i - radius) * step];
+    for (int j = std::max(0, i - radius) + 1; j <= last; ++j) v = take(v, in[j * step]);
+    out[i * out_step] = v;
+  }
+}
+
+// The extreme over the (2 radius + 1)^2 square around each pixel of `m`, clipped, in place:
+// along the columns into scratch, then along the rows back into `m`.
 template <bool kMax>
 void Spread(cv::Mat& m, int radius, std::vector<uint8_t>& work) {
-  const auto take = [](uint8_t a, uint8_t b) { return kMax ? std::max(a, b) : std::min(a, b); };
   const int w = m.cols, h = m.rows;
-  work.assign(static_cast<size_t>(w) * h + w + 2 * radius, kMax ? 0 : 255);
-  uint8_t* columns = work.data();  // h x w: the vertical pass
-  uint8_t* padded = columns + static_cast<size_t>(w) * h + radius;
+  work.resize(static_cast<size_t>(w) * h + 2 * static_cast<size_t>(std::max(w, h)));
+  uint8_t* columns = work.data();
+  uint8_t* prefix = columns + static_cast<size_t>(w) * h;
+  uint8_t* suffix = prefix + std::max(w, h);
+  const auto stride = static_cast<ptrdiff_t>(m.step[0]);
+  for (int x = 0; x < w; ++x)
+    Slide<kMax>(m.ptr<uint8_t>(0) + x, h, stride, radius, columns + x, w, prefix, suffix);
   for (int y = 0; y < h; ++y) {
-    uint8_t* __restrict out = columns + static_cast<size_t>(y) * w;
-    std::memcpy(out, m.ptr<uint8_t>(std::max(0, y - radius)), w);
-    for (int r = std::max(0, y - radius) + 1; r <= std::min(h - 1, y + radius); ++r) {
-      const uint8_t* __restrict in = m.ptr<uint8_t>(r);
-      for (int x = 0; x < w; ++x) out[x] = take(out[x], in[x]);
-    }
-  }
-  for (int y = 0; y < h; ++y) {
-    std::memcpy(padded, columns + static_cast<size_t>(y) * w, w);
-    uint8_t* __restrict out = m.ptr<uint8_t>(y);
-    std::memcpy(out, padded - radius, w);
-    for (int s = 1 - radius; s <= radius; ++s) {
-      const uint8_t* __restrict in = padded + s;
-      for (int x = 0; x < w; ++x) out[x] = take(out[x], in[x]);
-    }
+    Slide<kMax>(columns + static_cast<size_t>(y) * w, w, 1, radius, m.ptr<uint8_t>(y), 1, prefix,
+                suffix);
   }
 }
 

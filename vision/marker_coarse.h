@@ -19,7 +19,8 @@ void TileExtremes(const cv::Mat& src, int tile, cv::Mat& tile_max, cv::Mat& tile
 /// In place, each pixel of `tile_max` becomes the max (of `tile_min`: the min) over the
 /// (2 radius + 1)^2 square around it, clipped to the image: what cv::dilate / cv::erode with a
 /// square kernel give, without their per-call set-up, which dominates on a search window's
-/// few tiles (on a full frame's, OpenCV's vector code is faster: use it there). `work` is scratch.
+/// few tiles. O(pixels) when neither side exceeds 2 radius + 1 (a window's grid); larger grids
+/// are correct but slower than OpenCV's vector code. `work` is scratch.
 void SpreadExtremes(cv::Mat& tile_max, cv::Mat& tile_min, int radius, std::vector<uint8_t>& work);
 
 /// A 4-connected region of a mask.

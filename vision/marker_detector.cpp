@@ -13,8 +13,6 @@ namespace teleop::vision {
 namespace {
 
 constexpr int kTile = 4;  // coarse pixels per side of a local-level tile
-// Up to this many tiles (a search window's), SpreadExtremes beats cv::dilate / cv::erode.
-constexpr size_t kSmallTileGrid = 400;
 
 // The options of a refinement on a 2x2-mean image: the sizes in pixels halved.
 MarkerDetectorOptions Halved(MarkerDetectorOptions o) {
@@ -126,7 +124,8 @@ void MarkerDetector::CoarsePass(const cv::Mat& grey) {
   // its patch.
   const double reach = 0.5 * options_.max_marker_px * options_.white_ring_ratio + 2.0 * f;
   const int radius = static_cast<int>(std::ceil(reach / (kTile * f)));
-  if (tile_max_.total() <= kSmallTileGrid) {
+  // A search window's few tiles: SpreadExtremes is O(tiles) and has no set-up.
+  if (tile_max_.cols <= 2 * radius + 1 && tile_max_.rows <= 2 * radius + 1) {
     SpreadExtremes(tile_max_, tile_min_, radius, work_);
   } else {
     if (kernel_.rows != 2 * radius + 1)

@@ -126,9 +126,9 @@ TEST(PovrayStereo, EveryMarkerFoundWithItsIdentityAndNoClutterTaken) {
 // The default coarse pass (coarse_factor 4) once missed the ring's hexagon in right/000000.png
 // and right/000005.png (at 313.5, 190.4, 18 px across its vertices): its coarse blob touched,
 // across a corner, the dark shadow below its patch's thin lower rim, and the merged region (down
-// to the image border) was dropped. The coarse blobs are 4-connected now: every unoccluded marker is found in both
-// (frame 5 covers the index), at the place coarse_factor 2 finds it, and with the image moved
-// by a pixel.
+// to the image border) was dropped. The coarse blobs are 4-connected now: every unoccluded marker
+// is found in both (frame 5 covers the index), at the place coarse_factor 2 finds it, and with the
+// image moved by a pixel.
 TEST(PovrayStereo, CoarseFactorFourFindsEveryMarkerPlacement) {
   const auto found = [](const cv::Mat& image, MarkerDetectorOptions options) {
     MarkerDetector detector(options);

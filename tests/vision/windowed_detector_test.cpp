@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "vision/marker_coarse.h"
 #include "vision/stereo_matcher.h"
 #include "vision/synthetic_source.h"
 
@@ -146,6 +147,27 @@ TEST(WindowedDetector, WindowsAndFullFramesGiveTheSameFingertipsOnAPinch) {
   EXPECT_GT(compared, 3 * kFrames);
   EXPECT_LT(full_passes, kFrames / 5);  // the windows were searched
   EXPECT_LT(max_mm, 0.06);
+}
+
+// A window's local levels: SpreadExtremes gives what cv::dilate / cv::erode give.
+TEST(WindowedDetector, SpreadExtremesIsDilateAndErode) {
+  cv::RNG rng(7);
+  for (const cv::Size size : {cv::Size(1, 1), cv::Size(5, 3), cv::Size(12, 12), cv::Size(13, 9),
+                              cv::Size(30, 7), cv::Size(14, 14)}) {
+    for (const int radius : {0, 1, 6}) {
+      cv::Mat hi(size, CV_8UC1), lo(size, CV_8UC1), dilated, eroded;
+      rng.fill(hi, cv::RNG::UNIFORM, 0, 256);
+      rng.fill(lo, cv::RNG::UNIFORM, 0, 256);
+      const cv::Mat square =
+          cv::getStructuringElement(cv::MORPH_RECT, {2 * radius + 1, 2 * radius + 1});
+      cv::dilate(hi, dilated, square);
+      cv::erode(lo, eroded, square);
+      std::vector<uint8_t> work;
+      SpreadExtremes(hi, lo, radius, work);
+      EXPECT_EQ(cv::countNonZero(hi != dilated), 0) << size << " radius " << radius;
+      EXPECT_EQ(cv::countNonZero(lo != eroded), 0) << size << " radius " << radius;
+    }
+  }
 }
 
 TEST(WindowedDetector, RefusesBadOptions) {
