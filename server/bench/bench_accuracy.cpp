@@ -1,9 +1,16 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
+#include <set>
 
 #include "common/progress.h"
 #include "server/bench/bench.h"
 #include "vision/accuracy.h"
+#include "vision/image_folder_source.h"
+#include "vision/stereo_matcher.h"
 
 namespace teleop::server::bench {
 
@@ -55,6 +62,66 @@ void PutFastMotion(nlohmann::json& out) {
   out["fast_targets_met"] = met(fast.synced, 1.0) && met(fast.skewed, 2.0);
 }
 
+/// The POV-Ray frames (tests/data/povray of the source tree this was built from: another
+/// renderer's images, with their exact calibration), each searched whole: they are 7 separate
+/// scenes, not a sequence (with tracking windows, a marker that jumped out of its window is
+/// only found by the next frame's full-frame pass). The fingers scenes.json marks occluded are
+/// scored apart.
+void PutPovray(nlohmann::json& out) {
+  const std::filesystem::path dir = std::filesystem::path(TELEOP_SOURCE_DIR) / "tests/data/povray";
+  out["povray_dir"] = dir.string();
+  for (const char* key : {"povray_frames", "povray_mean_mm", "povray_max_mm",
+                          "povray_detection_rate", "povray_occluded_reported"})
+    out[key] = nullptr;
+  if (!std::filesystem::exists(dir / "scenes.json")) {
+    std::cerr << "  accuracy: no POV-Ray frames at " << dir.string() << "\n";
+    return;
+  }
+  std::ifstream scenes_file(dir / "scenes.json");
+  const nlohmann::json scenes = nlohmann::json::parse(scenes_file);
+  tv::ImageFolderSource source(dir.string(), false);
+  if (!source.known_calibration()) return;
+  tv::StereoTracker tracker(*source.known_calibration());
+  tv::StereoFrame frame;
+  int frames = 0, visible = 0, detected = 0, occluded_reported = 0;
+  double sum_mm = 0.0, max_mm = 0.0, occluded_max_mm = 0.0;
+  while (source.Next(frame) == tv::FrameStatus::kFrame) {
+    if (!frame.truth) continue;
+    ++frames;
+    const nlohmann::json note = scenes.value(std::to_string(frame.index), nlohmann::json::object());
+    const std::set<std::string> occluded = note.value("occluded", std::set<std::string>{});
+    for (const tv::FingertipObservation& tip :
+         tracker.Process(frame.left, frame.right).fingertips) {
+      const auto truth = frame.truth->find(tip.finger);
+      if (truth == frame.truth->end()) continue;
+      double mm = 0.0;
+      for (int j = 0; j < 3; ++j) mm += std::pow(tip.position_m[j] - truth->second[j], 2);
+      mm = 1e3 * std::sqrt(mm);
+      if (occluded.count(tip.finger)) {
+        occluded_reported += tip.detected ? 1 : 0;
+        if (tip.detected) occluded_max_mm = std::max(occluded_max_mm, mm);
+        continue;
+      }
+      ++visible;
+      if (!tip.detected) continue;
+      ++detected;
+      sum_mm += mm;
+      max_mm = std::max(max_mm, mm);
+    }
+    frame = tv::StereoFrame{};
+  }
+  out["povray_frames"] = frames;
+  out["povray_detection_rate"] = visible > 0 ? static_cast<double>(detected) / visible : 0.0;
+  out["povray_mean_mm"] = detected > 0 ? sum_mm / detected : 0.0;
+  out["povray_max_mm"] = max_mm;
+  out["povray_occluded_reported"] = occluded_reported;
+  out["povray_occluded_reported_max_mm"] = occluded_max_mm;
+  std::cerr << "  accuracy POV-Ray (" << frames << " frames, exact rig): " << detected << "/"
+            << visible << " unoccluded fingertips, " << (detected > 0 ? sum_mm / detected : 0.0)
+            << " mm mean, " << max_mm << " mm max; " << occluded_reported
+            << " occluded fingertips reported\n";
+}
+
 }  // namespace
 
 nlohmann::json BenchAccuracy() {
@@ -94,6 +161,7 @@ nlohmann::json BenchAccuracy() {
                    report.estimated.detection_rate >= 0.99 && ratio <= 2.0;
   out["accuracy_targets_met"] = met;
   PutFastMotion(out);
+  PutPovray(out);
   return out;
 }
 
