@@ -11,6 +11,9 @@
 
 namespace teleop::vision {
 
+/// Markers whose coarse blob is at least this wide, px, are refined at half resolution.
+constexpr double kHalveAbovePx = 40.0;
+
 /// Finds fingertip markers (a black regular 3..8-gon on a white round patch) in one
 /// 8-bit image. A coarse pass over a decimated copy finds dark blobs; full-resolution
 /// work is done only in small regions around them: a local black/white level, the
@@ -21,9 +24,6 @@ namespace teleop::vision {
 /// refined on a 2x2-mean copy of its region (its cost grows with its pixels; the centroid of
 /// a 2x2 mean is that of the full image, and the marker is still >= 20 px across). Keeps work
 /// buffers: not thread-safe, use one detector per thread.
-/// Markers whose coarse blob is at least this wide, px, are refined at half resolution.
-constexpr double kHalveAbovePx = 40.0;
-
 class MarkerDetector {
  public:
   /// Throws std::invalid_argument on impossible options.
