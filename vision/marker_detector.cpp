@@ -8,6 +8,7 @@
 #include <string>
 
 #include "vision/marker_coarse.h"
+#include "vision/marker_smear.h"
 
 namespace teleop::vision {
 namespace {
@@ -211,8 +212,12 @@ RefineOutcome MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob,
                cv::Point(static_cast<int>(centre.x + reach) + 1,
                          static_cast<int>(centre.y + reach) + 1)) &
       cv::Rect(0, 0, grey.cols, grey.rows);
-  if (f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1) >= kHalveAbovePx)
-    return RefineHalved(grey, input, marker);
+  if (f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1) >= kHalveAbovePx) {
+    const RefineOutcome halved = RefineHalved(grey, input, marker);
+    // A smear's ramps are only a few half pixels long: a large candidate refused near a
+    // moving finger gets the smear model at full resolution.
+    if (halved != RefineOutcome::kRefused || !MotionNear(motions_, centre, half, 0)) return halved;
+  }
   const RefineOutcome outcome = refiner_.Refine(grey, input, marker);
   if (outcome == RefineOutcome::kRefused) last_refused_ = refiner_.refused();
   return outcome;

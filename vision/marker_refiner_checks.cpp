@@ -5,22 +5,12 @@
 #include <limits>
 #include <numbers>
 
+#include "vision/grey_sample.h"
 #include "vision/marker_refiner.h"
 #include "vision/marker_smear.h"
 
 namespace teleop::vision {
 namespace {
-
-// Bilinear grey level at (x, y); the caller keeps (x, y) and (x+1, y+1) inside.
-inline float Bilinear(const cv::Mat& grey, float x, float y) {
-  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
-  const float fx = x - ix, fy = y - iy;
-  const uint8_t* r0 = grey.ptr<uint8_t>(iy) + ix;
-  const uint8_t* r1 = r0 + grey.step[0];
-  const float top = r0[0] + fx * (r0[1] - r0[0]);
-  const float bottom = r1[0] + fx * (r1[1] - r1[0]);
-  return top + fy * (bottom - top);
-}
 
 // Smears shorter than this are not looked for, px.
 constexpr double kMinSmearPx = 3.0;

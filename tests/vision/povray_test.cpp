@@ -131,7 +131,7 @@ TEST(PovrayStereo, AsATrackedSequenceACoveredMarkerIsNotTakenForASmear) {
   ImageFolderSource source(kDir, false);
   const StereoCalibration calibration = *source.known_calibration();
   const std::map<int64_t, std::set<std::string>> occluded = OccludedFingers();
-  StereoTracker tracker(calibration, DefaultFingerMarkers(), Options());
+  StereoTracker tracker(calibration);
   // Full frames: the poses jump between these frames (tens of px), past what windows follow.
   WindowOptions full;
   full.enabled = false;
@@ -180,7 +180,7 @@ TEST(PovrayStereo, TheCoveredThumbIsNotTakenForASmearWhateverItsMotion) {
   while (source.Next(frame) == FrameStatus::kFrame && frame.index != 6) {
   }
   ASSERT_EQ(frame.index, 6);
-  MarkerDetector detector(Options());
+  MarkerDetector detector;
   int refused = 0;
   for (int camera = 0; camera < 2; ++camera) {
     const cv::Point2d thumb = Project(calibration, camera, frame.truth->at("thumb"));
