@@ -101,7 +101,7 @@ FingerChain::FingerChain(const urdf::HandModel& model, int finger) {
     moving_.push_back(moving);
     pending = Eigen::Isometry3d::Identity();
   }
-  tip_in_last_ = pending.translation();
+  tip_in_last_ = pending * spec.tip_offset;
 }
 
 Eigen::Vector3d FingerChain::Tip(const FingerVector& q, FingerJacobian* jacobian) const {

@@ -57,7 +57,7 @@ Eigen::Vector3d Knuckle(const urdf::HandModel& model, int f,
       continue;
     return (poses[joint.parent_link] * joint.parent_from_joint).translation();
   }
-  return poses[finger.tip_link].translation();
+  return poses[finger.tip_link] * finger.tip_offset;
 }
 
 }  // namespace

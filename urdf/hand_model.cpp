@@ -131,7 +131,7 @@ Eigen::Vector3d HandModel::TipInPalm(int finger, const Eigen::VectorXd& full) co
   CheckSize(full, joints_.size(), "HandModel::TipInPalm");
   const Finger& f = fingers_.at(static_cast<std::size_t>(finger));
   // Walk from the tip back to the root, moving only one point: no matrix products.
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p = f.tip_offset;
   for (auto it = f.chain.rbegin(); it != f.chain.rend(); ++it) {
     const Joint& joint = joints_[*it];
     p = joint.parent_from_joint * MovePoint(joint, full[*it], p);
@@ -148,7 +148,7 @@ Eigen::Vector3d HandModel::TipJacobian(int finger, const Eigen::VectorXd& full,
   if (jacobian->cols() != cols) jacobian->resize(3, cols);
   jacobian->setZero();
   // Walk from the tip to the root keeping the tip point and the Jacobian in the current frame.
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p = f.tip_offset;
   for (std::size_t k = f.chain.size(); k-- > 0;) {
     const Joint& joint = joints_[f.chain[k]];
     const double q = full[f.chain[k]];
@@ -210,7 +210,7 @@ double HandModel::FingerLength(int finger) const {
     previous = origin;
     started = true;
   }
-  if (started) length += (poses[f.tip_link].translation() - previous).norm();
+  if (started) length += (poses[f.tip_link] * f.tip_offset - previous).norm();
   return length;
 }
 

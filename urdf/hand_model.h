@@ -44,12 +44,16 @@ struct Link {
 struct FingerSpec {
   std::string name;      ///< e.g. "index"
   std::string tip_link;  ///< e.g. "index_tip"
+  /// The fingertip point in the tip link's frame, m: zero (the link's origin) for a URDF with
+  /// fingertip links; the distal link's end for one whose last links are the distal phalanges.
+  Eigen::Vector3d tip_offset = Eigen::Vector3d::Zero();
 };
 
 /// A finger resolved against the model.
 struct Finger {
   std::string name;
   int tip_link = -1;
+  Eigen::Vector3d tip_offset = Eigen::Vector3d::Zero();  ///< the tip point in the tip link's frame
   std::vector<int>
       chain;  ///< joint indices from the root to the tip link, in order (fixed included)
   std::vector<int> variables;  ///< independent-vector indices that move this tip, ascending
@@ -72,7 +76,7 @@ class FingerTableError : public std::runtime_error {
  public:
   /// `leaf_links`: the URDF's links that carry no joint, the likely fingertips.
   FingerTableError(const std::string& message, std::vector<std::string> leaf_links)
-            : std::runtime_error(message), leaf_links_(std::move(leaf_links)) {}
+      : std::runtime_error(message), leaf_links_(std::move(leaf_links)) {}
   const std::vector<std::string>& leaf_links() const { return leaf_links_; }
 
  private:
@@ -105,7 +109,7 @@ class HandModel {
   /// The root link (robot palm frame R).
   int root_link() const { return root_link_; }
 
-  int LinkIndex(const std::string& name) const;    ///< -1 if absent
+  int LinkIndex(const std::string& name) const;  ///< -1 if absent
   /// Links that are no joint's parent (fingertip candidates), in URDF document order.
   std::vector<std::string> LeafLinks() const;
   int JointIndex(const std::string& name) const;   ///< -1 if absent

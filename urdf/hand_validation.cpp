@@ -109,6 +109,9 @@ void HandModel::ResolveFingers(const std::vector<FingerSpec>& specs) {
     Finger finger;
     finger.name = spec.name;
     finger.tip_link = LinkIndex(spec.tip_link);
+    if (!spec.tip_offset.allFinite())
+      Fail("finger '" + spec.name + "' has a tip offset that is not finite");
+    finger.tip_offset = spec.tip_offset;
     if (finger.tip_link < 0) {
       std::string leaves;
       for (const std::string& leaf : LeafLinks()) leaves += (leaves.empty() ? "" : ", ") + leaf;

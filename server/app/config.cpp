@@ -83,8 +83,11 @@ json MatrixJson(const Eigen::Matrix3d& m) {
 }
 
 void ApplyFinger(FingerConfig& f, const json& j, const std::string& where) {
-  CheckKeys(j, where, {"tip_link", "marker_edges", "human_length_m", "k", "follow"});
+  CheckKeys(j, where,
+            {"tip_link", "tip_offset_m", "marker_edges", "human_length_m", "k", "follow"});
   if (j.contains("tip_link")) f.tip_link = String(j["tip_link"], where + ".tip_link");
+  if (j.contains("tip_offset_m"))
+    f.tip_offset_m = Vector3(j["tip_offset_m"], where + ".tip_offset_m");
   if (j.contains("follow"))
     f.follow = j["follow"].is_null() ? "" : String(j["follow"], where + ".follow");
   if (j.contains("marker_edges") && j["marker_edges"].is_null()) {
@@ -399,6 +402,7 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
   json fingers = json::object();
   for (const auto& f : c.fingers) {
     fingers[f.name] = {{"tip_link", f.tip_link},
+                       {"tip_offset_m", VectorJson(f.tip_offset_m)},
                        {"marker_edges", f.marker_edges > 0 ? json(f.marker_edges) : json(nullptr)},
                        {"follow", f.follow.empty() ? json(nullptr) : json(f.follow)},
                        {"human_length_m", f.human_length_m},
@@ -458,7 +462,7 @@ nlohmann::json ConfigToJson(const TeleopConfig& c) {
 
 std::vector<urdf::FingerSpec> FingerSpecs(const TeleopConfig& config) {
   std::vector<urdf::FingerSpec> specs;
-  for (const auto& f : config.fingers) specs.push_back({f.name, f.tip_link});
+  for (const auto& f : config.fingers) specs.push_back({f.name, f.tip_link, f.tip_offset_m});
   return specs;
 }
 

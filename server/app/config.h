@@ -24,10 +24,13 @@ struct FingerConfig {
   std::optional<double> k;  ///< unset (null): robot length / human length
   /// Finger whose marker this one follows (e.g. "ring" for "little"); empty: none.
   std::string follow;
+  /// The fingertip point in the tip link's frame, m (urdf::FingerSpec::tip_offset).
+  Eigen::Vector3d tip_offset_m = Eigen::Vector3d::Zero();
 };
 
 /// The --config file of DESIGN.md §6, resolved. Every key is optional:
-/// {"fingers":{NAME:{"tip_link","marker_edges"|null,"human_length_m","k","follow"|null}|null},
+/// {"fingers":{NAME:{"tip_link","tip_offset_m":[x,y,z],"marker_edges"|null,"human_length_m","k",
+///                  "follow"|null}|null},
 ///  (a finger set to null is removed from the table)
 ///  "palm":{"palm_from_camera"|"camera_from_palm":{"translation_m":[x,y,z],
 ///          "rotation":[[3x3]] | "rpy":[r,p,y]}, "R_RH":[[3x3]] | {"rpy":[r,p,y]}},

@@ -24,6 +24,7 @@ bool SameFingerTable(const TeleopConfig& a, const TeleopConfig& b) {
   if (a.fingers.size() != b.fingers.size()) return false;
   for (size_t i = 0; i < a.fingers.size(); ++i) {
     if (a.fingers[i].name != b.fingers[i].name || a.fingers[i].tip_link != b.fingers[i].tip_link ||
+        a.fingers[i].tip_offset_m != b.fingers[i].tip_offset_m ||
         a.fingers[i].marker_edges != b.fingers[i].marker_edges ||
         a.fingers[i].follow != b.fingers[i].follow)
       return false;

@@ -60,11 +60,44 @@ std::string MimicRules(const urdf::HandModel& model, const urdf::Finger& finger)
 void SuggestFingerTable(const std::vector<std::string>& leaves) {
   std::cout << "suggested finger table (leaf links of the URDF, in document order: check which "
                "is which finger and fix the order):\n{\"fingers\": {";
-  for (size_t i = 0; i < leaves.size() && i < 5; ++i) {
+  size_t i = 0;
+  for (; i < leaves.size() && i < 5; ++i) {
     std::cout << (i ? ",\n             " : "") << "\"" << kFingerNames[i] << "\": {\"tip_link\": \""
               << leaves[i] << "\"}";
   }
+  // A default finger the hand has no leaf for is removed, so the table works as printed.
+  for (; i < urdf::HandModel::DefaultFingers().size(); ++i)
+    std::cout << (i ? ",\n             " : "") << "\"" << kFingerNames[i] << "\": null";
   std::cout << "}}\n";
+}
+
+/// The name of independent joint `variable`.
+const std::string& JointName(const urdf::HandModel& model, int variable) {
+  return model
+      .joints()[static_cast<size_t>(model.independent_joints()[static_cast<size_t>(variable)])]
+      .name;
+}
+
+/// A joint of its own that does not move a finger's tip (the tip point lies on its axis) means
+/// the tip link is a phalanx whose origin is that joint, not a fingertip: the point is missing.
+void CheckTipMoves(const urdf::HandModel& model, int finger, const Eigen::VectorXd& full,
+                   Report& report) {
+  const urdf::Finger& f = model.fingers()[static_cast<size_t>(finger)];
+  const std::vector<int> owned = model.OwnedVariables(finger);
+  Eigen::Matrix3Xd jacobian;
+  model.TipJacobian(finger, full, &jacobian);
+  for (size_t c = 0; c < f.variables.size(); ++c) {
+    if (!std::binary_search(owned.begin(), owned.end(), f.variables[c])) continue;
+    if (jacobian.col(static_cast<Eigen::Index>(c)).norm() > 1e-4) continue;  // m/rad
+    const std::string& link = model.links()[static_cast<size_t>(f.tip_link)].name;
+    report.Problem("fingers." + f.name + ".tip_offset_m",
+                   "joint '" + JointName(model, f.variables[c]) +
+                       "' does not move the tip: the tip point (the origin of '" + link +
+                       "' plus tip_offset_m) lies on its axis, so '" + link +
+                       "' is a phalanx, not a fingertip; set tip_offset_m to the fingertip's "
+                       "point in '" +
+                       link + "'s frame (m), e.g. the far end of its geometry");
+  }
 }
 
 /// Fingertips (palm frame, m) at seeded random samples of the chain's joint bounds.
@@ -273,7 +306,12 @@ int RunHand(const std::vector<std::string>& words) {
     const auto& m = options.fingers[f];
     const Eigen::Vector3d size = WorkspaceSize(ik.chain(static_cast<int>(f)));
     std::cout << "finger " << finger.name << ": tip link '" << model.links()[finger.tip_link].name
-              << "', owns " << JointNames(model, owned) << "; shared " << JointNames(model, shared)
+              << "'"
+              << (finger.tip_offset.isZero()
+                      ? std::string()
+                      : Format(" + [%.1f, %.1f, %.1f] mm", finger.tip_offset.x() * 1e3,
+                               finger.tip_offset.y() * 1e3, finger.tip_offset.z() * 1e3))
+              << ", owns " << JointNames(model, owned) << "; shared " << JointNames(model, shared)
               << "; mimic " << MimicRules(model, finger)
               << Format("; length %.1f mm, k %.2f", length * 1e3,
                         m.k ? *m.k : length / m.human_length_m)
@@ -282,6 +320,7 @@ int RunHand(const std::vector<std::string>& words) {
               << (m.follow >= 0 ? "; follows " + model.fingers()[m.follow].name
                                 : (m.marker ? "" : "; no marker: holds"))
               << "\n";
+    CheckTipMoves(model, static_cast<int>(f), full, report);
     if (!shared.empty() && options.ik.locked_variables.empty())
       std::cout << "  (shared joints are solved once for all fingers on them; "
                    "robot.locked_joints holds them at home instead)\n";

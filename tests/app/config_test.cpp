@@ -92,6 +92,29 @@ TEST(ConfigApply, ErrorsNameTheKey) {
   EXPECT_EQ(ErrorOf(json::parse(R"([1,2])")), "config: top level must be an object");
 }
 
+// fingers.NAME.tip_offset_m: the fingertip point in the tip link's frame, round trip through
+// the report and into the finger specs; a bad one is refused by name and changes nothing.
+TEST(ConfigApply, TipOffsetRoundTripsAndReachesTheFingerSpecs) {
+  const TeleopConfig config = ApplyConfigJson(
+      DefaultConfig(), json::parse(R"({"fingers":{"index":{"tip_offset_m":[0.01,-0.02,0.03]}}})"));
+  const json report = ConfigToJson(config);
+  EXPECT_EQ(report["fingers"]["index"]["tip_offset_m"], json::parse("[0.01,-0.02,0.03]"));
+  EXPECT_EQ(report["fingers"]["thumb"]["tip_offset_m"], json::parse("[0.0,0.0,0.0]"));
+  EXPECT_EQ(ApplyConfigJson(DefaultConfig(), report).fingers[1].tip_offset_m,
+            config.fingers[1].tip_offset_m);
+  bool found = false;
+  for (const urdf::FingerSpec& spec : FingerSpecs(config)) {
+    if (spec.name != "index") continue;
+    found = true;
+    EXPECT_EQ(spec.tip_offset, Eigen::Vector3d(0.01, -0.02, 0.03));
+  }
+  EXPECT_TRUE(found);
+  EXPECT_EQ(ErrorOf(json::parse(R"({"fingers":{"index":{"tip_offset_m":[0.01,0.02]}}})")),
+            "config: fingers.index.tip_offset_m must be an array of 3 numbers");
+  EXPECT_EQ(ErrorOf(json::parse(R"({"fingers":{"index":{"tip_offset_m":[0,"a",0]}}})")),
+            "config: fingers.index.tip_offset_m[1] must be a number");
+}
+
 TEST(ConfigFile, LoadsAndReportsTheFile) {
   const std::string path = ::testing::TempDir() + "config_test.json";
   { std::ofstream(path) << R"({"fingers":{"ring":{"k":2}}})"; }

@@ -6,6 +6,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { StartServer, LaunchBrowser, OpenPage, WaitForDebug, kToken } from './helpers.mjs';
@@ -90,9 +91,27 @@ async function AssertTipsDrawnWhereServerComputes(page, server) {
   }
 }
 
-test('Allegro with robot.home: the button and the hand are drawn where the server has them', { timeout: 90000 }, async () => {
-  const home = JSON.parse(fs.readFileSync(kAllegroConfig, 'utf8')).robot.home;
-  await WithPage(['--hand', path.join(kData, 'allegro_hand_right.urdf'), '--config', kAllegroConfig], async (page, server) => {
+/**
+ * tests/data/allegro_config.json with each finger's tip link replaced by its distal link and
+ * the fingertip given as tip_offset_m (the fixed link_N_tip joints' origins): the fingertips,
+ * and so the button and every check below, are the same, and the page must draw the tips at
+ * the offset points, not at the distal links' origins.
+ */
+function AllegroConfigWithTipOffsets() {
+  const config = JSON.parse(fs.readFileSync(kAllegroConfig, 'utf8'));
+  for (const finger of Object.values(config.fingers)) {
+    finger.tip_offset_m = [0, 0, finger.tip_link === 'link_15.0_tip' ? 0.0543 : 0.0387];
+    finger.tip_link = finger.tip_link.replace('_tip', '');
+  }
+  const file = path.join(fs.mkdtempSync(path.join(os.tmpdir(), 'bh4-allegro-')), 'config.json');
+  fs.writeFileSync(file, JSON.stringify(config));
+  return { config, file };
+}
+
+test('Allegro with robot.home and tip offsets: the button and the hand are drawn where the server has them', { timeout: 90000 }, async () => {
+  const { config, file } = AllegroConfigWithTipOffsets();
+  const home = config.robot.home;
+  await WithPage(['--hand', path.join(kData, 'allegro_hand_right.urdf'), '--config', file], async (page, server) => {
     const { geometry, drawn } = await GeometryAndDrawing(page);
     // The server says which start pose it placed the button from: the configured one.
     for (const [joint, value] of Object.entries(home)) {

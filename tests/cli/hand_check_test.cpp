@@ -127,3 +127,50 @@ TEST(HandCheck, ShadowFixtureWithAutoHome) {
 }
 
 }  // namespace
+
+// A three-finger hand (the Barrett hand's shape): the suggested table removes the default
+// finger it has no leaf for, so a user who saves it as printed gets past the finger table.
+TEST(HandCheck, TheSuggestedTableOfAThreeFingerHandWorksAsPrinted) {
+  std::string urdf = "<robot name=\"three\"><link name=\"base\"/>";
+  for (int f = 1; f <= 3; ++f) {
+    const std::string n = std::to_string(f), y = std::to_string(0.03 * (f - 2));
+    urdf +=
+        "<link name=\"f" + n + "_prox\"/><link name=\"f" + n + "_dist\"/>" + "<joint name=\"f" + n +
+        "_j1\" type=\"revolute\"><parent link=\"base\"/><child link=\"f" + n +
+        "_prox\"/><origin xyz=\"0.05 " + y +
+        " 0\"/><axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" "
+        "velocity=\"2\"/>" +
+        "</joint><joint name=\"f" + n + "_j2\" type=\"revolute\"><parent link=\"f" + n +
+        "_prox\"/><child link=\"f" + n +
+        "_dist\"/><origin xyz=\"0.05 0 0\"/><axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"1.5\" "
+        "effort=\"1\" velocity=\"2\"/></joint>";
+  }
+  urdf += "</robot>";
+  const std::string hand = ::testing::TempDir() + "hand_check_three.urdf";
+  std::ofstream(hand) << urdf;
+  const CheckRun first = HandCheck("three", "--hand " + hand);
+  EXPECT_NE(first.exit_code, 0);
+  const size_t at = first.out.find("{\"fingers\"");
+  ASSERT_NE(at, std::string::npos) << first.out;
+  const std::string table = first.out.substr(at, first.out.find("}}", at) + 2 - at);
+  EXPECT_NE(table.find("\"ring\": null"), std::string::npos) << table;
+  const CheckRun second =
+      HandCheck("three_table", "--hand " + hand + " --config " + WriteConfig("three", table));
+  EXPECT_EQ(second.out.find("is not a link of the URDF"), std::string::npos) << second.out;
+  EXPECT_NE(second.out.find("finger middle: tip link 'f3_dist'"), std::string::npos) << second.out;
+  // Its last links are phalanges whose origin is the last joint: that joint cannot move the
+  // tip until the fingertip point is given.
+  EXPECT_NE(second.out.find("problem: fingers.index.tip_offset_m: joint 'f2_j2' does not move"),
+            std::string::npos)
+      << second.out;
+  const std::string with_tips =
+      "{\"fingers\": {\"thumb\": {\"tip_link\": \"f1_dist\", \"tip_offset_m\": [0.04, 0, 0]}, "
+      "\"index\": {\"tip_link\": \"f2_dist\", \"tip_offset_m\": [0.04, 0, 0]}, "
+      "\"middle\": {\"tip_link\": \"f3_dist\", \"tip_offset_m\": [0.04, 0, 0]}, "
+      "\"ring\": null}}";
+  const CheckRun third = HandCheck(
+      "three_tips", "--hand " + hand + " --config " + WriteConfig("three_tips", with_tips));
+  EXPECT_EQ(third.out.find("tip_offset_m"), std::string::npos) << third.out;
+  EXPECT_NE(third.out.find("tip link 'f2_dist' + [40.0, 0.0, 0.0] mm"), std::string::npos)
+      << third.out;
+}

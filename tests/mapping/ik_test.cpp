@@ -43,6 +43,13 @@ std::vector<urdf::HandModel> Hands() {
   if (std::filesystem::exists(DataPath("allegro_hand_right.urdf"))) {
     hands.push_back(
         urdf::HandModel::FromFile(DataPath("allegro_hand_right.urdf"), AllegroFingers()));
+    // Its distal links with the fingertips as tip offsets (a URDF without tip links).
+    const Eigen::Vector3d finger(0, 0, 0.0387), thumb(0, 0, 0.0543);
+    hands.push_back(urdf::HandModel::FromFile(DataPath("allegro_hand_right.urdf"),
+                                              {{"thumb", "link_15.0", thumb},
+                                               {"index", "link_3.0", finger},
+                                               {"middle", "link_7.0", finger},
+                                               {"ring", "link_11.0", finger}}));
   }
   return hands;
 }

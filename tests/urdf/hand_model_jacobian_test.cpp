@@ -51,10 +51,44 @@ TEST(HandModelJacobian, MatchesFiniteDifferencesOnBh4WithMimicDistal) {
 
 TEST(HandModelJacobian, MatchesFiniteDifferencesOnAllegro) {
   const HandModel model = HandModel::FromFile(
-      std::string(TELEOP_TEST_DATA_DIR) + "/allegro_hand_right.urdf",
-      {{"thumb", "link_15.0_tip"}, {"index", "link_3.0_tip"}, {"middle", "link_7.0_tip"},
-       {"ring", "link_11.0_tip"}});
+      std::string(TELEOP_TEST_DATA_DIR) + "/allegro_hand_right.urdf", {{"thumb", "link_15.0_tip"},
+                                                                       {"index", "link_3.0_tip"},
+                                                                       {"middle", "link_7.0_tip"},
+                                                                       {"ring", "link_11.0_tip"}});
   EXPECT_LT(WorstJacobianError(model, 50, 11), 1e-8);
+}
+
+// The Allegro's distal links with the fingertip as a tip offset (a URDF without tip links):
+// the tips equal those of its fixed tip links (link_N_tip, 38.7 and 54.3 mm along z), and the
+// Jacobian still matches finite differences.
+TEST(HandModelJacobian, ATipOffsetOnTheDistalLinkIsItsFixedTipLink) {
+  const std::string path = std::string(TELEOP_TEST_DATA_DIR) + "/allegro_hand_right.urdf";
+  const HandModel tips = HandModel::FromFile(path, {{"thumb", "link_15.0_tip"},
+                                                    {"index", "link_3.0_tip"},
+                                                    {"middle", "link_7.0_tip"},
+                                                    {"ring", "link_11.0_tip"}});
+  const Eigen::Vector3d finger(0, 0, 0.0387), thumb(0, 0, 0.0543);
+  const HandModel offsets = HandModel::FromFile(path, {{"thumb", "link_15.0", thumb},
+                                                       {"index", "link_3.0", finger},
+                                                       {"middle", "link_7.0", finger},
+                                                       {"ring", "link_11.0", finger}});
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int s = 0; s < 20; ++s) {
+    Eigen::VectorXd q = tips.HomePositions();
+    for (Eigen::Index i = 0; i < q.size(); ++i) {
+      const IndependentBounds& b = tips.independent_bounds()[static_cast<size_t>(i)];
+      q[i] = b.lower + (b.upper - b.lower) * unit(rng);
+    }
+    for (int f = 0; f < 4; ++f) {
+      EXPECT_LT((offsets.TipInPalm(f, offsets.FullPositions(q)) -
+                 tips.TipInPalm(f, tips.FullPositions(q)))
+                    .norm(),
+                1e-12);
+    }
+  }
+  EXPECT_NEAR(offsets.FingerLength(1), tips.FingerLength(1), 1e-12);
+  EXPECT_LT(WorstJacobianError(offsets, 30, 13), 1e-8);
 }
 
 TEST(HandModelJacobian, MatchesFiniteDifferencesWithChainedMimicsAndPrismatic) {
@@ -82,7 +116,7 @@ TEST(HandModelJacobian, MatchesFiniteDifferencesWithChainedMimicsAndPrismatic) {
       <limit lower="-1" upper="1.5" velocity="1" effort="1"/></joint>
   </robot>)";
   const HandModel model = HandModel::FromString(xml, {{"main", "tip"}, {"side", "side_tip"}});
-  EXPECT_EQ(model.fingers()[0].variables.size(), 3u);  // j_a, j_s, j_t
+  EXPECT_EQ(model.fingers()[0].variables.size(), 3u);              // j_a, j_s, j_t
   EXPECT_EQ(model.fingers()[1].variables, (std::vector<int>{0}));  // j_c follows j_a
   EXPECT_LT(WorstJacobianError(model, 50, 3), 1e-8);
 }

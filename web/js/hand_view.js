@@ -55,7 +55,7 @@ export class HandView extends EventTarget {
     super();
     this.container = container;
     this.robot = null;
-    this.fingers = [];        // [{name, tip_link}]
+    this.fingers = [];        // [{name, tip_link, tip_offset_m}]
     this.fingerState = {};    // name -> 'ok'|'held'|'lost'|'clamped'
     this.targets = {};        // name -> Mesh
     this.geometry = null;     // the last /scene geometry (server/app/pipeline.h SceneGeometryJson)
@@ -412,15 +412,13 @@ export class HandView extends EventTarget {
   /** Dashed line between the two pinch fingertips, coloured when the pinch is closed. */
   _updatePinch() {
     const fingers = this.geometry && this.geometry.pinch && this.geometry.pinch.fingers;
-    const a = fingers && this.tipLink(fingers[0]);
-    const b = fingers && this.tipLink(fingers[1]);
-    if (!a || !b || this._pinch.distance_m == null || this._pinch.distance_m < 0) {
+    const pa = fingers && this.tipPoint(fingers[0]);
+    const pb = fingers && this.tipPoint(fingers[1]);
+    if (!pa || !pb || this._pinch.distance_m == null || this._pinch.distance_m < 0) {
       this._pinchLine.visible = false;
       this._pinchLabel.visible = false;
       return;
     }
-    const pa = a.getWorldPosition(new THREE.Vector3());
-    const pb = b.getWorldPosition(new THREE.Vector3());
     this._pinchLine.geometry.setFromPoints([pa, pb]);
     this._pinchLine.computeLineDistances();
     this._pinchLine.material.color.setHex(this._pinch.closed ? 0x3ecf8e : 0x8b95a3);
@@ -438,5 +436,15 @@ export class HandView extends EventTarget {
   tipLink(name) {
     const finger = this.fingers.find((f) => f.name === name);
     return finger && this.robot ? this.robot.links[finger.tip_link] || null : null;
+  }
+
+  /** Finger `name`'s fingertip point (its tip link's origin plus tip_offset_m), world frame, or null. */
+  tipPoint(name) {
+    const link = this.tipLink(name);
+    if (!link) return null;
+    const finger = this.fingers.find((f) => f.name === name);
+    const offset = finger.tip_offset_m || [0, 0, 0];
+    link.updateWorldMatrix(true, false);
+    return link.localToWorld(new THREE.Vector3(offset[0], offset[1], offset[2]));
   }
 }

@@ -14,7 +14,7 @@ import { Telemetry } from './telemetry.js';
 import { RobotPanel } from './robot_panel.js';
 
 const kTopics = ['/hand/joint_states', '/vision/markers', '/status', '/scene', '/stats', '/camera/left', '/camera/right'];
-const kDefaultFingers = ['thumb', 'index', 'middle', 'ring'].map((name) => ({ name, tip_link: `${name}_tip` }));
+const kDefaultFingers = ['thumb', 'index', 'middle', 'ring'].map((name) => ({ name, tip_link: `${name}_tip`, tip_offset_m: [0, 0, 0] }));
 const $ = (id) => document.getElementById(id);
 
 /** State the browser tests read: the last raw messages, counters, role; the hand view's probes. */
@@ -74,11 +74,15 @@ function toast(text, isError) {
   toast.timer = setTimeout(() => { element.hidden = true; }, 4000);
 }
 
-/** Finger table (name -> tip link) from the configuration, else the BH4 default. */
+/** Finger table (name -> tip link, tip offset in it) from the configuration, else the BH4 default. */
 function fingersFromConfig(config) {
   const fingers = config && config.fingers;
   if (!fingers || typeof fingers !== 'object') return kDefaultFingers;
-  return Object.entries(fingers).map(([name, spec]) => ({ name, tip_link: (spec && spec.tip_link) || `${name}_tip` }));
+  return Object.entries(fingers).map(([name, spec]) => ({
+    name,
+    tip_link: (spec && spec.tip_link) || `${name}_tip`,
+    tip_offset_m: spec && Array.isArray(spec.tip_offset_m) ? spec.tip_offset_m : [0, 0, 0],
+  }));
 }
 
 /** A readout line "LABEL: <span id=ID class=on?>STATE</span>EXTRA", every string as text. */

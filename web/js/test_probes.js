@@ -111,8 +111,8 @@ export function installTestProbes(debug, hand) {
     const capRim = inPalm(hand, hand.buttonCap, new THREE.Vector3(1, 0, 0));
     const tips = {};
     for (const finger of hand.fingers) {
-      const link = hand.tipLink(finger.name);
-      if (link) tips[finger.name] = toArray(inPalm(hand, link));
+      const point = hand.tipPoint(finger.name);
+      if (point) tips[finger.name] = toArray(hand.robot.worldToLocal(point));
     }
     const joints = {};
     for (const [name, joint] of Object.entries(hand.robot.joints)) {
