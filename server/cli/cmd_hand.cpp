@@ -245,6 +245,10 @@ void CheckTasks(const urdf::HandModel& model, const mapping::MapperOptions& opti
   if (!pinch.pinch_closed) {
     std::string what = Format("the synthetic pinch stays %.1f mm apart", pinch.min_pinch_m * 1e3);
     const std::string key = FixKey(options, palm_ok, "scene.pinch.threshold_m", what);
+    if (key == "scene.pinch.threshold_m")
+      what += "; if the hand's tips cannot come closer (fingers that curl in parallel planes), " +
+              Format("raise the threshold above %.1f mm", pinch.min_pinch_m * 1e3) +
+              ", or pinch with other fingers (scene.pinch.fingers)";
     report.Problem(key, what);
   }
   if (!pressed) {
