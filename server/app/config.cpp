@@ -229,9 +229,11 @@ void ApplyButton(mapping::ButtonOptions& b, bool& mapped, const json& j) {
     if (j["push_axis"].is_null() || mapped) {
       b.push_axis.reset();
     } else {
-      const Eigen::Vector3d axis = Vector3(j["push_axis"], w + ".push_axis");
+      Eigen::Vector3d axis = Vector3(j["push_axis"], w + ".push_axis");
       if (axis.norm() < 1e-9) Fail(w + ".push_axis", "must not be zero");
-      b.push_axis = axis.normalized();
+      // Normalizing a unit vector again can change its last bits: a saved axis loads as is.
+      if (std::abs(axis.norm() - 1.0) > 1e-12) axis.normalize();
+      b.push_axis = axis;
     }
   }
   if (j.contains("finger")) b.finger = String(j["finger"], w + ".finger");

@@ -25,5 +25,17 @@ TEST(ConfigFuzzRegression, NumberOverflowIsRefusedNamingTheFile) {
   }
 }
 
+// config_fuzz: a button push axis of [9, 0, -1] is kept normalized; saving and loading that
+// unit axis normalized it again, which moved its last bits, so the saved config did not
+// load back to itself. A saved axis now loads as it is.
+TEST(ConfigFuzzRegression, ASavedPushAxisLoadsBitForBit) {
+  const TeleopConfig config =
+      LoadConfigFile(TELEOP_TEST_DATA_DIR "/fuzz/config_push_axis_renormalized.json");
+  ASSERT_TRUE(config.scene.button.push_axis);
+  EXPECT_NEAR(config.scene.button.push_axis->norm(), 1.0, 1e-15);
+  const nlohmann::json saved = ConfigToJson(config);
+  EXPECT_EQ(ConfigToJson(ApplyConfigJson(DefaultConfig(), saved)), saved);
+}
+
 }  // namespace
 }  // namespace teleop::server::app
