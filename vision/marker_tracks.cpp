@@ -71,30 +71,29 @@ void ImageTrack::Add(int64_t stamp_ns, const cv::Point2d& px) {
   count_ = std::min(count_ + 1, 3);
 }
 
-std::optional<cv::Point2d> ImageTrack::Predict(int64_t stamp_ns) const {
-  if (count_ == 0 || stamp_ns < stamps_ns_[0]) return std::nullopt;  // none, or another clock
-  double t[3];
-  cv::Point2d p[3];
+int ImageTrack::RecentSamples(int64_t stamp_ns, double* t, cv::Point2d* p) const {
+  if (count_ == 0 || stamp_ns < stamps_ns_[0]) return 0;  // none, or another clock
   int n = 0;
   for (int i = 0; i < count_; ++i) {
     if (stamp_ns - stamps_ns_[i] > kMaxAgeNs) break;
     t[n] = 1e-9 * static_cast<double>(stamps_ns_[i] - stamps_ns_[0]);
     p[n++] = px_[i];
   }
+  return n;
+}
+
+std::optional<cv::Point2d> ImageTrack::Predict(int64_t stamp_ns) const {
+  double t[3];
+  cv::Point2d p[3];
+  const int n = RecentSamples(stamp_ns, t, p);
   if (n == 0) return std::nullopt;
   return Lagrange(t, p, n, 1e-9 * static_cast<double>(stamp_ns - stamps_ns_[0]));
 }
 
 std::optional<cv::Point2d> ImageTrack::Velocity(int64_t stamp_ns) const {
-  if (count_ < 2 || stamp_ns < stamps_ns_[0]) return std::nullopt;
   double t[3];
   cv::Point2d p[3];
-  int n = 0;
-  for (int i = 0; i < count_; ++i) {
-    if (stamp_ns - stamps_ns_[i] > kMaxAgeNs) break;
-    t[n] = 1e-9 * static_cast<double>(stamps_ns_[i] - stamps_ns_[0]);
-    p[n++] = px_[i];
-  }
+  const int n = RecentSamples(stamp_ns, t, p);
   if (n < 2) return std::nullopt;
   return LagrangeSlope(t, p, n, 1e-9 * static_cast<double>(stamp_ns - stamps_ns_[0]));
 }

@@ -43,6 +43,10 @@ class ImageTrack {
   cv::Point2d Extrapolate(int64_t stamp_ns, const cv::Point2d& px, int64_t target_ns) const;
 
  private:
+  /// The samples no older than kMaxAgeNs before `stamp_ns` (none when it is before the newest),
+  /// newest first, into t (s since the newest) and p; returns how many.
+  int RecentSamples(int64_t stamp_ns, double* t, cv::Point2d* p) const;
+
   std::array<int64_t, 3> stamps_ns_{};  ///< newest first
   std::array<cv::Point2d, 3> px_{};
   int count_ = 0;

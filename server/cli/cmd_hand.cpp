@@ -36,11 +36,16 @@ std::string Format(const char* format, double a, double b = 0, double c = 0) {
   return text;
 }
 
+/// The name of independent joint `variable`.
+const std::string& JointName(const urdf::HandModel& model, int variable) {
+  return model
+      .joints()[static_cast<size_t>(model.independent_joints()[static_cast<size_t>(variable)])]
+      .name;
+}
+
 std::string JointNames(const urdf::HandModel& model, const std::vector<int>& variables) {
   std::string out;
-  for (int v : variables) {
-    out += (out.empty() ? "" : ", ") + model.joints()[model.independent_joints()[v]].name;
-  }
+  for (int v : variables) out += (out.empty() ? "" : ", ") + JointName(model, v);
   return out.empty() ? "-" : out;
 }
 
@@ -71,19 +76,11 @@ void SuggestFingerTable(const std::vector<std::string>& leaves) {
   std::cout << "}}\n";
 }
 
-/// The name of independent joint `variable`.
-const std::string& JointName(const urdf::HandModel& model, int variable) {
-  return model
-      .joints()[static_cast<size_t>(model.independent_joints()[static_cast<size_t>(variable)])]
-      .name;
-}
-
 /// A joint of its own that does not move a finger's tip (the tip point lies on its axis) means
 /// the tip link is a phalanx whose origin is that joint, not a fingertip: the point is missing.
-void CheckTipMoves(const urdf::HandModel& model, int finger, const Eigen::VectorXd& full,
-                   Report& report) {
+void CheckTipMoves(const urdf::HandModel& model, int finger, const std::vector<int>& owned,
+                   const Eigen::VectorXd& full, Report& report) {
   const urdf::Finger& f = model.fingers()[static_cast<size_t>(finger)];
-  const std::vector<int> owned = model.OwnedVariables(finger);
   Eigen::Matrix3Xd jacobian;
   model.TipJacobian(finger, full, &jacobian);
   for (size_t c = 0; c < f.variables.size(); ++c) {
@@ -324,7 +321,7 @@ int RunHand(const std::vector<std::string>& words) {
               << (m.follow >= 0 ? "; follows " + model.fingers()[m.follow].name
                                 : (m.marker ? "" : "; no marker: holds"))
               << "\n";
-    CheckTipMoves(model, static_cast<int>(f), full, report);
+    CheckTipMoves(model, static_cast<int>(f), owned, full, report);
     if (!shared.empty() && options.ik.locked_variables.empty())
       std::cout << "  (shared joints are solved once for all fingers on them; "
                    "robot.locked_joints holds them at home instead)\n";

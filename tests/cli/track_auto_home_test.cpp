@@ -58,6 +58,15 @@ void ExpectPinchClosesWithinLimits(const TrackRun& run, const teleop::urdf::Hand
   EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
 
+// A button-press run in which the index presses the button and every joint (followers
+// included) stays inside its limits.
+void ExpectIndexPressesWithinLimits(const TrackRun& run, const teleop::urdf::HandModel& hand) {
+  ASSERT_EQ(run.exit_code, 0) << run.summary;
+  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  EXPECT_EQ(CountAllViolations(run, hand), 0);
+  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+}
+
 // The Shadow hand's wrist joints lie on every finger's chain.
 TEST(TrackShadowAutoHome, PinchCloses) {
   ExpectPinchClosesWithinLimits(Track("shadow_pinch", "--source synthetic:pinch" + kShadow),
@@ -66,21 +75,15 @@ TEST(TrackShadowAutoHome, PinchCloses) {
 
 TEST(TrackShadowAutoHome, ButtonPressed) {
   const TrackRun run = Track("shadow_button", "--source synthetic:button-press" + kShadow);
-  ASSERT_EQ(run.exit_code, 0) << run.summary;
-  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  ExpectIndexPressesWithinLimits(run, Shadow());
   EXPECT_FALSE(PinchClosed(run)) << run.summary;
-  EXPECT_EQ(CountAllViolations(run, Shadow()), 0);
-  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
 
 // The Ability hand's followers (q2 = 1.0585 q1 + 0.7235) would pass their 2.6586 rad limit
 // over the leader's range: the automatic pose and the IK keep them inside.
 TEST(TrackAbilityAutoHome, ButtonPressedWithinFollowerLimits) {
-  const TrackRun run = Track("ability_button", "--source synthetic:button-press" + kAbility);
-  ASSERT_EQ(run.exit_code, 0) << run.summary;
-  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
-  EXPECT_EQ(CountAllViolations(run, Ability()), 0);
-  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
+  ExpectIndexPressesWithinLimits(
+      Track("ability_button", "--source synthetic:button-press" + kAbility), Ability());
 }
 
 // The Ability's index has one joint: the pinch assist draws the closing targets to a point
@@ -111,11 +114,8 @@ TEST(TrackInspireAutoHome, PinchClosesWithinLimits) {
 
 TEST(TrackInspireAutoHome, ButtonPressedWithinLimits) {
   const TrackRun run = Track("inspire_button", "--source synthetic:button-press" + kInspire);
-  ASSERT_EQ(run.exit_code, 0) << run.summary;
-  EXPECT_TRUE(PressedBy(run, "index")) << run.summary;
+  ExpectIndexPressesWithinLimits(run, Inspire());
   EXPECT_FALSE(PinchClosed(run)) << run.summary;
-  EXPECT_EQ(CountAllViolations(run, Inspire()), 0);
-  EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
 
 // The Allegro with "auto" and no scene.button.push_axis: the button is pushed along the

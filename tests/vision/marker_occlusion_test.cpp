@@ -62,6 +62,24 @@ const RefusedMarker* RefusedNear(const MarkerDetector& detector, cv::Point2d at,
   return nullptr;
 }
 
+/// Covers a marker of radius `r` at `centre` by `cover` of its radius from direction `u`:
+/// occluder 0 is another marker on its white patch (two fingers together), 1 a grey finger.
+void DrawOccluder(cv::Mat& image, cv::Point2d centre, cv::Point2d u, double r, double cover,
+                  int occluder) {
+  if (occluder == 0) {
+    const double patch_r = r * kPatchRatio;
+    const cv::Point2d other = centre + u * (r * (1.0 - cover) + patch_r);
+    DrawMarker(image, RegularPolygon(other, r, 4, 0.3), RegularPolygon(other, patch_r, 96));
+  } else {
+    const cv::Point2d tip = centre + u * (r * (1.0 - cover));
+    const cv::Point2d normal(-u.y, u.x);
+    DrawMarker(image,
+               {tip + normal * 8.0, tip - normal * 8.0, tip - normal * 8.0 + u * 120.0,
+                tip + normal * 8.0 + u * 120.0},
+               {}, 168.0, 0.0);
+  }
+}
+
 TEST(MarkerPositionTest, DarkPolygonOnGreyIsRefusedHoweverDark) {
   MarkerDetector detector;
   for (const double background : {110.0, 128.0, 150.0}) {
@@ -153,18 +171,7 @@ TEST(MarkerOcclusionTest, PartlyCoveredMarkersAreRefusedOrAccurate) {
           const cv::Point2d centre(100.3, 99.8);
           const cv::Point2d truth = AddMarker(image, centre, diameter, edges, 0.2 * direction);
           const double r = diameter / 2;
-          if (occluder == 0) {
-            const double patch_r = r * kPatchRatio;
-            const cv::Point2d other = centre + u * (r * (1.0 - cover) + patch_r);
-            DrawMarker(image, RegularPolygon(other, r, 4, 0.3), RegularPolygon(other, patch_r, 96));
-          } else {
-            const cv::Point2d tip = centre + u * (r * (1.0 - cover));
-            const cv::Point2d normal(-u.y, u.x);
-            DrawMarker(image,
-                       {tip + normal * 8.0, tip - normal * 8.0, tip - normal * 8.0 + u * 120.0,
-                        tip + normal * 8.0 + u * 120.0},
-                       {}, 168.0, 0.0);
-          }
+          DrawOccluder(image, centre, u, r, cover, occluder);
           Finish(image, 0.8, 4.0, 40 + seed++);
           const MarkerList markers = detector.Detect(image);
           OcclusionCase c;
@@ -324,19 +331,7 @@ TEST(MarkerOcclusionTest, AMovingMarkerPartlyCoveredIsRefusedNotTakenForASmear) 
             const cv::Point2d centre(80.3, 79.8);
             const cv::Point2d truth = AddMarker(image, centre, diameter, edges, 0.3 * edges);
             if (smear > 0.0) Smear(image, d, smear);
-            if (occluder == 0) {
-              const double patch_r = r * kPatchRatio;
-              const cv::Point2d other = centre + u * (r * (1.0 - cover) + patch_r);
-              DrawMarker(image, RegularPolygon(other, r, 4, 0.3),
-                         RegularPolygon(other, patch_r, 96));
-            } else {
-              const cv::Point2d tip = centre + u * (r * (1.0 - cover));
-              const cv::Point2d normal(-u.y, u.x);
-              DrawMarker(image,
-                         {tip + normal * 8.0, tip - normal * 8.0, tip - normal * 8.0 + u * 120.0,
-                          tip + normal * 8.0 + u * 120.0},
-                         {}, 168.0, 0.0);
-            }
+            DrawOccluder(image, centre, u, r, cover, occluder);
             Finish(image, 0.8, 4.0, 700 + seed++);
             // The finger moves fast: a frame period sweeps 20 px (the exposure shorter).
             const MarkerList markers = detector.Detect(image, MotionOf(edges, truth, d * 20.0));

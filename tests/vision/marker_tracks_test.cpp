@@ -94,18 +94,20 @@ TEST(ImageTrack, VelocityIsTheSlopeOfThePrediction) {
   EXPECT_FALSE(track.Velocity(16 * kMs));  // before the newest sample
 }
 
+/// A detected marker of `edges` edges at `p`, 20 px across.
+MarkerDetection At(int edges, cv::Point2d p) {
+  MarkerDetection m;
+  m.edges = edges;
+  m.centroid_px = p;
+  m.area_px = 400.0;
+  return m;
+}
+
 TEST(MarkerTracks, MotionsAreEachTrackedFingersPredictionAndSweep) {
   MarkerTracks tracks;  // thumb 3, index 4, middle 5, ring 6
-  const auto at = [](int edges, cv::Point2d p) {
-    MarkerDetection m;
-    m.edges = edges;
-    m.centroid_px = p;
-    m.area_px = 400.0;
-    return m;
-  };
   // The index moves 6 px a frame along x; the thumb stands still; the others are not seen.
   for (int k = 0; k < 3; ++k)
-    tracks.Update(k * 16 * kMs, {at(4, {100.0 + 6.0 * k, 50.0}), at(3, {20.0, 30.0})});
+    tracks.Update(k * 16 * kMs, {At(4, {100.0 + 6.0 * k, 50.0}), At(3, {20.0, 30.0})});
   const std::vector<MarkerMotion> motions = tracks.Motions(48 * kMs);
   ASSERT_EQ(motions.size(), 2u);
   for (const MarkerMotion& m : motions) {
@@ -118,22 +120,15 @@ TEST(MarkerTracks, MotionsAreEachTrackedFingersPredictionAndSweep) {
 }
 
 TEST(MarkerTracks, AFingerLostHereMovesAsTheOtherCameraSawIt) {
-  const auto at = [](int edges, cv::Point2d p) {
-    MarkerDetection m;
-    m.edges = edges;
-    m.centroid_px = p;
-    m.area_px = 400.0;
-    return m;
-  };
   // Both cameras see the index still at frames 0-1; at frame 2 it moves 5 px along x in the
   // right image and this (left) camera loses it.
   MarkerTracks left, right;
   for (int k = 0; k < 2; ++k) {
-    left.Update(k * 16 * kMs, {at(4, {200.0, 50.0})});
-    right.Update(k * 16 * kMs, {at(4, {150.0, 50.0})});
+    left.Update(k * 16 * kMs, {At(4, {200.0, 50.0})});
+    right.Update(k * 16 * kMs, {At(4, {150.0, 50.0})});
   }
   left.Update(32 * kMs, {});
-  right.Update(32 * kMs, {at(4, {155.0, 50.0})});
+  right.Update(32 * kMs, {At(4, {155.0, 50.0})});
   const std::vector<MarkerMotion> alone = left.Motions(48 * kMs);
   ASSERT_EQ(alone.size(), 1u);
   EXPECT_NEAR(cv::norm(alone[0].sweep_px), 0.0, 1e-9);  // its own track says still
@@ -146,8 +141,8 @@ TEST(MarkerTracks, AFingerLostHereMovesAsTheOtherCameraSawIt) {
   EXPECT_NEAR(carried[0].at_px.y, 50.0, 1e-6);
   EXPECT_NEAR(carried[0].sweep_px.x, 12.5, 1e-6);
   // A finger both cameras see keeps its own motion.
-  left.Update(48 * kMs, {at(4, {215.0, 50.0})});
-  right.Update(48 * kMs, {at(4, {165.0, 50.0})});
+  left.Update(48 * kMs, {At(4, {215.0, 50.0})});
+  right.Update(48 * kMs, {At(4, {165.0, 50.0})});
   EXPECT_NEAR(left.Motions(64 * kMs, &right)[0].at_px.x, left.Motions(64 * kMs)[0].at_px.x, 1e-9);
 }
 
