@@ -16,8 +16,8 @@ namespace {
 constexpr const char* kValidForms =
     "valid sources: synthetic[:SCENARIO[@WxH][?skew_ms=S&exposure_ms=E]], images:DIR, "
     "video:LEFT,RIGHT, "
-    "cameras:L,R[@WxH[@FPS]], sbs:DEV[@WxH[@FPS]] (L, R, DEV: a device index or a /dev/videoN "
-    "path)";
+    "cameras:L,R[@WxH[@FPS]][?format=mjpeg|yuyv|device], sbs:DEV[@WxH[@FPS]][?format=...] (L, "
+    "R, DEV: a device index or a /dev/videoN path)";
 
 [[noreturn]] void Bad(const std::string& spec, const std::string& why) {
   throw std::invalid_argument("bad source '" + spec + "': " + why + "; " + kValidForms);
@@ -34,10 +34,23 @@ std::vector<std::string> Split(const std::string& text, char separator) {
   }
 }
 
-/// Splits "BODY@WxH@FPS" into BODY and capture options.
+/// Parses the "?format=F" query of a live device spec.
+CaptureFormat ParseFormat(const std::string& spec, const std::string& query) {
+  const std::string key = "format=";
+  if (query.rfind(key, 0) != 0) Bad(spec, "unknown option '" + query + "' (camera option: format)");
+  const std::string value = query.substr(key.size());
+  if (value == "mjpeg") return CaptureFormat::kMjpeg;
+  if (value == "yuyv") return CaptureFormat::kYuyv;
+  if (value == "device") return CaptureFormat::kDevice;
+  Bad(spec, "unknown format '" + value + "' (formats: mjpeg, yuyv, device)");
+}
+
+/// Splits "BODY@WxH@FPS?format=F" into BODY and capture options.
 std::string ParseCaptureSuffix(const std::string& spec, const std::string& rest,
                                CaptureOptions& options) {
-  const std::vector<std::string> parts = Split(rest, '@');
+  const size_t question = rest.find('?');
+  if (question != std::string::npos) options.format = ParseFormat(spec, rest.substr(question + 1));
+  const std::vector<std::string> parts = Split(rest.substr(0, question), '@');
   if (parts.size() > 3) Bad(spec, "too many '@' options");
   if (parts.size() >= 2) {
     try {

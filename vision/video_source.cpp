@@ -139,9 +139,13 @@ std::string CameraSource::OpenAll() {
     const bool opened = IsIndex(device) ? capture->open(std::stoi(device), cv::CAP_V4L2)
                                         : capture->open(device, cv::CAP_V4L2);
     if (!opened || !capture->isOpened()) return "cannot open camera " + device;
-    // MJPEG first (before the size: the driver picks sizes per format): at 720p and more
-    // webcams give full rate only in MJPEG, and the recorder keeps its bytes.
-    capture->set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
+    // The format first (before the size: the driver picks sizes per format). MJPEG by
+    // default: at 720p and more webcams give full rate only in MJPEG, and the recorder
+    // keeps its bytes.
+    if (options_.format == CaptureFormat::kMjpeg)
+      capture->set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
+    if (options_.format == CaptureFormat::kYuyv)
+      capture->set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc('Y', 'U', 'Y', 'V'));
     if (options_.width > 0) capture->set(cv::CAP_PROP_FRAME_WIDTH, options_.width);
     if (options_.height > 0) capture->set(cv::CAP_PROP_FRAME_HEIGHT, options_.height);
     if (options_.fps > 0) capture->set(cv::CAP_PROP_FPS, options_.fps);
@@ -217,6 +221,8 @@ std::string CameraSource::Describe() const {
       side_by_side_ ? "sbs:" + devices_[0] : "cameras:" + devices_[0] + "," + devices_[1];
   if (options_.width > 0) text += "@" + SizeText(options_.width, options_.height);
   if (options_.fps > 0) text += "@" + std::to_string(static_cast<int>(options_.fps));
+  if (options_.format == CaptureFormat::kYuyv) text += "?format=yuyv";
+  if (options_.format == CaptureFormat::kDevice) text += "?format=device";
   return text;
 }
 

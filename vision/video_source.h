@@ -40,16 +40,25 @@ class VideoPairSource : public FrameSource {
   int64_t index_ = 0;
 };
 
-/// Capture options of live devices (spec suffix `@WxH` and `@FPS`); 0 keeps the
-/// device's default.
+/// The pixel format asked of a live device (spec option `?format=`).
+enum class CaptureFormat {
+  kMjpeg,   ///< Motion JPEG (the default): full rate at 720p and more, bytes kept as delivered
+  kYuyv,    ///< uncompressed YUYV 4:2:2: no JPEG artefacts, lower rates at large sizes
+  kDevice,  ///< whatever the device is set to
+};
+
+/// Capture options of live devices (spec suffix `@WxH`, `@FPS` and `?format=`); 0 keeps
+/// the device's default.
 struct CaptureOptions {
   int width = 0, height = 0;
   double fps = 0.0;
+  CaptureFormat format = CaptureFormat::kMjpeg;
 };
 
 /// The `cameras:L,R` (two devices) and `sbs:DEV` (one side-by-side device, split into
 /// its left and right halves) sources. A device is an index (`0`) or a path
-/// (`/dev/video0`), opened through V4L2 and asked for MJPEG: two cameras that deliver it
+/// (`/dev/video0`), opened through V4L2 and asked for MJPEG (or the options' format): two
+/// cameras that deliver MJPEG
 /// give their undecoded JPEG buffers (StereoFrame::left_encoded, decoded once by
 /// DecodeImage, so a recording keeps the bytes and replays to the same pixels); a device
 /// without MJPEG, and sbs:, as OpenCV decodes them. A damaged JPEG frame gives kFailed

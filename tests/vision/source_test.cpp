@@ -262,6 +262,29 @@ TEST(SourceCameras, MissingDeviceIsAClearError) {
   EXPECT_THROW(OpenSource("sbs:/dev/video97@1280x480@30", false), std::runtime_error);
 }
 
+TEST(SourceCameras, FormatOptionIsParsedBeforeTheDeviceIsOpened) {
+  // A known format gets as far as opening the (missing) device.
+  for (const std::string format : {"mjpeg", "yuyv", "device"}) {
+    EXPECT_THROW(OpenSource("cameras:/dev/video99,/dev/video98@640x480@30?format=" + format, false),
+                 std::runtime_error)
+        << format;
+    EXPECT_THROW(OpenSource("sbs:/dev/video97?format=" + format, false), std::runtime_error)
+        << format;
+  }
+  // An unknown one, or an unknown option, is a spec error naming the formats.
+  for (const std::string spec : {"cameras:0,1?format=h264", "cameras:0,1@640x480?fps=30",
+                                 "cameras:0,1?format=", "sbs:0?format=MJPEG"}) {
+    try {
+      OpenSource(spec, false);
+      ADD_FAILURE() << "accepted '" << spec << "'";
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("format"), std::string::npos) << what;
+      EXPECT_NE(what.find("valid sources: synthetic"), std::string::npos) << what;
+    }
+  }
+}
+
 TEST(SourceSpec, BadSpecsListTheValidForms) {
   for (const std::string spec : {"", "foo", "images", "images:", "video:a.avi", "video:a,b,c",
                                  "cameras:0", "cameras:0,1@12x", "cameras:0,1@640x480@fast", "sbs:",
