@@ -68,14 +68,18 @@ std::shared_ptr<fcl::CollisionGeometryd> LoadMeshShape(const std::string& uri,
                                                        const std::string& urdf_dir,
                                                        const std::string& link,
                                                        double* bounding_radius_m) {
-  const std::string who = "hand collision: link " + link + ": mesh " + uri + ": ";
+  const std::string who = "hand collision: link " + link + ": ";
   if (!scale.allFinite() || !(scale.array() > 0.0).all())
-    throw std::runtime_error(who + "the scale must be positive");
+    throw std::runtime_error(who + "mesh " + uri + ": the scale must be positive");
   TriangleMesh mesh;
+  std::string path;
   try {
-    mesh = LoadMeshFile(ResolveMeshUri(uri, urdf_dir));
+    path = ResolveMeshUri(uri, urdf_dir);
+    mesh = LoadMeshFile(path);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(who + e.what());
+    // The loader's errors name the file it read; the URDF's URI is added when it differs.
+    const std::string uri_note = path.empty() || path == uri ? "" : " (the URDF's " + uri + ")";
+    throw std::runtime_error(who + e.what() + uri_note);
   }
   std::vector<fcl::Vector3d> vertices;
   vertices.reserve(mesh.vertices.size());

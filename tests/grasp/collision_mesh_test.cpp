@@ -129,6 +129,13 @@ TEST_F(CollisionMeshTest, AMissingOrBrokenMeshIsLeftOutWithAMessageNamingTheLink
   };
   std::string error = LoadError("package://p/missing.stl");
   EXPECT_TRUE(names(error, "missing.stl")) << error;
+  // The file read first, then the URDF's URI it came from, each once.
+  const std::string read = (dir_ / "missing.stl").string();
+  EXPECT_NE(error.find("cannot read mesh " + read + " (the URDF's package://p/missing.stl)"),
+            std::string::npos)
+      << error;
+  EXPECT_EQ(error.find("missing.stl", error.find("missing.stl") + 1), error.rfind("missing.stl"))
+      << error;
   Write("broken.stl", "solid b\n facet normal 0 0 1\n  outer loop\n   vertex 0 0\n");
   error = LoadError("broken.stl");
   EXPECT_TRUE(names(error, "broken.stl")) << error;
