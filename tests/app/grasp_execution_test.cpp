@@ -14,31 +14,18 @@
 #include "server/app/grasp_library.h"
 #include "server/app/grasp_trajectory.h"
 #include "server/app/pipeline.h"
-#include "vision/synthetic_rig.h"
-#include "vision/synthetic_world.h"
+#include "tests/support/grasp_scenario.h"
 
 namespace teleop::server::app {
 namespace {
 
 using nlohmann::json;
 
-std::string Bh4() { return std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf"; }
+using server::testing::Bh4GraspConfig;
+using server::testing::Bh4Urdf;
+using server::testing::GraspScenarioTips;
 
 constexpr int64_t kFrameNs = static_cast<int64_t>(1e9 / vision::kSyntheticFps);
-
-/// The grasp scenario's true fingertips at frame `i` as observations (camera frame).
-std::vector<vision::FingertipObservation> ScenarioTips(int64_t i) {
-  std::vector<vision::FingertipObservation> tips;
-  for (const vision::MarkerPose& m : vision::SyntheticSceneAt("grasp", i).markers) {
-    vision::FingertipObservation o;
-    o.finger = m.finger;
-    o.edges = m.edges;
-    o.detected = true;
-    o.position_m = {m.center_m[0], m.center_m[1], m.center_m[2]};
-    tips.push_back(o);
-  }
-  return tips;
-}
 
 TEST(TrajectoryPlayer, PlaysSmoothStepsFromTheStartThroughEveryPoint) {
   mapping::JointTrajectory t;
@@ -76,13 +63,11 @@ TEST(TrajectoryPlayer, PlaysSmoothStepsFromTheStartThroughEveryPoint) {
 class GraspExecution : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    auto pipeline = Pipeline::Create(
-        Bh4(), std::nullopt,
-        LoadConfigFile(std::string(TELEOP_TEST_DATA_DIR) + "/bh4_grasp_config.json"));
+    auto pipeline = Pipeline::Create(Bh4Urdf(), std::nullopt, LoadConfigFile(Bh4GraspConfig()));
     pipeline->StartInitialization();
     FrameResult held;
     for (int64_t i = 0; i < 90; ++i)  // closed by frame 75, then held
-      held = pipeline->ProcessObservations(i, i * kFrameNs, ScenarioTips(i));
+      held = pipeline->ProcessObservations(i, i * kFrameNs, GraspScenarioTips(i));
     GraspSnapshot s;
     s.name = "ball";
     s.model = &pipeline->model();
@@ -98,7 +83,7 @@ class GraspExecution : public ::testing::Test {
   }
 
   void SetUp() override {
-    pipeline_ = Pipeline::Create(Bh4(), std::nullopt, DefaultConfig());
+    pipeline_ = Pipeline::Create(Bh4Urdf(), std::nullopt, DefaultConfig());
     pipeline_->StartInitialization();
     for (int i = 0; i < 30; ++i) Step();  // initialized (15 frames), then home
     ASSERT_TRUE(last_.mapping.hand.initialized);
@@ -111,7 +96,7 @@ class GraspExecution : public ::testing::Test {
 
   /// One more frame of the operator's open, still hand (the scenario's still phase).
   const FrameResult& Step() {
-    last_ = pipeline_->ProcessObservations(frame_, frame_ * kFrameNs, ScenarioTips(0));
+    last_ = pipeline_->ProcessObservations(frame_, frame_ * kFrameNs, GraspScenarioTips(0));
     ++frame_;
     return last_;
   }
@@ -227,7 +212,7 @@ TEST_F(GraspExecution, RefusesBadTrajectoriesAndAnUninitializedHand) {
   wrong.positions[0] = Eigen::VectorXd::Zero(2);
   EXPECT_THROW(pipeline_->PlayTrajectory(wrong), std::invalid_argument);
   EXPECT_FALSE(pipeline_->mapper().playing());
-  auto fresh = Pipeline::Create(Bh4(), std::nullopt, DefaultConfig());
+  auto fresh = Pipeline::Create(Bh4Urdf(), std::nullopt, DefaultConfig());
   EXPECT_THROW(fresh->PlayTrajectory(planned_.trajectory), std::invalid_argument);
   json lacking = *record_;
   lacking["joint_state"]["name"][0] = "no_such_joint";

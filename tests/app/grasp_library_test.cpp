@@ -9,16 +9,17 @@
 
 #include "server/app/config.h"
 #include "server/app/pipeline.h"
-#include "vision/synthetic_rig.h"
-#include "vision/synthetic_world.h"
+#include "tests/support/grasp_scenario.h"
 
 namespace teleop::server::app {
 namespace {
 
 using nlohmann::json;
 
-std::string Bh4() { return std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf"; }
-std::string GraspConfig() { return std::string(TELEOP_TEST_DATA_DIR) + "/bh4_grasp_config.json"; }
+using server::testing::Bh4GraspConfig;
+using server::testing::Bh4Urdf;
+using server::testing::GraspScenarioTips;
+using server::testing::SyntheticStampNs;
 
 std::filesystem::path TempDir(const std::string& name) {
   const auto dir = std::filesystem::temp_directory_path() /
@@ -40,19 +41,8 @@ FrameResult PlayGraspScenario(Pipeline& pipeline) {
   pipeline.StartInitialization();
   FrameResult last;
   const int64_t frames = 90;  // still until 45, closed by 75, then held
-  for (int64_t i = 0; i < frames; ++i) {
-    std::vector<vision::FingertipObservation> tips;
-    for (const vision::MarkerPose& m : vision::SyntheticSceneAt("grasp", i).markers) {
-      vision::FingertipObservation o;
-      o.finger = m.finger;
-      o.edges = m.edges;
-      o.detected = true;
-      o.position_m = {m.center_m[0], m.center_m[1], m.center_m[2]};
-      tips.push_back(o);
-    }
-    last = pipeline.ProcessObservations(
-        i, static_cast<int64_t>(static_cast<double>(i) * 1e9 / vision::kSyntheticFps), tips);
-  }
+  for (int64_t i = 0; i < frames; ++i)
+    last = pipeline.ProcessObservations(i, SyntheticStampNs(i), GraspScenarioTips(i));
   return last;
 }
 
@@ -60,7 +50,7 @@ GraspSnapshot SnapshotOf(const Pipeline& pipeline, const FrameResult& r, const s
   GraspSnapshot s;
   s.name = name;
   s.model = &pipeline.model();
-  s.urdf_text = ReadText(Bh4());
+  s.urdf_text = ReadText(Bh4Urdf());
   s.positions = r.mapping.positions;
   s.geometry = r.mapping.scene.geometry;
   s.state = r.grasp;
@@ -70,7 +60,7 @@ GraspSnapshot SnapshotOf(const Pipeline& pipeline, const FrameResult& r, const s
 }
 
 TEST(GraspLibrary, ASavedGraspReloadsAndReEvaluatesToTheSameEpsilon) {
-  auto pipeline = Pipeline::Create(Bh4(), std::nullopt, LoadConfigFile(GraspConfig()));
+  auto pipeline = Pipeline::Create(Bh4Urdf(), std::nullopt, LoadConfigFile(Bh4GraspConfig()));
   const FrameResult held = PlayGraspScenario(*pipeline);
   ASSERT_TRUE(held.grasp.active);
   ASSERT_TRUE(held.grasp.quality[0].force_closure);
@@ -103,8 +93,8 @@ TEST(GraspLibrary, ASavedGraspReloadsAndReEvaluatesToTheSameEpsilon) {
 
   // A hand loaded afresh from the files alone gives the same contacts and the same epsilon.
   const urdf::HandModel model =
-      urdf::HandModel::FromFile(Bh4(), FingerSpecs(LoadConfigFile(GraspConfig())));
-  const auto collision = grasp::HandCollision::FromFile(Bh4(), model);
+      urdf::HandModel::FromFile(Bh4Urdf(), FingerSpecs(LoadConfigFile(Bh4GraspConfig())));
+  const auto collision = grasp::HandCollision::FromFile(Bh4Urdf(), model);
   const GraspEvaluation again = EvaluateGraspRecord(record, model, collision);
   EXPECT_TRUE(again.quality.force_closure);
   EXPECT_DOUBLE_EQ(again.quality.epsilon, held.grasp.quality[0].epsilon);
@@ -120,7 +110,7 @@ TEST(GraspLibrary, ASavedGraspReloadsAndReEvaluatesToTheSameEpsilon) {
 }
 
 TEST(GraspLibrary, SavesListsGetsAndRemovesByIdNewestFirst) {
-  auto pipeline = Pipeline::Create(Bh4(), std::nullopt, LoadConfigFile(GraspConfig()));
+  auto pipeline = Pipeline::Create(Bh4Urdf(), std::nullopt, LoadConfigFile(Bh4GraspConfig()));
   const FrameResult open = pipeline->Tick(0);  // the home pose: the ball untouched
   GraspLibrary library(TempDir("crud"));
   EXPECT_TRUE(library.List().empty());  // no folder yet: nothing, no error
@@ -169,12 +159,13 @@ TEST(GraspLibrary, RefusesBadIdsNamesAndRecords) {
 
   GraspSnapshot empty;
   EXPECT_THROW(MakeGraspRecord(empty), std::invalid_argument);  // no hand
-  const urdf::HandModel model = urdf::HandModel::FromFile(Bh4(), urdf::HandModel::DefaultFingers());
+  const urdf::HandModel model =
+      urdf::HandModel::FromFile(Bh4Urdf(), urdf::HandModel::DefaultFingers());
   empty.model = &model;
   empty.geometry = std::make_shared<mapping::SceneGeometry>();
   EXPECT_THROW(MakeGraspRecord(empty), std::invalid_argument);  // no object
 
-  const auto collision = grasp::HandCollision::FromFile(Bh4(), model);
+  const auto collision = grasp::HandCollision::FromFile(Bh4Urdf(), model);
   json record = {{"joint_state", {{"name", {"index_joint_0"}}, {"position", {0.1}}}}};
   try {
     EvaluateGraspRecord(record, model, collision);

@@ -11,42 +11,28 @@
 #include "server/app/config.h"
 #include "server/app/grasp_monitor.h"
 #include "server/app/pipeline.h"
-#include "vision/synthetic_rig.h"
-#include "vision/synthetic_world.h"
+#include "tests/support/grasp_scenario.h"
 
 namespace teleop::server::app {
 namespace {
 
-std::string Bh4() { return std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf"; }
-
-std::vector<vision::FingertipObservation> ScenarioTips(int64_t i) {
-  std::vector<vision::FingertipObservation> tips;
-  for (const vision::MarkerPose& m : vision::SyntheticSceneAt("grasp", i).markers) {
-    vision::FingertipObservation o;
-    o.finger = m.finger;
-    o.edges = m.edges;
-    o.detected = true;
-    o.position_m = {m.center_m[0], m.center_m[1], m.center_m[2]};
-    tips.push_back(o);
-  }
-  return tips;
-}
+using server::testing::Bh4GraspConfig;
+using server::testing::Bh4Urdf;
+using server::testing::GraspScenarioTips;
+using server::testing::SyntheticStampNs;
 
 TEST(GraspQualityWorker, GivesTheSynchronousQualityOfTheContactsHandedOver) {
   // The poses of the grasp scenario (thumb, index and middle close around the ball of
   // bh4_grasp_config.json), each frame's synchronous quality the pipeline computed.
-  auto pipeline = Pipeline::Create(
-      Bh4(), std::nullopt,
-      LoadConfigFile(std::string(TELEOP_TEST_DATA_DIR) + "/bh4_grasp_config.json"));
+  auto pipeline = Pipeline::Create(Bh4Urdf(), std::nullopt, LoadConfigFile(Bh4GraspConfig()));
   pipeline->StartInitialization();
   GraspMonitor async(pipeline->collision(), pipeline->model());
   async.SetAsynchronous(true);
   ASSERT_NE(async.worker(), nullptr);
   int closures = 0, compared = 0;
   for (int64_t i = 0; i < 90; ++i) {
-    const FrameResult r = pipeline->ProcessObservations(
-        i, static_cast<int64_t>(static_cast<double>(i) * 1e9 / vision::kSyntheticFps),
-        ScenarioTips(i));
+    const FrameResult r =
+        pipeline->ProcessObservations(i, SyntheticStampNs(i), GraspScenarioTips(i));
     if (i < 40 || i % 3 != 0) continue;
     const GraspState handed = async.Evaluate(r.mapping.scene.geometry, r.mapping.positions);
     EXPECT_EQ(handed.contacts.size(), r.grasp.contacts.size());
@@ -76,7 +62,7 @@ TEST(GraspQualityWorker, GivesTheSynchronousQualityOfTheContactsHandedOver) {
 
 TEST(GraspQualityWorker, GetsNothingToDoWithoutObjects) {
   // `serve` without objects: no contacts, no handover, the worker never wakes.
-  auto pipeline = Pipeline::Create(Bh4(), std::nullopt, DefaultConfig());
+  auto pipeline = Pipeline::Create(Bh4Urdf(), std::nullopt, DefaultConfig());
   GraspMonitor async(pipeline->collision(), pipeline->model());
   async.SetAsynchronous(true);
   for (int i = 0; i < 3; ++i) {

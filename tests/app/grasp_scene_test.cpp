@@ -6,6 +6,7 @@
 
 #include "server/app/config.h"
 #include "server/app/pipeline.h"
+#include "tests/support/grasp_scenario.h"
 #include "urdf/hand_model.h"
 
 namespace teleop::server::app {
@@ -13,7 +14,7 @@ namespace {
 
 using nlohmann::json;
 
-std::string Bh4() { return std::string(TELEOP_SOURCE_DIR) + "/urdf/bh4.urdf"; }
+using server::testing::Bh4Urdf;
 
 // The error message of applying `patch`, empty if it applied.
 std::string ErrorOf(const json& patch) {
@@ -62,17 +63,18 @@ TEST(GraspConfig, RefusesBadObjectsNamingTheKey) {
 }
 
 TEST(GraspPipeline, ContactsAndQualityOnlyWhenTheSceneHasObjects) {
-  auto plain = Pipeline::Create(Bh4(), std::nullopt, DefaultConfig());
+  auto plain = Pipeline::Create(Bh4Urdf(), std::nullopt, DefaultConfig());
   const FrameResult none = plain->Tick(0);
   EXPECT_FALSE(none.grasp.active);
   EXPECT_FALSE(FrameSceneMsg(none).contains("contacts"));
 
   // A sphere resting on the index fingertip ball at home (0.5 mm gap, within the 1 mm margin).
-  const urdf::HandModel model = urdf::HandModel::FromFile(Bh4(), urdf::HandModel::DefaultFingers());
+  const urdf::HandModel model =
+      urdf::HandModel::FromFile(Bh4Urdf(), urdf::HandModel::DefaultFingers());
   const int index = model.FingerIndex("index");
   const Eigen::Vector3d tip = model.TipInPalm(index, model.FullPositions(model.HomePositions()));
   const Eigen::Vector3d centre = tip - Eigen::Vector3d(0, 0, 0.008 + 0.02 + 0.0005);
-  auto pipeline = Pipeline::Create(Bh4(), std::nullopt, DefaultConfig());
+  auto pipeline = Pipeline::Create(Bh4Urdf(), std::nullopt, DefaultConfig());
   pipeline->SetConfig({{"scene",
                         {{"objects",
                           {{{"shape", "sphere"},
