@@ -15,6 +15,9 @@ constexpr double kMinTravelM = 0.005;  // a pinch that starts closed has nothing
 // motion that brings the two tips a little closer stays the plain mapping.
 constexpr double kPullFrom = 0.2;
 constexpr int kMeetingIterations = 30;  // per projection: the solves start warm
+// A warm meeting point whose tips end this much farther apart than the last one's is a
+// slide to another, worse meeting point, not the pinch moving.
+constexpr double kWorseGapM = 0.002;
 
 /// The solver options with the two fingers' shared (not owned) variables locked.
 IkOptions MeetingOptions(const urdf::HandModel& model, int a, int b, IkOptions options) {
@@ -57,25 +60,54 @@ double PinchAssist::Closure(double start_apart_m, double apart_m, double closed_
   return std::clamp((start_apart_m - apart_m) / travel, 0.0, 1.0);
 }
 
-Eigen::Vector3d PinchAssist::MeetingPoint(const Eigen::Vector3d& midpoint_r,
-                                          const Eigen::VectorXd& q, double* gap_m) {
-  Eigen::Vector3d point = midpoint_r;
-  // Each finger's own joints start where the last meeting point left them (warm from frame
-  // to frame); everything else, shared joints included, where the hand is now.
-  const bool warm = warm_.size() == q.size();
-  if (warm) {
-    work_ = warm_;
-    for (int v : shared_) work_[v] = q[v];
-  } else {
-    work_ = q;
-  }
-  for (int i = 0; i < (warm ? kWarmProjections : kColdProjections); ++i) {
+Eigen::Vector3d PinchAssist::Project(Eigen::Vector3d point, int projections, double& gap_m) {
+  for (int i = 0; i < projections; ++i) {
     const Eigen::Vector3d on_b = ik_.SolveFinger(b_, point, work_).tip_in_palm;
     const Eigen::Vector3d on_a = ik_.SolveFinger(a_, on_b, work_).tip_in_palm;
     point = 0.5 * (on_a + on_b);
-    if (gap_m) *gap_m = (on_a - on_b).norm();
+    gap_m = (on_a - on_b).norm();
   }
+  return point;
+}
+
+Eigen::Vector3d PinchAssist::MeetingPoint(const Eigen::Vector3d& midpoint_r,
+                                          const Eigen::VectorXd& q, double* gap_m) {
+  // Each finger's own joints start where the last meeting point left them (warm from frame
+  // to frame); everything else, shared joints included, where the hand is now.
+  const bool warm = warm_.size() == q.size();
+  if (!warm) {
+    work_ = q;
+    const Eigen::Vector3d point = Project(midpoint_r, kColdProjections, last_gap_m_);
+    return Keep(point, gap_m);
+  }
+  for (int v : shared_) warm_[v] = q[v];
+  work_ = warm_;
+  double gap = 0.0;
+  const Eigen::Vector3d point = Project(midpoint_r, kWarmProjections, gap);
+  if (gap <= last_gap_m_ + kWorseGapM) {
+    last_gap_m_ = gap;
+    return Keep(point, gap_m);
+  }
+  // The projections from the moved midpoint slid to another meeting point far worse than the
+  // last (a finger stopped at a joint limit away from the other): the targets would jump
+  // there in one frame and the pinch open. Stay with the last one, projected again.
+  const Eigen::VectorXd slid = work_;
+  work_ = warm_;
+  double kept_gap = 0.0;
+  const Eigen::Vector3d kept = Project(last_point_, kWarmProjections, kept_gap);
+  if (kept_gap < gap) {
+    last_gap_m_ = kept_gap;
+    return Keep(kept, gap_m);
+  }
+  work_ = slid;
+  last_gap_m_ = gap;
+  return Keep(point, gap_m);
+}
+
+Eigen::Vector3d PinchAssist::Keep(const Eigen::Vector3d& point, double* gap_m) {
   warm_ = work_;
+  last_point_ = point;
+  if (gap_m) *gap_m = last_gap_m_;
   return point;
 }
 

@@ -29,9 +29,11 @@ class PinchAssist {
 
   /// A point near `midpoint_r` (robot palm frame, m) that both fingertips reach from joints
   /// `q` (independent): alternating IK projections onto the two workspaces (warm from the
-  /// last call's joints until Forget() or a pinch that opens). `gap_m`, when given, receives
-  /// the distance of the two reached tips of the last projection: how closely the pinch
-  /// closes there.
+  /// last call's joints until Forget() or a pinch that opens). Warm, a point whose tips end
+  /// more than 2 mm farther apart than the last call's is not taken: the last point is
+  /// projected again and kept if it closes better, so the targets never jump to a worse
+  /// meeting point in one frame. `gap_m`, when given, receives the distance of the two
+  /// reached tips of the last projection: how closely the pinch closes there.
   Eigen::Vector3d MeetingPoint(const Eigen::Vector3d& midpoint_r, const Eigen::VectorXd& q,
                                double* gap_m = nullptr);
   /// The next MeetingPoint starts cold, from the hand's pose.
@@ -51,11 +53,19 @@ class PinchAssist {
   int finger_b() const { return b_; }  ///< model finger index of the second pinch finger
 
  private:
+  /// Alternating projections of `point` onto the two workspaces from work_ (updated);
+  /// `gap_m` gets the reached tips' distance of the last one.
+  Eigen::Vector3d Project(Eigen::Vector3d point, int projections, double& gap_m);
+  /// Keeps work_ and `point` as the last meeting point; returns `point`.
+  Eigen::Vector3d Keep(const Eigen::Vector3d& point, double* gap_m);
+
   int a_, b_;
   double closed_gap_m_;
   HandIk ik_;
   std::vector<int> shared_;      ///< independent variables not owned by either finger
   Eigen::VectorXd work_, warm_;  ///< meeting-point solve; its last result (empty: none)
+  Eigen::Vector3d last_point_ = Eigen::Vector3d::Zero();  ///< the last meeting point
+  double last_gap_m_ = 0.0;                               ///< its reached tips' distance
 };
 
 }  // namespace teleop::mapping

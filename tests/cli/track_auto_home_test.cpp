@@ -10,6 +10,7 @@ namespace {
 
 using teleop::test::CountAllViolations;
 using teleop::test::PinchClosed;
+using teleop::test::PinchOpensWhileHeld;
 using teleop::test::PressedBy;
 using teleop::test::Track;
 using teleop::test::TrackRun;
@@ -46,14 +47,15 @@ double ClosestPinch(const TrackRun& run) {
   return closest;
 }
 
-// A pinch run that starts open, closes under the 15 mm threshold and keeps every joint
-// (followers included) inside its limits.
+// A pinch run that starts open, closes under the 15 mm threshold, stays closed while the
+// operator holds the pinch and keeps every joint (followers included) inside its limits.
 void ExpectPinchClosesWithinLimits(const TrackRun& run, const teleop::urdf::HandModel& hand) {
   ASSERT_EQ(run.exit_code, 0) << run.summary;
   ASSERT_EQ(run.lines.size(), 150u);
   EXPECT_GT(run.lines.front()["scene"]["pinch"]["distance_m"].get<double>(), 0.05);
   EXPECT_LT(ClosestPinch(run), 0.015) << run.summary;
   EXPECT_TRUE(PinchClosed(run)) << run.summary;
+  EXPECT_EQ(PinchOpensWhileHeld(run), std::vector<int>{}) << "frames the pinch opened while held";
   EXPECT_EQ(CountAllViolations(run, hand), 0);
   EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
 }
@@ -87,7 +89,9 @@ TEST(TrackAbilityAutoHome, ButtonPressedWithinFollowerLimits) {
 }
 
 // The Ability's index has one joint: the pinch assist draws the closing targets to a point
-// the index curve and the thumb both reach.
+// the index curve and the thumb both reach. Its meeting point once slid, while the operator
+// held the pinch, to one where the thumb stops at its rotator's limit 32 mm away: the
+// robot's pinch sprang open (7.7 -> 47.8 mm in one frame) and stayed open.
 TEST(TrackAbilityAutoHome, PinchClosesWithinFollowerLimits) {
   ExpectPinchClosesWithinLimits(Track("ability_pinch", "--source synthetic:pinch" + kAbility),
                                 Ability());

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -26,8 +27,11 @@ struct TrackRun {
 
 /// Runs `bh4-teleop track` with `extra` arguments; reads its JSONL and stderr.
 inline TrackRun Track(const std::string& name, const std::string& extra) {
-  const std::string dir = ::testing::TempDir();
-  const std::string out = dir + "track_" + name + ".jsonl", err = dir + "track_" + name + ".err";
+  // The process id keeps two tests of one name (in different files, run at once by ctest -j)
+  // off each other's files.
+  const std::string base =
+      ::testing::TempDir() + "track_" + name + "_" + std::to_string(::getpid());
+  const std::string out = base + ".jsonl", err = base + ".err";
   const std::string cmd =
       std::string(TELEOP_BINARY) + " track " + extra + " --output " + out + " 2> " + err;
   TrackRun run;
@@ -73,6 +77,42 @@ inline bool PinchClosed(const TrackRun& run) {
   for (const auto& line : run.lines)
     if (line.at("scene").at("pinch").at("closed").get<bool>()) return true;
   return false;
+}
+
+/// The frames on which the robot's pinch, closed once in a stroke, is open again while the
+/// operator's thumb and index markers stay closed (within 2 mm of their closest in that
+/// stroke; a stroke ends when they open further); none when the pinch holds as long as the
+/// operator's does. Frames the mapping holds (initialization, going home) are skipped.
+inline std::vector<int> PinchOpensWhileHeld(const TrackRun& run) {
+  std::vector<int> opened;
+  bool closed_once = false;
+  double closest_m = 1e9;
+  for (const auto& line : run.lines) {
+    if (!line.at("status").at("hold_reason").is_null()) continue;
+    const json* thumb = nullptr;
+    const json* index = nullptr;
+    for (const auto& tip : line.at("fingertips")) {
+      if (!tip.value("detected", false)) continue;
+      if (tip.at("finger") == "thumb") thumb = &tip;
+      if (tip.at("finger") == "index") index = &tip;
+    }
+    if (!thumb || !index) continue;
+    const auto a = thumb->at("position_m").get<std::vector<double>>();
+    const auto b = index->at("position_m").get<std::vector<double>>();
+    const double apart_m = std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    if (apart_m > closest_m + 0.002) {
+      closed_once = false;
+      closest_m = apart_m;
+      continue;
+    }
+    closest_m = std::min(closest_m, apart_m);
+    if (line.at("scene").at("pinch").at("closed").get<bool>()) {
+      closed_once = true;
+    } else if (closed_once) {
+      opened.push_back(line.at("frame").get<int>());
+    }
+  }
+  return opened;
 }
 
 /// Every joint, mimic followers included (their positions worked out here from the URDF

@@ -16,6 +16,7 @@ namespace {
 using nlohmann::json;
 using teleop::test::CheckLimits;
 using teleop::test::PinchClosed;
+using teleop::test::PinchOpensWhileHeld;
 using teleop::test::PressedBy;
 using teleop::test::Track;
 using teleop::test::TrackRun;
@@ -52,6 +53,7 @@ TEST(TrackBh4, PinchCloses) {
   const TrackRun run = Track("bh4_pinch", "--source synthetic:pinch");
   ASSERT_EQ(run.exit_code, 0) << run.summary;
   EXPECT_TRUE(PinchClosed(run)) << run.summary;
+  EXPECT_EQ(PinchOpensWhileHeld(run), std::vector<int>{}) << "frames the pinch opened while held";
   EXPECT_GT(CheckLimits(run, Bh4()), 0u);
 }
 
@@ -77,6 +79,7 @@ TEST(TrackAllegro, PinchCloses) {
   EXPECT_LT(closest, 0.015) << run.summary;  // the scene's default pinch threshold
   EXPECT_TRUE(PinchClosed(run)) << run.summary;
   EXPECT_NE(run.summary.find("pinch closed: yes"), std::string::npos) << run.summary;
+  EXPECT_EQ(PinchOpensWhileHeld(run), std::vector<int>{}) << "frames the pinch opened while held";
   EXPECT_GT(CheckLimits(run, Allegro()), 0u);
   EXPECT_NE(run.summary.find("joint limit violations: 0"), std::string::npos) << run.summary;
   // It starts apart: the closure is the mapping's doing.
