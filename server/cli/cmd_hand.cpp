@@ -76,16 +76,38 @@ void SuggestFingerTable(const std::vector<std::string>& leaves) {
   std::cout << "}}\n";
 }
 
+/// Independent positions drawn uniformly inside the bounds (±pi where unbounded).
+Eigen::VectorXd RandomPose(const urdf::HandModel& model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Eigen::VectorXd q(static_cast<Eigen::Index>(model.independent_bounds().size()));
+  for (Eigen::Index v = 0; v < q.size(); ++v) {
+    const urdf::IndependentBounds& b = model.independent_bounds()[static_cast<size_t>(v)];
+    const double lo = std::isfinite(b.lower) ? b.lower : -M_PI;
+    const double hi = std::isfinite(b.upper) ? b.upper : M_PI;
+    q[v] = lo + unit(rng) * (hi - lo);
+  }
+  return q;
+}
+
 /// A joint of its own that does not move a finger's tip (the tip point lies on its axis) means
 /// the tip link is a phalanx whose origin is that joint, not a fingertip: the point is missing.
 void CheckTipMoves(const urdf::HandModel& model, int finger, const std::vector<int>& owned,
                    const Eigen::VectorXd& full, Report& report) {
   const urdf::Finger& f = model.fingers()[static_cast<size_t>(finger)];
-  Eigen::Matrix3Xd jacobian;
-  model.TipJacobian(finger, full, &jacobian);
+  // A joint that moves the tip somewhere: at home, or at one of a few seeded poses in the
+  // bounds (a straight finger's tip can lie on a joint's axis at one pose, a singularity; a
+  // phalanx's origin lies on its own joint's axis at every pose).
+  std::vector<bool> moves(f.variables.size(), false);
+  std::mt19937 rng(11);
+  for (int pose = 0; pose < 6; ++pose) {
+    Eigen::Matrix3Xd jacobian;
+    model.TipJacobian(finger, pose == 0 ? full : model.FullPositions(RandomPose(model, rng)),
+                      &jacobian);
+    for (size_t c = 0; c < f.variables.size(); ++c)
+      moves[c] = moves[c] || jacobian.col(static_cast<Eigen::Index>(c)).norm() > 1e-4;  // m/rad
+  }
   for (size_t c = 0; c < f.variables.size(); ++c) {
-    if (!std::binary_search(owned.begin(), owned.end(), f.variables[c])) continue;
-    if (jacobian.col(static_cast<Eigen::Index>(c)).norm() > 1e-4) continue;  // m/rad
+    if (moves[c] || !std::binary_search(owned.begin(), owned.end(), f.variables[c])) continue;
     const std::string& link = model.links()[static_cast<size_t>(f.tip_link)].name;
     report.Problem("fingers." + f.name + ".tip_offset_m",
                    "joint '" + JointName(model, f.variables[c]) +
@@ -126,9 +148,13 @@ Eigen::Vector3d WorkspaceSize(const mapping::FingerChain& chain) {
 
 /// Whether R_RH maps the human fingers' direction within 45 deg of the robot's.
 bool CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& options,
-               const Eigen::VectorXd& full, Report& report) {
-  // Human fingers point along +x of the human palm frame; R_RH must turn that into the
-  // direction the robot's fingers point (palm root to tips, at home).
+               Report& report) {
+  // Human fingers point along +x of the human palm frame, read off the operator's spread
+  // hand; R_RH must turn that into the direction the robot's open fingers point (palm root
+  // to tips at the URDF's zero pose), whatever robot.home the run starts from: a home with
+  // the fingers bent (the README's Allegro) points elsewhere and is no reason to turn R_RH.
+  const Eigen::VectorXd open = model.HomePositions();
+  const Eigen::VectorXd full = model.FullPositions(open);
   Eigen::Vector3d pointing = Eigen::Vector3d::Zero();
   for (size_t f = 0; f < model.fingers().size(); ++f) {
     if (model.fingers()[f].name != "thumb") pointing += model.TipInPalm(static_cast<int>(f), full);
@@ -139,13 +165,12 @@ bool CheckPalm(const urdf::HandModel& model, const mapping::MapperOptions& optio
   const double angle = std::acos(std::clamp(pointing.dot(mapped), -1.0, 1.0));
   std::cout << "fingers point along "
             << Format("[%.2f, %.2f, %.2f]", pointing.x(), pointing.y(), pointing.z())
-            << " in the robot palm frame; R_RH maps the human +x there"
+            << " in the robot palm frame (the open hand); R_RH maps the human +x there"
             << Format(" with %.0f deg error\n", angle * 180.0 / M_PI);
   if (angle > M_PI / 4) {
     // The rotation read off the model: fingers' direction for x, the knuckle line toward
     // the thumb for y.
-    const Eigen::Vector3d rpy =
-        mapping::RpyFromRotation(mapping::RobotFromHumanOf(model, options.home));
+    const Eigen::Vector3d rpy = mapping::RpyFromRotation(mapping::RobotFromHumanOf(model, open));
     report.Problem("palm.R_RH",
                    "maps the human fingers' direction (+x) to " +
                        Format("[%.2f, %.2f, %.2f]", mapped.x(), mapped.y(), mapped.z()) + ", " +
@@ -326,7 +351,7 @@ int RunHand(const std::vector<std::string>& words) {
       std::cout << "  (shared joints are solved once for all fingers on them; "
                    "robot.locked_joints holds them at home instead)\n";
   }
-  const bool palm_ok = CheckPalm(model, options, full, report);
+  const bool palm_ok = CheckPalm(model, options, report);
   CheckPinchReach(model, options, report);
   CheckTasks(model, options, app::FingerMarkers(config), palm_ok, report);
   for (const auto& p : report.problems) std::cout << "problem: " << p << "\n";

@@ -61,6 +61,22 @@ TEST(HandCheck, WrongPalmRotationIsAProblemNamingRRH) {
   std::remove(config.c_str());
 }
 
+// The README's Allegro configuration starts the fingers bent (its robot.home): the R_RH check
+// reads the open hand's direction (+z), so it is not called 48 deg off; and its fingertips,
+// which lie on the abduction axes of the straight fingers (a singular pose, not a phalanx),
+// are not taken for missing tip points.
+TEST(HandCheck, AllegroAsTheReadmeConfiguresItHasNoProblems) {
+  for (const std::string config : {"allegro_config.json", "allegro_auto_config.json"}) {
+    const CheckRun run = HandCheck(
+        "allegro", "--hand " + kData + "/allegro_hand_right.urdf --config " + kData + "/" + config);
+    EXPECT_EQ(run.exit_code, 0) << config << "\n" << run.out;
+    EXPECT_NE(run.out.find("fingers point along [0.00, 0.00, 1.00]"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("with 0 deg error"), std::string::npos) << run.out;
+    EXPECT_EQ(run.out.find("tip_offset_m"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("hand check: no problems"), std::string::npos) << run.out;
+  }
+}
+
 TEST(HandCheck, HomeThatPushesAMimicFollowerOutIsRefusedNamingIt) {
   // index_j2 = 1.5 index_j1 leaves its [0, 1.2] limits at index_j1 = 1.0 (inside [0, 1.5]).
   const std::string config = WriteConfig(
