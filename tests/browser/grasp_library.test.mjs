@@ -40,7 +40,17 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
         if (!(Array.isArray(q) && q[0] && q[0].force_closure)) return false;
         if (!window.__clutched) window.__clutched = window.__bh4.call('clutch', { engaged: true });
         return true;
-      }, null, 30000);
+      }, null, 30000).catch(async (e) => {
+        const seen = await page.evaluate(() => JSON.stringify({
+          quality: window.__bh4.scene && window.__bh4.scene.quality,
+          contacts: window.__bh4.scene && window.__bh4.scene.contacts && window.__bh4.scene.contacts.length,
+          status: window.__bh4.status && {
+            initialized: window.__bh4.status.initialized, hold: window.__bh4.status.hold_reason, clutch: window.__bh4.status.clutch,
+          },
+          age: window.__bh4.scene && window.__bh4.scene.quality_age,
+        }));
+        throw new Error(`${e.message}; no force closure seen; last: ${seen.slice(0, 1500)}`);
+      });
       assert.ok((await page.evaluate(() => window.__clutched)).ok);
       const held = await page.waitForFunction(() => {
         const status = window.__bh4.status;
@@ -60,7 +70,10 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     }
     await page.fill('#grasp-name', 'Ball hold');
     await page.click('#btn-grasp-save');
-    await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 10000 });
+    await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 10000 }).catch(async (e) => {
+      const message = await page.textContent('#grasp-message');
+      throw new Error(`${e.message}; the panel says: ${message}; files: ${fs.readdirSync(grasps)}`);
+    });
     const row = await page.textContent('#grasp-list tr[data-id="ball-hold"]');
     const file = JSON.parse(fs.readFileSync(path.join(grasps, 'ball-hold.json'), 'utf8'));
     assert.equal(file.name, 'Ball hold');
