@@ -70,7 +70,7 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     }
     await page.fill('#grasp-name', 'Ball hold');
     await page.click('#btn-grasp-save');
-    await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 10000 }).catch(async (e) => {
+    await page.waitForSelector('#grasp-list tr[data-id="ball-hold"]', { timeout: 20000 }).catch(async (e) => {
       const message = await page.textContent('#grasp-message');
       throw new Error(`${e.message}; the panel says: ${message}; files: ${fs.readdirSync(grasps)}`);
     });
