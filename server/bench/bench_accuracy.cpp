@@ -4,11 +4,14 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <set>
 
 #include "common/progress.h"
 #include "server/bench/bench.h"
 #include "vision/accuracy.h"
+#include "vision/calibration.h"
 #include "vision/image_folder_source.h"
 #include "vision/stereo_matcher.h"
 
@@ -62,11 +65,108 @@ void PutFastMotion(nlohmann::json& out) {
   out["fast_targets_met"] = met(fast.synced, 1.0) && met(fast.skewed, 2.0);
 }
 
+/// One pass over the POV-Ray frames with one calibration.
+struct PovrayRun {
+  int frames = 0, visible = 0, detected = 0, occluded_reported = 0;
+  double sum_mm = 0.0, max_mm = 0.0, occluded_max_mm = 0.0;
+  double mean_mm() const { return detected > 0 ? sum_mm / detected : 0.0; }
+};
+
+/// Each frame of `dir` searched whole with `calibration`; the fingers scenes.json marks
+/// occluded are scored apart.
+PovrayRun TrackPovray(const std::filesystem::path& dir, const nlohmann::json& scenes,
+                      const tv::StereoCalibration& calibration) {
+  tv::ImageFolderSource source(dir.string(), false);
+  tv::StereoTracker tracker(calibration);
+  tv::StereoFrame frame;
+  PovrayRun run;
+  while (source.Next(frame) == tv::FrameStatus::kFrame) {
+    if (!frame.truth) continue;
+    ++run.frames;
+    const nlohmann::json note = scenes.value(std::to_string(frame.index), nlohmann::json::object());
+    const std::set<std::string> occluded = note.value("occluded", std::set<std::string>{});
+    for (const tv::FingertipObservation& tip :
+         tracker.Process(frame.left, frame.right).fingertips) {
+      const auto truth = frame.truth->find(tip.finger);
+      if (truth == frame.truth->end()) continue;
+      double mm = 0.0;
+      for (int j = 0; j < 3; ++j) mm += std::pow(tip.position_m[j] - truth->second[j], 2);
+      mm = 1e3 * std::sqrt(mm);
+      if (occluded.count(tip.finger)) {
+        run.occluded_reported += tip.detected ? 1 : 0;
+        if (tip.detected) run.occluded_max_mm = std::max(run.occluded_max_mm, mm);
+        continue;
+      }
+      ++run.visible;
+      if (!tip.detected) continue;
+      ++run.detected;
+      run.sum_mm += mm;
+      run.max_mm = std::max(run.max_mm, mm);
+    }
+    frame = tv::StereoFrame{};
+  }
+  return run;
+}
+
+/// The rig calibrated from the POV-Ray boards (DIR/boards/left/*.png with the right ones of
+/// the same names, the default 9x6 25 mm board, as `calibrate` takes them); nullopt without
+/// them.
+std::optional<tv::CalibrationResult> CalibrateFromPovrayBoards(const std::filesystem::path& dir) {
+  const std::filesystem::path left_dir = dir / "boards/left";
+  if (!std::filesystem::is_directory(left_dir)) return std::nullopt;
+  std::vector<std::filesystem::path> lefts;
+  for (const auto& entry : std::filesystem::directory_iterator(left_dir)) {
+    if (entry.path().extension() == ".png") lefts.push_back(entry.path());
+  }
+  std::sort(lefts.begin(), lefts.end());
+  tv::StereoCalibrator calibrator;
+  for (const std::filesystem::path& left : lefts) {
+    calibrator.AddPair(
+        cv::imread(left.string(), cv::IMREAD_GRAYSCALE),
+        cv::imread((dir / "boards/right" / left.filename()).string(), cv::IMREAD_GRAYSCALE));
+  }
+  if (static_cast<int>(calibrator.pairs().size()) < tv::kMinCalibrationPairs) return std::nullopt;
+  return calibrator.SolveWithReport(0.45);
+}
+
+/// The frames tracked with the calibration from the POV-Ray boards, against `exact`.
+void PutPovrayCalibrated(nlohmann::json& out, const std::filesystem::path& dir,
+                         const nlohmann::json& scenes, const tv::StereoCalibration& known,
+                         const PovrayRun& exact) {
+  for (const char* key : {"povray_calibrated_mean_mm", "povray_calibrated_max_mm",
+                          "povray_calibrated_ratio_to_exact", "povray_calibration_pairs"})
+    out[key] = nullptr;
+  const std::optional<tv::CalibrationResult> solved = CalibrateFromPovrayBoards(dir);
+  if (!solved) {
+    std::cerr << "  accuracy: no POV-Ray boards at " << (dir / "boards").string() << "\n";
+    return;
+  }
+  const tv::StereoCalibration& c = solved->calibration;
+  const PovrayRun run = TrackPovray(dir, scenes, c);
+  out["povray_calibration_pairs"] = c.pairs_used;
+  out["povray_calibration_model"] = tv::DistortionModelName(solved->report.left.fit.model);
+  out["povray_calibration_rms_px"] = c.rms;
+  out["povray_calibration_warnings"] = solved->report.warnings;
+  out["povray_calibration_left_principal_error_px"] =
+      cv::norm(cv::Point2d(c.M1.at<double>(0, 2) - known.M1.at<double>(0, 2),
+                           c.M1.at<double>(1, 2) - known.M1.at<double>(1, 2)));
+  out["povray_calibrated_detection_rate"] =
+      run.visible > 0 ? static_cast<double>(run.detected) / run.visible : 0.0;
+  out["povray_calibrated_mean_mm"] = run.mean_mm();
+  out["povray_calibrated_max_mm"] = run.max_mm;
+  const double ratio = exact.mean_mm() > 0.0 ? run.mean_mm() / exact.mean_mm() : 0.0;
+  out["povray_calibrated_ratio_to_exact"] = ratio;
+  std::cerr << "  accuracy POV-Ray calibrated from " << c.pairs_used << " boards ("
+            << tv::DistortionModelName(solved->report.left.fit.model) << "): " << run.detected
+            << "/" << run.visible << " unoccluded fingertips, " << run.mean_mm() << " mm mean, "
+            << run.max_mm << " mm max (" << ratio << "x the exact rig's)\n";
+}
+
 /// The POV-Ray frames (tests/data/povray of the source tree this was built from: another
 /// renderer's images, with their exact calibration), each searched whole: they are 7 separate
 /// scenes, not a sequence (with tracking windows, a marker that jumped out of its window is
-/// only found by the next frame's full-frame pass). The fingers scenes.json marks occluded are
-/// scored apart.
+/// only found by the next frame's full-frame pass); then again with the calibration from the
+/// POV-Ray boards of the same rig.
 void PutPovray(nlohmann::json& out) {
   const std::filesystem::path dir = std::filesystem::path(TELEOP_SOURCE_DIR) / "tests/data/povray";
   out["povray_dir"] = dir.string();
@@ -79,47 +179,22 @@ void PutPovray(nlohmann::json& out) {
   }
   std::ifstream scenes_file(dir / "scenes.json");
   const nlohmann::json scenes = nlohmann::json::parse(scenes_file);
-  tv::ImageFolderSource source(dir.string(), false);
-  if (!source.known_calibration()) return;
-  tv::StereoTracker tracker(*source.known_calibration());
-  tv::StereoFrame frame;
-  int frames = 0, visible = 0, detected = 0, occluded_reported = 0;
-  double sum_mm = 0.0, max_mm = 0.0, occluded_max_mm = 0.0;
-  while (source.Next(frame) == tv::FrameStatus::kFrame) {
-    if (!frame.truth) continue;
-    ++frames;
-    const nlohmann::json note = scenes.value(std::to_string(frame.index), nlohmann::json::object());
-    const std::set<std::string> occluded = note.value("occluded", std::set<std::string>{});
-    for (const tv::FingertipObservation& tip :
-         tracker.Process(frame.left, frame.right).fingertips) {
-      const auto truth = frame.truth->find(tip.finger);
-      if (truth == frame.truth->end()) continue;
-      double mm = 0.0;
-      for (int j = 0; j < 3; ++j) mm += std::pow(tip.position_m[j] - truth->second[j], 2);
-      mm = 1e3 * std::sqrt(mm);
-      if (occluded.count(tip.finger)) {
-        occluded_reported += tip.detected ? 1 : 0;
-        if (tip.detected) occluded_max_mm = std::max(occluded_max_mm, mm);
-        continue;
-      }
-      ++visible;
-      if (!tip.detected) continue;
-      ++detected;
-      sum_mm += mm;
-      max_mm = std::max(max_mm, mm);
-    }
-    frame = tv::StereoFrame{};
-  }
-  out["povray_frames"] = frames;
-  out["povray_detection_rate"] = visible > 0 ? static_cast<double>(detected) / visible : 0.0;
-  out["povray_mean_mm"] = detected > 0 ? sum_mm / detected : 0.0;
-  out["povray_max_mm"] = max_mm;
-  out["povray_occluded_reported"] = occluded_reported;
-  out["povray_occluded_reported_max_mm"] = occluded_max_mm;
-  std::cerr << "  accuracy POV-Ray (" << frames << " frames, exact rig): " << detected << "/"
-            << visible << " unoccluded fingertips, " << (detected > 0 ? sum_mm / detected : 0.0)
-            << " mm mean, " << max_mm << " mm max; " << occluded_reported
+  const std::optional<tv::StereoCalibration> known =
+      tv::ImageFolderSource(dir.string(), false).known_calibration();
+  if (!known) return;
+  const PovrayRun run = TrackPovray(dir, scenes, *known);
+  out["povray_frames"] = run.frames;
+  out["povray_detection_rate"] =
+      run.visible > 0 ? static_cast<double>(run.detected) / run.visible : 0.0;
+  out["povray_mean_mm"] = run.mean_mm();
+  out["povray_max_mm"] = run.max_mm;
+  out["povray_occluded_reported"] = run.occluded_reported;
+  out["povray_occluded_reported_max_mm"] = run.occluded_max_mm;
+  std::cerr << "  accuracy POV-Ray (" << run.frames << " frames, exact rig): " << run.detected
+            << "/" << run.visible << " unoccluded fingertips, " << run.mean_mm() << " mm mean, "
+            << run.max_mm << " mm max; " << run.occluded_reported
             << " occluded fingertips reported\n";
+  PutPovrayCalibrated(out, dir, scenes, *known, run);
 }
 
 }  // namespace
