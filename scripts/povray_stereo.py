@@ -28,8 +28,14 @@ The script checks this before rendering: small glowing spheres at known points (
 both cameras, the right one by R and T) must have their image centroid within 0.03 px of the
 same spheres sampled through the pinhole model (measured: 0.013 px left, 0.011 px right).
 
+With --hd: frames 0, 4 and 6 (written as 0, 1, 2; scenes.json names each one's scene) at 1920x1080 with the focal lengths x3 (the markers ~60 px
+across, past the 40 px from which the detector refines on a 2x2 mean): the same rig seen by
+cameras of three times the resolution, cx' = 3 cx + 1 and cy' = 3 cy + 1 - 180 (pixel centres
+at integers; 1440 rows cropped to the middle 1080), default OUT tests/data/povray/hd.
+
 Needs /usr/bin/povray (Debian: povray) and /usr/bin/python3 with python3-opencv. Not run by
-CI: the output is committed. Usage: scripts/povray_stereo.py [OUT] (default tests/data/povray).
+CI: the output is committed. Usage: scripts/povray_stereo.py [--hd] [OUT] (default
+tests/data/povray).
 """
 
 import json
@@ -337,9 +343,27 @@ def write_calibration(path):
     fs.release()
 
 
+HD_FRAMES = (0, 4, 6)
+
+
+def use_hd_cameras():
+    """The rig at 1920x1080 with three times the focal length (see the module's text)."""
+    global W, H
+    W, H = 1920, 1080
+    for cam in CAMERAS:
+        cam["f"] *= 3
+        cam["cx"] = 3 * cam["cx"] + 1
+        cam["cy"] = 3 * cam["cy"] + 1 - 180
+
+
 def main():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(root, "tests", "data", "povray")
+    args = sys.argv[1:]
+    hd = "--hd" in args
+    args = [a for a in args if a != "--hd"]
+    if hd:
+        use_hd_cameras()
+    out = args[0] if args else os.path.join(root, "tests", "data", "povray", *(["hd"] if hd else []))
     for sub in ("left", "right"):
         os.makedirs(os.path.join(out, sub), exist_ok=True)
     if not os.environ.get("POV_FRAMES"):
@@ -348,9 +372,14 @@ def main():
     truth, frames, notes = [], [], {}
     only = os.environ.get("POV_FRAMES")  # e.g. "0,5": re-render these frames only (iterating)
     for frame in range(7):
+        if hd and frame not in HD_FRAMES:
+            continue
         if only and str(frame) not in only.split(","):
             continue
         text, markers, note = scene_of(frame)
+        if hd:  # numbered 0, 1, 2 (images:DIR numbers frames by position), the scene noted
+            note = dict(note, povray_frame=frame)
+            frame = HD_FRAMES.index(frame)
         name = "%06d.png" % frame
         for cam, side in zip(CAMERAS, ("left", "right")):
             render(text, cam, os.path.join(out, side, name))
