@@ -36,6 +36,29 @@ cv::Point2d ToHalf(const cv::Point2d& p, cv::Point origin) {
   return {0.5 * (p.x - 0.5 - origin.x), 0.5 * (p.y - 0.5 - origin.y)};
 }
 
+// The pixel within 3 of `p` whose 3x3 neighbourhood is darkest (inside the border). The
+// full-resolution seed, the darkest pixel, may lie a pixel or two inside the polygon's edge
+// (on a shaded side): halved, its 3x3 reaches past the edge and the marker looks too pale
+// (POV-Ray frames at 1920x1080: 7 of 22 large markers lost so).
+cv::Point DarkestNear(const cv::Mat& grey, cv::Point p) {
+  cv::Point best = p;
+  int best_sum = 9 * 256;
+  for (int y = std::max(1, p.y - 3); y <= std::min(grey.rows - 2, p.y + 3); ++y) {
+    for (int x = std::max(1, p.x - 3); x <= std::min(grey.cols - 2, p.x + 3); ++x) {
+      int sum = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const uint8_t* row = grey.ptr<uint8_t>(y + dy);
+        sum += row[x - 1] + row[x] + row[x + 1];
+      }
+      if (sum < best_sum) {
+        best_sum = sum;
+        best = {x, y};
+      }
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 MarkerDetector::MarkerDetector(MarkerDetectorOptions options)
@@ -231,7 +254,7 @@ RefineOutcome MarkerDetector::RefineHalved(const cv::Mat& grey, MarkerSeed seed,
   const cv::Rect aligned(origin, cv::Point(origin.x + (seed.roi.br().x - origin.x) / 2 * 2,
                                            origin.y + (seed.roi.br().y - origin.y) / 2 * 2));
   DecimateMean(grey(aligned), 2, half_, work_);
-  seed.seed_px = (seed.seed_px - origin) / 2;
+  seed.seed_px = DarkestNear(half_, (seed.seed_px - origin) / 2);
   seed.roi = cv::Rect(0, 0, half_.cols, half_.rows);
   // The fingers' motions in the decimated region's pixels (a smear makes a blob large).
   half_motions_.assign(seed.motions.begin(), seed.motions.end());
