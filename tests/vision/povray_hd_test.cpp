@@ -4,6 +4,7 @@
 // polygons are 50-70 px across. See docs/povray_data.md.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -56,7 +57,7 @@ TEST(PovrayHd, LargeMarkersFoundWithTheirIdentityAndTheCoveredThumbRefused) {
   for (const FingerMarker& f : tracker.fingers()) finger_of_edges[f.edges] = f.finger;
   StereoFrame frame;
   int frames = 0, measured = 0, covered = 0;
-  double max_mm = 0.0, min_width_px = 1e9;
+  double sum_mm = 0.0, max_mm = 0.0, min_width_px = 1e9;
   while (source.Next(frame) == FrameStatus::kFrame) {
     ++frames;
     const nlohmann::json note = scenes.value(std::to_string(frame.index), nlohmann::json::object());
@@ -71,11 +72,24 @@ TEST(PovrayHd, LargeMarkersFoundWithTheirIdentityAndTheCoveredThumbRefused) {
       if (occluded.count(tip.finger)) {
         ++covered;
         EXPECT_FALSE(tip.detected && mm > kBoundMm) << where << ": " << mm << " mm";
+        // Refused as occluded in both images (measured), not merely missed.
+        for (int camera = 0; camera < 2; ++camera) {
+          const cv::Point2d at = Project(calibration, camera, t);
+          const std::vector<RefusedMarker>& refused =
+              camera == 0 ? result.left_refused : result.right_refused;
+          EXPECT_TRUE(std::any_of(refused.begin(), refused.end(),
+                                  [&](const RefusedMarker& r) {
+                                    return r.reason == MarkerRefusal::kOccluded &&
+                                           cv::norm(r.centre_px - at) < 30.0;
+                                  }))
+              << where << " camera " << camera;
+        }
         continue;
       }
       EXPECT_TRUE(tip.detected) << where;
       if (!tip.detected) continue;
       EXPECT_LE(mm, kBoundMm) << where;
+      sum_mm += mm;
       max_mm = std::max(max_mm, mm);
       ++measured;
     }
@@ -95,7 +109,8 @@ TEST(PovrayHd, LargeMarkersFoundWithTheirIdentityAndTheCoveredThumbRefused) {
   EXPECT_EQ(covered, 1);
   // Every marker found went through the halved refinement.
   EXPECT_GE(min_width_px, kHalveAbovePx);
-  std::cout << "POV-Ray 1920x1080: " << measured << " fingertips, " << max_mm
+  std::cout << "POV-Ray 1920x1080: " << measured << " fingertips, "
+            << sum_mm / std::max(1, measured) << " mm mean, " << max_mm
             << " mm max; narrowest marker " << min_width_px << " px\n";
 }
 
