@@ -2,7 +2,8 @@
 """Ray-traces chessboard calibration pairs of the POV-Ray rig (tests/data/povray/boards/).
 
 The same two cameras as scripts/povray_stereo.py (its camera model, its glowing-sphere
-self-check, its render settings: area light, adaptive antialiasing) see the board
+self-check, its render settings and lights: the area light, adaptive antialiasing; only the
+fill light at the cameras is brighter, 0.5 against 0.35, as a room lit for calibrating) see the board
 `bh4-teleop calibrate` expects by default: 9x6 inner corners, 25 mm squares (10 x 7 squares
 on a white card with a 15 mm margin), matte, in front of the same grey wall. The board is
 posed as a user would hold it: every fourth view nearly facing the cameras (under 6 deg),
