@@ -1,5 +1,5 @@
 // The calibration on boards of a second renderer: chessboard pairs of the POV-Ray rig
-// (tests/data/povray/boards/, scripts/povray_boards.py: the same cameras, lights and
+// (tests/data/povray/boards/, scripts/povray_boards.py: the same cameras, area light and
 // antialiasing as the marker frames of tests/data/povray/), calibrated as `calibrate` does,
 // then the 7 marker frames tracked with that calibration against their truth. Issue 20: the
 // calibrated 3D error within 2x of the error with the exact calibration. See
@@ -7,13 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "vision/calibration.h"
 #include "vision/image_folder_source.h"
