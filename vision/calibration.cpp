@@ -208,6 +208,41 @@ StereoCalibration SolveRig(const std::vector<std::vector<cv::Point3f>>& object,
   return std::isfinite(refined.rms) && refined.rms < fixed.rms ? refined : fixed;
 }
 
+/// Groups of the grouped jackknife of the predicted error, and the fewest pairs it runs on.
+constexpr int kJackknifeGroups = 5, kMinJackknifePairs = 10;
+
+/// The rig solved again without each of kJackknifeGroups interleaved groups of the views,
+/// each from `c` with its intrinsics refined under `model_flags`: the jackknife's
+/// solutions, empty when one fails.
+std::vector<StereoCalibration> SolveWithoutGroups(
+    const std::vector<std::vector<cv::Point3f>>& object,
+    const std::vector<std::vector<cv::Point2f>>& left,
+    const std::vector<std::vector<cv::Point2f>>& right, cv::Size size, const StereoCalibration& c,
+    int model_flags) {
+  std::vector<StereoCalibration> solutions;
+  for (int g = 0; g < kJackknifeGroups; ++g) {
+    std::vector<std::vector<cv::Point3f>> o;
+    std::vector<std::vector<cv::Point2f>> l, r;
+    for (size_t i = 0; i < left.size(); ++i) {
+      if (static_cast<int>(i % kJackknifeGroups) == g) continue;
+      o.push_back(object[i]);
+      l.push_back(left[i]);
+      r.push_back(right[i]);
+    }
+    StereoCalibration s = c;
+    // Every matrix the solve writes (E and F too) its own: `c` shares their data.
+    for (cv::Mat* m : {&s.M1, &s.D1, &s.M2, &s.D2, &s.R, &s.T, &s.E, &s.F}) *m = m->clone();
+    try {
+      s.rms = StereoSolve(o, l, r, size, cv::CALIB_USE_INTRINSIC_GUESS | model_flags, s);
+    } catch (const cv::Exception&) {
+      return {};
+    }
+    if (!std::isfinite(s.rms)) return {};
+    solutions.push_back(std::move(s));
+  }
+  return solutions;
+}
+
 }  // namespace
 
 StereoCalibration StereoCalibrator::Solve() const { return SolveWithReport().calibration; }
@@ -229,6 +264,7 @@ CalibrationResult StereoCalibrator::SolveWithReport(double working_distance_m) c
   }
   StereoCalibration c;
   CalibrationResult result;
+  int model_flags = 0;
   try {
     IntrinsicsFit left_fit = FitIntrinsics(left, board_, square_size_m_, size);
     IntrinsicsFit right_fit = FitIntrinsics(right, board_, square_size_m_, size);
@@ -242,6 +278,7 @@ CalibrationResult StereoCalibrator::SolveWithReport(double working_distance_m) c
       refit.scores = fit->scores;
       *fit = std::move(refit);
     }
+    model_flags = DistortionModelFlags(model);
     result.report.left = DescribeCamera("left", left_fit, left, size);
     result.report.right = DescribeCamera("right", right_fit, right, size);
     c = SolveRig(object, left, right, size, left_fit, right_fit);
@@ -270,8 +307,17 @@ CalibrationResult StereoCalibrator::SolveWithReport(double working_distance_m) c
   c.epipolar_error = MeanEpipolarError(c, pairs_);
   CalibrationReport& report = result.report;
   report.working_distance_m = working_distance_m;
-  report.predicted_error_mm = PredictedTriangulationErrorMm(
-      c, report.left.fit.std_devs, report.right.fit.std_devs, working_distance_m);
+  const std::vector<StereoCalibration> jackknife =
+      n >= kMinJackknifePairs ? SolveWithoutGroups(object, left, right, size, c, model_flags)
+                              : std::vector<StereoCalibration>{};
+  if (!jackknife.empty()) {
+    report.predicted_error_mm = JackknifeTriangulationErrorMm(c, jackknife, working_distance_m);
+    report.predicted_by = "jackknife over " + std::to_string(jackknife.size()) + " groups of views";
+  } else {
+    report.predicted_error_mm = PredictedTriangulationErrorMm(
+        c, report.left.fit.std_devs, report.right.fit.std_devs, working_distance_m);
+    report.predicted_by = "intrinsics' std devs";
+  }
   for (const CameraReport* camera : {&report.left, &report.right}) {
     for (std::string& warning : CameraWarnings(*camera))
       report.warnings.push_back(std::move(warning));

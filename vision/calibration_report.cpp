@@ -149,49 +149,85 @@ std::vector<std::string> CameraWarnings(const CameraReport& camera) {
   return warnings;
 }
 
-double PredictedTriangulationErrorMm(const StereoCalibration& calibration,
-                                     const std::vector<double>& left_std,
-                                     const std::vector<double>& right_std, double distance_m) {
+namespace {
+
+/// A point of the 3x3 grid at the working distance and the pixels `calibration` sees it at.
+struct GridPoint {
+  cv::Point2d left_px, right_px;
+};
+
+/// The 3x3 grid of points in the middle half of the left image at `distance_m` that both
+/// cameras of `calibration` see. Throws std::invalid_argument for a distance <= 0.
+std::vector<GridPoint> GridPoints(const StereoCalibration& calibration, double distance_m) {
   if (!(distance_m > 0.0) || !std::isfinite(distance_m))
     throw std::invalid_argument("working distance must be positive, got " +
                                 std::to_string(distance_m));
   const cv::Size size = calibration.image_size;
   const double cx = calibration.M1.at<double>(0, 2), cy = calibration.M1.at<double>(1, 2);
-  double variance_sum = 0.0;
-  int points = 0;
+  cv::Mat rvec;
+  cv::Rodrigues(calibration.R, rvec);
+  std::vector<GridPoint> grid;
   for (int iy = -1; iy <= 1; ++iy) {
     for (int ix = -1; ix <= 1; ++ix) {
       const cv::Point2d left_px(cx + 0.25 * ix * size.width, cy + 0.25 * iy * size.height);
       const cv::Point3d p = BackProject(calibration, left_px, distance_m);
       std::vector<cv::Point2d> right_px;
-      cv::Mat rvec;
-      cv::Rodrigues(calibration.R, rvec);
       cv::projectPoints(std::vector<cv::Point3d>{p}, rvec, calibration.T, calibration.M2,
                         calibration.D2, right_px);
       const cv::Point2d r = right_px[0];
       if (r.x < 0 || r.y < 0 || r.x >= size.width || r.y >= size.height) continue;
-      const cv::Point3d base = Triangulate(calibration, left_px, r);
-      double variance = 0.0;
-      for (int camera = 0; camera < 2; ++camera) {
-        const std::vector<double>& stds = camera == 0 ? left_std : right_std;
-        for (size_t i = 0; i < stds.size(); ++i) {
-          if (!(stds[i] > 0.0)) continue;
-          StereoCalibration moved = calibration;
-          cv::Mat& m = camera == 0 ? moved.M1 : moved.M2;
-          cv::Mat& d = camera == 0 ? moved.D1 : moved.D2;
-          m = m.clone();
-          d = d.clone();
-          if (!Perturb(m, d, i, stds[i])) continue;
-          const cv::Point3d shifted = Triangulate(moved, left_px, r);
-          const cv::Point3d delta = shifted - base;
-          variance += delta.dot(delta);
-        }
-      }
-      variance_sum += variance;
-      ++points;
+      grid.push_back({left_px, r});
     }
   }
-  return points == 0 ? 0.0 : 1e3 * std::sqrt(variance_sum / points);
+  return grid;
+}
+
+}  // namespace
+
+double PredictedTriangulationErrorMm(const StereoCalibration& calibration,
+                                     const std::vector<double>& left_std,
+                                     const std::vector<double>& right_std, double distance_m) {
+  const std::vector<GridPoint> grid = GridPoints(calibration, distance_m);
+  double variance_sum = 0.0;
+  for (const GridPoint& g : grid) {
+    const cv::Point3d base = Triangulate(calibration, g.left_px, g.right_px);
+    for (int camera = 0; camera < 2; ++camera) {
+      const std::vector<double>& stds = camera == 0 ? left_std : right_std;
+      for (size_t i = 0; i < stds.size(); ++i) {
+        if (!(stds[i] > 0.0)) continue;
+        StereoCalibration moved = calibration;
+        cv::Mat& m = camera == 0 ? moved.M1 : moved.M2;
+        cv::Mat& d = camera == 0 ? moved.D1 : moved.D2;
+        m = m.clone();
+        d = d.clone();
+        if (!Perturb(m, d, i, stds[i])) continue;
+        const cv::Point3d delta = Triangulate(moved, g.left_px, g.right_px) - base;
+        variance_sum += delta.dot(delta);
+      }
+    }
+  }
+  return grid.empty() ? 0.0 : 1e3 * std::sqrt(variance_sum / static_cast<double>(grid.size()));
+}
+
+double JackknifeTriangulationErrorMm(const StereoCalibration& calibration,
+                                     const std::vector<StereoCalibration>& without_group,
+                                     double distance_m) {
+  const std::vector<GridPoint> grid = GridPoints(calibration, distance_m);
+  const double groups = static_cast<double>(without_group.size());
+  if (without_group.size() < 2 || grid.empty()) return 0.0;
+  double variance_sum = 0.0;
+  for (const GridPoint& g : grid) {
+    std::vector<cv::Point3d> points;
+    cv::Point3d mean(0, 0, 0);
+    for (const StereoCalibration& c : without_group) {
+      points.push_back(Triangulate(c, g.left_px, g.right_px));
+      mean += points.back() / groups;
+    }
+    double spread = 0.0;
+    for (const cv::Point3d& p : points) spread += (p - mean).dot(p - mean);
+    variance_sum += (groups - 1.0) / groups * spread;
+  }
+  return 1e3 * std::sqrt(variance_sum / static_cast<double>(grid.size()));
 }
 
 }  // namespace teleop::vision

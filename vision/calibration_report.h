@@ -25,9 +25,15 @@ struct CameraReport {
 struct CalibrationReport {
   CameraReport left, right;
   double working_distance_m = 0.5;  ///< depth the predicted error is for
-  /// Predicted 3D error at the working distance, mm: the intrinsics' std devs propagated
-  /// through triangulation at the rig's baseline (RMS over a 3x3 grid of points in view).
+  /// Predicted 3D error at the working distance, mm (RMS over a 3x3 grid of points in view):
+  /// the grouped jackknife of the stereo solve over the board views
+  /// (JackknifeTriangulationErrorMm), or, when that cannot run, the intrinsics' std devs
+  /// propagated through triangulation (PredictedTriangulationErrorMm, several times high:
+  /// the stereo solve's R and T absorb much of an intrinsic error).
   double predicted_error_mm = 0.0;
+  /// How predicted_error_mm was found: "jackknife over N groups of views" or "intrinsics'
+  /// std devs".
+  std::string predicted_by;
   std::vector<std::string> warnings;  ///< each says what is unconstrained and which views to add
 };
 
@@ -59,5 +65,16 @@ std::vector<std::string> CameraWarnings(const CameraReport& camera);
 double PredictedTriangulationErrorMm(const StereoCalibration& calibration,
                                      const std::vector<double>& left_std,
                                      const std::vector<double>& right_std, double distance_m);
+
+/// RMS 3D error, mm, at `distance_m` from the left camera that the board views' own noise
+/// leaves in `calibration`, by the grouped jackknife: `without_group` (G >= 2) are the rig
+/// solved again, each without one of G groups of the views. The 3x3 grid points of
+/// PredictedTriangulationErrorMm, at the pixels `calibration` sees them, are triangulated
+/// with each; per point the variance is (G-1)/G times the sum of squared distances from
+/// their mean. 0 with fewer than 2 solutions. Throws std::invalid_argument for a distance
+/// <= 0.
+double JackknifeTriangulationErrorMm(const StereoCalibration& calibration,
+                                     const std::vector<StereoCalibration>& without_group,
+                                     double distance_m);
 
 }  // namespace teleop::vision

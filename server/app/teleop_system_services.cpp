@@ -45,6 +45,7 @@ nlohmann::json CalibrationReportJson(const vision::CalibrationReport& report) {
   return {{"cameras", cameras},
           {"working_distance_m", report.working_distance_m},
           {"predicted_error_mm", report.predicted_error_mm},
+          {"predicted_by", report.predicted_by},
           {"warnings", report.warnings}};
 }
 

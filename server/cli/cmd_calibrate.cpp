@@ -144,7 +144,7 @@ int RunCalibrate(const std::vector<std::string>& words) {
   PrintCamera(std::cout, result.report.left);
   PrintCamera(std::cout, result.report.right);
   std::cout << std::setprecision(2) << "predicted 3D error at " << distance
-            << " m (intrinsics' std devs through triangulation): " << std::setprecision(3)
+            << " m (" << result.report.predicted_by << "): " << std::setprecision(3)
             << result.report.predicted_error_mm << " mm\n";
   for (const std::string& warning : result.report.warnings)
     std::cout << "warning: " << warning << "\n";

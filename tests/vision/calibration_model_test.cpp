@@ -227,6 +227,20 @@ TEST(CalibrationPrediction, LeftPrincipalPointStdDevThroughAParallelRig) {
   EXPECT_NEAR(PredictedTriangulationErrorMm(c, left_std, none, z), 1e3 * std::sqrt(sum / n), 1e-3);
   EXPECT_EQ(PredictedTriangulationErrorMm(c, none, none, z), 0.0);
   EXPECT_THROW(PredictedTriangulationErrorMm(c, none, none, 0.0), std::invalid_argument);
+
+  // The jackknife of two solutions with cx1 moved by +s and -s: per point the variance is
+  // 1/2 (|P+ - mean|^2 + |P- - mean|^2) = |P+ - P-|^2 / 4, to first order the propagated
+  // variance of a std dev s.
+  std::vector<StereoCalibration> moved(2, c);
+  for (int k = 0; k < 2; ++k) {
+    moved[k].M1 = c.M1.clone();
+    moved[k].M1.at<double>(0, 2) += k == 0 ? s : -s;
+  }
+  EXPECT_NEAR(JackknifeTriangulationErrorMm(c, moved, z), 1e3 * std::sqrt(sum / n),
+              0.01 * 1e3 * std::sqrt(sum / n));
+  EXPECT_NEAR(JackknifeTriangulationErrorMm(c, {c, c, c}, z), 0.0, 1e-9);
+  EXPECT_EQ(JackknifeTriangulationErrorMm(c, {moved[0]}, z), 0.0);  // one solution: no spread
+  EXPECT_THROW(JackknifeTriangulationErrorMm(c, moved, -1.0), std::invalid_argument);
 }
 
 // ---- OpenCV's own stereo pairs (Debian opencv-doc, installed by scripts/setup) ----

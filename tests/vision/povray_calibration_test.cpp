@@ -108,9 +108,14 @@ TEST(PovrayCalibration, CalibratedFromTheBoardsWithinTwiceTheExactError) {
   EXPECT_LE(calibrated.mean_mm, 2.0 * known.mean_mm)
       << "calibrated " << calibrated.mean_mm << " mm, exact " << known.mean_mm << " mm";
   EXPECT_LE(calibrated.max_mm, 3.0 * known.max_mm);
+  // The predicted error, from the jackknife over the views, is the size of the error measured
+  // (0.088 mm predicted at 0.45 m; the intrinsics' std devs gave 0.68 mm, 8x).
+  EXPECT_EQ(solved.report.predicted_by, "jackknife over 5 groups of views");
+  EXPECT_GT(solved.report.predicted_error_mm, 0.5 * calibrated.mean_mm);
+  EXPECT_LT(solved.report.predicted_error_mm, 2.0 * calibrated.mean_mm);
   std::cout << "POV-Ray boards (40 pairs): " << calibrated.mean_mm << " mm mean, "
             << calibrated.max_mm << " mm max; exact calibration " << known.mean_mm << " mm, "
-            << known.max_mm << " mm\n";
+            << known.max_mm << " mm; predicted " << solved.report.predicted_error_mm << " mm\n";
 }
 
 // Only the boards that nearly face the cameras (every 4th, under 6 deg): both cameras are
@@ -124,7 +129,12 @@ TEST(PovrayCalibration, WithoutTheTiltedBoardsBothCamerasAreWarned) {
     EXPECT_TRUE(Warns(solved.report, camera, "boards turned up or down")) << camera;
   }
   const FrameErrors known = MeasureFrames(LoadCalibration(kDir + "/stereo.yml"));
-  EXPECT_GT(MeasureFrames(solved.calibration).mean_mm, 2.0 * known.mean_mm);
+  const double measured = MeasureFrames(solved.calibration).mean_mm;
+  EXPECT_GT(measured, 2.0 * known.mean_mm);
+  // The jackknife sees the unconstrained views too: 4.0 mm predicted, against 0.455 measured.
+  EXPECT_GT(solved.report.predicted_error_mm, measured);
+  std::cout << "POV-Ray frontal boards (10 pairs): " << measured << " mm mean; predicted "
+            << solved.report.predicted_error_mm << " mm (" << solved.report.predicted_by << ")\n";
 }
 
 }  // namespace

@@ -157,6 +157,7 @@ export class CalibrationWizard {
     if (typeof report.predicted_error_mm === 'number') {
       const distance = typeof report.working_distance_m === 'number' ? ` at ${report.working_distance_m.toFixed(2)} m` : '';
       $('calib-predicted').textContent = `${report.predicted_error_mm.toFixed(2)} mm${distance}`;
+      $('calib-predicted').title = report.predicted_by ? `predicted by the ${report.predicted_by}` : '';
     }
     for (const warning of report.warnings || []) {
       const item = document.createElement('li');
