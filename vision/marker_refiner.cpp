@@ -53,23 +53,31 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
     return kNothing;
   const double threshold0 = 0.5 * (black0 + seed.white0);
   if (!FloodRegion(grey, seed, threshold0)) return kNothing;
-  // Black level: the lower quartile of the region (its edge pixels are partly white).
-  double black = 0;
-  for (int v = 0, seen = 0; v < 256; ++v) {
-    seen += histogram_[v];
-    if (4 * seen >= region_count_) {
-      black = v;
-      break;
-    }
-  }
   if (!CastRays(grey, threshold0, true)) return kNothing;
+  // Only a moving finger's marker may be smeared (its edge count is checked after the fit).
+  const double region_radius = 0.5 * std::hypot(region_box_.width, region_box_.height);
+  const std::optional<MarkerMotion> motion =
+      MotionNear(seed.motions, {centre_x_, centre_y_}, region_radius);
 
-  // White level: median of the brightest ring sample of every ray.
+  // White level: median of the brightest ring sample of every ray. Black level: the lower
+  // quartile of the region (its edge pixels are partly white). A smear spreads partly dark
+  // pixels over the region and greys the ring: near a moving finger, a candidate that fails
+  // the contrast tests so is judged with its lower decile (a smear's core keeps the
+  // polygon's black), and must then pass as a smear of that finger's motion.
   std::vector<float> whites(ring_white_);
   std::nth_element(whites.begin(), whites.begin() + whites.size() / 2, whites.end());
   const double white = whites[whites.size() / 2];
-  if (white - black < options_.min_contrast) return kNothing;
-  if (white - black < options_.min_relative_contrast * (white + black)) return kNothing;
+  const auto contrasted = [&](double black_level) {
+    return white - black_level >= options_.min_contrast &&
+           white - black_level >= options_.min_relative_contrast * (white + black_level);
+  };
+  double black = RegionQuantile(0.25);
+  bool smear_only = false;  // judged only as a smear (its black from the lower decile)
+  if (!contrasted(black)) {
+    if (!motion || !contrasted(RegionQuantile(0.1))) return kNothing;
+    black = RegionQuantile(0.1);
+    smear_only = true;
+  }
   const double white_enough = black + options_.white_fraction * (white - black);
   const auto ring_rays = std::count_if(ring_white_.begin(), ring_white_.end(),
                                        [&](float w) { return w >= white_enough; });
@@ -78,13 +86,9 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   const auto ring_outcome = [&] {
     return 4 * ring_rays >= 3 * options_.ray_count ? Refuse(MarkerRefusal::kOccluded) : kNothing;
   };
-  // Only a moving finger's marker may be smeared (its edge count is checked after the fit).
-  const double region_radius = 0.5 * std::hypot(region_box_.width, region_box_.height);
-  const std::optional<MarkerMotion> motion =
-      MotionNear(seed.motions, {centre_x_, centre_y_}, region_radius);
   if (!ring_whole && (!motion || 2 * ring_rays < options_.ray_count)) return ring_outcome();
 
-  const double threshold = 0.5 * (black + white);
+  const double threshold = 0.5 * (black + (smear_only ? std::max(white, seed.white0) : white));
   if (std::abs(threshold - threshold0) > 0.03 * (white - black) &&
       !CastRays(grey, threshold, false))
     return kNothing;
@@ -98,14 +102,17 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
       FindPatchBorder(grey, white - options_.patch_drop * (white - black),
                       static_cast<float>(options_.max_patch_ratio * fit.circumradius));
   Smear smear;  // none, unless the tests need one and the finger's motion explains it
-  if (std::optional<MarkerRefusal> refusal = Check(fit, white_enough, borders, {})) {
+  const std::optional<MarkerRefusal> refusal = Check(fit, white_enough, borders, {});
+  if (refusal || smear_only) {
     if (motion && motion->edges == fit.edges)
       smear = FitSmear(grey, black, white, fit, white_enough, borders, *motion);
+    if (smear.length_px == 0.0 && smear_only) return kNothing;
     if (smear.length_px == 0.0) return ring_whole ? Refuse(*refusal) : ring_outcome();
   }
 
   double area = 0;
-  const cv::Point2d centroid = WeightedCentroid(grey, black, white, smear, &area);
+  const cv::Point2d centroid =
+      WeightedCentroid(grey, black, white, smear, Smeared(grey, black, white, fit, motion), &area);
   // The paper's position test: the centre and its 8-neighbourhood are dark.
   const int cx = static_cast<int>(std::lround(centroid.x)),
             cy = static_cast<int>(std::lround(centroid.y));
@@ -122,6 +129,14 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   marker.outline.clear();
   for (const cv::Point2d& p : FittedPolygon(fit)) marker.outline.emplace_back(p);
   return RefineOutcome::kMarker;
+}
+
+double MarkerRefiner::RegionQuantile(double fraction) const {
+  for (int v = 0, seen = 0; v < 256; ++v) {
+    seen += histogram_[v];
+    if (seen >= fraction * region_count_) return v;
+  }
+  return 255;
 }
 
 bool MarkerRefiner::FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, double threshold) {
@@ -305,8 +320,11 @@ int MarkerRefiner::FindPatchBorder(const cv::Mat& grey, double exit_level, float
 }
 
 cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, double white,
-                                            const Smear& smear, double* area) {
-  // White level as a plane through the white ring samples (lighting gradients).
+                                            const Smear& smear, bool smeared, double* area) {
+  // White level as a plane through the white ring samples (lighting gradients). A smeared
+  // marker's ring is greyed unevenly by the smear (whether or not the tests needed the smear
+  // model): its slope would be the smear's, not the light's, and pull the centroid off, so
+  // there the white is one level, the plane's at the centre.
   const double white_enough = black + options_.white_fraction * (white - black);
   cv::Matx33d normal = cv::Matx33d::zeros();
   cv::Vec3d rhs(0, 0, 0);
@@ -318,6 +336,7 @@ cv::Point2d MarkerRefiner::WeightedCentroid(const cv::Mat& grey, double black, d
   }
   cv::Vec3d plane(white, 0, 0);
   if (cv::determinant(normal) > 1e-9) cv::solve(normal, rhs, plane, cv::DECOMP_CHOLESKY);
+  if (smeared) plane[1] = plane[2] = 0.0;
 
   // The region dilated by a few pixels, and along a smear by half its length (the smear
   // spreads the polygon's darkness that far beyond the mid-level outline).

@@ -53,6 +53,8 @@ class MarkerRefiner {
 
  private:
   bool FloodRegion(const cv::Mat& grey, const MarkerSeed& seed, double threshold);
+  /// The grey level below which `fraction` of the flooded region's pixels lie.
+  double RegionQuantile(double fraction) const;
   bool CastRays(const cv::Mat& grey, double threshold, bool with_ring);
   RefineOutcome Refuse(MarkerRefusal reason);
   int FindPatchBorder(const cv::Mat& grey, double exit_level, float reach);
@@ -76,12 +78,20 @@ class MarkerRefiner {
   /// Largest distance, px, between the measured outline and the fitted polygon's smeared
   /// mid-level outline (its size refitted within 10 %).
   double SmearedDeviationPx(const PolygonFit& fit, const Smear& smear);
+  /// Marks in along_ the rays along `smear` (1 ahead of the centre, 2 behind it; all 0 when
+  /// its length is 0): where it is longer than the band the ring test looks in.
+  void MarkAlong(const Smear& smear);
   /// The fitted polygon's vertices, image px.
   std::vector<cv::Point2d> FittedPolygon(const PolygonFit& fit) const;
   /// Ray k's unit image direction; `len`: image px per whitened unit along it.
   cv::Point2f RayDirection(int k, float* len) const;
+  /// Whether the candidate is smeared along `motion` (its finger's, of its edge count): the
+  /// edge ramps at both ends along it say at least kMinSmearPx.
+  bool Smeared(const cv::Mat& grey, double black, double white, const PolygonFit& fit,
+               const std::optional<MarkerMotion>& motion) const;
+  /// The grey-level weighted centroid; `smeared`: the white level without a slope.
   cv::Point2d WeightedCentroid(const cv::Mat& grey, double black, double white, const Smear& smear,
-                               double* area);
+                               bool smeared, double* area);
 
   MarkerDetectorOptions options_;
   std::vector<float> ray_cos_, ray_sin_;

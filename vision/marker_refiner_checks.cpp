@@ -31,17 +31,7 @@ std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double 
            3 * std::min(sides[1], sides[2]) >= std::max(sides[1], sides[2]);
   };
   const int count = options_.ray_count;
-  for (int k = 0; k < count; ++k) {
-    along_[k] = 0;
-    if (!(smear.length_px > 0.0)) continue;
-    float len = 0.0f;
-    const cv::Point2f u = RayDirection(k, &len);
-    const double edge = radii_[k] * len;
-    const double reach =
-        std::max(edge * (options_.white_ring_ratio - 1.0), options_.white_ring_min_px);
-    const double ahead = u.x * smear.direction.x + u.y * smear.direction.y;
-    if (smear.length_px * std::abs(ahead) > reach) along_[k] = ahead > 0.0 ? 1 : 2;
-  }
+  MarkAlong(smear);
   int ring_rays = 0, white_rays = 0;
   for (int k = 0; k < count; ++k) {
     const bool white = ring_white_[k] >= white_enough;
@@ -88,6 +78,20 @@ std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double 
     return MarkerRefusal::kOccluded;
   }
   return std::nullopt;
+}
+
+void MarkerRefiner::MarkAlong(const Smear& smear) {
+  for (int k = 0; k < options_.ray_count; ++k) {
+    along_[k] = 0;
+    if (!(smear.length_px > 0.0)) continue;
+    float len = 0.0f;
+    const cv::Point2f u = RayDirection(k, &len);
+    const double edge = radii_[k] * len;
+    const double reach =
+        std::max(edge * (options_.white_ring_ratio - 1.0), options_.white_ring_min_px);
+    const double ahead = u.x * smear.direction.x + u.y * smear.direction.y;
+    if (smear.length_px * std::abs(ahead) > reach) along_[k] = ahead > 0.0 ? 1 : 2;
+  }
 }
 
 cv::Point2f MarkerRefiner::RayDirection(int k, float* len) const {
@@ -176,6 +180,14 @@ double MarkerRefiner::MeasuredSmearPx(const cv::Mat& grey, double black, double 
   const double l_ahead = length(ahead), l_behind = length(behind);
   if (std::min(l_ahead, l_behind) < 0.5 * std::max(l_ahead, l_behind)) return 0.0;
   return 0.5 * (l_ahead + l_behind);
+}
+
+bool MarkerRefiner::Smeared(const cv::Mat& grey, double black, double white, const PolygonFit& fit,
+                            const std::optional<MarkerMotion>& motion) const {
+  if (!motion || motion->edges != fit.edges) return false;
+  const double size_px = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
+  const cv::Point2d direction = motion->sweep_px / cv::norm(motion->sweep_px);
+  return MeasuredSmearPx(grey, black, white, direction, size_px + 4.0) >= kMinSmearPx;
 }
 
 Smear MarkerRefiner::FitSmear(const cv::Mat& grey, double black, double white,
