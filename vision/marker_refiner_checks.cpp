@@ -15,6 +15,18 @@ namespace {
 // Smears shorter than this are not looked for, px.
 constexpr double kMinSmearPx = 3.0;
 
+// SmearedCover with the optics' blur across the smear (Smear::across_blur_px): the mean of the
+// cover at the point and at that offset on either side (it rounds the swept polygon's corners).
+double BlurredCover(const std::vector<cv::Point2d>& polygon, const cv::Point2d& p,
+                    const Smear& smear) {
+  if (!(smear.across_blur_px > 0.0)) return SmearedCover(polygon, p, smear);
+  const cv::Point2d across =
+      smear.across_blur_px * cv::Point2d(-smear.direction.y, smear.direction.x);
+  return (SmearedCover(polygon, p - across, smear) + SmearedCover(polygon, p, smear) +
+          SmearedCover(polygon, p + across, smear)) /
+         3.0;
+}
+
 }  // namespace
 
 std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double white_enough,
@@ -127,7 +139,7 @@ double MarkerRefiner::SmearedDeviationPx(const PolygonFit& fit, const Smear& sme
     double lo = 0.0, hi = far;
     while (hi - lo > 0.05) {
       const double s = 0.5 * (lo + hi);
-      (SmearedCover(polygon, centre + s * cv::Point2d(u), smear) > 0.5 ? lo : hi) = s;
+      (BlurredCover(polygon, centre + s * cv::Point2d(u), smear) > 0.5 ? lo : hi) = s;
     }
     predicted[k] = 0.5 * (lo + hi);
     sum_mp += radii_[k] * len * predicted[k];
@@ -192,25 +204,35 @@ bool MarkerRefiner::Smeared(const cv::Mat& grey, double black, double white, con
 
 Smear MarkerRefiner::FitSmear(const cv::Mat& grey, double black, double white,
                               const PolygonFit& fit, double white_enough, int borders,
-                              const MarkerMotion& motion) {
+                              const MarkerMotion& motion, bool faint) {
   // The direction is the finger's. The length is measured on the image, both ends alike
   // (MeasuredSmearPx), and must be within the sweep of one frame period (a real camera's
   // exposure is unknown, but not longer; a quarter more and a pixel for the track's speed
   // error) and the polygon's size. Of the lengths near it that explain every failed test,
   // the one whose swept outline fits best (it also sets how far the centroid gathers the
-  // smeared darkness).
+  // smeared darkness). A `faint` candidate's outline model includes the optics' blur across
+  // the motion (1.5 x the edge ramp there): a smear as long as the polygon leaves little of
+  // it at full darkness, and a sharp model's corners then stand out of the measured outline.
   const double sweep = cv::norm(motion.sweep_px);
   const cv::Point2d direction = motion.sweep_px / sweep;
   const double size_px = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
   const double measured = MeasuredSmearPx(grey, black, white, direction, size_px + 4.0);
   const double longest = std::min({size_px, 1.25 * sweep + 1.0, 1.5 * measured + 1.0});
+  double blur_px = 0.0;
+  if (faint) {
+    const cv::Point2d across(-direction.y, direction.x);
+    const double a = EdgeRampPx(grey, black, white, across, size_px + 4.0);
+    const double b = EdgeRampPx(grey, black, white, -across, size_px + 4.0);
+    if (a > 0.0 && b > 0.0) blur_px = 1.5 * std::min(a, b);
+  }
   Smear smear;
   double best = std::numeric_limits<double>::infinity();
   for (double length = std::max(kMinSmearPx, 0.6 * measured); length <= longest; length += 1.0) {
     double deviation = 0.0;
-    if (!Check(fit, white_enough, borders, {direction, length}, &deviation) && deviation < best) {
+    const Smear tried{direction, length, blur_px};
+    if (!Check(fit, white_enough, borders, tried, &deviation) && deviation < best) {
       best = deviation;
-      smear = {direction, length};
+      smear = tried;
     }
   }
   return smear;

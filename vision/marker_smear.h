@@ -12,6 +12,9 @@ namespace teleop::vision {
 struct Smear {
   cv::Point2d direction{1.0, 0.0};
   double length_px = 0.0;
+  /// The optics' blur across the smear that the outline model adds (its mid-level outline
+  /// averaged over +-this offset across the motion), px; 0: a sharp polygon.
+  double across_blur_px = 0.0;
 };
 
 /// What one finger's image track says about its marker's motion in the image being searched
