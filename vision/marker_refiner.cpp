@@ -105,7 +105,7 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   const std::optional<MarkerRefusal> refusal = Check(fit, white_enough, borders, {});
   if (refusal || smear_only) {
     if (motion && motion->edges == fit.edges)
-      smear = FitSmear(grey, black, white, fit, white_enough, borders, *motion, smear_only);
+      smear = FitSmear(grey, black, white, fit, white_enough, borders, *motion);
     if (smear.length_px == 0.0 && smear_only) return kNothing;
     if (smear.length_px == 0.0) return ring_whole ? Refuse(*refusal) : ring_outcome();
   }

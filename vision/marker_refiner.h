@@ -63,11 +63,10 @@ class MarkerRefiner {
   /// `deviation_px` (when given and the outline is reached) to the outline's largest deviation.
   std::optional<MarkerRefusal> Check(const PolygonFit& fit, double white_enough, int borders,
                                      const Smear& smear, double* deviation_px = nullptr);
-  /// The smear along `motion` that passes Check with the best outline fit (length 0: none);
-  /// `faint`: the candidate's contrast needed its lower decile (its outline model is blurred
-  /// across the motion, Smear::across_blur_px).
+  /// The smear along `motion` that passes Check with the best outline fit (length 0: none),
+  /// its outline model blurred across the motion as the image is (Smear::across_blur_px).
   Smear FitSmear(const cv::Mat& grey, double black, double white, const PolygonFit& fit,
-                 double white_enough, int borders, const MarkerMotion& motion, bool faint);
+                 double white_enough, int borders, const MarkerMotion& motion);
   /// From the centre along `direction` (unit, image px): the distance from where the grey
   /// level passes a quarter of the way from black to white to where it passes half way; -1
   /// when not within `reach` px or the region.

@@ -204,27 +204,24 @@ bool MarkerRefiner::Smeared(const cv::Mat& grey, double black, double white, con
 
 Smear MarkerRefiner::FitSmear(const cv::Mat& grey, double black, double white,
                               const PolygonFit& fit, double white_enough, int borders,
-                              const MarkerMotion& motion, bool faint) {
+                              const MarkerMotion& motion) {
   // The direction is the finger's. The length is measured on the image, both ends alike
   // (MeasuredSmearPx), and must be within the sweep of one frame period (a real camera's
   // exposure is unknown, but not longer; a quarter more and a pixel for the track's speed
   // error) and the polygon's size. Of the lengths near it that explain every failed test,
   // the one whose swept outline fits best (it also sets how far the centroid gathers the
-  // smeared darkness). A `faint` candidate's outline model includes the optics' blur across
-  // the motion (1.5 x the edge ramp there): a smear as long as the polygon leaves little of
-  // it at full darkness, and a sharp model's corners then stand out of the measured outline.
+  // smeared darkness). The outline model includes the optics' blur across the motion (1.5 x
+  // the edge ramp there): a smear as long as the polygon leaves little of it at full
+  // darkness, and a sharp model's corners then stand out of the measured outline.
   const double sweep = cv::norm(motion.sweep_px);
   const cv::Point2d direction = motion.sweep_px / sweep;
   const double size_px = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
   const double measured = MeasuredSmearPx(grey, black, white, direction, size_px + 4.0);
   const double longest = std::min({size_px, 1.25 * sweep + 1.0, 1.5 * measured + 1.0});
-  double blur_px = 0.0;
-  if (faint) {
-    const cv::Point2d across(-direction.y, direction.x);
-    const double a = EdgeRampPx(grey, black, white, across, size_px + 4.0);
-    const double b = EdgeRampPx(grey, black, white, -across, size_px + 4.0);
-    if (a > 0.0 && b > 0.0) blur_px = 1.5 * std::min(a, b);
-  }
+  const cv::Point2d across(-direction.y, direction.x);
+  const double side_a = EdgeRampPx(grey, black, white, across, size_px + 4.0);
+  const double side_b = EdgeRampPx(grey, black, white, -across, size_px + 4.0);
+  const double blur_px = side_a > 0.0 && side_b > 0.0 ? 1.5 * std::min(side_a, side_b) : 0.0;
   Smear smear;
   double best = std::numeric_limits<double>::infinity();
   for (double length = std::max(kMinSmearPx, 0.6 * measured); length <= longest; length += 1.0) {
