@@ -51,12 +51,13 @@ struct RunFigures {
 /// Renders frames [first, last] once and tracks them with the skew carried across and,
 /// when `uncorrected` is given, as if the cameras had exposed together.
 RunFigures Track(const std::string& scenario, double skew_s, int first, int last,
-                 RunFigures* uncorrected = nullptr, double exposure_s = -1.0) {
+                 RunFigures* uncorrected = nullptr, double exposure_s = -1.0,
+                 cv::Size size = kSize) {
   SyntheticTiming timing;
   timing.skew_s = skew_s;
   timing.exposure_s = exposure_s;
   timing.exposure_samples = 8;
-  const SyntheticSource source(scenario, false, kSize, {}, timing);
+  const SyntheticSource source(scenario, false, size, {}, timing);
   StereoTracker carried(*source.known_calibration()), together(*source.known_calibration());
   RunFigures figures;
   StereoFrame frame;
@@ -176,12 +177,13 @@ TEST(FastScenarios, LongExposureSmearsAreFoundAlongTheFingersMotion) {
   // 12 and 16 ms smear fast-pinch's index square by up to ~12 and ~16 px (half its 30 px
   // size) and the thumb's triangle by up to ~9 px: refused as occluded without the fingers'
   // tracked motions, found with them. Frames of the first closure (tracks started on the three
-  // still frames before it).
+  // still frames before it). Max error measured 0.175 and 0.282 mm (0.481 and 0.662 mm while
+  // a smeared marker's white level kept the slope its greyed ring gave it).
   for (const double exposure_s : {0.012, 0.016}) {
     const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, exposure_s);
     EXPECT_GE(pinch.rate(), 0.98) << exposure_s;
     EXPECT_EQ(pinch.wrong_identity, 0) << exposure_s;
-    EXPECT_LE(pinch.max_mm, 1.0) << exposure_s;
+    EXPECT_LE(pinch.max_mm, 0.4) << exposure_s;
   }
   // The tap moves mostly in depth: its smears stay under ~7 px even at 20 ms.
   const RunFigures tap = Track("fast-tap", 0.0, kFirst, kFirst + 5, nullptr, 0.020);
@@ -191,15 +193,31 @@ TEST(FastScenarios, LongExposureSmearsAreFoundAlongTheFingersMotion) {
 }
 
 TEST(FastScenarios, TwentyMillisecondSmearsAreFoundOrLostNeverWrong) {
-  // At 20 ms (longer than the 16.7 ms frame period) the pinch's index and thumb are lost on
-  // some frames: the start of the stroke (the tracks still say "still", so no smear is
-  // allowed) and the closed pinch (the smeared patches run together). Measured 78.1 % on these
-  // frames, 92.6 % over the whole play (the 98 % target is not met at 20 ms). What is
-  // reported keeps its identity and the 1 mm bound.
+  // At 20 ms (longer than the 16.7 ms frame period) the pinch's index square is smeared ~20 px,
+  // two thirds of its size: its patch is greyed and its contrast too low for the plain tests,
+  // so it is judged with its darkest decile as black and only as a smear of the index's
+  // motion. At 1280x720 a few are still lost (the closing pinch: the index patch cut on the
+  // thumb's side only, which is what a cover looks like; the start of a stroke; a patch
+  // greyed below the wall). Measured 93.8 % on these frames (79.7 % before the faint
+  // smears), 97.3 % over the whole play: the 98 % target is not met at 20 ms and 1280x720.
+  // What is reported keeps its identity and the 1 mm bound (0.459 mm).
   const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, 0.020);
-  EXPECT_GE(pinch.rate(), 0.75);
+  EXPECT_GE(pinch.rate(), 0.9);
   EXPECT_EQ(pinch.wrong_identity, 0);
   EXPECT_LE(pinch.max_mm, 1.0);
+}
+
+TEST(FastScenarios, TwentyMillisecondSmearsMeetTheBoundsAtVga) {
+  // The same smears at 640x480 (the markers half the size, the smears ~10 px): 98.8 % of the
+  // pinch on its first closure and return (90.0 % before the faint smears), max 0.562 mm;
+  // the tap 100 %.
+  const cv::Size vga(640, 480);
+  for (const char* scenario : {"fast-pinch", "fast-tap"}) {
+    const RunFigures f = Track(scenario, 0.0, kFirst, kLast, nullptr, 0.020, vga);
+    EXPECT_GE(f.rate(), 0.98) << scenario;
+    EXPECT_EQ(f.wrong_identity, 0) << scenario;
+    EXPECT_LE(f.max_mm, 1.0) << scenario;
+  }
 }
 
 TEST(FastScenarios, AFiveMillisecondSkewIsCarriedAcross) {
