@@ -112,7 +112,8 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
 
   double area = 0;
   const cv::Point2d centroid =
-      WeightedCentroid(grey, black, white, smear, Smeared(grey, black, white, fit, motion), &area);
+      WeightedCentroid(grey, black, white, smear,
+                       smear.length_px > 0.0 || Smeared(grey, black, white, fit, motion), &area);
   // The paper's position test: the centre and its 8-neighbourhood are dark.
   const int cx = static_cast<int>(std::lround(centroid.x)),
             cy = static_cast<int>(std::lround(centroid.y));

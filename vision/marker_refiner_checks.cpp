@@ -199,6 +199,11 @@ bool MarkerRefiner::Smeared(const cv::Mat& grey, double black, double white, con
   if (!motion || motion->edges != fit.edges) return false;
   const double size_px = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
   const cv::Point2d direction = motion->sweep_px / cv::norm(motion->sweep_px);
+  // The measured length is at most 4x the longer ramp along the motion: most markers of a
+  // moving finger are not smeared, and need no ramps across.
+  const double ahead = EdgeRampPx(grey, black, white, direction, size_px + 4.0);
+  const double behind = EdgeRampPx(grey, black, white, -direction, size_px + 4.0);
+  if (ahead < 0.0 || behind < 0.0 || 4.0 * std::max(ahead, behind) < kMinSmearPx) return false;
   return MeasuredSmearPx(grey, black, white, direction, size_px + 4.0) >= kMinSmearPx;
 }
 
