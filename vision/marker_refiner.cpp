@@ -88,6 +88,8 @@ RefineOutcome MarkerRefiner::Refine(const cv::Mat& grey, const MarkerSeed& seed,
   };
   if (!ring_whole && (!motion || 2 * ring_rays < options_.ray_count)) return ring_outcome();
 
+  // A faint smear's outline is traced half way to its patch's own white (the coarse pass's
+  // brightest pixel around it), not to its greyed ring's.
   const double threshold = 0.5 * (black + (smear_only ? std::max(white, seed.white0) : white));
   if (std::abs(threshold - threshold0) > 0.03 * (white - black) &&
       !CastRays(grey, threshold, false))
