@@ -15,6 +15,18 @@ namespace {
 // Smears shorter than this are not looked for, px.
 constexpr double kMinSmearPx = 3.0;
 
+// SmearedCover with the optics' blur across the smear (Smear::across_blur_px): the mean of the
+// cover at the point and at that offset on either side (it rounds the swept polygon's corners).
+double BlurredCover(const std::vector<cv::Point2d>& polygon, const cv::Point2d& p,
+                    const Smear& smear) {
+  if (!(smear.across_blur_px > 0.0)) return SmearedCover(polygon, p, smear);
+  const cv::Point2d across =
+      smear.across_blur_px * cv::Point2d(-smear.direction.y, smear.direction.x);
+  return (SmearedCover(polygon, p - across, smear) + SmearedCover(polygon, p, smear) +
+          SmearedCover(polygon, p + across, smear)) /
+         3.0;
+}
+
 }  // namespace
 
 std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double white_enough,
@@ -31,17 +43,7 @@ std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double 
            3 * std::min(sides[1], sides[2]) >= std::max(sides[1], sides[2]);
   };
   const int count = options_.ray_count;
-  for (int k = 0; k < count; ++k) {
-    along_[k] = 0;
-    if (!(smear.length_px > 0.0)) continue;
-    float len = 0.0f;
-    const cv::Point2f u = RayDirection(k, &len);
-    const double edge = radii_[k] * len;
-    const double reach =
-        std::max(edge * (options_.white_ring_ratio - 1.0), options_.white_ring_min_px);
-    const double ahead = u.x * smear.direction.x + u.y * smear.direction.y;
-    if (smear.length_px * std::abs(ahead) > reach) along_[k] = ahead > 0.0 ? 1 : 2;
-  }
+  MarkAlong(smear);
   int ring_rays = 0, white_rays = 0;
   for (int k = 0; k < count; ++k) {
     const bool white = ring_white_[k] >= white_enough;
@@ -90,6 +92,20 @@ std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double 
   return std::nullopt;
 }
 
+void MarkerRefiner::MarkAlong(const Smear& smear) {
+  for (int k = 0; k < options_.ray_count; ++k) {
+    along_[k] = 0;
+    if (!(smear.length_px > 0.0)) continue;
+    float len = 0.0f;
+    const cv::Point2f u = RayDirection(k, &len);
+    const double edge = radii_[k] * len;
+    const double reach =
+        std::max(edge * (options_.white_ring_ratio - 1.0), options_.white_ring_min_px);
+    const double ahead = u.x * smear.direction.x + u.y * smear.direction.y;
+    if (smear.length_px * std::abs(ahead) > reach) along_[k] = ahead > 0.0 ? 1 : 2;
+  }
+}
+
 cv::Point2f MarkerRefiner::RayDirection(int k, float* len) const {
   const float vx = static_cast<float>(l11_) * ray_cos_[k];
   const float vy = static_cast<float>(l21_) * ray_cos_[k] + static_cast<float>(l22_) * ray_sin_[k];
@@ -123,7 +139,7 @@ double MarkerRefiner::SmearedDeviationPx(const PolygonFit& fit, const Smear& sme
     double lo = 0.0, hi = far;
     while (hi - lo > 0.05) {
       const double s = 0.5 * (lo + hi);
-      (SmearedCover(polygon, centre + s * cv::Point2d(u), smear) > 0.5 ? lo : hi) = s;
+      (BlurredCover(polygon, centre + s * cv::Point2d(u), smear) > 0.5 ? lo : hi) = s;
     }
     predicted[k] = 0.5 * (lo + hi);
     sum_mp += radii_[k] * len * predicted[k];
@@ -178,6 +194,19 @@ double MarkerRefiner::MeasuredSmearPx(const cv::Mat& grey, double black, double 
   return 0.5 * (l_ahead + l_behind);
 }
 
+bool MarkerRefiner::Smeared(const cv::Mat& grey, double black, double white, const PolygonFit& fit,
+                            const std::optional<MarkerMotion>& motion) const {
+  if (!motion || motion->edges != fit.edges) return false;
+  const double size_px = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
+  const cv::Point2d direction = motion->sweep_px / cv::norm(motion->sweep_px);
+  // The measured length is at most 4x the longer ramp along the motion: most markers of a
+  // moving finger are not smeared, and need no ramps across.
+  const double ahead = EdgeRampPx(grey, black, white, direction, size_px + 4.0);
+  const double behind = EdgeRampPx(grey, black, white, -direction, size_px + 4.0);
+  if (ahead < 0.0 || behind < 0.0 || 4.0 * std::max(ahead, behind) < kMinSmearPx) return false;
+  return MeasuredSmearPx(grey, black, white, direction, size_px + 4.0) >= kMinSmearPx;
+}
+
 Smear MarkerRefiner::FitSmear(const cv::Mat& grey, double black, double white,
                               const PolygonFit& fit, double white_enough, int borders,
                               const MarkerMotion& motion) {
@@ -186,19 +215,26 @@ Smear MarkerRefiner::FitSmear(const cv::Mat& grey, double black, double white,
   // exposure is unknown, but not longer; a quarter more and a pixel for the track's speed
   // error) and the polygon's size. Of the lengths near it that explain every failed test,
   // the one whose swept outline fits best (it also sets how far the centroid gathers the
-  // smeared darkness).
+  // smeared darkness). The outline model includes the optics' blur across the motion (1.5 x
+  // the edge ramp there): a smear as long as the polygon leaves little of it at full
+  // darkness, and a sharp model's corners then stand out of the measured outline.
   const double sweep = cv::norm(motion.sweep_px);
   const cv::Point2d direction = motion.sweep_px / sweep;
   const double size_px = 2.0 * fit.circumradius * std::sqrt(l11_ * l22_);
   const double measured = MeasuredSmearPx(grey, black, white, direction, size_px + 4.0);
   const double longest = std::min({size_px, 1.25 * sweep + 1.0, 1.5 * measured + 1.0});
+  const cv::Point2d across(-direction.y, direction.x);
+  const double side_a = EdgeRampPx(grey, black, white, across, size_px + 4.0);
+  const double side_b = EdgeRampPx(grey, black, white, -across, size_px + 4.0);
+  const double blur_px = side_a > 0.0 && side_b > 0.0 ? 1.5 * std::min(side_a, side_b) : 0.0;
   Smear smear;
   double best = std::numeric_limits<double>::infinity();
   for (double length = std::max(kMinSmearPx, 0.6 * measured); length <= longest; length += 1.0) {
     double deviation = 0.0;
-    if (!Check(fit, white_enough, borders, {direction, length}, &deviation) && deviation < best) {
+    const Smear tried{direction, length, blur_px};
+    if (!Check(fit, white_enough, borders, tried, &deviation) && deviation < best) {
       best = deviation;
-      smear = {direction, length};
+      smear = tried;
     }
   }
   return smear;
