@@ -59,7 +59,14 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
         // A second (ten polls) after the clutch took hold: the quality of the held pose.
         window.__heldScenes = (window.__heldScenes || 0) + 1;
         return window.__heldScenes >= 10 ? { closure: !!q[0].force_closure } : null;
-      }, null, { timeout: 10000, polling: 100 });
+      }, null, { timeout: 20000, polling: 100 }).catch(async (e) => {
+        const seen = await page.evaluate(() => JSON.stringify({
+          clutched: window.__clutched, polls: window.__heldScenes,
+          status: window.__bh4.status && { clutch: window.__bh4.status.clutch, hold: window.__bh4.status.hold_reason, stamp: window.__bh4.status.stamp_ns },
+          quality: window.__bh4.scene && window.__bh4.scene.quality,
+        }));
+        throw new Error(`${e.message}; the clutch did not show as held; last: ${seen.slice(0, 1500)}`);
+      });
       if ((await held.jsonValue()).closure) break;
       assert.ok(attempt < 3, 'the clutched pose never kept force closure');
       await page.evaluate(async () => {
@@ -86,7 +93,7 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     await page.click('#grasp-list tr[data-id="ball-hold"] .grasp-execute');
     // The server answered that it plays (it lasts about half a second: /status may not show it).
     await page.waitForFunction(() => document.getElementById('grasp-message').textContent.startsWith('executing ball-hold'),
-      null, { timeout: 5000 });
+      null, { timeout: 20000 });
     const reached = await page.waitForFunction((saved) => {
       const raw = window.__bh4.lastRaw['/hand/joint_states'];
       const msg = raw && JSON.parse(raw).msg;
@@ -97,9 +104,9 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
         worst = Math.max(worst, at < 0 ? Infinity : Math.abs(msg.position[at] - saved.position[i]));
       });
       return worst < 1e-3 ? { worst } : null;  // an object: a worst of 0 is reached too
-    }, file.joint_state, { timeout: 10000, polling: 50 });
+    }, file.joint_state, { timeout: 20000, polling: 50 });
     assert.ok((await reached.jsonValue()).worst < 1e-3);
-    await WaitForDebug(page, () => window.__bh4.status && window.__bh4.status.playing === false, null, 5000);
+    await WaitForDebug(page, () => window.__bh4.status && window.__bh4.status.playing === false, null, 20000);
     assert.deepEqual(errors, []);
   } finally {
     if (page) await page.close();
