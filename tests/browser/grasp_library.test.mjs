@@ -93,7 +93,9 @@ test('save a held grasp, see it listed with its quality, execute it, reach it', 
     await page.click('#grasp-list tr[data-id="ball-hold"] .grasp-execute');
     // The server answered that it plays (it lasts about half a second: /status may not show it).
     await page.waitForFunction(() => document.getElementById('grasp-message').textContent.startsWith('executing ball-hold'),
-      null, { timeout: 20000 });
+      null, { timeout: 20000 }).catch(async (e) => {
+      throw new Error(`${e.message}; the panel says: ${await page.textContent('#grasp-message')}`);
+    });
     const reached = await page.waitForFunction((saved) => {
       const raw = window.__bh4.lastRaw['/hand/joint_states'];
       const msg = raw && JSON.parse(raw).msg;
