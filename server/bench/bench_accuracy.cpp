@@ -147,6 +147,7 @@ void PutPovrayCalibrated(nlohmann::json& out, const std::filesystem::path& dir,
   out["povray_calibration_model"] = tv::DistortionModelName(solved->report.left.fit.model);
   out["povray_calibration_rms_px"] = c.rms;
   out["povray_calibration_warnings"] = solved->report.warnings;
+  out["povray_calibration_predicted_error_mm"] = solved->report.predicted_error_mm;
   out["povray_calibration_left_principal_error_px"] =
       cv::norm(cv::Point2d(c.M1.at<double>(0, 2) - known.M1.at<double>(0, 2),
                            c.M1.at<double>(1, 2) - known.M1.at<double>(1, 2)));
