@@ -38,9 +38,15 @@ std::optional<MarkerRefusal> MarkerRefiner::Check(const PolygonFit& fit, double 
   // A smear cuts the patch border on both sides alike, something covering the marker on
   // one: the cut rays must be on both sides (along_ is 1 ahead of the centre, 2 behind it).
   // (Not the ring: what surrounds the patch, greyed into it, differs from side to side.)
-  const auto two_sided = [](const int sides[3]) {
-    return sides[1] + sides[2] <= 2 ||
-           3 * std::min(sides[1], sides[2]) >= std::max(sides[1], sides[2]);
+  // Except on the side where the finger's track says the smear fades (Smear::faint_end: a
+  // finger speeding up or stopping within the exposure dwells at one end of its sweep, and
+  // its smear thins into the patch at the other): the cut may be mostly there.
+  const auto two_sided = [&](const int sides[3]) {
+    if (sides[1] + sides[2] <= 2 ||
+        3 * std::min(sides[1], sides[2]) >= std::max(sides[1], sides[2]))
+      return true;
+    const int faint = smear.faint_end > 0 ? 1 : smear.faint_end < 0 ? 2 : 0;
+    return faint != 0 && sides[faint] > sides[3 - faint];
   };
   const int count = options_.ray_count;
   MarkAlong(smear);
@@ -231,7 +237,7 @@ Smear MarkerRefiner::FitSmear(const cv::Mat& grey, double black, double white,
   double best = std::numeric_limits<double>::infinity();
   for (double length = std::max(kMinSmearPx, 0.6 * measured); length <= longest; length += 1.0) {
     double deviation = 0.0;
-    const Smear tried{direction, length, blur_px};
+    const Smear tried{direction, length, blur_px, motion.faint_end};
     if (!Check(fit, white_enough, borders, tried, &deviation) && deviation < best) {
       best = deviation;
       smear = tried;

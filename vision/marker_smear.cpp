@@ -22,6 +22,12 @@ std::optional<MarkerMotion> MotionNear(std::span<const MarkerMotion> motions,
   return best;
 }
 
+int FaintEnd(double speed_then, double speed_now) {
+  if (speed_now > 1.25 * speed_then) return 1;
+  if (speed_now < 0.8 * speed_then) return -1;
+  return 0;
+}
+
 double SmearedCover(const std::vector<cv::Point2d>& polygon, const cv::Point2d& p,
                     const Smear& smear) {
   const cv::Point2d d = smear.direction;

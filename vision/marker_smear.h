@@ -15,6 +15,8 @@ struct Smear {
   /// The optics' blur across the smear that the outline model adds (its mid-level outline
   /// averaged over +-this offset across the motion), px; 0: a sharp polygon.
   double across_blur_px = 0.0;
+  /// The end along `direction` where the smear fades (MarkerMotion::faint_end), 0: neither.
+  int faint_end = 0;
 };
 
 /// What one finger's image track says about its marker's motion in the image being searched
@@ -25,7 +27,16 @@ struct MarkerMotion {
   int edges = 0;         ///< edge count of the finger's marker
   cv::Point2d at_px;     ///< the track's predicted position, px of the searched image
   cv::Point2d sweep_px;  ///< the track's image velocity times the frame period, px
+  /// Which end of the smear the track says is faint: +1 ahead (the finger speeding up over the
+  /// exposure, as at the start of a stroke), -1 behind (slowing down, as at its end), 0 neither
+  /// or unknown. A marker spends less of the exposure at its fast end, so there its smear fades
+  /// into its patch, on that side only (MarkerRefiner::Check).
+  int faint_end = 0;
 };
+
+/// The faint end (MarkerMotion::faint_end) of a track whose image speed goes from `speed_then`
+/// to `speed_now` (px/s): +1 when it grew by over a quarter, -1 when it fell by over a fifth.
+int FaintEnd(double speed_then, double speed_now);
 
 /// A motion that sweeps less than this in a frame period gets no smear model: a still or
 /// slow finger's marker is judged as a still one, px.

@@ -55,7 +55,27 @@ std::optional<MarkerMotion> CarriedMotion(const ImageTrack& own, const ImageTrac
   const std::optional<cv::Point2d> velocity = other.Velocity(stamp_ns);
   const std::optional<cv::Point2d> last = own.Predict(own.last_stamp_ns());
   if (!then || !now || !velocity || !last) return std::nullopt;
-  return MarkerMotion{edges, *last + (*now - *then), *velocity * (1e-9 * period_ns)};
+  const std::optional<cv::Point2d> before = other.Velocity(other.last_stamp_ns());
+  return MarkerMotion{edges, *last + (*now - *then), *velocity * (1e-9 * period_ns),
+                      before ? FaintEnd(cv::norm(*before), cv::norm(*velocity)) : 0};
+}
+
+/// Fingers closing on one another within reach of a contact (a pinch closing: their markers
+/// nearer than twice their sizes added, each moving toward the other) stop when they touch,
+/// within the exposure: their smears fade behind them (MarkerMotion::faint_end -1).
+void MarkClosing(std::vector<MarkerMotion>& motions, const std::vector<double>& sizes) {
+  for (size_t i = 0; i < motions.size(); ++i) {
+    for (size_t j = 0; j < motions.size(); ++j) {
+      if (i == j || motions[i].faint_end != 0) continue;
+      const cv::Point2d gap = motions[j].at_px - motions[i].at_px;
+      const double distance = cv::norm(gap);
+      const double closing =
+          distance > 0.0 ? (motions[i].sweep_px - motions[j].sweep_px).dot(gap) / distance : 0.0;
+      if (distance > 0.0 && distance < 2.0 * (sizes[i] + sizes[j]) && closing >= kMinSweepPx &&
+          motions[i].sweep_px.dot(gap) > 0.0)
+        motions[i].faint_end = -1;
+    }
+  }
 }
 
 }  // namespace
@@ -158,6 +178,7 @@ void MarkerTracks::Update(int64_t stamp_ns, const MarkerList& markers) {
 std::vector<MarkerMotion> MarkerTracks::Motions(int64_t stamp_ns,
                                                 const MarkerTracks* partner) const {
   std::vector<MarkerMotion> motions;
+  std::vector<double> sizes;  // of motions[i]'s marker, px
   for (size_t f = 0; f < fingers_.size(); ++f) {
     const ImageTrack& track = tracks_[f];
     if (track.size() == 0 || track.last_stamp_ns() >= stamp_ns) continue;
@@ -165,6 +186,7 @@ std::vector<MarkerMotion> MarkerTracks::Motions(int64_t stamp_ns,
       if (std::optional<MarkerMotion> carried =
               CarriedMotion(track, partner->tracks_[f], fingers_[f].edges, stamp_ns)) {
         motions.push_back(*carried);
+        sizes.push_back(sizes_px_[f]);
         continue;
       }
     }
@@ -172,8 +194,12 @@ std::vector<MarkerMotion> MarkerTracks::Motions(int64_t stamp_ns,
     const std::optional<cv::Point2d> velocity = track.Velocity(stamp_ns);
     if (!at || !velocity) continue;
     const double period_s = 1e-9 * static_cast<double>(stamp_ns - track.last_stamp_ns());
-    motions.push_back({fingers_[f].edges, *at, *velocity * period_s});
+    const std::optional<cv::Point2d> before = track.Velocity(track.last_stamp_ns());
+    motions.push_back({fingers_[f].edges, *at, *velocity * period_s,
+                       before ? FaintEnd(cv::norm(*before), cv::norm(*velocity)) : 0});
+    sizes.push_back(sizes_px_[f]);
   }
+  MarkClosing(motions, sizes);
   return motions;
 }
 

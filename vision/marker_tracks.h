@@ -78,7 +78,9 @@ class MarkerTracks {
   /// lost since the partner last saw it (no sample here for the partner's latest frames) moves
   /// as the partner saw it: this camera's last sample carried by the partner's displacement
   /// since then, the partner's velocity for the sweep (a near-parallel rig's cameras see alike
-  /// image motions; depth motion differs by the disparity's change).
+  /// image motions; depth motion differs by the disparity's change). Each motion's faint end
+  /// (MarkerMotion::faint_end): the track's speed now against at its last sample, and -1 for
+  /// fingers closing on one another (they stop at the contact).
   std::vector<MarkerMotion> Motions(int64_t stamp_ns, const MarkerTracks* partner = nullptr) const;
   /// The track of the finger whose marker has `edges` edges (nullptr: none).
   const ImageTrack* TrackOfEdges(int edges) const;

@@ -196,13 +196,16 @@ TEST(FastScenarios, TwentyMillisecondSmearsAreFoundOrLostNeverWrong) {
   // At 20 ms (longer than the 16.7 ms frame period) the pinch's index square is smeared ~20 px,
   // two thirds of its size: its patch is greyed and its contrast too low for the plain tests,
   // so it is judged with its darkest decile as black and only as a smear of the index's
-  // motion. At 1280x720 a few are still lost (the closing pinch: the index patch cut on the
-  // thumb's side only, which is what a cover looks like; the start of a stroke; a patch
-  // greyed below the wall). Measured 93.8 % on these frames (79.7 % before the faint
-  // smears), 97.3 % over the whole play: the 98 % target is not met at 20 ms and 1280x720.
-  // What is reported keeps its identity and the 1 mm bound (0.459 mm).
+  // motion. A finger speeding up or stopping within the exposure (a stroke's start, the
+  // pinch closing on the thumb) leaves a smear that fades into its patch on one side only,
+  // the side its track says (MarkerMotion::faint_end): there a one-sided cut is excused. At
+  // 1280x720 a few are still lost (a stroke's first frame, where the track is still; index
+  // squares greyed below the wall; faint thumbs whose outline is over tolerance). Measured
+  // 96.9 % on these frames (93.8 % before the faint ends, 79.7 % before the faint smears),
+  // 98.5 % over the whole play (98.2 % at 16 instants an exposure; 97.3 % before). What is
+  // reported keeps its identity and the 1 mm bound (0.459 mm).
   const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, 0.020);
-  EXPECT_GE(pinch.rate(), 0.9);
+  EXPECT_GE(pinch.rate(), 0.96);
   EXPECT_EQ(pinch.wrong_identity, 0);
   EXPECT_LE(pinch.max_mm, 1.0);
 }

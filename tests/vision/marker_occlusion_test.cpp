@@ -232,8 +232,10 @@ void Smear(cv::Mat& image, cv::Point2d d, double length) {
 }
 
 // A finger's tracked motion: its marker at `at`, sweeping `sweep` px in a frame period.
-std::vector<MarkerMotion> MotionOf(int edges, cv::Point2d at, cv::Point2d sweep) {
-  return {MarkerMotion{edges, at, sweep}};
+// `faint_end`: where the track says its smear fades (MarkerMotion::faint_end).
+std::vector<MarkerMotion> MotionOf(int edges, cv::Point2d at, cv::Point2d sweep,
+                                   int faint_end = 0) {
+  return {MarkerMotion{edges, at, sweep, faint_end}};
 }
 
 // A marker smeared by a straight motion during the exposure (a line kernel of `length` px at
@@ -318,6 +320,7 @@ TEST(MarkerOcclusionTest, AMovingMarkerPartlyCoveredIsRefusedNotTakenForASmear) 
   MarkerDetector detector;
   const double diameter = 36.0, r = diameter / 2, mm_per_px = kPolygonMm / diameter;
   int cases = 0, refused = 0, seed = 0;
+  int refused_by_end[3] = {0, 0, 0};  // faint end 0, +1, -1
   double max_error_mm = 0.0;
   for (int edges = 3; edges <= 6; ++edges) {
     const double motion_angle = 0.9 * edges;
@@ -333,31 +336,38 @@ TEST(MarkerOcclusionTest, AMovingMarkerPartlyCoveredIsRefusedNotTakenForASmear) 
             if (smear > 0.0) Smear(image, d, smear);
             DrawOccluder(image, centre, u, r, cover, occluder);
             Finish(image, 0.8, 4.0, 700 + seed++);
-            // The finger moves fast: a frame period sweeps 20 px (the exposure shorter).
-            const MarkerList markers = detector.Detect(image, MotionOf(edges, truth, d * 20.0));
-            ++cases;
-            const MarkerDetection* m = Near(markers, truth, r);
-            if (!m) {
-              const RefusedMarker* why = RefusedNear(detector, truth, r);
-              EXPECT_NE(why, nullptr);
-              if (why) ++refused;
-              continue;
+            // The finger moves fast: a frame period sweeps 20 px (the exposure shorter), its
+            // smear said to fade ahead, behind or neither (the side a cut is excused on).
+            for (const int faint_end : {0, 1, -1}) {
+              const MarkerList markers =
+                  detector.Detect(image, MotionOf(edges, truth, d * 20.0, faint_end));
+              ++cases;
+              const MarkerDetection* m = Near(markers, truth, r);
+              if (!m) {
+                const RefusedMarker* why = RefusedNear(detector, truth, r);
+                EXPECT_NE(why, nullptr);
+                if (why) ++refused;
+                if (why) ++refused_by_end[faint_end < 0 ? 2 : faint_end];
+                continue;
+              }
+              const std::string what =
+                  "edges " + std::to_string(edges) + " smear " + std::to_string(smear) + " side " +
+                  std::to_string(side) + " cover " + std::to_string(cover) + " occluder " +
+                  std::to_string(occluder) + " faint " + std::to_string(faint_end);
+              EXPECT_EQ(m->edges, edges) << what;
+              const double error_mm = cv::norm(m->centroid_px - truth) * mm_per_px;
+              max_error_mm = std::max(max_error_mm, error_mm);
+              EXPECT_LT(error_mm, 1.0) << what;
             }
-            const std::string what = "edges " + std::to_string(edges) + " smear " +
-                                     std::to_string(smear) + " side " + std::to_string(side) +
-                                     " cover " + std::to_string(cover) + " occluder " +
-                                     std::to_string(occluder);
-            EXPECT_EQ(m->edges, edges) << what;
-            const double error_mm = cv::norm(m->centroid_px - truth) * mm_per_px;
-            max_error_mm = std::max(max_error_mm, error_mm);
-            EXPECT_LT(error_mm, 1.0) << what;
           }
         }
       }
     }
   }
-  std::printf("moving and covered: %d cases, %d refused, the others within %.3f mm\n", cases,
-              refused, max_error_mm);
+  std::printf(
+      "moving and covered: %d cases, %d refused (faint end none %d, ahead %d, behind %d), the "
+      "others within %.3f mm\n",
+      cases, refused, refused_by_end[0], refused_by_end[1], refused_by_end[2], max_error_mm);
 }
 
 TEST(MarkerOcclusionTest, RefusesBadPatchOptions) {

@@ -119,6 +119,32 @@ TEST(MarkerTracks, MotionsAreEachTrackedFingersPredictionAndSweep) {
   EXPECT_TRUE(tracks.Motions(32 * kMs).empty());  // not after the last samples
 }
 
+// Where each motion's smear fades: ahead for a finger speeding up, behind for one slowing
+// down, neither at a steady speed; behind for fingers closing on one another (a pinch closing:
+// they stop at the contact), not for ones moving apart or far from each other.
+TEST(MarkerTracks, MotionsSayWhereTheSmearFades) {
+  const auto faint_ends = [](const std::vector<double>& index_x,
+                             const std::vector<double>& thumb_x) {
+    MarkerTracks tracks;  // thumb 3, index 4
+    for (size_t k = 0; k < index_x.size(); ++k)
+      tracks.Update(static_cast<int64_t>(k) * 16 * kMs,
+                    {At(4, {index_x[k], 50.0}), At(3, {thumb_x[k], 50.0})});
+    std::pair<int, int> out{9, 9};  // index, thumb
+    for (const MarkerMotion& m : tracks.Motions(48 * kMs))
+      (m.edges == 4 ? out.first : out.second) = m.faint_end;
+    return out;
+  };
+  // Far apart (the thumb 300 px on): speeding up, slowing down, steady.
+  EXPECT_EQ(faint_ends({100, 102, 110}, {400, 400, 400}).first, 1);
+  EXPECT_EQ(faint_ends({100, 112, 120}, {400, 400, 400}).first, -1);
+  EXPECT_EQ(faint_ends({100, 106, 112}, {400, 400, 400}).first, 0);
+  // Closing at a steady speed within reach (markers 20 px, 40 px apart after the next frame).
+  EXPECT_EQ(faint_ends({100, 106, 112}, {170, 164, 158}), std::make_pair(-1, -1));
+  // Moving apart, or the thumb following the index at its speed: neither.
+  EXPECT_EQ(faint_ends({112, 106, 100}, {158, 164, 170}), std::make_pair(0, 0));
+  EXPECT_EQ(faint_ends({100, 106, 112}, {140, 146, 152}), std::make_pair(0, 0));
+}
+
 TEST(MarkerTracks, AFingerLostHereMovesAsTheOtherCameraSawIt) {
   // Both cameras see the index still at frames 0-1; at frame 2 it moves 5 px along x in the
   // right image and this (left) camera loses it.

@@ -187,19 +187,23 @@ TEST(PovrayStereo, TheCoveredThumbIsNotTakenForASmearWhateverItsMotion) {
     const cv::Point2d index = Project(calibration, camera, frame.truth->at("index"));
     const cv::Point2d toward = (index - thumb) / cv::norm(index - thumb);
     for (const cv::Point2d d : {toward, -toward, cv::Point2d(-toward.y, toward.x)}) {
-      const std::vector<MarkerMotion> motion{{3, thumb, d * 20.0}};
-      for (const MarkerDetection& m :
-           detector.Detect(camera == 0 ? frame.left : frame.right, motion)) {
-        if (m.edges == 3) {
-          EXPECT_LE(cv::norm(m.centroid_px - thumb), kOnTruthPx)
-              << "camera " << camera << " d " << d << " toward " << toward;
+      for (const int faint_end : {0, 1, -1}) {  // the smear fading ahead, behind, neither
+        const std::vector<MarkerMotion> motion{{3, thumb, d * 20.0, faint_end}};
+        for (const MarkerDetection& m :
+             detector.Detect(camera == 0 ? frame.left : frame.right, motion)) {
+          if (m.edges == 3) {
+            EXPECT_LE(cv::norm(m.centroid_px - thumb), kOnTruthPx)
+                << "camera " << camera << " d " << d << " toward " << toward << " faint "
+                << faint_end;
+          }
         }
+        for (const RefusedMarker& r : detector.refused())
+          refused += cv::norm(r.centre_px - thumb) < 10.0;
       }
-      for (const RefusedMarker& r : detector.refused())
-        refused += cv::norm(r.centre_px - thumb) < 10.0;
     }
   }
-  std::cout << "frame 6's covered thumb with a fast motion given: refused " << refused << " of 6\n";
+  std::cout << "frame 6's covered thumb with a fast motion given: refused " << refused
+            << " of 18\n";
 }
 
 // The default coarse pass (coarse_factor 4) once missed the ring's hexagon in right/000000.png
