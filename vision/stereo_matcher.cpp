@@ -272,6 +272,12 @@ StereoResult StereoTracker::Process(const StereoFrame& frame) {
   const auto t0 = Clock::now();
   MarkerList left_markers = left_search_.Detect(frame.left, left_ns, &right_search_.tracks());
   MarkerList right_markers = right_search_.Detect(frame.right, right_ns, &left_search_.tracks());
+  // A stroke's first frame: a finger one camera found, smeared, where the other's track was
+  // still (WindowedDetector::LookAgain).
+  left_search_.LookAgain(frame.left, left_ns, right_search_.tracks(), right_ns, right_markers,
+                         left_markers);
+  right_search_.LookAgain(frame.right, right_ns, left_search_.tracks(), left_ns, left_markers,
+                          right_markers);
   const auto t1 = Clock::now();
   StereoResult result = matcher_
                             ? StereoResult{}

@@ -41,6 +41,15 @@ class WindowedDetector {
   /// Markers of `image` captured at `stamp_ns` (full-image pixel coordinates). `partner`:
   /// the other camera's tracks, for the motion of a finger lost here (MarkerTracks::Motions).
   MarkerList Detect(const cv::Mat& image, int64_t stamp_ns, const MarkerTracks* partner = nullptr);
+  /// A second look, in `image` (captured at `stamp_ns`, already searched by Detect into
+  /// `markers`), for each finger Detect missed whose track here was still while the other
+  /// camera found it in the same frame (`partner_markers` at `partner_stamp_ns`, not yet fed to
+  /// `partner`): the first frame of a stroke, whose smear no motion explained. The finger is
+  /// taken to start from rest at its last sample, so its speed now is twice its mean since
+  /// (constant acceleration) and its smear fades ahead; it moves as the other camera saw it
+  /// (MarkerTracks::Motions). What is found is added to `markers`.
+  void LookAgain(const cv::Mat& image, int64_t stamp_ns, const MarkerTracks& partner,
+                 int64_t partner_stamp_ns, const MarkerList& partner_markers, MarkerList& markers);
   /// Feeds the markers taken from this image (Detect's) to the tracks.
   void Update(int64_t stamp_ns, const MarkerList& markers);
   /// The refused candidates of the last Detect (full-image coordinates).

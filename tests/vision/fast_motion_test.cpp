@@ -198,14 +198,26 @@ TEST(FastScenarios, TwentyMillisecondSmearsAreFoundOrLostNeverWrong) {
   // so it is judged with its darkest decile as black and only as a smear of the index's
   // motion. A finger speeding up or stopping within the exposure (a stroke's start, the
   // pinch closing on the thumb) leaves a smear that fades into its patch on one side only,
-  // the side its track says (MarkerMotion::faint_end): there a one-sided cut is excused. At
-  // 1280x720 a few are still lost (a stroke's first frame, where the track is still; index
-  // squares greyed below the wall; faint thumbs whose outline is over tolerance). Measured
-  // 96.9 % on these frames (93.8 % before the faint ends, 79.7 % before the faint smears),
-  // 98.5 % over the whole play (98.2 % at 16 instants an exposure; 97.3 % before). What is
-  // reported keeps its identity and the 1 mm bound (0.459 mm).
+  // the side its track says (MarkerMotion::faint_end): there a one-sided cut is excused. A
+  // finger one camera found where the other's track was still is looked for again there with
+  // the motion the first saw (WindowedDetector::LookAgain). At 1280x720 a few are still lost
+  // (index squares greyed below the wall; faint thumbs whose outline is over tolerance).
+  // Measured 98.4 % on these frames (93.8 % before the faint ends and the second look, 79.7 %
+  // before the faint smears), 98.8 % over the whole play (98.5 % at 16 instants an exposure;
+  // 97.3 % before). What is reported keeps its identity and the 1 mm bound (0.459 mm).
   const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, kLast - 4, nullptr, 0.020);
-  EXPECT_GE(pinch.rate(), 0.96);
+  EXPECT_GE(pinch.rate(), 0.98);
+  EXPECT_EQ(pinch.wrong_identity, 0);
+  EXPECT_LE(pinch.max_mm, 1.0);
+}
+
+TEST(FastScenarios, AStrokesFirstFrameIsFoundWithTheOtherCamerasMotion) {
+  // Frame 25 of fast-pinch at 20 ms: the thumb starts its stroke; the left camera's track saw
+  // it still at frame 24, so no motion explains its smear there, while the right camera finds
+  // it. The second look with the right camera's motion finds it in the left image too (lost
+  // without it: 23 of 24 fingertips on frames 21-25).
+  const RunFigures pinch = Track("fast-pinch", 0.0, kFirst, 25, nullptr, 0.020);
+  EXPECT_EQ(pinch.detected, pinch.visible);
   EXPECT_EQ(pinch.wrong_identity, 0);
   EXPECT_LE(pinch.max_mm, 1.0);
 }
