@@ -6,6 +6,21 @@
 
 namespace teleop::vision {
 
+namespace {
+
+/// The window of half-size `half` around `at` inside an image of `size` (empty when it
+/// falls outside). Even corners: a large marker's 2x2-mean refinement sees the blocks the
+/// full frame does.
+cv::Rect WindowAround(cv::Point2d at, double half, cv::Size size) {
+  const int x0 = static_cast<int>(std::floor(at.x - half)) & ~1,
+            y0 = static_cast<int>(std::floor(at.y - half)) & ~1;
+  return cv::Rect(cv::Point(x0, y0), cv::Point(static_cast<int>(std::ceil(at.x + half)) + 1,
+                                               static_cast<int>(std::ceil(at.y + half)) + 1)) &
+         cv::Rect(cv::Point(0, 0), size);
+}
+
+}  // namespace
+
 WindowedDetector::WindowedDetector(std::vector<FingerMarker> fingers,
                                    MarkerDetectorOptions detector_options, WindowOptions options)
     : options_(options), detector_(detector_options), tracks_(std::move(fingers)) {
@@ -15,7 +30,6 @@ WindowedDetector::WindowedDetector(std::vector<FingerMarker> fingers,
 
 std::vector<cv::Rect> WindowedDetector::PredictedWindows(int64_t stamp_ns, cv::Size size) const {
   std::vector<cv::Rect> windows;
-  const cv::Rect image(cv::Point(0, 0), size);
   for (size_t f = 0; f < tracks_.fingers().size(); ++f) {
     const ImageTrack& track = tracks_.track(f);
     const std::optional<cv::Point2d> at = track.Predict(stamp_ns);
@@ -24,13 +38,7 @@ std::vector<cv::Rect> WindowedDetector::PredictedWindows(int64_t stamp_ns, cv::S
     if (!at || !last || tracks_.size_px(f) <= 0.0 || track.last_stamp_ns() >= stamp_ns) return {};
     const double half =
         options_.size_factor * tracks_.size_px(f) + cv::norm(*at - *last) + kWindowMarginPx;
-    // Even corners: a large marker's 2x2-mean refinement sees the blocks the full frame does.
-    const int x0 = static_cast<int>(std::floor(at->x - half)) & ~1,
-              y0 = static_cast<int>(std::floor(at->y - half)) & ~1;
-    const cv::Rect window =
-        cv::Rect(cv::Point(x0, y0), cv::Point(static_cast<int>(std::ceil(at->x + half)) + 1,
-                                              static_cast<int>(std::ceil(at->y + half)) + 1)) &
-        image;
+    const cv::Rect window = WindowAround(*at, half, size);
     if (window.area() > 0) windows.push_back(window);
   }
   return windows;
@@ -101,52 +109,56 @@ MarkerList WindowedDetector::Detect(const cv::Mat& image, int64_t stamp_ns,
   return markers;
 }
 
+std::optional<MarkerMotion> WindowedDetector::StartSeenByPartner(size_t f, int64_t stamp_ns,
+                                                                 const MarkerTracks& partner,
+                                                                 int64_t partner_stamp_ns,
+                                                                 const MarkerList& partner_markers,
+                                                                 const MarkerList& markers) const {
+  const int edges = tracks_.fingers()[f].edges;
+  const ImageTrack& own = tracks_.track(f);
+  const ImageTrack& other = partner.track(f);
+  if (partner.fingers()[f].edges != edges || own.size() == 0 || other.size() == 0 ||
+      own.last_stamp_ns() >= stamp_ns || other.last_stamp_ns() >= partner_stamp_ns ||
+      tracks_.size_px(f) <= 0.0)
+    return std::nullopt;
+  if (std::any_of(markers.begin(), markers.end(),
+                  [&](const MarkerDetection& m) { return m.edges == edges; }))
+    return std::nullopt;
+  const double period_s = 1e-9 * static_cast<double>(stamp_ns - own.last_stamp_ns());
+  const std::optional<cv::Point2d> velocity = own.Velocity(stamp_ns);
+  if (velocity && cv::norm(*velocity * period_s) >= kMinSweepPx) return std::nullopt;  // moving
+  const cv::Point2d other_last = *other.Predict(other.last_stamp_ns());
+  const MarkerDetection* seen = nullptr;
+  for (const MarkerDetection& m : partner_markers) {
+    if (m.edges == edges && cv::norm(m.centroid_px - other_last) <= MarkerTracks::kGatePx &&
+        (!seen || cv::norm(m.centroid_px - other_last) < cv::norm(seen->centroid_px - other_last)))
+      seen = &m;
+  }
+  if (!seen) return std::nullopt;
+  const double scale =
+      period_s / (1e-9 * static_cast<double>(partner_stamp_ns - other.last_stamp_ns()));
+  const cv::Point2d moved = (seen->centroid_px - other_last) * scale;
+  const MarkerMotion motion{edges, *own.Predict(own.last_stamp_ns()) + moved, 2.0 * moved, 1};
+  if (cv::norm(motion.sweep_px) < kMinSweepPx) return std::nullopt;
+  return motion;
+}
+
 void WindowedDetector::LookAgain(const cv::Mat& image, int64_t stamp_ns,
                                  const MarkerTracks& partner, int64_t partner_stamp_ns,
                                  const MarkerList& partner_markers, MarkerList& markers) {
   for (size_t f = 0; f < tracks_.fingers().size() && f < partner.fingers().size(); ++f) {
-    const int edges = tracks_.fingers()[f].edges;
-    const ImageTrack& own = tracks_.track(f);
-    const ImageTrack& other = partner.track(f);
-    if (partner.fingers()[f].edges != edges || own.size() == 0 || other.size() == 0 ||
-        own.last_stamp_ns() >= stamp_ns || other.last_stamp_ns() >= partner_stamp_ns ||
-        tracks_.size_px(f) <= 0.0)
-      continue;
-    if (std::any_of(markers.begin(), markers.end(),
-                    [&](const MarkerDetection& m) { return m.edges == edges; }))
-      continue;
-    const double period_s = 1e-9 * static_cast<double>(stamp_ns - own.last_stamp_ns());
-    const std::optional<cv::Point2d> velocity = own.Velocity(stamp_ns);
-    if (velocity && cv::norm(*velocity * period_s) >= kMinSweepPx) continue;  // not still here
-    const cv::Point2d other_last = *other.Predict(other.last_stamp_ns());
-    const MarkerDetection* seen = nullptr;
-    for (const MarkerDetection& m : partner_markers) {
-      if (m.edges == edges && cv::norm(m.centroid_px - other_last) <= MarkerTracks::kGatePx &&
-          (!seen ||
-           cv::norm(m.centroid_px - other_last) < cv::norm(seen->centroid_px - other_last)))
-        seen = &m;
-    }
-    if (!seen) continue;
-    const double scale =
-        period_s / (1e-9 * static_cast<double>(partner_stamp_ns - other.last_stamp_ns()));
-    const cv::Point2d moved = (seen->centroid_px - other_last) * scale;
-    const MarkerMotion motion{edges, *own.Predict(own.last_stamp_ns()) + moved, 2.0 * moved, 1};
-    if (cv::norm(motion.sweep_px) < kMinSweepPx) continue;
+    const std::optional<MarkerMotion> motion =
+        StartSeenByPartner(f, stamp_ns, partner, partner_stamp_ns, partner_markers, markers);
+    if (!motion) continue;
     const double half =
-        options_.size_factor * tracks_.size_px(f) + cv::norm(motion.sweep_px) + kWindowMarginPx;
-    const int x0 = static_cast<int>(std::floor(motion.at_px.x - half)) & ~1,
-              y0 = static_cast<int>(std::floor(motion.at_px.y - half)) & ~1;
-    const cv::Rect window =
-        cv::Rect(cv::Point(x0, y0),
-                 cv::Point(static_cast<int>(std::ceil(motion.at_px.x + half)) + 1,
-                           static_cast<int>(std::ceil(motion.at_px.y + half)) + 1)) &
-        cv::Rect(cv::Point(0, 0), image.size());
+        options_.size_factor * tracks_.size_px(f) + cv::norm(motion->sweep_px) + kWindowMarginPx;
+    const cv::Rect window = WindowAround(motion->at_px, half, image.size());
     if (window.area() <= 0) continue;
     const cv::Point2d offset(window.x, window.y);
-    MarkerMotion local = motion;
+    MarkerMotion local = *motion;
     local.at_px -= offset;
     for (MarkerDetection& m : detector_.Detect(image(window), std::vector<MarkerMotion>{local})) {
-      if (m.edges != edges || CutByWindow(m, window, image.size())) continue;
+      if (m.edges != motion->edges || CutByWindow(m, window, image.size())) continue;
       m.centroid_px += offset;
       for (cv::Point2f& p : m.outline) p += cv::Point2f(offset);
       markers.push_back(std::move(m));

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "vision/fingertip.h"
@@ -50,6 +51,15 @@ class WindowedDetector {
   /// (MarkerTracks::Motions). What is found is added to `markers`.
   void LookAgain(const cv::Mat& image, int64_t stamp_ns, const MarkerTracks& partner,
                  int64_t partner_stamp_ns, const MarkerList& partner_markers, MarkerList& markers);
+  /// LookAgain's motion for finger `f`: none unless Detect missed it here (no marker of its
+  /// edge count in `markers`), its track here was still and the other camera found it near
+  /// its track there; then the other camera's displacement, scaled to this camera's period,
+  /// from rest (the sweep twice the displacement), fading ahead.
+  std::optional<MarkerMotion> StartSeenByPartner(size_t f, int64_t stamp_ns,
+                                                 const MarkerTracks& partner,
+                                                 int64_t partner_stamp_ns,
+                                                 const MarkerList& partner_markers,
+                                                 const MarkerList& markers) const;
   /// Feeds the markers taken from this image (Detect's) to the tracks.
   void Update(int64_t stamp_ns, const MarkerList& markers);
   /// The refused candidates of the last Detect (full-image coordinates).
