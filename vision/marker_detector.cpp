@@ -36,15 +36,13 @@ cv::Point2d ToHalf(const cv::Point2d& p, cv::Point origin) {
   return {0.5 * (p.x - 0.5 - origin.x), 0.5 * (p.y - 0.5 - origin.y)};
 }
 
-// The pixel within 3 of `p` whose 3x3 neighbourhood is darkest (inside the border). The
-// full-resolution seed, the darkest pixel, may lie a pixel or two inside the polygon's edge
-// (on a shaded side): halved, its 3x3 reaches past the edge and the marker looks too pale
-// (POV-Ray frames at 1920x1080: 7 of 22 large markers lost so).
-cv::Point DarkestNear(const cv::Mat& grey, cv::Point p) {
-  cv::Point best = p;
+/// The pixel of `area` (its 3x3 neighbourhoods inside `grey`) whose 3x3 sum is the darkest,
+/// the first in row order on a tie.
+cv::Point DarkestIn(const cv::Mat& grey, const cv::Rect& area) {
+  cv::Point best = area.tl();
   int best_sum = 9 * 256;
-  for (int y = std::max(1, p.y - 3); y <= std::min(grey.rows - 2, p.y + 3); ++y) {
-    for (int x = std::max(1, p.x - 3); x <= std::min(grey.cols - 2, p.x + 3); ++x) {
+  for (int y = area.y; y < area.y + area.height; ++y) {
+    for (int x = area.x; x < area.x + area.width; ++x) {
       int sum = 0;
       for (int dy = -1; dy <= 1; ++dy) {
         const uint8_t* row = grey.ptr<uint8_t>(y + dy);
@@ -57,6 +55,17 @@ cv::Point DarkestNear(const cv::Mat& grey, cv::Point p) {
     }
   }
   return best;
+}
+
+// The pixel within 3 of `p` whose 3x3 neighbourhood is darkest (inside the border). The
+// full-resolution seed, the darkest pixel, may lie a pixel or two inside the polygon's edge
+// (on a shaded side): halved, its 3x3 reaches past the edge and the marker looks too pale
+// (POV-Ray frames at 1920x1080: 7 of 22 large markers lost so).
+cv::Point DarkestNear(const cv::Mat& grey, cv::Point p) {
+  const int x0 = std::max(1, p.x - 3), x1 = std::min(grey.cols - 2, p.x + 3);
+  const int y0 = std::max(1, p.y - 3), y1 = std::min(grey.rows - 2, p.y + 3);
+  if (x0 > x1 || y0 > y1) return p;
+  return DarkestIn(grey, cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1));
 }
 
 }  // namespace
@@ -206,23 +215,9 @@ RefineOutcome MarkerDetector::Refine(const cv::Mat& grey, const MaskBlob& blob,
   if (white0 - blob.darkest < 0.5 * options_.min_contrast) return RefineOutcome::kNothing;
   // Seed: the pixel of the darkest coarse pixel with the darkest 3x3 neighbourhood (the
   // blob does not touch the coarse border, so the neighbourhood is inside the image).
-  int seed_x = blob.darkest_x * f, seed_y = blob.darkest_y * f, seed_sum = 9 * 256;
-  for (int y = blob.darkest_y * f; y < (blob.darkest_y + 1) * f; ++y) {
-    for (int x = blob.darkest_x * f; x < (blob.darkest_x + 1) * f; ++x) {
-      int sum = 0;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const uint8_t* row = grey.ptr<uint8_t>(y + dy);
-        sum += row[x - 1] + row[x] + row[x + 1];
-      }
-      if (sum < seed_sum) {
-        seed_sum = sum;
-        seed_x = x;
-        seed_y = y;
-      }
-    }
-  }
+  const cv::Point seed = DarkestIn(grey, cv::Rect(blob.darkest_x * f, blob.darkest_y * f, f, f));
   MarkerSeed input;
-  input.seed_px = {seed_x, seed_y};
+  input.seed_px = seed;
   input.white0 = white0;
   input.motions = motions_;
   const double half = 0.5 * f * std::max(blob.x1 - blob.x0 + 1, blob.y1 - blob.y0 + 1);

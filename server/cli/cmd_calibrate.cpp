@@ -143,8 +143,8 @@ int RunCalibrate(const std::vector<std::string>& words) {
   std::cout << std::fixed;
   PrintCamera(std::cout, result.report.left);
   PrintCamera(std::cout, result.report.right);
-  std::cout << std::setprecision(2) << "predicted 3D error at " << distance
-            << " m (" << result.report.predicted_by << "): " << std::setprecision(3)
+  std::cout << std::setprecision(2) << "predicted 3D error at " << distance << " m ("
+            << result.report.predicted_by << "): " << std::setprecision(3)
             << result.report.predicted_error_mm << " mm\n";
   for (const std::string& warning : result.report.warnings)
     std::cout << "warning: " << warning << "\n";

@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 
+#include "tests/support/stereo_projection.h"
 #include "vision/image_folder_source.h"
 #include "vision/marker_detector.h"
 #include "vision/stereo_matcher.h"
@@ -28,17 +29,7 @@ constexpr double kBoundMm = 1.0;
 // A marker lies this close to its finger's projected truth, px (1 px at 640x480, times 3).
 constexpr double kOnTruthPx = 3.0;
 
-cv::Point2d Project(const StereoCalibration& c, int camera, const std::array<double, 3>& p) {
-  cv::Mat rvec = cv::Mat::zeros(3, 1, CV_64F), tvec = cv::Mat::zeros(3, 1, CV_64F);
-  if (camera == 1) {
-    cv::Rodrigues(c.R, rvec);
-    tvec = c.T;
-  }
-  std::vector<cv::Point2d> out;
-  cv::projectPoints(std::vector<cv::Point3d>{{p[0], p[1], p[2]}}, rvec, tvec,
-                    camera == 0 ? c.M1 : c.M2, camera == 0 ? c.D1 : c.D2, out);
-  return out[0];
-}
+using teleop::vision::testing::Project;
 
 double WidthPx(const MarkerDetection& m) {
   const cv::Rect box = cv::boundingRect(m.outline);

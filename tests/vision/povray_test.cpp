@@ -15,6 +15,7 @@
 #include <set>
 #include <string>
 
+#include "tests/support/stereo_projection.h"
 #include "vision/image_folder_source.h"
 #include "vision/marker_detector.h"
 #include "vision/stereo_matcher.h"
@@ -38,18 +39,7 @@ double ErrorMm(const std::array<double, 3>& a, const std::array<double, 3>& b) {
                          (a[2] - b[2]) * (a[2] - b[2]));
 }
 
-/// Where `p` (left camera frame, m) lands in image `camera` (0 left, 1 right) of `c`.
-cv::Point2d Project(const StereoCalibration& c, int camera, const std::array<double, 3>& p) {
-  cv::Mat rvec = cv::Mat::zeros(3, 1, CV_64F), tvec = cv::Mat::zeros(3, 1, CV_64F);
-  if (camera == 1) {
-    cv::Rodrigues(c.R, rvec);
-    tvec = c.T;
-  }
-  std::vector<cv::Point2d> out;
-  cv::projectPoints(std::vector<cv::Point3d>{{p[0], p[1], p[2]}}, rvec, tvec,
-                    camera == 0 ? c.M1 : c.M2, camera == 0 ? c.D1 : c.D2, out);
-  return out[0];
-}
+using teleop::vision::testing::Project;
 
 /// The fingers scenes.json says are partly covered in each frame.
 std::map<int64_t, std::set<std::string>> OccludedFingers() {

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "tests/support/stereo_projection.h"
 #include "vision/marker_sheet.h"
 #include "vision/synthetic_board.h"
 #include "vision/synthetic_rig.h"
@@ -18,17 +19,7 @@
 namespace teleop::vision {
 namespace {
 
-cv::Point2d Project(const StereoCalibration& c, int camera, const std::array<double, 3>& p) {
-  std::vector<cv::Point3d> in{{p[0], p[1], p[2]}};
-  std::vector<cv::Point2d> out;
-  cv::Mat rvec = cv::Mat::zeros(3, 1, CV_64F), tvec = cv::Mat::zeros(3, 1, CV_64F);
-  if (camera == 1) {
-    cv::Rodrigues(c.R, rvec);
-    tvec = c.T;
-  }
-  cv::projectPoints(in, rvec, tvec, camera == 0 ? c.M1 : c.M2, camera == 0 ? c.D1 : c.D2, out);
-  return out[0];
-}
+using teleop::vision::testing::Project;
 
 double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
   return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
